@@ -1,0 +1,100 @@
+"""Engine throughput: single-run steps/s and batched vehicle-steps/s, against solve_ivp.
+
+The closed loop is the model with the attitude-and-altitude PD controller, float64, RK4 at
+dt = 1 ms, continuous control, recording every 100th step. The baseline is the same closed
+loop through ``scipy.integrate.solve_ivp`` (RK45) restarted at every 1 ms control period with
+the command held, the usual way a sampled controller is simulated with SciPy. Each figure is
+the best of ``--repeat`` timed runs after a warm-up (compilation excluded).
+
+Run: ``python benchmarks/engine.py [--duration 10] [--batch 1 100 10000]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+import quadtrack as qt
+from quadtrack import dynamics
+from quadtrack.controllers import PD
+from quadtrack.controllers.pd import pd_law
+
+
+def _initial_states(n: int) -> np.ndarray:
+    rng = np.random.default_rng(0)
+    x0 = np.zeros((n, 12))
+    x0[:, [0, 2, 4]] = rng.uniform(-0.5, 0.5, (n, 3))
+    return x0
+
+
+def _best(fn, repeat: int) -> float:  # type: ignore[no-untyped-def]
+    fn()
+    return min(_timed(fn) for _ in range(repeat))
+
+
+def _timed(fn) -> float:  # type: ignore[no-untyped-def]
+    start = time.perf_counter()
+    fn()
+    return time.perf_counter() - start
+
+
+def solve_ivp_rate(params: qt.QuadrotorParams, duration: float, dt: float) -> float:
+    """Steps/s of the PD closed loop through solve_ivp, restarted each control period."""
+    bound = PD().bind(params, "coupled")
+    gains = tuple(bound.gains)
+    ref = (0.0,) * 9 + (1.0,) + (0.0,) * 8
+    x = _initial_states(1)[0]
+    n_steps = round(duration / dt)
+    start = time.perf_counter()
+    for n in range(n_steps):
+        u, _ = pd_law(n * dt, tuple(x), ref, gains, qt.controllers.ZERO_MEMORY)
+        sol = solve_ivp(
+            lambda t, y, u=u: dynamics.derivatives(y, np.asarray(u[:4]), params),
+            (n * dt, (n + 1) * dt),
+            x,
+            rtol=1e-9,
+            atol=1e-12,
+        )
+        x = sol.y[:, -1]
+    return n_steps / (time.perf_counter() - start)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--duration", type=float, default=10.0, help="simulated seconds")
+    parser.add_argument("--batch", type=int, nargs="+", default=[1, 100, 10_000])
+    parser.add_argument("--repeat", type=int, default=3)
+    parser.add_argument("--baseline-seconds", type=float, default=1.0,
+                        help="simulated seconds for the (slow) solve_ivp baseline")  # fmt: skip
+    args = parser.parse_args()
+    params = qt.QuadrotorParams.preset("os4")
+    reference = qt.Reference.constant(z=1.0)
+    dt = 1e-3
+    n_steps = round(args.duration / dt)
+
+    def single() -> None:
+        qt.simulate(PD(), params=params, initial_state=_initial_states(1)[0], reference=reference,
+                    duration=args.duration, dt=dt, record_every=100)  # fmt: skip
+
+    single_rate = n_steps / _best(single, args.repeat)
+    baseline = solve_ivp_rate(params, args.baseline_seconds, dt)
+    print(f"solve_ivp per control period : {baseline:14,.0f} steps/s (baseline)")
+    print(f"quadtrack single run         : {single_rate:14,.0f} steps/s "
+          f"({single_rate / baseline:,.0f}x baseline)")  # fmt: skip
+    for n in args.batch:
+        x0 = _initial_states(n)
+
+        def batch(x0: np.ndarray = x0) -> None:
+            qt.simulate(PD(), params=params, initial_state=x0, reference=reference, n_runs=len(x0),
+                        duration=args.duration, dt=dt, record_every=100)  # fmt: skip
+
+        rate = n * n_steps / _best(batch, args.repeat)
+        print(f"quadtrack batch N={n:<6}      : {rate:14,.0f} vehicle-steps/s "
+              f"({rate / baseline:,.0f}x baseline)")  # fmt: skip
+
+
+if __name__ == "__main__":
+    main()

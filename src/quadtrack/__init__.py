@@ -1,0 +1,25 @@
+"""quadtrack: design, simulate and compare quadrotor flight controllers."""
+
+from importlib.metadata import PackageNotFoundError, version
+
+from quadtrack import dynamics
+from quadtrack.engine.result import SimResult, Status
+from quadtrack.engine.simulate import simulate
+from quadtrack.params import QuadrotorParams
+from quadtrack.references import Reference, Segment
+
+try:
+    __version__ = version("quadtrack")
+except PackageNotFoundError:  # pragma: no cover - running from a source tree
+    __version__ = "0.0.0+unknown"
+
+__all__ = [
+    "QuadrotorParams",
+    "Reference",
+    "Segment",
+    "SimResult",
+    "Status",
+    "__version__",
+    "dynamics",
+    "simulate",
+]

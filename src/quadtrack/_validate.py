@@ -1,0 +1,36 @@
+"""Small validators shared by the dataclasses that hold parameters and gains."""
+
+from __future__ import annotations
+
+import math
+import numbers
+
+from quadtrack.errors import ParameterError
+
+
+def positive(owner: str, name: str, value: object) -> float:
+    """Return ``value`` as a float, refusing anything not finite and strictly positive."""
+    number = finite(owner, name, value)
+    if number <= 0.0:
+        raise ParameterError(f"{owner}.{name} must be > 0, got {number!r}")
+    return number
+
+
+def non_negative(owner: str, name: str, value: object) -> float:
+    """Return ``value`` as a float, refusing anything not finite or negative."""
+    number = finite(owner, name, value)
+    if number < 0.0:
+        raise ParameterError(f"{owner}.{name} must be >= 0, got {number!r}")
+    return number
+
+
+def finite(owner: str, name: str, value: object) -> float:
+    """Return ``value`` as a float, refusing booleans, non-numbers, NaN and infinities."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise ParameterError(
+            f"{owner}.{name} must be a real number, got {type(value).__name__} {value!r}"
+        )
+    number = float(value)
+    if not math.isfinite(number):
+        raise ParameterError(f"{owner}.{name} must be finite, got {number!r}")
+    return number

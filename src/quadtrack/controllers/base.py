@@ -1,0 +1,146 @@
+"""The controller interface the engine runs.
+
+A control law is a function
+
+    law(t, measured_state, reference, gains, memory) -> (command, memory_rate)
+
+* ``t`` [s]; ``measured_state``: tuple of 12 floats in eq. (5) order (true state plus any
+  measurement noise);
+* ``reference``: tuple of 18 floats, the six channels (phi, theta, psi, z, x, y) each as
+  ``(value, rate, acceleration)``;
+* ``gains``: tuple of floats, the law's packed gains (and any nominal model it uses);
+* ``memory``: tuple of :data:`MEMORY_SIZE` floats, the law's continuous states (integrators,
+  filters), integrated by the engine together with the plant;
+* returns ``command``: tuple of 6 floats ``(U1, U2, U3, U4, u_x, u_y)`` (``u_x, u_y`` read only
+  by the paper-literal model) and ``memory_rate``: tuple of :data:`MEMORY_SIZE` floats, the time
+  derivative of ``memory``.
+
+Everything is passed as tuples, by value: inside the compiled batch loop they become
+registers, which is what lets LLVM vectorise the loop across vehicles.
+
+Returning the memory *rate* rather than new memory keeps laws stateless: the engine integrates
+memory with the same Runge-Kutta stages as the plant in continuous mode, and holds the rate
+over the period in sampled mode, so a law never sees the same instant twice with different
+memory. A law compiled with ``numba.njit`` runs on the fast path; any plain Python callable
+with the same signature runs on the slower pure-Python path (see :func:`python_law`).
+
+Controllers never import the engine. A controller object only has to offer :meth:`bind`,
+which returns a :class:`BoundController` for a given vehicle and model variant.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any, Protocol
+
+import numpy as np
+
+from quadtrack.errors import ConfigurationError
+from quadtrack.params import QuadrotorParams
+
+MEMORY_SIZE = 12
+ZERO_MEMORY = (0.0,) * MEMORY_SIZE
+REFERENCE_SIZE = 18
+# Offsets of each channel's (value, rate, acceleration) triple in the reference array.
+REF_PHI, REF_THETA, REF_PSI, REF_Z, REF_X, REF_Y = 0, 3, 6, 9, 12, 15
+
+
+@dataclass(frozen=True)
+class BoundController:
+    """A control law with its packed gains, ready for the engine.
+
+    Only the first ``memory_size`` memory slots are integrated; a law without memory costs
+    nothing for the slots it does not use.
+
+    ``law`` is a numba-compiled function or a plain Python callable with the signature in the
+    module docstring. ``initial_memory`` maps the initial state (12,) to the initial memory
+    (:data:`MEMORY_SIZE`,).
+    """
+
+    name: str
+    law: Callable[..., Any]
+    gains: np.ndarray
+    memory_size: int = 0  # memory slots the law uses (the first ones); others stay 0
+    initial_memory: Callable[[np.ndarray], np.ndarray] = field(
+        default=lambda state: np.zeros(MEMORY_SIZE)
+    )
+    description: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def compiled(self) -> bool:
+        """Whether ``law`` is a numba dispatcher (fast path)."""
+        return is_compiled(self.law)
+
+    def __post_init__(self) -> None:
+        if not 0 <= self.memory_size <= MEMORY_SIZE:
+            raise ConfigurationError(
+                f"memory_size must be in [0, {MEMORY_SIZE}], got {self.memory_size}"
+            )
+
+
+class Controller(Protocol):
+    """What :func:`quadtrack.simulate` accepts as a controller."""
+
+    @property
+    def name(self) -> str:
+        """Name used in results, tables and figures."""
+        ...
+
+    def bind(self, params: QuadrotorParams, variant: str) -> BoundController:
+        """Pack the gains for the vehicle ``params`` and model ``variant``."""
+        ...
+
+
+def is_compiled(law: object) -> bool:
+    """Whether ``law`` is a numba dispatcher (``numba.njit``-decorated)."""
+    return hasattr(law, "py_func") and hasattr(law, "signatures")
+
+
+def python_law(user: Callable[..., Any]) -> Callable[..., Any]:
+    """Adapt a user's plain-Python control function to the engine's law signature.
+
+    The user's function receives ``(t, state, reference, gains, memory)`` with numpy arrays and
+    may return just the inputs (length 4 or 6) or ``(inputs, memory_rate)``.
+    """
+
+    def law(t: float, x: Any, ref: Any, gains: Any, memory: Any) -> Any:
+        out = user(
+            float(t), np.array(x, dtype=float), np.array(ref), np.array(gains), np.array(memory)
+        )
+        if isinstance(out, tuple) and len(out) == 2 and np.ndim(out[0]) == 1:
+            command, rate = out
+        else:
+            command, rate = out, ZERO_MEMORY
+        u = np.asarray(command, dtype=float).ravel()
+        if u.size not in (4, 6):
+            raise ConfigurationError(
+                f"controller {getattr(user, '__name__', user)!r} returned {u.size} inputs; "
+                "expected 4 (U1..U4) or 6 (U1..U4, u_x, u_y)"
+            )
+        r = np.asarray(rate, dtype=float).ravel()
+        if r.size > MEMORY_SIZE:
+            raise ConfigurationError(
+                f"controller memory rate has {r.size} entries; at most {MEMORY_SIZE}"
+            )
+        u6 = tuple(float(v) for v in u) + (0.0,) * (6 - u.size)
+        r12 = tuple(float(v) for v in r) + (0.0,) * (MEMORY_SIZE - r.size)
+        return u6, r12
+
+    return law
+
+
+@dataclass(frozen=True)
+class FunctionController:
+    """A user's control function with a fixed gain vector (compiled or plain Python)."""
+
+    law: Callable[..., Any]
+    gains: tuple[float, ...] = ()
+    name: str = "user"
+    memory_size: int = MEMORY_SIZE
+
+    def bind(self, params: QuadrotorParams, variant: str) -> BoundController:
+        """Return the function as is (compiled) or adapted (plain Python)."""
+        law = self.law if is_compiled(self.law) else python_law(self.law)
+        gains = np.asarray(self.gains, dtype=float).reshape(-1)
+        return BoundController(self.name, law, gains, memory_size=self.memory_size)

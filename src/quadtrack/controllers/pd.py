@@ -1,0 +1,84 @@
+"""Attitude-and-altitude PD with gravity compensation: the engine's reference controller.
+
+A deliberately simple law used by the benchmarks and the demo. Per angle channel
+``q in (phi, theta, psi)``::
+
+    torque_q = I_q (kp_att (q_d - q) + kd_att (dq_d - dq))     (U2 = torque/l, U4 = torque)
+
+and altitude::
+
+    U1 = m (g + kp_z (z_d - z) + kd_z (dz_d - dz)) / (cos phi cos theta)
+
+with the tilt divisor floored at ``min_tilt_cos``. x and y are not controlled.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+
+from quadtrack._validate import positive
+from quadtrack.controllers.base import ZERO_MEMORY, BoundController
+from quadtrack.params import QuadrotorParams
+from quadtrack.trig import sincos
+
+
+@dataclass(frozen=True)
+class PDGains:
+    """Gains of :class:`PD` (natural-frequency form: ``kp = wn^2``, ``kd = 2 zeta wn``)."""
+
+    kp_att: float = 36.0  # attitude stiffness [1/s^2]
+    kd_att: float = 12.0  # attitude damping [1/s]
+    kp_z: float = 4.0  # altitude stiffness [1/s^2]
+    kd_z: float = 4.0  # altitude damping [1/s]
+    min_tilt_cos: float = 0.2  # floor of cos(phi) cos(theta) in the thrust division [-]
+
+    def __post_init__(self) -> None:
+        for name in ("kp_att", "kd_att", "kp_z", "kd_z", "min_tilt_cos"):
+            object.__setattr__(self, name, positive("PDGains", name, getattr(self, name)))
+
+
+@njit(error_model="numpy", cache=True, forceinline=True)
+def pd_law(t, x, ref, gains, memory):  # type: ignore[no-untyped-def]  # pragma: no cover
+    """The PD law (signature of :mod:`quadtrack.controllers.base`)."""
+    kp, kd, kpz, kdz, floor_c, m, g, ix_l, iy_l, iz = (
+        gains[0], gains[1], gains[2], gains[3], gains[4],
+        gains[5], gains[6], gains[7], gains[8], gains[9],
+    )  # fmt: skip
+    u2 = ix_l * (kp * (ref[0] - x[0]) + kd * (ref[1] - x[1]))
+    u3 = iy_l * (kp * (ref[3] - x[2]) + kd * (ref[4] - x[3]))
+    u4 = iz * (kp * (ref[6] - x[4]) + kd * (ref[7] - x[5]))
+    _, c_phi = sincos(x[0])
+    _, c_theta = sincos(x[2])
+    tilt = max(c_phi * c_theta, floor_c)
+    u1 = m * (g + kpz * (ref[9] - x[6]) + kdz * (ref[10] - x[7])) / tilt
+    return (u1, u2, u3, u4, 0.0, 0.0), ZERO_MEMORY
+
+
+@dataclass(frozen=True)
+class PD:
+    """Attitude-and-altitude PD controller (see module docstring)."""
+
+    gains: PDGains = PDGains()
+    name: str = "pd"
+
+    def bind(self, params: QuadrotorParams, variant: str) -> BoundController:
+        """Pack gains with the vehicle's mass and inertias."""
+        k = self.gains
+        packed = np.array(
+            [
+                k.kp_att,
+                k.kd_att,
+                k.kp_z,
+                k.kd_z,
+                k.min_tilt_cos,
+                params.m,
+                params.g,
+                params.Ix / params.l,
+                params.Iy / params.l,
+                params.Iz,
+            ]
+        )
+        return BoundController(self.name, pd_law, packed)

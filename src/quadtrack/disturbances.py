@@ -1,0 +1,143 @@
+"""External disturbances and measurement noise.
+
+* :class:`Disturbance`: additive accelerations on the six second-order channels, each a bias
+  plus sinusoids (the paper's ``sin(2t)`` on the z acceleration is one term). Deterministic; it
+  compiles to a table the engine evaluates at every integrator stage.
+* :class:`MeasurementNoise`: white Gaussian noise added to the measured state the controller
+  sees, drawn at a sample rate and held between samples. Draws come from a
+  ``numpy.random.Generator`` made from ``(seed, run index)`` only, so run *k* of a batch sees
+  the same noise whatever the batch size.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+from numba import njit
+
+from quadtrack._validate import finite, non_negative, positive
+from quadtrack.dynamics import N_STATES, STATE_NAMES
+from quadtrack.errors import ConfigurationError, ParameterError
+from quadtrack.references import CHANNELS
+
+
+@dataclass(frozen=True)
+class Sinusoid:
+    """``amplitude * sin(omega t + phase)`` on one channel's acceleration."""
+
+    channel: str  # one of CHANNELS
+    amplitude: float  # [rad/s^2] or [m/s^2]
+    omega: float  # angular frequency [rad/s]
+    phase: float = 0.0  # [rad]
+
+    def __post_init__(self) -> None:
+        if self.channel not in CHANNELS:
+            raise ConfigurationError(
+                f"unknown disturbance channel {self.channel!r}; allowed: {', '.join(CHANNELS)}"
+            )
+        for name in ("amplitude", "omega", "phase"):
+            object.__setattr__(self, name, finite("Sinusoid", name, getattr(self, name)))
+
+
+@dataclass(frozen=True)
+class Disturbance:
+    """Additive accelerations: per-channel constant ``bias`` plus a sum of ``sinusoids``."""
+
+    bias: Mapping[str, float] = field(default_factory=dict)
+    sinusoids: Sequence[Sinusoid] = ()
+
+    def __post_init__(self) -> None:
+        for name, value in self.bias.items():
+            if name not in CHANNELS:
+                raise ConfigurationError(
+                    f"unknown disturbance channel {name!r}; allowed: {', '.join(CHANNELS)}"
+                )
+            finite("Disturbance.bias", name, value)
+
+    def table(self) -> tuple[np.ndarray, np.ndarray]:
+        """Compile to ``(bias (6,), terms (n, 4))``; a term is channel, amplitude, omega, phase."""
+        bias = np.array([float(self.bias.get(ch, 0.0)) for ch in CHANNELS])
+        terms = np.array(
+            [[CHANNELS.index(s.channel), s.amplitude, s.omega, s.phase] for s in self.sinusoids],
+            dtype=float,
+        ).reshape(-1, 4)
+        return bias, terms
+
+    def evaluate(self, t: object) -> np.ndarray:
+        """Accelerations at times ``t``: shape (n, 6), channels in :data:`CHANNELS` order."""
+        times = np.atleast_1d(np.asarray(t, dtype=float))
+        bias, terms = self.table()
+        out = np.empty(6)
+        result = np.empty((times.size, 6))
+        for n, tn in enumerate(times):
+            disturbance_at(float(tn), bias, terms, out)
+            result[n] = out
+        return result
+
+
+@njit(error_model="numpy", cache=True)
+def disturbance_at(t, bias, terms, out):  # type: ignore[no-untyped-def]  # pragma: no cover
+    """Fill ``out[:6]`` with the disturbance accelerations at time ``t``."""
+    for k in range(6):
+        out[k] = bias[k]
+    for n in range(terms.shape[0]):
+        out[int(terms[n, 0])] += terms[n, 1] * math.sin(terms[n, 2] * t + terms[n, 3])
+
+
+@dataclass(frozen=True)
+class MeasurementNoise:
+    """Zero-mean white Gaussian noise on measured states, sampled every ``sample_period``.
+
+    ``variance`` maps a state name (``"phi"``, ``"dz"``, ...) to a variance per sample
+    [rad^2, m^2, ...]. The noise's power spectral density is ``variance * sample_period``: the
+    same variance at a higher sample rate is weaker noise in every frequency band.
+    """
+
+    variance: Mapping[str, float]
+    sample_period: float  # time between independent samples [s]
+
+    def __post_init__(self) -> None:
+        for name, value in self.variance.items():
+            if name not in STATE_NAMES:
+                raise ConfigurationError(
+                    f"unknown noisy state {name!r}; allowed: {', '.join(STATE_NAMES)}"
+                )
+            non_negative("MeasurementNoise.variance", name, value)
+        object.__setattr__(
+            self, "sample_period", positive("MeasurementNoise", "sample_period", self.sample_period)
+        )
+
+    def samples(self, n_steps: int, dt: float, seed: int, run: int = 0) -> np.ndarray:
+        """Noise added to the measured state at each integration step.
+
+        Parameters
+        ----------
+        n_steps : int
+            Steps of the simulation.
+        dt : float
+            Integration step [s]; ``sample_period`` must be a whole multiple of it.
+        seed : int
+            Campaign seed.
+        run : int
+            Run index; the stream depends on ``(seed, run)`` only.
+
+        Returns
+        -------
+        ndarray, shape (n_steps, 12)
+        """
+        hold = round(self.sample_period / dt)
+        if hold < 1 or not math.isclose(hold * dt, self.sample_period, rel_tol=1e-9):
+            raise ParameterError(
+                f"MeasurementNoise.sample_period must be a whole multiple of dt={dt}, got "
+                f"{self.sample_period}"
+            )
+        rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(run,)))
+        std = np.zeros(N_STATES)
+        for name, value in self.variance.items():
+            std[STATE_NAMES.index(name)] = math.sqrt(value)
+        n_samples = -(-n_steps // hold)
+        draws = rng.standard_normal((n_samples, N_STATES)) * std
+        return np.repeat(draws, hold, axis=0)[:n_steps]

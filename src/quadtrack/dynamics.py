@@ -1,0 +1,472 @@
+"""The quadrotor model of the paper (eq. 3), with its typos corrected (``docs/paper-errata.md``).
+
+State, in the paper's eq. (5) order, in the earth frame with z up::
+
+    X = [phi, dphi, theta, dtheta, psi, dpsi, z, dz, x, dx, y, dy]   (rad, rad/s, m, m/s)
+
+Inputs ``U = [U1, U2, U3, U4]``: total thrust U1 [N], the roll and pitch "inputs" U2, U3 [N]
+(torques divided by the arm length ``l``) and the yaw torque U4 [N m]. In the ``paper-literal``
+variant two more inputs ``u_x, u_y`` [-] replace the attitude-dependent thrust directions of
+the x and y equations (the eq. 6 reading in which the controller supplies them directly).
+
+The compiled kernels (:func:`state_derivative`, :func:`actuate`) take the vehicle as a flat
+tuple of derived coefficients (:func:`coefficients`) so that one compiled function serves the
+single-run and batched engines, and the hot loop multiplies instead of dividing.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Literal
+
+import numpy as np
+from numba import njit
+
+from quadtrack.errors import ConfigurationError
+from quadtrack.params import QuadrotorParams
+from quadtrack.trig import sincos
+
+Variant = Literal["coupled", "paper-literal"]
+VARIANTS: tuple[str, ...] = ("coupled", "paper-literal")
+
+STATE_NAMES = ("phi", "dphi", "theta", "dtheta", "psi", "dpsi", "z", "dz", "x", "dx", "y", "dy")
+STATE_UNITS = ("rad", "rad/s", "rad", "rad/s", "rad", "rad/s", "m", "m/s", "m", "m/s", "m", "m/s")
+INPUT_NAMES = ("U1", "U2", "U3", "U4", "u_x", "u_y")
+INPUT_UNITS = ("N", "N", "N", "N m", "-", "-")
+N_STATES = 12
+N_INPUTS = 4
+N_COMMANDS = 6  # U1..U4 plus u_x, u_y of the paper-literal variant
+# Indices of the configuration coordinates in the state vector.
+PHI, THETA, PSI, Z, X, Y = 0, 2, 4, 6, 8, 10
+# Index of each second-order channel's acceleration in the state derivative.
+ACCELERATION_INDEX = (1, 3, 5, 7, 9, 11)
+
+# Layout of the coefficient vector made by `coefficients`.
+(
+    C_INV_M,
+    C_A1,
+    C_A2,
+    C_A3,
+    C_A4,
+    C_A5,
+    C_BX,
+    C_BY,
+    C_BZ,
+    C_F1,
+    C_F2,
+    C_F3,
+    C_F4,
+    C_F5,
+    C_F6,
+    C_INV_B,
+    C_INV_D,
+    C_G,
+    C_B,
+    C_D,
+    C_WMIN,
+    C_WMAX,
+    C_LIMITED,
+    C_LITERAL,
+) = range(24)
+N_COEFFICIENTS = 24
+
+
+def check_variant(variant: str) -> None:
+    """Refuse a model variant name that is not one of :data:`VARIANTS`."""
+    if variant not in VARIANTS:
+        raise ConfigurationError(
+            f"unknown model variant {variant!r}; allowed: {', '.join(VARIANTS)}"
+        )
+
+
+def coefficients(params: QuadrotorParams, variant: str = "coupled") -> np.ndarray:
+    """Flatten ``params`` into the coefficient vector the compiled model reads.
+
+    Parameters
+    ----------
+    params : QuadrotorParams
+        The vehicle.
+    variant : {"coupled", "paper-literal"}
+        Model variant; stored in the vector so that one compiled kernel runs both.
+
+    Returns
+    -------
+    ndarray, shape (N_COEFFICIENTS,)
+        Derived coefficients: ``a1 = (Iy - Iz)/Ix``, ``a2 = Jr/Ix``, ``a3 = (Iz - Ix)/Iy``,
+        ``a4 = Jr/Iy``, ``a5 = (Ix - Iy)/Iz``, input gains ``l/Ix``, ``l/Iy``, ``1/Iz``, drag rates
+        ``K1 l/Ix`` ... ``K6 l/m`` [1/s], reciprocals, squared rotor limits and two flags.
+    """
+    check_variant(variant)
+    p = params
+    w_min = 0.0 if p.omega_min is None else p.omega_min**2
+    w_max = np.inf if p.omega_max is None else p.omega_max**2
+    c = np.empty(N_COEFFICIENTS)
+    c[C_INV_M] = 1.0 / p.m
+    c[C_A1] = (p.Iy - p.Iz) / p.Ix
+    c[C_A2] = p.Jr / p.Ix
+    c[C_A3] = (p.Iz - p.Ix) / p.Iy
+    c[C_A4] = p.Jr / p.Iy
+    c[C_A5] = (p.Ix - p.Iy) / p.Iz
+    c[C_BX] = p.l / p.Ix
+    c[C_BY] = p.l / p.Iy
+    c[C_BZ] = 1.0 / p.Iz
+    c[C_F1] = p.K1 * p.l / p.Ix
+    c[C_F2] = p.K2 * p.l / p.Iy
+    c[C_F3] = p.K3 * p.l / p.Iz
+    c[C_F4] = p.K4 * p.l / p.m
+    c[C_F5] = p.K5 * p.l / p.m
+    c[C_F6] = p.K6 * p.l / p.m
+    c[C_INV_B] = 1.0 / p.b
+    c[C_INV_D] = 1.0 / p.d
+    c[C_G] = p.g
+    c[C_B] = p.b
+    c[C_D] = p.d
+    c[C_WMIN] = w_min
+    c[C_WMAX] = w_max
+    c[C_LIMITED] = 1.0 if p.has_rotor_limits else 0.0
+    c[C_LITERAL] = 1.0 if variant == "paper-literal" else 0.0
+    return c
+
+
+@njit(inline="always", error_model="numpy", cache=True)
+def actuate(u, c):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+    """Realise a command through the four rotors.
+
+    Parameters
+    ----------
+    u : tuple of float, length >= 4
+        Commanded ``(U1, U2, U3, U4, ...)`` [N, N, N, N m].
+    c : tuple of float
+        Vehicle coefficients (:func:`coefficients`).
+
+    Returns
+    -------
+    tuple of 8 float
+        Applied ``(U1, U2, U3, U4)`` and rotor speeds ``(Omega1 .. Omega4)`` [rad/s]. The mixer
+        ``U1 = b sum(W)``, ``U2 = b (W4 - W2)``, ``U3 = b (W3 - W1)``,
+        ``U4 = d (W1 - W2 + W3 - W4)`` (``W = Omega^2``) is inverted; negative squares count as 0
+        for the speeds. With rotor limits the squares are clipped to the limits and the applied
+        inputs recomputed from them; without, the command is applied as given.
+    """
+    u1 = u[0] * c[15]
+    u4 = u[3] * c[16]
+    front_rear = 0.5 * (u1 + u4)  # W1 + W3
+    left_right = 0.5 * (u1 - u4)  # W2 + W4
+    w1 = 0.5 * (front_rear - u[2] * c[15])
+    w3 = 0.5 * (front_rear + u[2] * c[15])
+    w2 = 0.5 * (left_right - u[1] * c[15])
+    w4 = 0.5 * (left_right + u[1] * c[15])
+    limited = c[22] != 0.0
+    lo = c[20] if limited else 0.0
+    hi = c[21] if limited else np.inf
+    w1 = min(max(w1, lo), hi)
+    w2 = min(max(w2, lo), hi)
+    w3 = min(max(w3, lo), hi)
+    w4 = min(max(w4, lo), hi)
+    b = c[18]
+    d = c[19]
+    a1 = b * (w1 + w2 + w3 + w4) if limited else u[0]
+    a2 = b * (w4 - w2) if limited else u[1]
+    a3 = b * (w3 - w1) if limited else u[2]
+    a4 = d * (w1 - w2 + w3 - w4) if limited else u[3]
+    # math.sqrt lowers to the llvm.sqrt intrinsic (vectorisable); np.sqrt to a libm call.
+    return (a1, a2, a3, a4, math.sqrt(w1), math.sqrt(w2), math.sqrt(w3), math.sqrt(w4))
+
+
+@njit(inline="always", error_model="numpy", cache=True)
+def state_derivative(x, u, c):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+    """Time derivative of the state (eq. 3 corrected), without external disturbance.
+
+    Parameters
+    ----------
+    x : tuple of 12 float
+        State in eq. (5) order.
+    u : tuple of 6 float
+        Command ``(U1, U2, U3, U4, u_x, u_y)``; ``u_x, u_y`` are read only by the
+        ``paper-literal`` variant.
+    c : tuple of float
+        Vehicle coefficients (:func:`coefficients`).
+
+    Returns
+    -------
+    tuple of 12 float
+        ``dX/dt``.
+    """
+    a = actuate(u, c)
+    u1, u2, u3, u4 = a[0], a[1], a[2], a[3]
+    omega_r = -a[4] + a[5] - a[6] + a[7]
+    dphi, dtheta, dpsi = x[1], x[3], x[5]
+    s_phi, c_phi = sincos(x[0])
+    s_theta, c_theta = sincos(x[2])
+    s_psi, c_psi = sincos(x[4])
+    # Gyroscopic torque -omega x (0, 0, Jr Omega_r): -Jr q Omega_r on roll, +Jr p Omega_r on pitch.
+    ddphi = c[1] * dtheta * dpsi - c[2] * dtheta * omega_r + c[6] * u2 - c[9] * dphi
+    ddtheta = c[3] * dphi * dpsi + c[4] * dphi * omega_r + c[7] * u3 - c[10] * dtheta
+    ddpsi = c[5] * dphi * dtheta + c[8] * u4 - c[11] * dpsi
+    thrust = u1 * c[0]
+    literal = c[23] != 0.0
+    dir_x = u[4] if literal else c_phi * s_theta * c_psi + s_phi * s_psi
+    dir_y = u[5] if literal else c_phi * s_theta * s_psi - s_phi * c_psi
+    ddz = c_phi * c_theta * thrust - c[17] - c[12] * x[7]
+    ddx = dir_x * thrust - c[13] * x[9]
+    ddy = dir_y * thrust - c[14] * x[11]
+    return (x[1], ddphi, x[3], ddtheta, x[5], ddpsi, x[7], ddz, x[9], ddx, x[11], ddy)
+
+
+@njit(error_model="numpy", cache=True)
+def _derivative_rows(states, commands, coef, disturbance, out):  # type: ignore[no-untyped-def]  # pragma: no cover
+    c = (
+        coef[0], coef[1], coef[2], coef[3], coef[4], coef[5], coef[6], coef[7],
+        coef[8], coef[9], coef[10], coef[11], coef[12], coef[13], coef[14], coef[15],
+        coef[16], coef[17], coef[18], coef[19], coef[20], coef[21], coef[22], coef[23],
+    )  # fmt: skip
+    for n in range(states.shape[0]):
+        s = states[n]
+        v = commands[n]
+        x = (s[0], s[1], s[2], s[3], s[4], s[5], s[6], s[7], s[8], s[9], s[10], s[11])
+        d = state_derivative(x, (v[0], v[1], v[2], v[3], v[4], v[5]), c)
+        for i in range(12):
+            out[n, i] = d[i]
+        for k in range(6):
+            out[n, 2 * k + 1] += disturbance[n, k]
+
+
+@njit(error_model="numpy", cache=True)
+def _actuate_rows(commands, coef, out):  # type: ignore[no-untyped-def]  # pragma: no cover
+    c = (
+        coef[0], coef[1], coef[2], coef[3], coef[4], coef[5], coef[6], coef[7],
+        coef[8], coef[9], coef[10], coef[11], coef[12], coef[13], coef[14], coef[15],
+        coef[16], coef[17], coef[18], coef[19], coef[20], coef[21], coef[22], coef[23],
+    )  # fmt: skip
+    for n in range(commands.shape[0]):
+        v = commands[n]
+        a = actuate((v[0], v[1], v[2], v[3]), c)
+        for i in range(8):
+            out[n, i] = a[i]
+
+
+def _as_rows(name: str, array: object, width: int | tuple[int, ...]) -> np.ndarray:
+    values = np.asarray(array, dtype=float)
+    widths = (width,) if isinstance(width, int) else width
+    if values.ndim == 0 or values.shape[-1] not in widths:
+        allowed = " or ".join(str(w) for w in widths)
+        raise ConfigurationError(
+            f"{name} must have shape (..., {allowed}), got shape {values.shape}"
+        )
+    return values
+
+
+def _commands(inputs: np.ndarray, variant: str) -> np.ndarray:
+    """Pad (..., 4) inputs to the 6-wide command; the literal variant needs all six."""
+    if variant == "paper-literal" and inputs.shape[-1] != N_COMMANDS:
+        raise ConfigurationError(
+            "inputs must have shape (..., 6) = (U1, U2, U3, U4, u_x, u_y) for the "
+            f"paper-literal variant, got shape {inputs.shape}"
+        )
+    if inputs.shape[-1] == N_COMMANDS:
+        return inputs
+    pad = np.zeros((*inputs.shape[:-1], N_COMMANDS - N_INPUTS))
+    return np.concatenate([inputs, pad], axis=-1)
+
+
+def derivatives(
+    state: object,
+    inputs: object,
+    params: QuadrotorParams,
+    disturbance: object | None = None,
+    *,
+    variant: str = "coupled",
+) -> np.ndarray:
+    """Evaluate the model's state derivative ``dX/dt = f(X, U)``.
+
+    Parameters
+    ----------
+    state : array_like, shape (12,) or (..., 12)
+        State in eq. (5) order [rad, rad/s, m, m/s].
+    inputs : array_like, shape (4,) or (..., 4); (..., 6) for ``paper-literal``
+        ``(U1, U2, U3, U4[, u_x, u_y])`` [N, N, N, N m, -, -]. ``Omega_r`` is computed inside
+        from these through the mixer.
+    params : QuadrotorParams
+        The vehicle.
+    disturbance : array_like, shape (6,) or (..., 6), optional
+        Additive accelerations on the (phi, theta, psi, z, x, y) channels
+        [rad/s^2, rad/s^2, rad/s^2, m/s^2, m/s^2, m/s^2].
+    variant : {"coupled", "paper-literal"}
+        Model variant.
+
+    Returns
+    -------
+    ndarray, shape broadcast(state, inputs)[:-1] + (12,)
+    """
+    check_variant(variant)
+    x = _as_rows("state", state, N_STATES)
+    u = _commands(_as_rows("inputs", inputs, (N_INPUTS, N_COMMANDS)), variant)
+    dist = np.zeros(6) if disturbance is None else _as_rows("disturbance", disturbance, 6)
+    lead = np.broadcast_shapes(x.shape[:-1], u.shape[:-1], dist.shape[:-1])
+    xs = np.ascontiguousarray(np.broadcast_to(x, (*lead, N_STATES)).reshape(-1, N_STATES))
+    us = np.ascontiguousarray(np.broadcast_to(u, (*lead, N_COMMANDS)).reshape(-1, N_COMMANDS))
+    ds = np.ascontiguousarray(np.broadcast_to(dist, (*lead, 6)).reshape(-1, 6))
+    out = np.empty_like(xs)
+    _derivative_rows(xs, us, coefficients(params, variant), ds, out)
+    return out.reshape((*lead, N_STATES))
+
+
+def mix(inputs: object, params: QuadrotorParams) -> np.ndarray:
+    """Rotor speeds that realise ``inputs`` (inverse of the mixer).
+
+    Parameters
+    ----------
+    inputs : array_like, shape (4,) or (..., 4)
+        ``(U1, U2, U3, U4)`` [N, N, N, N m].
+    params : QuadrotorParams
+        The vehicle; with rotor limits set, the speeds are clipped to them.
+
+    Returns
+    -------
+    ndarray, shape (..., 4)
+        ``(Omega1, Omega2, Omega3, Omega4)`` [rad/s]. A negative squared speed (an infeasible
+        command) gives 0.
+    """
+    u = _as_rows("inputs", inputs, N_INPUTS)
+    rows = np.ascontiguousarray(u.reshape(-1, N_INPUTS))
+    out = np.empty((rows.shape[0], 8))
+    _actuate_rows(rows, coefficients(params), out)
+    return out[:, 4:].reshape(u.shape)
+
+
+def unmix(rotor_speeds: object, params: QuadrotorParams) -> np.ndarray:
+    """Inputs produced by given rotor speeds (the mixer, eq. 4 corrected).
+
+    Parameters
+    ----------
+    rotor_speeds : array_like, shape (4,) or (..., 4)
+        ``(Omega1 .. Omega4)`` [rad/s].
+    params : QuadrotorParams
+        The vehicle (``b``, ``d``).
+
+    Returns
+    -------
+    ndarray, shape (..., 4)
+        ``(U1, U2, U3, U4)`` [N, N, N, N m].
+    """
+    w = _as_rows("rotor_speeds", rotor_speeds, 4) ** 2
+    w1, w2, w3, w4 = w[..., 0], w[..., 1], w[..., 2], w[..., 3]
+    return np.stack(
+        [
+            params.b * (w1 + w2 + w3 + w4),
+            params.b * (w4 - w2),
+            params.b * (w3 - w1),
+            params.d * (w1 - w2 + w3 - w4),
+        ],
+        axis=-1,
+    )
+
+
+def hover_inputs(params: QuadrotorParams, variant: str = "coupled") -> np.ndarray:
+    """Inputs that hold the vehicle still: ``U1 = m g``, all others 0 (length 4, or 6 literal)."""
+    check_variant(variant)
+    n = N_COMMANDS if variant == "paper-literal" else N_INPUTS
+    u = np.zeros(n)
+    u[0] = params.m * params.g
+    return u
+
+
+def linearize(
+    state: object, inputs: object, params: QuadrotorParams, *, variant: str = "coupled"
+) -> tuple[np.ndarray, np.ndarray]:
+    """Analytic Jacobians of :func:`derivatives` about an operating point.
+
+    Parameters
+    ----------
+    state : array_like, shape (12,)
+        Operating state.
+    inputs : array_like, shape (4,); (6,) for ``paper-literal``
+        Operating inputs.
+    params : QuadrotorParams
+        The vehicle. Rotor limits are ignored: the point is assumed inside them.
+    variant : {"coupled", "paper-literal"}
+
+    Returns
+    -------
+    A : ndarray, shape (12, 12)
+        ``df/dX``.
+    B : ndarray, shape (12, 4); (12, 6) for ``paper-literal``
+        ``df/dU``. Where a rotor's squared speed is not positive, its contribution to
+        ``Omega_r`` is treated as locally constant.
+    """
+    check_variant(variant)
+    x = _as_rows("state", state, N_STATES)
+    if x.ndim != 1:
+        raise ConfigurationError(f"state must have shape (12,), got shape {x.shape}")
+    u = _as_rows("inputs", inputs, (N_INPUTS, N_COMMANDS))
+    if u.ndim != 1:
+        raise ConfigurationError(f"inputs must be 1-dimensional, got shape {u.shape}")
+    u = _commands(u, variant)
+    p = params
+    c = coefficients(p, variant)
+    phi, p_rate, theta, q_rate, psi, r_rate = x[0], x[1], x[2], x[3], x[4], x[5]
+    sf, cf = np.sin(phi), np.cos(phi)
+    st, ct = np.sin(theta), np.cos(theta)
+    sp, cp = np.sin(psi), np.cos(psi)
+    # Rotor squares W = M^-1 U and Omega_r = sum(sign_i sqrt(W_i)).
+    inv_b, inv_d = 1.0 / p.b, 1.0 / p.d
+    dw_du = 0.5 * np.array(
+        [
+            [0.5 * inv_b, 0.0, -inv_b, 0.5 * inv_d],
+            [0.5 * inv_b, -inv_b, 0.0, -0.5 * inv_d],
+            [0.5 * inv_b, 0.0, inv_b, 0.5 * inv_d],
+            [0.5 * inv_b, inv_b, 0.0, -0.5 * inv_d],
+        ]
+    )
+    w = dw_du @ u[:4]
+    signs = np.array([-1.0, 1.0, -1.0, 1.0])
+    positive = w > 0.0
+    omega_r = float(np.sum(signs * np.sqrt(np.where(positive, w, 0.0))))
+    half_inv_sqrt = np.where(positive, 0.5 / np.sqrt(np.where(positive, w, 1.0)), 0.0)
+    domega_du = (signs * half_inv_sqrt) @ dw_du  # shape (4,)
+    thrust = u[0] / p.m
+    a = np.zeros((N_STATES, N_STATES))
+    b = np.zeros((N_STATES, N_COMMANDS if variant == "paper-literal" else N_INPUTS))
+    for i in (0, 2, 4, 6, 8, 10):
+        a[i, i + 1] = 1.0
+    # Roll: a1 q r - a2 q Omega_r + bx U2 - f1 p.
+    a[1, 1] = -c[C_F1]
+    a[1, 3] = c[C_A1] * r_rate - c[C_A2] * omega_r
+    a[1, 5] = c[C_A1] * q_rate
+    b[1, :4] = -c[C_A2] * q_rate * domega_du
+    b[1, 1] += c[C_BX]
+    # Pitch: a3 p r + a4 p Omega_r + by U3 - f2 q.
+    a[3, 1] = c[C_A3] * r_rate + c[C_A4] * omega_r
+    a[3, 3] = -c[C_F2]
+    a[3, 5] = c[C_A3] * p_rate
+    b[3, :4] = c[C_A4] * p_rate * domega_du
+    b[3, 2] += c[C_BY]
+    # Yaw: a5 p q + U4/Iz - f3 r.
+    a[5, 1] = c[C_A5] * q_rate
+    a[5, 3] = c[C_A5] * p_rate
+    a[5, 5] = -c[C_F3]
+    b[5, 3] = c[C_BZ]
+    # Altitude.
+    a[7, 0] = -sf * ct * thrust
+    a[7, 2] = -cf * st * thrust
+    a[7, 7] = -c[C_F4]
+    b[7, 0] = cf * ct / p.m
+    a[9, 9] = -c[C_F5]
+    a[11, 11] = -c[C_F6]
+    if variant == "paper-literal":
+        b[9, 0] = u[4] / p.m
+        b[9, 4] = thrust
+        b[11, 0] = u[5] / p.m
+        b[11, 5] = thrust
+    else:
+        dir_x = cf * st * cp + sf * sp
+        dir_y = cf * st * sp - sf * cp
+        a[9, 0] = (-sf * st * cp + cf * sp) * thrust
+        a[9, 2] = cf * ct * cp * thrust
+        a[9, 4] = (-cf * st * sp + sf * cp) * thrust
+        b[9, 0] = dir_x / p.m
+        a[11, 0] = (-sf * st * sp - cf * cp) * thrust
+        a[11, 2] = cf * ct * sp * thrust
+        a[11, 4] = (cf * st * cp + sf * sp) * thrust
+        b[11, 0] = dir_y / p.m
+    return a, b

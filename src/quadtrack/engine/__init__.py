@@ -1,0 +1,1 @@
+"""Simulation engine: Runge-Kutta tableaux, the compiled loop, results and ``simulate``."""

@@ -1,0 +1,285 @@
+"""The compiled simulation loop, shared by single runs and batches.
+
+Runs (vehicles) are processed in blocks of ``block`` lanes held in structure-of-arrays layout in one
+work buffer (row ``r`` of lane ``j`` at ``w[r * block + j]``). ``block`` is a compile-time
+constant, so LLVM can prove that rows do not overlap and vectorise every loop over lanes; the
+model and the controllers are branch-free and free of libm calls (:mod:`quadtrack.trig`), so
+those loops run four vehicles per AVX2 instruction. A single run is the same loop with
+``block = 1``. The caller pads the runs to whole blocks and hands block ranges to threads
+(the loop releases the GIL).
+
+Per integration step ``n`` (time ``t_n = n dt``):
+
+1. the measurement-noise row for the step is loaded and held over all stages;
+2. in sampled mode, at every ``hold``-th step the controller runs once and its command and
+   memory rate are held (zero-order hold) until the next control instant;
+3. recorded samples are written (state, command realised by the rotors, rotor speeds, memory);
+4. one explicit Runge-Kutta step of the plant and the controller memory; in continuous mode
+   the controller runs at every stage;
+5. every lane is checked: a non-finite state ends it as diverged, ``|phi|`` or ``|theta|`` at
+   or beyond the envelope bound as left-envelope. A finished lane keeps its last good state
+   and never touches the others.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+from numba import njit
+
+from quadtrack.disturbances import disturbance_at
+from quadtrack.dynamics import N_COEFFICIENTS, actuate, state_derivative
+from quadtrack.references import reference_at
+
+NX = 12  # plant states
+NM = 12  # controller memory slots (continuous states integrated with the plant)
+NA = NX + NM  # integrated rows per lane
+NU = 6  # command width: U1..U4, u_x, u_y
+NC = N_COEFFICIENTS
+RUNNING, COMPLETED, DIVERGED, LEFT_ENVELOPE = 0, 1, 2, 3
+
+
+def make_kernel(block: int) -> Callable[..., Any]:
+    """Compile-time specialisation of the loop for ``block`` lanes per work buffer."""
+    B = block
+
+    # Offsets are unsigned: numba then emits no negative-index wrap-around selects, which would
+    # make every address data-dependent and stop LLVM from vectorising the lane loops.
+    OFF = tuple(np.uint64(k * block) for k in range(N_COEFFICIENTS))
+    UB = np.uint64(block)
+
+    @njit(inline="always", error_model="numpy")
+    def at(row, j):  # type: ignore[no-untyped-def]  # pragma: no cover
+        return np.uint64(row) * UB + np.uint64(j)
+
+    @njit(inline="always", error_model="numpy")
+    def lane_inputs(w, row, j):  # type: ignore[no-untyped-def]  # pragma: no cover
+        o = at(row, j)
+        return (
+            w[o], w[o + OFF[1]], w[o + OFF[2]], w[o + OFF[3]], w[o + OFF[4]], w[o + OFF[5]],
+            w[o + OFF[6]], w[o + OFF[7]], w[o + OFF[8]], w[o + OFF[9]], w[o + OFF[10]],
+            w[o + OFF[11]],
+        )  # fmt: skip
+
+    @njit(inline="always", error_model="numpy")
+    def lane_coefficients(w, row, j):  # type: ignore[no-untyped-def]  # pragma: no cover
+        o = at(row, j)
+        return (
+            w[o], w[o + OFF[1]], w[o + OFF[2]], w[o + OFF[3]], w[o + OFF[4]], w[o + OFF[5]],
+            w[o + OFF[6]], w[o + OFF[7]], w[o + OFF[8]], w[o + OFF[9]], w[o + OFF[10]],
+            w[o + OFF[11]], w[o + OFF[12]], w[o + OFF[13]], w[o + OFF[14]], w[o + OFF[15]],
+            w[o + OFF[16]], w[o + OFF[17]], w[o + OFF[18]], w[o + OFF[19]], w[o + OFF[20]],
+            w[o + OFF[21]], w[o + OFF[22]], w[o + OFF[23]],
+        )  # fmt: skip
+
+    @njit(inline="always", error_model="numpy")
+    def lane_command(w, row, j):  # type: ignore[no-untyped-def]  # pragma: no cover
+        o = at(row, j)
+        return (w[o], w[o + OFF[1]], w[o + OFF[2]], w[o + OFF[3]], w[o + OFF[4]], w[o + OFF[5]])
+
+    @njit(inline="always", error_model="numpy")
+    def store12(w, row, j, v):  # type: ignore[no-untyped-def]  # pragma: no cover
+        o = at(row, j)
+        w[o] = v[0]
+        w[o + OFF[1]] = v[1]
+        w[o + OFF[2]] = v[2]
+        w[o + OFF[3]] = v[3]
+        w[o + OFF[4]] = v[4]
+        w[o + OFF[5]] = v[5]
+        w[o + OFF[6]] = v[6]
+        w[o + OFF[7]] = v[7]
+        w[o + OFF[8]] = v[8]
+        w[o + OFF[9]] = v[9]
+        w[o + OFF[10]] = v[10]
+        w[o + OFF[11]] = v[11]
+
+    @njit(inline="always", error_model="numpy")
+    def store6(w, row, j, v):  # type: ignore[no-untyped-def]  # pragma: no cover
+        o = at(row, j)
+        w[o] = v[0]
+        w[o + OFF[1]] = v[1]
+        w[o + OFF[2]] = v[2]
+        w[o + OFF[3]] = v[3]
+        w[o + OFF[4]] = v[4]
+        w[o + OFF[5]] = v[5]
+
+    @njit(inline="always", error_model="numpy")
+    def axpy_rows(w, dst_row, src_row, n_rows, a):  # type: ignore[no-untyped-def]  # pragma: no cover
+        """Rows ``[dst, dst+n)`` += ``a`` times rows ``[src, src+n)``."""
+        dst = at(dst_row, 0)
+        src = at(src_row, 0)
+        for i in range(np.uint64(n_rows) * UB):
+            w[dst + i] += a * w[src + i]
+
+    @njit(inline="always", error_model="numpy")
+    def copy_rows(w, dst_row, src_row, n_rows):  # type: ignore[no-untyped-def]  # pragma: no cover
+        dst = at(dst_row, 0)
+        src = at(src_row, 0)
+        for i in range(np.uint64(n_rows) * UB):
+            w[dst + i] = w[src + i]
+
+    @njit(inline="always", error_model="numpy")
+    def as_tuple18(a):  # type: ignore[no-untyped-def]  # pragma: no cover
+        return (
+            a[0], a[1], a[2], a[3], a[4], a[5], a[6], a[7], a[8],
+            a[9], a[10], a[11], a[12], a[13], a[14], a[15], a[16], a[17],
+        )  # fmt: skip
+
+    @njit(inline="always", error_model="numpy")
+    def measured(y, w, nz_row, j):  # type: ignore[no-untyped-def]  # pragma: no cover
+        n = lane_inputs(w, nz_row, j)
+        return (
+            y[0] + n[0], y[1] + n[1], y[2] + n[2], y[3] + n[3], y[4] + n[4], y[5] + n[5],
+            y[6] + n[6], y[7] + n[7], y[8] + n[8], y[9] + n[9], y[10] + n[10], y[11] + n[11],
+        )  # fmt: skip
+
+    @njit(inline="always", error_model="numpy")
+    def add_disturbance(f, d):  # type: ignore[no-untyped-def]  # pragma: no cover
+        return (
+            f[0], f[1] + d[0], f[2], f[3] + d[1], f[4], f[5] + d[2],
+            f[6], f[7] + d[3], f[8], f[9] + d[4], f[10], f[11] + d[5],
+        )  # fmt: skip
+
+    # nogil, not parallel=True: numba's parallel lowering of this loop stopped LLVM from
+    # vectorising the lanes (measured: 4x slower), so threads run disjoint block ranges instead.
+    @njit(nogil=True, error_model="numpy", fastmath={"contract"})
+    def run(  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+        control, x0, m0, coef, gains, ref_table, ref_counts, dist_bias, dist_terms, noise,
+        n_steps, dt, hold, a_tab, b_tab, c_tab, bound, every,
+        rec_x, rec_u, rec_w, rec_m, status, t_end, x_end, n_memory, first_block, last_block,
+    ):  # fmt: skip
+        stages = b_tab.size
+        n_int = NX + n_memory  # integrated rows: the plant and the memory slots in use
+        has_noise = noise.shape[0] > 0
+        # Row layout of the work buffer. Fixed-size rows come first, at compile-time offsets;
+        # only the stage rows, whose number depends on the tableau, sit at runtime offsets.
+        k_row = 0  # current stage derivative
+        nz_row = k_row + NA  # held measurement noise
+        hu_row = nz_row + NX  # held command (sampled mode)
+        hm_row = hu_row + NU  # held memory rate (sampled mode)
+        c_row = hm_row + NM  # vehicle coefficients, copied in so that all lane loads are
+        x_row = c_row + NC  # from one buffer: the state at the start of the step, accumulated
+        cur_row = x_row + NA  # input of the stage being evaluated
+        flag_row = cur_row + NA  # per-lane termination flag of the last step
+        y_row = flag_row + 1  # stage inputs Y_s: rows [y_row + s*NA, y_row + (s+1)*NA)
+        rows = y_row + stages * NA
+        for blk in range(first_block, last_block):
+            w = np.zeros(rows * B)
+            ref = np.zeros(18)
+            dist = np.zeros(6)
+            for r in range(NX):
+                for j in range(B):
+                    w[(x_row + r) * B + j] = x0[r, blk * B + j]
+                    w[(x_row + NX + r) * B + j] = m0[r, blk * B + j]
+            for r in range(NC):
+                for j in range(B):
+                    w[(c_row + r) * B + j] = coef[r, blk * B + j]
+            stat = np.zeros(B, dtype=np.int64)
+            for n in range(n_steps + 1):
+                t = n * dt
+                if has_noise:
+                    step = min(n, n_steps - 1)
+                    for i in range(NX):
+                        for j in range(B):
+                            w[(nz_row + i) * B + j] = noise[blk * B + j, step, i]
+                if hold > 0 and n % hold == 0:
+                    reference_at(t, ref_table, ref_counts, ref)
+                    rt = as_tuple18(ref)
+                    for j in range(B):
+                        y = lane_inputs(w, x_row, j)
+                        u, mr = control(
+                            t, measured(y, w, nz_row, j), rt, gains, lane_inputs(w, x_row + NX, j)
+                        )
+                        store6(w, hu_row, j, u)
+                        store12(w, hm_row, j, mr)
+                if n % every == 0:
+                    rec = n // every
+                    reference_at(t, ref_table, ref_counts, ref)
+                    rt = as_tuple18(ref)
+                    for j in range(B):
+                        g = blk * B + j
+                        y = lane_inputs(w, x_row, j)
+                        mem = lane_inputs(w, x_row + NX, j)
+                        if hold > 0:
+                            u = lane_command(w, hu_row, j)
+                        else:
+                            u, _ = control(t, measured(y, w, nz_row, j), rt, gains, mem)
+                        a = actuate(u, lane_coefficients(w, c_row, j))
+                        for i in range(NX):
+                            rec_x[g, rec, i] = y[i]
+                            rec_m[g, rec, i] = mem[i]
+                        for i in range(4):
+                            rec_u[g, rec, i] = a[i]
+                            rec_w[g, rec, i] = a[4 + i]
+                        rec_u[g, rec, 4] = u[4]
+                        rec_u[g, rec, 5] = u[5]
+                if n == n_steps:
+                    break
+                for s in range(stages):
+                    copy_rows(w, y_row + s * NA, x_row, n_int)
+                for s in range(stages):
+                    ts = t + c_tab[s] * dt
+                    # The lane loop reads the stage input from fixed rows: with every offset a
+                    # compile-time constant, LLVM proves loads and stores disjoint and vectorises.
+                    copy_rows(w, cur_row, y_row + s * NA, n_int)
+                    reference_at(ts, ref_table, ref_counts, ref)
+                    rt = as_tuple18(ref)
+                    disturbance_at(ts, dist_bias, dist_terms, dist)
+                    dt6 = (dist[0], dist[1], dist[2], dist[3], dist[4], dist[5])
+                    if hold > 0:
+                        for j in range(B):
+                            y = lane_inputs(w, cur_row, j)
+                            u = lane_command(w, hu_row, j)
+                            f = state_derivative(y, u, lane_coefficients(w, c_row, j))
+                            store12(w, k_row, j, add_disturbance(f, dt6))
+                            store12(w, k_row + NX, j, lane_inputs(w, hm_row, j))
+                    else:
+                        for j in range(B):
+                            y = lane_inputs(w, cur_row, j)
+                            mem = lane_inputs(w, cur_row + NX, j)
+                            u, mr = control(ts, measured(y, w, nz_row, j), rt, gains, mem)
+                            f = state_derivative(y, u, lane_coefficients(w, c_row, j))
+                            store12(w, k_row, j, add_disturbance(f, dt6))
+                            store12(w, k_row + NX, j, mr)
+                    for r in range(s + 1, stages):
+                        a_rs = dt * a_tab[r, s]
+                        if a_rs != 0.0:
+                            axpy_rows(w, y_row + r * NA, k_row, n_int, a_rs)
+                    axpy_rows(w, x_row, k_row, n_int, dt * b_tab[s])
+                # A vectorised pass flags lanes that need attention: NaN when a value is not
+                # finite (x * 0 is NaN exactly then), 1 when the tilt left the envelope. The
+                # scalar pass below then only branches, rarely taken.
+                for j in range(B):
+                    probe = 0.0
+                    for r in range(n_int):
+                        probe += w[at(x_row + r, j)] * 0.0
+                    tilt = max(abs(w[at(x_row, j)]), abs(w[at(x_row + 2, j)]))
+                    w[at(flag_row, j)] = (1.0 if tilt >= bound else 0.0) + probe
+                for j in range(B):
+                    flag = w[at(flag_row, j)]
+                    if stat[j] == RUNNING and flag != 0.0:
+                        stat[j] = DIVERGED if flag != flag else LEFT_ENVELOPE  # NaN: not finite
+                        g = blk * B + j
+                        t_end[g] = t
+                        for i in range(NX):
+                            x_end[g, i] = w[at(y_row + i, j)]
+                    if stat[j] != RUNNING:
+                        for r in range(NA):
+                            w[at(x_row + r, j)] = w[at(y_row + r, j)]
+            for j in range(B):
+                g = blk * B + j
+                if stat[j] == RUNNING:
+                    stat[j] = COMPLETED
+                    t_end[g] = n_steps * dt
+                    for i in range(NX):
+                        x_end[g, i] = w[(x_row + i) * B + j]
+                status[g] = stat[j]
+
+    return run
+
+
+BLOCK = 64
+single_kernel = make_kernel(1)
+batch_kernel = make_kernel(BLOCK)

@@ -1,0 +1,293 @@
+"""``simulate``: one run or a batch of runs of a controller on the quadrotor model."""
+
+from __future__ import annotations
+
+import itertools
+import math
+from collections.abc import Callable, Sequence
+from concurrent.futures import ThreadPoolExecutor
+from typing import Any
+
+import numba
+import numpy as np
+
+from quadtrack import dynamics
+from quadtrack._validate import positive
+from quadtrack.controllers.base import MEMORY_SIZE, BoundController, Controller, FunctionController
+from quadtrack.disturbances import Disturbance, MeasurementNoise
+from quadtrack.engine import kernel
+from quadtrack.engine.result import SimResult
+from quadtrack.engine.tableau import scheme
+from quadtrack.errors import ConfigurationError, ParameterError
+from quadtrack.params import QuadrotorParams
+from quadtrack.references import Reference
+
+# Refuse jobs whose recorded output would not fit comfortably in memory.
+MAX_OUTPUT_BYTES = 8 * 2**30
+
+
+def _run_blocks(
+    run: Callable[..., Any], args: tuple[Any, ...], n_blocks: int, threads: int
+) -> None:
+    """Run the kernel over all blocks, split into chunks across ``threads`` threads."""
+    if threads <= 1 or n_blocks == 1:
+        run(*args, 0, n_blocks)
+        return
+    # Several chunks per thread even out blocks that finish early (diverged runs).
+    n_chunks = min(n_blocks, 4 * threads)
+    edges = np.linspace(0, n_blocks, n_chunks + 1).astype(int)
+    with ThreadPoolExecutor(max_workers=threads) as pool:
+        futures = [pool.submit(run, *args, int(a), int(b)) for a, b in itertools.pairwise(edges)]
+        for future in futures:
+            future.result()
+
+
+def _whole_multiple(name: str, value: float, dt: float) -> int:
+    count = round(value / dt)
+    if count < 1 or not math.isclose(count * dt, value, rel_tol=1e-9, abs_tol=1e-12):
+        raise ParameterError(f"{name} must be a whole multiple of dt={dt:g} s, got {value:g} s")
+    return int(count)
+
+
+def _controller(controller: Controller | Callable[..., Any]) -> Controller:
+    if hasattr(controller, "bind"):
+        return controller  # type: ignore[return-value]
+    if callable(controller):
+        return FunctionController(controller)
+    raise ConfigurationError(
+        "controller must be a controller object (with .bind) or a control function, got "
+        f"{type(controller).__name__}"
+    )
+
+
+def _per_run(name: str, value: Any, n_runs: int) -> list[Any]:
+    if isinstance(value, Sequence) and not isinstance(value, str | bytes):
+        if len(value) != n_runs:
+            raise ConfigurationError(f"{name} has {len(value)} entries for n_runs={n_runs}")
+        return list(value)
+    return [value] * n_runs
+
+
+def simulate(
+    controller: Controller | Callable[..., Any],
+    *,
+    params: QuadrotorParams | Sequence[QuadrotorParams] | None = None,
+    initial_state: object = None,
+    reference: Reference | None = None,
+    duration: float = 10.0,
+    dt: float = 1e-3,
+    n_runs: int | None = None,
+    variant: str = "coupled",
+    integrator: str = "rk4",
+    control_period: float | None = None,
+    disturbance: Disturbance | None = None,
+    noise: MeasurementNoise | None = None,
+    seed: int = 0,
+    record_every: int = 1,
+    envelope_deg: float = 90.0,
+    gains: object = None,
+    threads: int | None = None,
+    nominal: QuadrotorParams | None = None,
+) -> SimResult:
+    """Simulate a controller on the quadrotor model with a fixed-step Runge-Kutta scheme.
+
+    Parameters
+    ----------
+    controller : controller object or callable
+        A controller from :mod:`quadtrack.controllers` (anything with ``bind``), or a control
+        function ``(t, state, reference, gains, memory) -> inputs`` (see
+        :mod:`quadtrack.controllers.base`): numba-compiled for the fast path, plain Python for
+        prototyping.
+    params : QuadrotorParams or sequence of them, optional
+        The vehicle, or one per run. Default: ``QuadrotorParams.preset("paper")``.
+    initial_state : array_like, shape (12,) or (n_runs, 12), optional
+        Initial state in eq. (5) order [rad, rad/s, m, m/s]. Default: at rest at the origin.
+    reference : Reference, optional
+        Reference for (phi, theta, psi, z, x, y). Default: all zero.
+    duration : float
+        Simulated time [s]; a whole multiple of ``dt``.
+    dt : float
+        Integration step [s].
+    n_runs : int, optional
+        Number of runs. ``None`` infers it from ``initial_state`` or ``params`` and returns a
+        single-run result when there is one; an explicit ``n_runs`` always returns a batch.
+    variant : {"coupled", "paper-literal"}
+        Model variant (``quadtrack.dynamics``).
+    integrator : {"rk4", "rk2", "euler"}
+        Butcher tableau.
+    control_period : float, optional
+        ``None``: continuous control (the law runs at every integrator stage, as a Simulink
+        continuous model). Otherwise the law runs every ``control_period`` seconds (a whole
+        multiple of ``dt``) and its command is held in between.
+    disturbance : Disturbance, optional
+        Additive accelerations, evaluated at every stage.
+    noise : MeasurementNoise, optional
+        Noise on the measured state; run ``k`` draws from ``(seed, k)``.
+    seed : int
+        Seed of the noise streams.
+    record_every : int
+        Record one sample every this many steps.
+    envelope_deg : float
+        ``|phi|`` or ``|theta|`` at or beyond this ends a run as left-envelope [deg], in (0, 90].
+    gains : array_like, optional
+        Gain vector passed to a bare control function.
+    threads : int, optional
+        Threads for a batch; default ``numba.get_num_threads()`` (``NUMBA_NUM_THREADS``).
+    nominal : QuadrotorParams, optional
+        The vehicle the controller is designed for (its model-based terms and gains). Default:
+        ``params``, or its first entry for a batch of different vehicles (the usual Monte
+        Carlo setting: one controller, perturbed vehicles).
+
+    Returns
+    -------
+    SimResult
+    """
+    dt = positive("simulate", "dt", dt)
+    duration = positive("simulate", "duration", duration)
+    n_steps = _whole_multiple("duration", duration, dt)
+    hold = 0 if control_period is None else _whole_multiple("control_period", control_period, dt)
+    if isinstance(record_every, bool) or not isinstance(record_every, int) or record_every < 1:
+        raise ParameterError(f"record_every must be an integer >= 1, got {record_every!r}")
+    envelope_deg = positive("simulate", "envelope_deg", envelope_deg)
+    if envelope_deg > 90.0:
+        raise ParameterError(f"envelope_deg must be <= 90, got {envelope_deg:g}")
+    bound = math.radians(envelope_deg)
+    dynamics.check_variant(variant)
+    tableau = scheme(integrator)
+    threads = numba.get_num_threads() if threads is None else threads
+    if isinstance(threads, bool) or not isinstance(threads, int) or threads < 1:
+        raise ParameterError(f"threads must be an integer >= 1, got {threads!r}")
+
+    x0 = np.zeros(dynamics.N_STATES) if initial_state is None else np.asarray(initial_state, float)
+    if x0.shape[-1:] != (dynamics.N_STATES,) or x0.ndim > 2:
+        raise ConfigurationError(
+            f"initial_state must have shape (12,) or (n_runs, 12), got shape {x0.shape}"
+        )
+    if not np.all(np.isfinite(x0)):
+        raise ParameterError("initial_state must be finite")
+    batch = (
+        n_runs is not None
+        or x0.ndim == 2
+        or (isinstance(params, Sequence) and not isinstance(params, QuadrotorParams))
+    )
+    if n_runs is None:
+        if x0.ndim == 2:
+            n_runs = x0.shape[0]
+        elif isinstance(params, Sequence):
+            n_runs = len(params)
+        else:
+            n_runs = 1
+    if isinstance(n_runs, bool) or not isinstance(n_runs, int) or n_runs < 1:
+        raise ParameterError(f"n_runs must be an integer >= 1, got {n_runs!r}")
+    x0 = np.broadcast_to(x0, (n_runs, dynamics.N_STATES))
+    if x0.shape[0] != n_runs:
+        raise ConfigurationError(f"initial_state has {x0.shape[0]} rows for n_runs={n_runs}")
+    vehicles = _per_run(
+        "params", QuadrotorParams.preset("paper") if params is None else params, n_runs
+    )
+    for k, p in enumerate(vehicles):
+        if not isinstance(p, QuadrotorParams):
+            raise ConfigurationError(
+                f"params[{k}] must be a QuadrotorParams, got {type(p).__name__}"
+            )
+
+    law_source: Controller | Callable[..., Any] = controller
+    if gains is not None:
+        if hasattr(controller, "bind") or not callable(controller):
+            raise ConfigurationError("gains= is only for a bare control function")
+        law_source = FunctionController(controller, tuple(np.asarray(gains, float).ravel()))
+    if nominal is not None and not isinstance(nominal, QuadrotorParams):
+        raise ConfigurationError(f"nominal must be a QuadrotorParams, got {type(nominal).__name__}")
+    design = vehicles[0] if nominal is None else nominal
+    bound_ctrl: BoundController = _controller(law_source).bind(design, variant)
+
+    n_rec = n_steps // record_every + 1
+    n_cmd = dynamics.N_COMMANDS if variant == "paper-literal" else dynamics.N_INPUTS
+    out_bytes = n_runs * n_rec * (12 + 6 + 4 + MEMORY_SIZE) * 8
+    noise_bytes = n_runs * n_steps * 12 * 8 if noise is not None else 0
+    if out_bytes + noise_bytes > MAX_OUTPUT_BYTES:
+        raise ParameterError(
+            f"this job would record {(out_bytes + noise_bytes) / 2**30:.1f} GiB "
+            f"({n_runs} runs x {n_rec} samples); raise record_every or split the batch "
+            f"(limit {MAX_OUTPUT_BYTES / 2**30:.0f} GiB)"
+        )
+
+    coef = np.ascontiguousarray(
+        np.stack([dynamics.coefficients(p, variant) for p in vehicles], axis=1)
+    )
+    m0 = np.ascontiguousarray(
+        np.stack([np.asarray(bound_ctrl.initial_memory(x0[k]), float) for k in range(n_runs)], 1)
+    )
+    ref_table, ref_counts = (reference or Reference()).table()
+    dist_bias, dist_terms = (disturbance or Disturbance()).table()
+    if noise is None:
+        noise_arr = np.zeros((0, 1, dynamics.N_STATES))
+    else:
+        noise_arr = np.stack([noise.samples(n_steps, dt, seed, k) for k in range(n_runs)])
+
+    if bound_ctrl.compiled:
+        run, block = (
+            (kernel.single_kernel, 1) if n_runs == 1 else (kernel.batch_kernel, kernel.BLOCK)
+        )
+    else:
+        run, block = kernel.single_kernel.py_func, 1  # type: ignore[attr-defined]  # uncompiled
+    # Pad to whole blocks by repeating the last run; the padding is dropped afterwards.
+    n_pad = -(-n_runs // block) * block
+    pad = n_pad - n_runs
+
+    def padded(array: np.ndarray, axis: int) -> np.ndarray:
+        if pad == 0:
+            return np.ascontiguousarray(array)
+        last = np.take(array, [-1], axis=axis)
+        return np.ascontiguousarray(np.concatenate([array, np.repeat(last, pad, axis)], axis))
+
+    rec_x = np.full((n_pad, n_rec, dynamics.N_STATES), np.nan)
+    rec_u = np.full((n_pad, n_rec, dynamics.N_COMMANDS), np.nan)
+    rec_w = np.full((n_pad, n_rec, 4), np.nan)
+    rec_m = np.full((n_pad, n_rec, MEMORY_SIZE), np.nan)
+    status = np.zeros(n_pad, dtype=np.int64)
+    t_end = np.zeros(n_pad)
+    x_end = np.zeros((n_pad, dynamics.N_STATES))
+    args = (
+        bound_ctrl.law, padded(x0.T, 1), padded(m0, 1), padded(coef, 1),
+        tuple(float(g) for g in bound_ctrl.gains), ref_table, ref_counts,
+        dist_bias, dist_terms, noise_arr if noise is None else padded(noise_arr, 0),
+        n_steps, dt, hold, tableau.a, tableau.b, tableau.c, bound, record_every,
+        rec_x, rec_u, rec_w, rec_m, status, t_end, x_end, bound_ctrl.memory_size,
+    )  # fmt: skip
+    _run_blocks(run, args, n_pad // block, threads if bound_ctrl.compiled else 1)
+    rec_x, rec_u, rec_w, rec_m = rec_x[:n_runs], rec_u[:n_runs], rec_w[:n_runs], rec_m[:n_runs]
+    status, t_end, x_end = status[:n_runs], t_end[:n_runs], x_end[:n_runs]
+
+    t = np.arange(n_rec) * (record_every * dt)
+    # Samples after a run ended are the frozen last good state: blank them.
+    after = t[None, :] > t_end[:, None] + 0.5 * dt
+    for arr in (rec_x, rec_u, rec_w, rec_m):
+        arr[after] = np.nan
+    metadata = {
+        "controller": bound_ctrl.name,
+        "variant": variant,
+        "integrator": tableau.name,
+        "dt": dt,
+        "duration": duration,
+        "control_period": control_period,
+        "record_every": record_every,
+        "seed": seed,
+        "compiled": bound_ctrl.compiled,
+        "gains": bound_ctrl.gains.tolist(),
+        **bound_ctrl.description,
+    }
+    result = SimResult(
+        t=t,
+        state=rec_x,
+        inputs=rec_u[..., :n_cmd],
+        rotor_speeds=rec_w,
+        memory=rec_m,
+        reference=(reference or Reference()).evaluate(t),
+        status=status,
+        t_end=t_end,
+        final_state=x_end,
+        envelope=bound,
+        metadata=metadata,
+    )
+    return result if batch else result.run(0)

@@ -1,0 +1,1 @@
+"""Figures and reports (the only part of quadtrack that imports Matplotlib)."""

@@ -1,0 +1,116 @@
+"""Time-response figures of simulation results."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+import numpy as np
+
+from quadtrack.engine.result import SimResult
+from quadtrack.io import atomic_path
+
+# (state index, reference channel, label, unit) of the six plotted signals, paper Fig. 2 order.
+SIGNALS = (
+    (0, 0, "roll φ", "rad"),
+    (2, 1, "pitch θ", "rad"),
+    (4, 2, "yaw ψ", "rad"),
+    (8, 4, "x", "m"),
+    (10, 5, "y", "m"),
+    (6, 3, "z", "m"),
+)
+COLOURS = {"smc-bs": "#1f77b4", "lqr": "#d62728", "backstepping": "#2ca02c", "pid": "#ff7f0e"}
+
+
+def colour(name: str) -> str:
+    """The colour a controller has in every figure."""
+    return COLOURS.get(name, "#7f7f7f")
+
+
+def plot_responses(
+    results: Mapping[str, SimResult],
+    path: Path,
+    *,
+    title: str = "",
+    signals: Sequence[tuple[int, int, str, str]] = SIGNALS,
+) -> list[Path]:
+    """Plot one panel per signal for several controllers; write PNG and SVG.
+
+    Parameters
+    ----------
+    results : mapping of controller name to SimResult
+        Single-run results on the same time grid.
+    path : Path
+        Output path without suffix; ``.png`` and ``.svg`` are written atomically.
+    title : str
+        Figure title.
+    signals : sequence of (state index, reference channel, label, unit)
+        Panels to draw.
+
+    Returns
+    -------
+    list of Path
+        The files written.
+    """
+    n = len(signals)
+    cols = 3 if n > 3 else n
+    rows = -(-n // cols)
+    fig, axes = plt.subplots(rows, cols, figsize=(4.2 * cols, 2.9 * rows), squeeze=False)
+    for ax, (index, channel, label, unit) in zip(axes.flat, signals, strict=False):
+        reference_drawn = False
+        for name, result in results.items():
+            ax.plot(result.t, result.state[:, index], color=colour(name), lw=1.6, label=name)
+            if not reference_drawn:
+                ax.plot(result.t, result.reference[:, channel, 0], "k--", lw=1.0, label="reference")
+                reference_drawn = True
+        ax.set_xlabel("time [s]")
+        ax.set_ylabel(f"{label} [{unit}]")
+        ax.grid(True, alpha=0.3)
+    for ax in list(axes.flat)[n:]:
+        ax.set_visible(False)
+    axes.flat[0].legend(loc="best", fontsize=8)
+    if title:
+        fig.suptitle(title)
+    fig.tight_layout()
+    written = []
+    for suffix in (".png", ".svg"):
+        target = path.with_suffix(suffix)
+        with atomic_path(target) as tmp:
+            fig.savefig(tmp, dpi=130, format=suffix[1:])
+        written.append(target)
+    plt.close(fig)
+    return written
+
+
+def plot_inputs(results: Mapping[str, SimResult], path: Path, *, title: str = "") -> list[Path]:
+    """Plot the four inputs U1..U4 of several controllers; write PNG and SVG."""
+    fig, axes = plt.subplots(2, 2, figsize=(9, 5.5), squeeze=False)
+    labels = (("U1", "N"), ("U2", "N"), ("U3", "N"), ("U4", "N m"))
+    for k, ax in enumerate(axes.flat):
+        for name, result in results.items():
+            ax.plot(result.t, result.inputs[:, k], color=colour(name), lw=1.2, label=name)
+        ax.set_xlabel("time [s]")
+        ax.set_ylabel(f"{labels[k][0]} [{labels[k][1]}]")
+        ax.grid(True, alpha=0.3)
+        finite = np.concatenate([r.inputs[:, k] for r in results.values()])
+        finite = finite[np.isfinite(finite)]
+        if finite.size:
+            lo, hi = np.percentile(finite, [0.5, 99.5])
+            pad = 0.1 * (hi - lo) + 1e-9
+            ax.set_ylim(lo - pad, hi + pad)
+    axes.flat[0].legend(loc="best", fontsize=8)
+    if title:
+        fig.suptitle(title)
+    fig.tight_layout()
+    written = []
+    for suffix in (".png", ".svg"):
+        target = path.with_suffix(suffix)
+        with atomic_path(target) as tmp:
+            fig.savefig(tmp, dpi=130, format=suffix[1:])
+        written.append(target)
+    plt.close(fig)
+    return written

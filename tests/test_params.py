@@ -1,0 +1,78 @@
+"""QuadrotorParams: presets are Table 1, and every bad value is refused naming its field."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import pytest
+
+from quadtrack import QuadrotorParams
+from quadtrack.errors import ConfigurationError, ParameterError
+
+TABLE1 = {
+    "Ix": 7.5e-3, "Iy": 7.5e-3, "Iz": 1.3e-2, "b": 3.13e-5, "d": 7.5e-7, "Jr": 6e-5,
+    "l": 0.23, "g": 9.8, "K1": 0.01, "K2": 0.01, "K3": 0.01, "K4": 0.012, "K5": 0.012, "K6": 0.012,
+}  # fmt: skip
+TABLE1_FIELDS = ["m", *TABLE1]
+
+
+def test_paper_preset_is_table1_exactly() -> None:
+    p = QuadrotorParams.preset("paper")
+    assert p.m == 0.23
+    for name, value in TABLE1.items():
+        assert getattr(p, name) == value
+    assert p.omega_min is None and p.omega_max is None and not p.has_rotor_limits
+
+
+def test_os4_preset_differs_only_in_mass() -> None:
+    paper, os4 = QuadrotorParams.preset("paper"), QuadrotorParams.preset("os4")
+    assert os4.m == 0.65
+    assert dataclasses.replace(os4, m=0.23) == paper
+
+
+def test_hover_quantities() -> None:
+    p = QuadrotorParams.preset("os4")
+    assert p.hover_thrust == pytest.approx(0.65 * 9.8)
+    assert p.hover_rotor_speed == pytest.approx(math.sqrt(0.65 * 9.8 / (4 * 3.13e-5)))
+
+
+@pytest.mark.parametrize("field", TABLE1_FIELDS)
+@pytest.mark.parametrize("bad", [0.0, -1.0, math.nan, math.inf, -math.inf, "1.0", True, None])
+def test_bad_values_are_refused_naming_the_field(field: str, bad: object) -> None:
+    with pytest.raises(ParameterError, match=rf"QuadrotorParams\.{field} "):
+        QuadrotorParams.preset("paper", **{field: bad})
+
+
+def test_numpy_scalars_are_accepted() -> None:
+    import numpy as np
+
+    p = QuadrotorParams.preset("paper", m=np.float32(0.5), Ix=np.int64(1))
+    assert p.m == 0.5 and isinstance(p.m, float) and p.Ix == 1.0
+
+
+@pytest.mark.parametrize(
+    ("low", "high", "message"),
+    [
+        (-1.0, None, "omega_min must be >= 0"),
+        (None, math.nan, "omega_max must be finite"),
+        (500.0, 400.0, "omega_min must be < omega_max"),
+        (None, 0.0, "omega_max must be > 0"),
+    ],
+)
+def test_rotor_limits_are_validated(low: object, high: object, message: str) -> None:
+    with pytest.raises(ParameterError, match=message):
+        QuadrotorParams.preset("paper", omega_min=low, omega_max=high)
+
+
+def test_unknown_preset_and_field_name_the_allowed_values() -> None:
+    with pytest.raises(ConfigurationError, match="allowed: os4, paper"):
+        QuadrotorParams.preset("crazyflie")
+    with pytest.raises(ConfigurationError, match="unknown QuadrotorParams field 'mass'"):
+        QuadrotorParams.preset("paper", mass=1.0)
+
+
+def test_frozen() -> None:
+    p = QuadrotorParams.preset("paper")
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        p.m = 1.0  # type: ignore[misc]
