@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -21,6 +22,62 @@ def _demo(args: argparse.Namespace) -> int:
     return 0
 
 
+def _reproduce(args: argparse.Namespace) -> int:
+    from quadtrack.report.reproduce import reproduce, summary_lines
+
+    def progress(message: str) -> None:
+        print(f"running {message} ...", file=sys.stderr, flush=True)
+
+    rep = reproduce(Path(args.out), progress=progress)
+    for line in summary_lines(rep):
+        print(line)
+    print(f"wrote {len(rep.files)} files to {rep.directory.resolve()}")
+    print(f"report: {(rep.directory / 'report.html').resolve()}")
+    return 0
+
+
+def _list(args: argparse.Namespace) -> int:
+    from quadtrack import scenarios
+
+    for name in scenarios.BUILTIN:
+        print(f"{name:<4} {scenarios.load(name).title}")
+    return 0
+
+
+def _show(args: argparse.Namespace) -> int:
+    from quadtrack import scenarios
+
+    print(scenarios.builtin_text(args.name), end="")
+    return 0
+
+
+def _run(args: argparse.Namespace) -> int:
+    from quadtrack import scenarios
+    from quadtrack.report.reproduce import regulation_metrics
+
+    scenario = scenarios.load(args.scenario)
+    report: dict[str, dict[str, object]] = {}
+    for case in scenario.cases:
+        for name in scenario.controllers:
+            result = scenario.run(name, case)
+            key = name if len(scenario.cases) == 1 else f"{name} / {case.name}"
+            entry: dict[str, object] = {"status": result.message()}
+            if result.statuses()[0].name == "COMPLETED":
+                entry["metrics"] = regulation_metrics(result, scenario.initial_state)
+            report[key] = entry
+    if args.json:
+        print(json.dumps(report, indent=2, allow_nan=False))
+        return 0
+    for key, entry in report.items():
+        print(f"{key}: {entry['status']}")
+        for signal, m in dict(entry.get("metrics", {})).items():  # type: ignore[call-overload]
+            if "settling_time_s" in m:
+                ts = m["settling_time_s"]
+                shown = "not settled" if ts is None else f"{ts:.3f} s"
+                print(f"  {signal:<6} settling {shown:<12} overshoot {m['overshoot_pct']:.3g} %")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The ``quadtrack`` argument parser."""
     parser = argparse.ArgumentParser(
@@ -33,6 +90,20 @@ def build_parser() -> argparse.ArgumentParser:
     demo = commands.add_parser("demo", help="hover and step responses of the built-in controllers")
     demo.add_argument("--out", default="quadtrack-out", help="output folder (default: %(default)s)")
     demo.set_defaults(handler=_demo)
+    rep = commands.add_parser(
+        "reproduce", help="the paper's four scenarios, Table 2, figures and report"
+    )
+    rep.add_argument("--out", default="quadtrack-out", help="output folder (default: %(default)s)")
+    rep.set_defaults(handler=_reproduce)
+    lst = commands.add_parser("list", help="list the built-in scenarios")
+    lst.set_defaults(handler=_list)
+    show = commands.add_parser("show", help="print a built-in scenario file (a template to copy)")
+    show.add_argument("name", help="built-in scenario name (I, II, III, IV)")
+    show.set_defaults(handler=_show)
+    run = commands.add_parser("run", help="run a scenario file (or a built-in name)")
+    run.add_argument("scenario", help="path to a scenario TOML file, or I, II, III, IV")
+    run.add_argument("--json", action="store_true", help="print the metrics as JSON")
+    run.set_defaults(handler=_run)
     return parser
 
 

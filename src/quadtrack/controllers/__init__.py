@@ -1,5 +1,21 @@
-"""Controllers: the interface (:mod:`.base`) and the laws."""
+"""Controllers: the interface (:mod:`.base`) and the laws, by name.
 
+=============== ============================================ =====================
+name            class                                        gains
+=============== ============================================ =====================
+``smc-bs``      :class:`~quadtrack.controllers.smc_bs.SMCBS`  :class:`SMCBSGains`
+``lqr``         :class:`~quadtrack.controllers.lqr.LQR`       :class:`LQRGains`
+``backstepping`` :class:`Backstepping`                        :class:`BacksteppingGains`
+``pid``         :class:`~quadtrack.controllers.pid.PID`       :class:`PIDGains`
+``pd``          :class:`~quadtrack.controllers.pd.PD`         :class:`PDGains`
+=============== ============================================ =====================
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from quadtrack.controllers.backstepping import Backstepping, BacksteppingGains
 from quadtrack.controllers.base import (
     MEMORY_SIZE,
     ZERO_MEMORY,
@@ -7,14 +23,52 @@ from quadtrack.controllers.base import (
     Controller,
     FunctionController,
 )
+from quadtrack.controllers.lqr import LQR, LQRGains
 from quadtrack.controllers.pd import PD, PDGains
+from quadtrack.controllers.pid import PID, PIDGains
+from quadtrack.controllers.smc_bs import SMCBS, SMCBSGains
+from quadtrack.errors import ConfigurationError
+
+REGISTRY: dict[str, tuple[type[Any], type[Any]]] = {
+    "smc-bs": (SMCBS, SMCBSGains),
+    "lqr": (LQR, LQRGains),
+    "backstepping": (Backstepping, BacksteppingGains),
+    "pid": (PID, PIDGains),
+    "pd": (PD, PDGains),
+}
+
+
+def make(name: str, gains: dict[str, Any] | None = None, **options: Any) -> Controller:
+    """Build a controller by name with gain overrides, e.g. ``make("smc-bs", {"k2": 9.0})``."""
+    if name not in REGISTRY:
+        raise ConfigurationError(f"unknown controller {name!r}; allowed: {', '.join(REGISTRY)}")
+    cls, gains_cls = REGISTRY[name]
+    known = set(gains_cls.__dataclass_fields__)
+    unknown = sorted(set(gains or {}) - known)
+    if unknown:
+        raise ConfigurationError(
+            f"unknown {name} gain {unknown[0]!r}; allowed: {', '.join(sorted(known))}"
+        )
+    controller: Controller = cls(gains=gains_cls(**(gains or {})), **options)
+    return controller
+
 
 __all__ = [
+    "LQR",
     "MEMORY_SIZE",
     "PD",
+    "PID",
+    "REGISTRY",
+    "SMCBS",
     "ZERO_MEMORY",
+    "Backstepping",
+    "BacksteppingGains",
     "BoundController",
     "Controller",
     "FunctionController",
+    "LQRGains",
     "PDGains",
+    "PIDGains",
+    "SMCBSGains",
+    "make",
 ]

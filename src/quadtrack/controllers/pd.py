@@ -53,7 +53,7 @@ def pd_law(t, x, ref, gains, memory):  # type: ignore[no-untyped-def]  # pragma:
     _, c_phi = sincos(x[0])
     _, c_theta = sincos(x[2])
     tilt = max(c_phi * c_theta, floor_c)
-    u1 = m * (g + kpz * (ref[9] - x[6]) + kdz * (ref[10] - x[7])) / tilt
+    u1 = max(m * (g + kpz * (ref[9] - x[6]) + kdz * (ref[10] - x[7])) / tilt, 0.0)
     return (u1, u2, u3, u4, 0.0, 0.0), ZERO_MEMORY
 
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from pathlib import Path
+from typing import Any
 
 import matplotlib
 
@@ -24,11 +25,24 @@ SIGNALS = (
     (6, 3, "z", "m"),
 )
 COLOURS = {"smc-bs": "#1f77b4", "lqr": "#d62728", "backstepping": "#2ca02c", "pid": "#ff7f0e"}
+CASE_COLOURS = ("#1f77b4", "#9467bd", "#8c564b", "#e377c2")
 
 
-def colour(name: str) -> str:
-    """The colour a controller has in every figure."""
-    return COLOURS.get(name, "#7f7f7f")
+def colour(name: str, position: int = 0) -> str:
+    """The colour a controller has in every figure (other runs: by position)."""
+    return COLOURS.get(name, CASE_COLOURS[position % len(CASE_COLOURS)])
+
+
+def _save(fig: Any, path: Path) -> list[Path]:
+    """Write ``fig`` as PNG and SVG next to ``path``, atomically, and close it."""
+    written = []
+    for suffix in (".png", ".svg"):
+        target = path.with_suffix(suffix)
+        with atomic_path(target) as tmp:
+            fig.savefig(tmp, dpi=130, format=suffix[1:])
+        written.append(target)
+    plt.close(fig)
+    return written
 
 
 def plot_responses(
@@ -62,8 +76,10 @@ def plot_responses(
     fig, axes = plt.subplots(rows, cols, figsize=(4.2 * cols, 2.9 * rows), squeeze=False)
     for ax, (index, channel, label, unit) in zip(axes.flat, signals, strict=False):
         reference_drawn = False
-        for name, result in results.items():
-            ax.plot(result.t, result.state[:, index], color=colour(name), lw=1.6, label=name)
+        for position, (name, result) in enumerate(results.items()):
+            ax.plot(
+                result.t, result.state[:, index], color=colour(name, position), lw=1.6, label=name
+            )
             if not reference_drawn:
                 ax.plot(result.t, result.reference[:, channel, 0], "k--", lw=1.0, label="reference")
                 reference_drawn = True
@@ -76,14 +92,7 @@ def plot_responses(
     if title:
         fig.suptitle(title)
     fig.tight_layout()
-    written = []
-    for suffix in (".png", ".svg"):
-        target = path.with_suffix(suffix)
-        with atomic_path(target) as tmp:
-            fig.savefig(tmp, dpi=130, format=suffix[1:])
-        written.append(target)
-    plt.close(fig)
-    return written
+    return _save(fig, path)
 
 
 def plot_inputs(results: Mapping[str, SimResult], path: Path, *, title: str = "") -> list[Path]:
@@ -91,8 +100,8 @@ def plot_inputs(results: Mapping[str, SimResult], path: Path, *, title: str = ""
     fig, axes = plt.subplots(2, 2, figsize=(9, 5.5), squeeze=False)
     labels = (("U1", "N"), ("U2", "N"), ("U3", "N"), ("U4", "N m"))
     for k, ax in enumerate(axes.flat):
-        for name, result in results.items():
-            ax.plot(result.t, result.inputs[:, k], color=colour(name), lw=1.2, label=name)
+        for n, (name, result) in enumerate(results.items()):
+            ax.plot(result.t, result.inputs[:, k], color=colour(name, n), lw=1.2, label=name)
         ax.set_xlabel("time [s]")
         ax.set_ylabel(f"{labels[k][0]} [{labels[k][1]}]")
         ax.grid(True, alpha=0.3)
@@ -106,11 +115,24 @@ def plot_inputs(results: Mapping[str, SimResult], path: Path, *, title: str = ""
     if title:
         fig.suptitle(title)
     fig.tight_layout()
-    written = []
-    for suffix in (".png", ".svg"):
-        target = path.with_suffix(suffix)
-        with atomic_path(target) as tmp:
-            fig.savefig(tmp, dpi=130, format=suffix[1:])
-        written.append(target)
-    plt.close(fig)
-    return written
+    return _save(fig, path)
+
+
+def plot_series(
+    t: np.ndarray, series: Mapping[str, Mapping[str, np.ndarray]], path: Path, *, title: str = ""
+) -> list[Path]:
+    """Plot named signals (one panel each) for several runs; write PNG and SVG."""
+    names = list(next(iter(series.values())))
+    fig, axes = plt.subplots(1, len(names), figsize=(3.6 * len(names), 3.0), squeeze=False)
+    for k, (ax, signal) in enumerate(zip(axes.flat, names, strict=True)):
+        for n, (run, values) in enumerate(series.items()):
+            ax.plot(t, values[signal], color=CASE_COLOURS[n % len(CASE_COLOURS)], lw=1.0, label=run)
+        ax.set_xlabel("time [s]")
+        ax.set_ylabel(f"s ({signal})")
+        ax.grid(True, alpha=0.3)
+        if k == 0:
+            ax.legend(fontsize=8)
+    if title:
+        fig.suptitle(title)
+    fig.tight_layout()
+    return _save(fig, path)

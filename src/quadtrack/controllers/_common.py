@@ -1,0 +1,47 @@
+"""Compiled helpers shared by the control laws (switching functions, tilt inversion, rotors)."""
+
+from __future__ import annotations
+
+import math
+
+from numba import njit
+
+from quadtrack.trig import asin, sincos
+
+
+@njit(inline="always", error_model="numpy", cache=True)
+def switch(s, width, use_sign):  # type: ignore[no-untyped-def]  # pragma: no cover
+    """``sign(s)`` if ``use_sign`` else ``sat(s / width)`` (the boundary-layer saturation)."""
+    ratio = s / width
+    sat = min(max(ratio, -1.0), 1.0)
+    sgn = 1.0 if s > 0.0 else (-1.0 if s < 0.0 else 0.0)
+    return sgn if use_sign else sat
+
+
+@njit(inline="always", error_model="numpy", cache=True)
+def tilt_from_direction(u_x, u_y, psi, sin_max_tilt, min_cos):  # type: ignore[no-untyped-def]  # pragma: no cover
+    """Roll and pitch that point the thrust along ``(u_x, u_y)`` at yaw ``psi``.
+
+    From ``u_x = cφ sθ cψ + sφ sψ`` and ``u_y = cφ sθ sψ − sφ cψ``:
+    ``φ_d = asin(u_x sψ − u_y cψ)``, ``θ_d = asin((u_x cψ + u_y sψ) / cφ_d)``. Both arguments are
+    clipped to ``±sin(max tilt)`` and ``cos φ_d`` is floored at ``min_cos``, so the result is
+    always finite.
+    """
+    s_psi, c_psi = sincos(psi)
+    a = min(max(u_x * s_psi - u_y * c_psi, -sin_max_tilt), sin_max_tilt)
+    phi_d = asin(a)
+    cos_phi_d = max(math.sqrt(1.0 - a * a), min_cos)
+    b = min(max((u_x * c_psi + u_y * s_psi) / cos_phi_d, -sin_max_tilt), sin_max_tilt)
+    return phi_d, asin(b)
+
+
+@njit(inline="always", error_model="numpy", cache=True)
+def residual_rotor_speed(u1, u2, u3, u4, inv_b, inv_d):  # type: ignore[no-untyped-def]  # pragma: no cover
+    """``Ω_r = −Ω1 + Ω2 − Ω3 + Ω4`` [rad/s] of a command, through the nominal mixer."""
+    front_rear = 0.5 * (u1 * inv_b + u4 * inv_d)
+    left_right = 0.5 * (u1 * inv_b - u4 * inv_d)
+    w1 = max(0.5 * (front_rear - u3 * inv_b), 0.0)
+    w3 = max(0.5 * (front_rear + u3 * inv_b), 0.0)
+    w2 = max(0.5 * (left_right - u2 * inv_b), 0.0)
+    w4 = max(0.5 * (left_right + u2 * inv_b), 0.0)
+    return -math.sqrt(w1) + math.sqrt(w2) - math.sqrt(w3) + math.sqrt(w4)

@@ -1,0 +1,118 @@
+"""Linear-quadratic regulator about hover (the paper's §3.2), applied to the nonlinear model.
+
+The model is linearised about hover with :func:`quadtrack.dynamics.linearize` (inputs as
+deviations ``δU1 = U1 − m g``, U2, U3, U4; plus ``u_x, u_y`` in the paper-literal model), the gain
+comes from python-control's ``lqr`` (SciPy's continuous algebraic Riccati solver), and the law is
+
+    U = U_hover − K (X − X_ref),
+
+with ``X_ref`` the reference values and rates of the six channels. The paper's printed A and B
+are not the Jacobians of its model (errata E9); this uses the correct ones. Without position
+control the x, y columns of K are dropped and roll and pitch track their references.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import control
+import numpy as np
+from numba import njit
+
+from quadtrack import dynamics
+from quadtrack._validate import positive
+from quadtrack.controllers.base import ZERO_MEMORY, BoundController
+from quadtrack.errors import ConfigurationError
+from quadtrack.params import QuadrotorParams
+
+# Default weights by Bryson's rule, 1 / (acceptable deviation)^2: 0.1 rad and 1 rad/s on the
+# angles, 0.1 m and 0.5 m/s on the positions, 1 N on U1, 0.05 N on U2, U3, 0.01 N m on U4.
+DEFAULT_Q = (100.0, 1.0, 100.0, 1.0, 100.0, 1.0, 100.0, 4.0, 100.0, 4.0, 100.0, 4.0)
+DEFAULT_R = (1.0, 400.0, 400.0, 10000.0)
+DEFAULT_R_LITERAL = (400.0, 400.0)  # u_x, u_y [-]: 0.05
+
+
+def _weights(owner: str, values: Sequence[float], size: int) -> tuple[float, ...]:
+    if len(values) != size:
+        raise ConfigurationError(f"LQRGains.{owner} must have {size} entries, got {len(values)}")
+    return tuple(positive("LQRGains", f"{owner}[{i}]", v) for i, v in enumerate(values))
+
+
+@dataclass(frozen=True)
+class LQRGains:
+    """Diagonal LQR weights: ``Q`` on the 12 states (eq. 5 order), ``R`` on the inputs."""
+
+    q: tuple[float, ...] = DEFAULT_Q  # state weights [1/unit^2]
+    r: tuple[float, ...] = DEFAULT_R  # input weights U1..U4 [1/unit^2]
+    r_literal: tuple[float, ...] = DEFAULT_R_LITERAL  # u_x, u_y weights (paper-literal model)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "q", _weights("q", self.q, 12))
+        object.__setattr__(self, "r", _weights("r", self.r, 4))
+        object.__setattr__(self, "r_literal", _weights("r_literal", self.r_literal, 2))
+
+
+def lqr_gain(
+    params: QuadrotorParams, gains: LQRGains, variant: str = "coupled"
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``K, S, E`` of the hover LQR (python-control's ``lqr``), K shaped (inputs, 12)."""
+    a, b = dynamics.linearize(
+        np.zeros(12), dynamics.hover_inputs(params, variant), params, variant=variant
+    )
+    r = gains.r + (gains.r_literal if variant == "paper-literal" else ())
+    k, s, e = control.lqr(a, b, np.diag(gains.q), np.diag(r))
+    return np.asarray(k), np.asarray(s), np.asarray(e)
+
+
+@njit(error_model="numpy", cache=True, forceinline=True)
+def lqr_law(t, x, ref, gains, memory):  # type: ignore[no-untyped-def]  # pragma: no cover
+    """``U = U_hover − K (X − X_ref)``; gains = (m g, K row-major 6 x 12)."""
+    err = (
+        x[0] - ref[0], x[1] - ref[1], x[2] - ref[3], x[3] - ref[4], x[4] - ref[6],
+        x[5] - ref[7], x[6] - ref[9], x[7] - ref[10], x[8] - ref[12], x[9] - ref[13],
+        x[10] - ref[15], x[11] - ref[16],
+    )  # fmt: skip
+    u0 = gains[0]
+    u1 = u0
+    u2 = 0.0
+    u3 = 0.0
+    u4 = 0.0
+    u5 = 0.0
+    u6 = 0.0
+    for i in range(12):
+        e = err[i]
+        u1 -= gains[1 + i] * e
+        u2 -= gains[13 + i] * e
+        u3 -= gains[25 + i] * e
+        u4 -= gains[37 + i] * e
+        u5 -= gains[49 + i] * e
+        u6 -= gains[61 + i] * e
+    return (u1, u2, u3, u4, u5, u6), ZERO_MEMORY
+
+
+@dataclass(frozen=True)
+class LQR:
+    """Hover LQR on the nonlinear model (module docstring)."""
+
+    gains: LQRGains = field(default_factory=LQRGains)
+    position_control: bool = True
+    name: str = "lqr"
+
+    def bind(self, params: QuadrotorParams, variant: str) -> BoundController:
+        """Solve the Riccati equation for the nominal vehicle and pack ``K``."""
+        k, _, eigenvalues = lqr_gain(params, self.gains, variant)
+        full = np.zeros((6, 12))
+        full[: k.shape[0]] = k
+        if not self.position_control:
+            full[:, 8:12] = 0.0
+        vector = np.concatenate([[params.m * params.g], full.ravel()])
+        return BoundController(
+            self.name,
+            lqr_law,
+            vector,
+            description={
+                "K": k.tolist(),
+                "closed_loop_eigenvalues": [[z.real, z.imag] for z in eigenvalues],
+            },
+        )

@@ -1,0 +1,148 @@
+"""Cascaded PID: position → attitude, with anti-windup and filtered derivatives (paper's ref. 2).
+
+Outer loop (x, y): PID on the position error gives desired accelerations ``a_x, a_y``, turned
+into desired roll and pitch with the small-angle relation of a hovering quadrotor,
+``θ_d = (a_x cψ + a_y sψ)/g``, ``φ_d = (a_x sψ − a_y cψ)/g`` (clipped to ``max_tilt_deg``).
+Altitude: ``U1 = m (g + PID_z)/(cos φ cos θ)`` (gravity feed-forward and tilt compensation, the
+usual practice; the divisor floored at ``min_tilt_cos``). Attitude: ``U2 = (Ix/l) PID_φ``,
+``U3 = (Iy/l) PID_θ``, ``U4 = Iz PID_ψ``.
+
+Each PID is ``kp e + ki ∫e + kd (q̇_d − q̇_f)``: the derivative acts on the measured rate,
+passed through a first-order filter ``q̇_f' = N (q̇ − q̇_f)`` (so noise on the rate is attenuated
+above N rad/s and a reference step gives no derivative kick). Anti-windup by clamping: an
+integrator stops integrating in the direction that would push ``|ki ∫e|`` beyond ``i_limit``.
+
+Memory (integrated by the engine): ``∫e`` of (φ, θ, ψ, z, x, y), then the filtered rates of the
+same channels.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, fields
+
+import numpy as np
+from numba import njit
+
+from quadtrack._validate import non_negative, positive
+from quadtrack.controllers.base import BoundController
+from quadtrack.errors import ParameterError
+from quadtrack.params import QuadrotorParams
+from quadtrack.trig import sincos
+
+
+@dataclass(frozen=True)
+class PIDGains:
+    """Gains of :class:`PID` per loop: attitude (shared by roll and pitch), yaw, z, position.
+
+    Units: ``kp`` [1/s^2], ``ki`` [1/s^3], ``kd`` [1/s] on angular or linear accelerations;
+    ``i_limit`` is the largest integral action [rad/s^2 or m/s^2].
+    """
+
+    kp_att: float = 160.0
+    ki_att: float = 25.0
+    kd_att: float = 23.0
+    kp_yaw: float = 12.0
+    ki_yaw: float = 0.0  # off: no steady yaw torque acts, and it only added 7 % overshoot
+    kd_yaw: float = 7.0
+    kp_z: float = 18.0
+    ki_z: float = 5.0
+    kd_z: float = 8.5
+    kp_xy: float = 5.5
+    ki_xy: float = 0.05
+    kd_xy: float = 4.0
+    i_limit_att: float = 0.5
+    i_limit_z: float = 0.2
+    i_limit_xy: float = 0.1
+    derivative_filter: float = 50.0  # N, bandwidth of the rate filter [rad/s]
+    max_tilt_deg: float = 40.0  # limit of the tilt commanded by the position loop [deg]
+    min_tilt_cos: float = 0.1  # floor of cos φ cos θ in the thrust division [-]
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            value = getattr(self, f.name)
+            check = non_negative if f.name.startswith("ki") else positive
+            object.__setattr__(self, f.name, check("PIDGains", f.name, value))
+        if self.max_tilt_deg >= 90.0:
+            raise ParameterError(f"PIDGains.max_tilt_deg must be < 90, got {self.max_tilt_deg}")
+        if self.min_tilt_cos >= 1.0:
+            raise ParameterError(f"PIDGains.min_tilt_cos must be < 1, got {self.min_tilt_cos}")
+
+
+@njit(inline="always", error_model="numpy", cache=True)
+def _pid(e, rate_ref, rate_filtered, integral, kp, ki, kd, limit):  # type: ignore[no-untyped-def]  # pragma: no cover
+    """PID action and the clamped integrator rate."""
+    action = ki * integral
+    saturated_up = action >= limit and e > 0.0
+    saturated_down = action <= -limit and e < 0.0
+    rate = 0.0 if (saturated_up or saturated_down) else e
+    clamped = min(max(action, -limit), limit)
+    return kp * e + clamped + kd * (rate_ref - rate_filtered), rate
+
+
+@njit(error_model="numpy", cache=True, forceinline=True)
+def pid_law(t, x, ref, gains, memory):  # type: ignore[no-untyped-def]  # pragma: no cover
+    """Cascaded PID (signature of :mod:`quadtrack.controllers.base`)."""
+    g = gains
+    n = g[15]
+    m, grav, ix_l, iy_l, iz = g[18], g[19], g[20], g[21], g[22]
+    position = g[23] != 0.0
+    sin_tilt = g[16]
+    # Position loop.
+    a_x, r_x = _pid(ref[12] - x[8], ref[13], memory[10], memory[4], g[9], g[10], g[11], g[14])
+    a_y, r_y = _pid(ref[15] - x[10], ref[16], memory[11], memory[5], g[9], g[10], g[11], g[14])
+    a_x += ref[14]
+    a_y += ref[17]
+    s_psi, c_psi = sincos(x[4])
+    phi_c = min(max((a_x * s_psi - a_y * c_psi) / grav, -sin_tilt), sin_tilt)
+    theta_c = min(max((a_x * c_psi + a_y * s_psi) / grav, -sin_tilt), sin_tilt)
+    phi_d = phi_c if position else ref[0]
+    theta_d = theta_c if position else ref[3]
+    dphi_d = 0.0 if position else ref[1]
+    dtheta_d = 0.0 if position else ref[4]
+    # Altitude.
+    a_z, r_z = _pid(ref[9] - x[6], ref[10], memory[9], memory[3], g[6], g[7], g[8], g[13])
+    _, c_phi = sincos(x[0])
+    _, c_theta = sincos(x[2])
+    u1 = max(m * (grav + a_z + ref[11]) / max(c_phi * c_theta, g[17]), 0.0)  # rotors cannot pull
+    # Attitude.
+    a_phi, r_phi = _pid(phi_d - x[0], dphi_d, memory[6], memory[0], g[0], g[1], g[2], g[12])
+    a_theta, r_theta = _pid(theta_d - x[2], dtheta_d, memory[7], memory[1], g[0], g[1], g[2], g[12])
+    a_psi, r_psi = _pid(ref[6] - x[4], ref[7], memory[8], memory[2], g[3], g[4], g[5], g[12])
+    rates = (
+        r_phi, r_theta, r_psi, r_z, r_x, r_y,
+        n * (x[1] - memory[6]), n * (x[3] - memory[7]), n * (x[5] - memory[8]),
+        n * (x[7] - memory[9]), n * (x[9] - memory[10]), n * (x[11] - memory[11]),
+    )  # fmt: skip
+    return (u1, ix_l * a_phi, iy_l * a_theta, iz * a_psi, 0.0, 0.0), rates
+
+
+def _initial_memory(state: np.ndarray) -> np.ndarray:
+    """Integrators empty; rate filters start at the measured rates (no start-up transient)."""
+    return np.concatenate([np.zeros(6), state[[1, 3, 5, 7, 9, 11]]])
+
+
+@dataclass(frozen=True)
+class PID:
+    """Cascaded PID controller (module docstring)."""
+
+    gains: PIDGains = PIDGains()
+    position_control: bool = True
+    name: str = "pid"
+
+    def bind(self, params: QuadrotorParams, variant: str) -> BoundController:
+        """Pack the gains with the vehicle's mass and inertias."""
+        k = self.gains
+        vector = np.array(
+            [
+                k.kp_att, k.ki_att, k.kd_att, k.kp_yaw, k.ki_yaw, k.kd_yaw,
+                k.kp_z, k.ki_z, k.kd_z, k.kp_xy, k.ki_xy, k.kd_xy,
+                k.i_limit_att, k.i_limit_z, k.i_limit_xy, k.derivative_filter,
+                math.sin(math.radians(k.max_tilt_deg)), k.min_tilt_cos,
+                params.m, params.g, params.Ix / params.l, params.Iy / params.l, params.Iz,
+                1.0 if self.position_control else 0.0,
+            ]
+        )  # fmt: skip
+        return BoundController(
+            self.name, pid_law, vector, memory_size=12, initial_memory=_initial_memory
+        )

@@ -1,0 +1,158 @@
+"""Time-domain performance metrics of recorded responses.
+
+:func:`step_info` follows python-control's ``step_info`` (and so MATLAB's ``stepinfo``) for an
+ordinary step from 0, and generalises it to any initial value, which a regulation to zero needs
+(there "percent of the final value" is undefined: python-control issue #337). All percentages
+and the settling band are relative to the size of the commanded change
+``|y_final − y_initial|``:
+
+* settling time: the first sample after which ``|y − y_final|`` stays below
+  ``settling_band · |y_final − y_initial|`` (2 % by default);
+* rise time: from reaching 10 % to reaching 90 % of the change;
+* overshoot: the largest travel past ``y_final`` on the far side, in percent of the change;
+* undershoot: the largest travel in the wrong direction from ``y_initial``, in percent;
+* steady-state error: ``|y_final − y(t_end)|`` in percent of the change.
+
+A response that never settles reports ``settled=False`` and ``settling_time_s=None``; metrics
+are never NaN.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+from typing import Any
+
+import numpy as np
+
+from quadtrack.errors import ParameterError
+
+
+@dataclass(frozen=True)
+class StepInfo:
+    """Step-response metrics (see the module docstring for the definitions)."""
+
+    settled: bool
+    settling_time_s: float | None  # None when the response never settles
+    rise_time_s: float | None  # None when 90 % of the change is never reached
+    overshoot_pct: float
+    undershoot_pct: float
+    peak: float  # largest |y - y_initial| + ... : the largest absolute value of y
+    peak_time_s: float
+    steady_state_error_pct: float
+
+    def as_dict(self) -> dict[str, Any]:
+        """Plain dictionary (JSON-ready: no NaN)."""
+        return asdict(self)
+
+
+def _first(mask: np.ndarray) -> int | None:
+    idx = np.flatnonzero(mask)
+    return int(idx[0]) if idx.size else None
+
+
+def step_info(
+    t: object,
+    y: object,
+    *,
+    y_initial: float | None = None,
+    y_final: float | None = None,
+    settling_band: float = 0.02,
+) -> StepInfo:
+    """Settling time, rise time, overshoot, peak and steady-state error of a response.
+
+    Parameters
+    ----------
+    t : array_like, shape (n,)
+        Sample times [s], increasing.
+    y : array_like, shape (n,)
+        The response.
+    y_initial : float, optional
+        Value the change starts from; default ``y[0]``.
+    y_final : float, optional
+        Target value; default ``y[-1]`` (as python-control does for data).
+    settling_band : float
+        Half-width of the settling band as a fraction of the change.
+
+    Returns
+    -------
+    StepInfo
+    """
+    times = np.asarray(t, dtype=float)
+    values = np.asarray(y, dtype=float)
+    if times.ndim != 1 or values.shape != times.shape or times.size < 2:
+        raise ParameterError(
+            f"t and y must be 1-D of the same length >= 2, got {times.shape}, {values.shape}"
+        )
+    if not (np.all(np.isfinite(values)) and np.all(np.isfinite(times))):
+        raise ParameterError(
+            "y must be finite: report a diverged run by its status, not its metrics"
+        )
+    if not 0.0 < settling_band < 1.0:
+        raise ParameterError(f"settling_band must be in (0, 1), got {settling_band}")
+    start = float(values[0] if y_initial is None else y_initial)
+    target = float(values[-1] if y_final is None else y_final)
+    change = target - start
+    if change == 0.0:
+        raise ParameterError("y_final equals y_initial: a step of size zero has no step metrics")
+    size = abs(change)
+    direction = np.sign(change)
+    progress = direction * (values - start)  # distance travelled towards the target
+    outside = np.flatnonzero(np.abs(values - target) >= settling_band * size)
+    settled_index = 0 if outside.size == 0 else int(outside[-1]) + 1
+    settled = settled_index < times.size
+    lower, upper = _first(progress >= 0.1 * size), _first(progress >= 0.9 * size)
+    rise = None if lower is None or upper is None else float(times[upper] - times[lower])
+    overshoot = max(0.0, float((progress.max() - size) / size * 100.0))
+    undershoot = max(0.0, float(-progress.min() / size * 100.0))
+    peak_index = int(np.abs(values).argmax())
+    return StepInfo(
+        settled=settled,
+        settling_time_s=float(times[settled_index]) if settled else None,
+        rise_time_s=rise,
+        overshoot_pct=overshoot,
+        undershoot_pct=undershoot,
+        peak=float(abs(values[peak_index])),
+        peak_time_s=float(times[peak_index]),
+        steady_state_error_pct=float(abs(target - values[-1]) / size * 100.0),
+    )
+
+
+def _check(t: object, e: object) -> tuple[np.ndarray, np.ndarray]:
+    times = np.asarray(t, dtype=float)
+    values = np.asarray(e, dtype=float)
+    if times.ndim != 1 or values.shape[0] != times.size:
+        raise ParameterError(
+            "t must be 1-D and match the first axis of the signal, "
+            f"got {times.shape}, {values.shape}"
+        )
+    if not np.all(np.isfinite(values)):
+        raise ParameterError(
+            "signal must be finite: report a diverged run by its status, not its metrics"
+        )
+    return times, values
+
+
+def integral_errors(t: object, error: object) -> dict[str, float]:
+    """IAE, ISE, ITAE (trapezoidal), RMS and max of a tracking error ``error(t)``."""
+    times, e = _check(t, error)
+    duration = times[-1] - times[0]
+    return {
+        "iae": float(np.trapezoid(np.abs(e), times)),
+        "ise": float(np.trapezoid(e**2, times)),
+        "itae": float(np.trapezoid((times - times[0]) * np.abs(e), times)),
+        "rms": float(np.sqrt(np.trapezoid(e**2, times) / duration)),
+        "max_abs": float(np.abs(e).max()),
+    }
+
+
+def control_effort(t: object, inputs: object) -> list[float]:
+    """``∫ U_k² dt`` of each input column (trapezoidal)."""
+    times, u = _check(t, inputs)
+    return [float(v) for v in np.trapezoid(np.atleast_2d(u.T) ** 2, times, axis=-1)]
+
+
+def chattering_index(t: object, inputs: object) -> list[float]:
+    """Total variation per second of each input column, ``Σ|ΔU_k| / T`` [unit/s]."""
+    times, u = _check(t, inputs)
+    tv = np.abs(np.diff(np.atleast_2d(u.T), axis=-1)).sum(axis=-1)
+    return [float(v) for v in tv / (times[-1] - times[0])]

@@ -1,0 +1,407 @@
+"""Scenario files: TOML descriptions of a simulation experiment, validated on load.
+
+A scenario names the vehicle, the model variant, the initial state, the reference segments,
+disturbances and noise, the controllers (with gain overrides), the duration, step and control
+mode. The paper's four scenarios ship as built-in files (``quadtrack list``; ``quadtrack show I``
+prints one as a template). Every key is checked: an unknown key, a wrong type or an
+out-of-range value raises :class:`ScenarioError` with a one-line message naming the file, the
+key and what is allowed. Nothing in a file is evaluated.
+"""
+
+from __future__ import annotations
+
+import difflib
+import tomllib
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from quadtrack import controllers, dynamics
+from quadtrack.controllers import Controller
+from quadtrack.disturbances import Disturbance, MeasurementNoise, Sinusoid
+from quadtrack.engine.result import SimResult
+from quadtrack.engine.simulate import simulate
+from quadtrack.engine.tableau import SCHEMES
+from quadtrack.errors import QuadtrackError
+from quadtrack.params import QuadrotorParams
+from quadtrack.references import CHANNELS, SHAPES, Reference, Segment
+
+BUILTIN = ("I", "II", "III", "IV")
+
+
+class ScenarioError(QuadtrackError, ValueError):
+    """A scenario file is malformed; the message names the file and the key."""
+
+
+@dataclass(frozen=True)
+class Case:
+    """One variation of a scenario (e.g. without and with disturbance)."""
+
+    name: str = "nominal"
+    disturbance: Disturbance | None = None
+    noise: MeasurementNoise | None = None
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A validated scenario; :meth:`run` simulates one controller in one case."""
+
+    name: str
+    title: str
+    params: QuadrotorParams
+    initial_state: np.ndarray
+    reference: Reference
+    duration: float
+    dt: float
+    integrator: str
+    record_every: int
+    control_period: float | None
+    variant: str
+    seed: int
+    controllers: tuple[str, ...]
+    gains: dict[str, dict[str, Any]]
+    options: dict[str, dict[str, Any]]
+    position_control: bool
+    cases: tuple[Case, ...]
+    source: str = field(repr=False, default="")
+
+    def controller(self, name: str) -> Controller:
+        """The named controller with this scenario's gains and options."""
+        opts = {"position_control": self.position_control, **self.options.get(name, {})}
+        if name == "pd":
+            opts.pop("position_control")
+        return controllers.make(name, self.gains.get(name), **opts)
+
+    def run(self, name: str, case: Case | None = None, *, variant: str | None = None) -> SimResult:
+        """Simulate controller ``name`` in ``case`` (default: the first case)."""
+        chosen = case or self.cases[0]
+        return simulate(
+            self.controller(name),
+            params=self.params,
+            initial_state=self.initial_state,
+            reference=self.reference,
+            duration=self.duration,
+            dt=self.dt,
+            integrator=self.integrator,
+            control_period=self.control_period,
+            variant=variant or self.variant,
+            disturbance=chosen.disturbance,
+            noise=chosen.noise,
+            seed=self.seed,
+            record_every=self.record_every,
+        )
+
+
+class _Reader:
+    """Typed access to a TOML table, with messages that name the file and the key path."""
+
+    def __init__(self, source: str) -> None:
+        self.source = source
+
+    def fail(self, key: str, message: str) -> ScenarioError:
+        return ScenarioError(f"{self.source}: {key}: {message}")
+
+    def keys(self, table: dict[str, Any], allowed: set[str] | tuple[str, ...], where: str) -> None:
+        for key in table:
+            if key not in allowed:
+                close = difflib.get_close_matches(key, list(allowed), n=1)
+                hint = f" (did you mean {close[0]!r}?)" if close else ""
+                raise self.fail(
+                    f"{where}{key}", f"unknown key{hint}; allowed: {', '.join(sorted(allowed))}"
+                )
+
+    def number(
+        self,
+        table: dict[str, Any],
+        key: str,
+        where: str,
+        *,
+        default: float | None = None,
+        positive: bool = False,
+        minimum: float | None = None,
+    ) -> float:
+        if key not in table:
+            if default is None:
+                raise self.fail(f"{where}{key}", "missing (a number is required)")
+            return default
+        value = table[key]
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            raise self.fail(
+                f"{where}{key}", f"expected a number, got {type(value).__name__} {value!r}"
+            )
+        number = float(value)
+        if not np.isfinite(number):
+            raise self.fail(f"{where}{key}", f"expected a finite number, got {number!r}")
+        if positive and number <= 0:
+            raise self.fail(f"{where}{key}", f"must be > 0, got {number!r}")
+        if minimum is not None and number < minimum:
+            raise self.fail(f"{where}{key}", f"must be >= {minimum:g}, got {number!r}")
+        return number
+
+    def integer(
+        self, table: dict[str, Any], key: str, where: str, default: int, minimum: int
+    ) -> int:
+        value = table.get(key, default)
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise self.fail(
+                f"{where}{key}", f"expected an integer, got {type(value).__name__} {value!r}"
+            )
+        if value < minimum:
+            raise self.fail(f"{where}{key}", f"must be >= {minimum}, got {value}")
+        return value
+
+    def text(
+        self,
+        table: dict[str, Any],
+        key: str,
+        where: str,
+        *,
+        default: str | None = None,
+        choices: tuple[str, ...] | None = None,
+    ) -> str:
+        if key not in table:
+            if default is None:
+                raise self.fail(f"{where}{key}", "missing (a string is required)")
+            return default
+        value = table[key]
+        if not isinstance(value, str):
+            raise self.fail(
+                f"{where}{key}", f"expected a string, got {type(value).__name__} {value!r}"
+            )
+        if choices is not None and value not in choices:
+            raise self.fail(f"{where}{key}", f"got {value!r}; allowed: {', '.join(choices)}")
+        return value
+
+    def table(self, table: dict[str, Any], key: str, where: str) -> dict[str, Any]:
+        value = table.get(key, {})
+        if not isinstance(value, dict):
+            raise self.fail(f"{where}{key}", f"expected a table, got {type(value).__name__}")
+        return value
+
+    def tables(self, table: dict[str, Any], key: str, where: str) -> list[dict[str, Any]]:
+        value = table.get(key, [])
+        if not isinstance(value, list) or not all(isinstance(v, dict) for v in value):
+            raise self.fail(f"{where}{key}", "expected an array of tables")
+        return value
+
+
+TOP_KEYS = (
+    "name",
+    "title",
+    "duration",
+    "dt",
+    "integrator",
+    "record_every",
+    "control_period",
+    "variant",
+    "seed",
+    "controllers",
+    "position_control",
+    "vehicle",
+    "initial",
+    "reference",
+    "disturbance",
+    "noise",
+    "cases",
+    "gains",
+    "options",
+)
+PARAM_FIELDS = tuple(QuadrotorParams.__dataclass_fields__)
+
+
+def _vehicle(r: _Reader, table: dict[str, Any]) -> QuadrotorParams:
+    r.keys(table, ("preset", *PARAM_FIELDS), "vehicle.")
+    preset = r.text(
+        table, "preset", "vehicle.", default="paper", choices=QuadrotorParams.preset_names()
+    )
+    overrides = {k: r.number(table, k, "vehicle.") for k in table if k != "preset"}
+    try:
+        return QuadrotorParams.preset(preset, **overrides)
+    except QuadtrackError as error:
+        raise r.fail("vehicle", str(error)) from None
+
+
+def _reference(r: _Reader, entries: list[dict[str, Any]]) -> Reference:
+    initial: dict[str, float] = {}
+    segments: dict[str, list[Segment]] = {}
+    for n, entry in enumerate(entries):
+        where = f"reference[{n}]."
+        r.keys(entry, ("channel", "initial", "segments"), where)
+        channel = r.text(entry, "channel", where, choices=CHANNELS)
+        if channel in segments or channel in initial:
+            raise r.fail(f"{where}channel", f"{channel!r} is given twice")
+        if "initial" in entry:
+            initial[channel] = r.number(entry, "initial", where)
+        segs = []
+        for k, seg in enumerate(r.tables(entry, "segments", where)):
+            sw = f"{where}segments[{k}]."
+            r.keys(seg, ("start", "target", "duration", "shape"), sw)
+            shape = r.text(seg, "shape", sw, default="step", choices=SHAPES)
+            try:
+                segs.append(
+                    Segment(
+                        r.number(seg, "start", sw, minimum=0.0),
+                        r.number(seg, "target", sw),
+                        r.number(seg, "duration", sw, default=0.0, minimum=0.0),
+                        shape,
+                    )
+                )
+            except QuadtrackError as error:
+                raise r.fail(sw.rstrip("."), str(error)) from None
+        segments[channel] = segs
+    try:
+        return Reference(initial=initial, segments=segments)
+    except QuadtrackError as error:
+        raise r.fail("reference", str(error)) from None
+
+
+def _disturbance(r: _Reader, table: dict[str, Any], where: str) -> Disturbance | None:
+    if not table:
+        return None
+    r.keys(table, ("bias", "sinusoids"), where)
+    bias_table = r.table(table, "bias", where)
+    r.keys(bias_table, CHANNELS, f"{where}bias.")
+    bias = {k: r.number(bias_table, k, f"{where}bias.") for k in bias_table}
+    terms = []
+    for k, term in enumerate(r.tables(table, "sinusoids", where)):
+        sw = f"{where}sinusoids[{k}]."
+        r.keys(term, ("channel", "amplitude", "omega", "phase"), sw)
+        terms.append(
+            Sinusoid(
+                r.text(term, "channel", sw, choices=CHANNELS),
+                r.number(term, "amplitude", sw),
+                r.number(term, "omega", sw),
+                r.number(term, "phase", sw, default=0.0),
+            )
+        )
+    return Disturbance(bias=bias, sinusoids=tuple(terms))
+
+
+def _noise(r: _Reader, table: dict[str, Any], where: str) -> MeasurementNoise | None:
+    if not table:
+        return None
+    r.keys(table, ("sample_period", "variance"), where)
+    variance_table = r.table(table, "variance", where)
+    r.keys(variance_table, dynamics.STATE_NAMES, f"{where}variance.")
+    variance = {
+        k: r.number(variance_table, k, f"{where}variance.", minimum=0.0) for k in variance_table
+    }
+    return MeasurementNoise(variance, r.number(table, "sample_period", where, positive=True))
+
+
+def parse(data: dict[str, Any], source: str) -> Scenario:
+    """Validate a parsed TOML document and build the :class:`Scenario`."""
+    r = _Reader(source)
+    r.keys(data, TOP_KEYS, "")
+    names = r.text(data, "name", "")
+    duration = r.number(data, "duration", "", positive=True)
+    dt = r.number(data, "dt", "", default=1e-3, positive=True)
+    if duration / dt > 5e7:
+        raise r.fail(
+            "duration", f"{duration / dt:.3g} steps of dt={dt:g} s is more than 5e7; raise dt"
+        )
+    control_period = (
+        r.number(data, "control_period", "", positive=True) if "control_period" in data else None
+    )
+    chosen = data.get("controllers", ["smc-bs"])
+    if not isinstance(chosen, list) or not chosen or not all(isinstance(c, str) for c in chosen):
+        raise r.fail("controllers", "expected a non-empty array of controller names")
+    for name in chosen:
+        if name not in controllers.REGISTRY:
+            raise r.fail(
+                "controllers",
+                f"unknown controller {name!r}; allowed: {', '.join(controllers.REGISTRY)}",
+            )
+    position = data.get("position_control", True)
+    if not isinstance(position, bool):
+        raise r.fail("position_control", f"expected true or false, got {position!r}")
+    initial_table = r.table(data, "initial", "")
+    r.keys(initial_table, dynamics.STATE_NAMES, "initial.")
+    x0 = np.zeros(dynamics.N_STATES)
+    for key in initial_table:
+        x0[dynamics.STATE_NAMES.index(key)] = r.number(initial_table, key, "initial.")
+    gains_table = r.table(data, "gains", "")
+    r.keys(gains_table, tuple(controllers.REGISTRY), "gains.")
+    gains: dict[str, dict[str, Any]] = {}
+    for name, table in gains_table.items():
+        if not isinstance(table, dict):
+            raise r.fail(f"gains.{name}", "expected a table of gain = value")
+        r.keys(table, tuple(controllers.REGISTRY[name][1].__dataclass_fields__), f"gains.{name}.")
+        gains[name] = dict(table)
+    options_table = r.table(data, "options", "")
+    r.keys(options_table, tuple(controllers.REGISTRY), "options.")
+    options = {name: dict(table) for name, table in options_table.items()}
+    base_disturbance = _disturbance(r, r.table(data, "disturbance", ""), "disturbance.")
+    base_noise = _noise(r, r.table(data, "noise", ""), "noise.")
+    cases = []
+    for k, case in enumerate(r.tables(data, "cases", "")):
+        where = f"cases[{k}]."
+        r.keys(case, ("name", "disturbance", "noise"), where)
+        cases.append(
+            Case(
+                r.text(case, "name", where),
+                _disturbance(r, r.table(case, "disturbance", where), f"{where}disturbance.")
+                or base_disturbance,
+                _noise(r, r.table(case, "noise", where), f"{where}noise.") or base_noise,
+            )
+        )
+    scenario = Scenario(
+        name=names,
+        title=r.text(data, "title", "", default=names),
+        params=_vehicle(r, r.table(data, "vehicle", "")),
+        initial_state=x0,
+        reference=_reference(r, r.tables(data, "reference", "")),
+        duration=duration,
+        dt=dt,
+        integrator=r.text(data, "integrator", "", default="rk4", choices=tuple(SCHEMES)),
+        record_every=r.integer(data, "record_every", "", default=1, minimum=1),
+        control_period=control_period,
+        variant=r.text(data, "variant", "", default="coupled", choices=dynamics.VARIANTS),
+        seed=r.integer(data, "seed", "", default=0, minimum=0),
+        controllers=tuple(chosen),
+        gains=gains,
+        options=options,
+        position_control=position,
+        cases=tuple(cases) or (Case(disturbance=base_disturbance, noise=base_noise),),
+        source=source,
+    )
+    for name in scenario.controllers:  # build each once so bad gains fail here, with the file
+        try:
+            scenario.controller(name)
+        except QuadtrackError as error:
+            raise r.fail(f"gains.{name}", str(error)) from None
+        except TypeError as error:
+            raise r.fail(f"options.{name}", str(error)) from None
+    return scenario
+
+
+def builtin_text(name: str) -> str:
+    """The text of a built-in scenario file."""
+    if name not in BUILTIN:
+        raise ScenarioError(f"unknown built-in scenario {name!r}; allowed: {', '.join(BUILTIN)}")
+    return (
+        resources.files("quadtrack.scenarios")
+        .joinpath("builtin", f"{name}.toml")
+        .read_text("utf-8")
+    )
+
+
+def load(name_or_path: str | Path) -> Scenario:
+    """Load a built-in scenario by name (``"I"`` … ``"IV"``) or a scenario file by path."""
+    if str(name_or_path) in BUILTIN:
+        text, source = builtin_text(str(name_or_path)), f"builtin:{name_or_path}"
+    else:
+        path = Path(name_or_path)
+        if not path.is_file():
+            raise ScenarioError(
+                f"{path}: no such scenario file (built-in names: {', '.join(BUILTIN)})"
+            )
+        text, source = path.read_text(encoding="utf-8"), str(path)
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as error:
+        raise ScenarioError(f"{source}: TOML syntax error: {error}") from None
+    return parse(data, source)
