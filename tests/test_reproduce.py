@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 
 from quadtrack.cli import main
-from quadtrack.report.reproduce import PAPER_TABLE2, VERDICTS
+from quadtrack.report.reproduce import PAPER_TABLE2, VERDICTS, ZERO_OVERSHOOT_PCT
 
 
 def test_reproduce_writes_the_report(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
@@ -24,10 +24,11 @@ def test_reproduce_writes_the_report(tmp_path: Path, capsys: pytest.CaptureFixtu
     smc = results["scenarios"]["I"]["smc-bs"]
     for signal in ("roll", "pitch", "yaw", "x", "y", "z"):
         assert smc[signal]["settling_time_s"] <= PAPER_TABLE2[signal]["smc-bs"][0]
+    # Zero at the paper's printed precision (one decimal); the raw value here is about 1e-7 %.
     for signal in ("x", "y", "z"):
-        assert smc[signal]["overshoot_pct"] == 0.0
+        assert smc[signal]["overshoot_pct"] < ZERO_OVERSHOOT_PCT
     literal = results["scenarios"]["I-paper-literal"]["smc-bs"]
-    assert all(literal[s]["overshoot_pct"] == 0.0 for s in literal)
+    assert all(literal[s]["overshoot_pct"] < ZERO_OVERSHOOT_PCT for s in literal)
     assert set(results["versions"]) >= {"quadtrack", "numpy", "numba"}
     verdicts = {c["where"]: c["verdict"] for c in results["claims"]}
     assert set(verdicts.values()) <= set(VERDICTS)

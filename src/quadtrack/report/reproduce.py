@@ -35,6 +35,9 @@ SIGNAL_INDEX = {"roll": 0, "pitch": 2, "yaw": 4, "x": 8, "y": 10, "z": 6}
 SIGNAL_CHANNEL = {"roll": 0, "pitch": 1, "yaw": 2, "z": 3, "x": 4, "y": 5}
 VERDICTS = ("reproduced", "refuted", "depends on tuning")
 PAPER_CONTROLLERS = ("smc-bs", "lqr", "backstepping", "pid")
+# The paper prints overshoot to one decimal: its "0.0 %" means below 0.05 %. Our raw values are
+# reported as measured (a 1e-8 % crossing shows as such); verdicts compare at the paper's precision.
+ZERO_OVERSHOOT_PCT = 0.05
 
 
 @dataclass
@@ -188,7 +191,7 @@ def _claims(res: dict[str, Any]) -> list[Claim]:
         Claim(
             "SMC-BS has 0 % overshoot in all six signals",
             "Scenario I, coupled model",
-            "refuted" if worst > 0 else "reproduced",
+            "refuted" if worst >= ZERO_OVERSHOOT_PCT else "reproduced",
             f"largest overshoot {worst:.1f} % (roll/pitch); zero overshoot in every signal is "
             "impossible in "
             "the coupled model from this initial state (proof in the report).",
@@ -204,7 +207,7 @@ def _claims(res: dict[str, Any]) -> list[Claim]:
         Claim(
             "SMC-BS has 0 % overshoot in all six signals, within Table 2's settling times",
             "Scenario I, paper-literal eq. (6) reading",
-            "reproduced" if worst_lit == 0 and not slower else "refuted",
+            "reproduced" if worst_lit < ZERO_OVERSHOOT_PCT and not slower else "refuted",
             f"largest overshoot {worst_lit:.3g} %; signals slower than Table 2: "
             f"{', '.join(slower) or 'none'}.",
         )
@@ -228,7 +231,9 @@ def _claims(res: dict[str, Any]) -> list[Claim]:
     ratio = None if ts_s is None or ts_p is None else ts_s / ts_p
     os_s = three["smc-bs"]["z"]["overshoot_pct"]
     verdict = (
-        "reproduced" if ratio is not None and ratio <= 0.5 and os_s == 0 else "depends on tuning"
+        "reproduced"
+        if ratio is not None and ratio <= 0.5 and os_s < ZERO_OVERSHOOT_PCT
+        else "depends on tuning"
     )
     claims.append(
         Claim(
