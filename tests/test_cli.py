@@ -7,9 +7,11 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 import quadtrack
+from quadtrack import scenarios
 from quadtrack.cli import main
 
 
@@ -51,3 +53,29 @@ def test_console_script_is_installed() -> None:
         check=False,
     )
     assert done.returncode == 0 and "quadtrack" in done.stdout
+
+
+def test_run_save_load_and_plot(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    scenario = tmp_path / "short.toml"
+    scenario.write_text(
+        'name = "short"\nduration = 1.0\nrecord_every = 10\ncontrollers = ["smc-bs", "pid"]\n'
+        '[[reference]]\nchannel = "z"\nsegments = [{ start = 0.0, target = 1.0 }]\n'
+    )
+    saved = tmp_path / "runs.npz"
+    assert main(["run", str(scenario), "--save", str(saved)]) == 0
+    results = quadtrack.load(saved)
+    assert set(results) == {"smc-bs", "pid"}
+    fresh = scenarios.load(scenario).run("smc-bs")
+    np.testing.assert_array_equal(results["smc-bs"].state, fresh.state)
+    copy = quadtrack.save(tmp_path / "copy.npz", results)
+    for name, result in quadtrack.load(copy).items():
+        np.testing.assert_array_equal(result.state, results[name].state)
+        assert (
+            result.metadata == results[name].metadata
+            and result.message() == results[name].message()
+        )
+    capsys.readouterr()
+    assert main(["plot", str(saved)]) == 0
+    assert (tmp_path / "runs_responses.png").stat().st_size > 10_000
+    assert main(["plot", str(tmp_path / "missing.npz")]) == 2
+    assert "no such results file" in capsys.readouterr().err

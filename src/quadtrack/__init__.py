@@ -7,6 +7,7 @@ from quadtrack.engine.result import SimResult, Status
 from quadtrack.engine.simulate import simulate
 from quadtrack.params import QuadrotorParams
 from quadtrack.references import Reference, Segment
+from quadtrack.storage import load, save
 
 try:
     __version__ = version("quadtrack")
@@ -21,5 +22,7 @@ __all__ = [
     "Status",
     "__version__",
     "dynamics",
+    "load",
+    "save",
     "simulate",
 ]

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+import traceback
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -57,14 +58,22 @@ def _run(args: argparse.Namespace) -> int:
 
     scenario = scenarios.load(args.scenario)
     report: dict[str, dict[str, object]] = {}
+    results = {}
     for case in scenario.cases:
         for name in scenario.controllers:
             result = scenario.run(name, case)
-            key = name if len(scenario.cases) == 1 else f"{name} / {case.name}"
+            key = name if len(scenario.cases) == 1 else f"{name} - {case.name}"
+            results[key] = result
             entry: dict[str, object] = {"status": result.message()}
             if result.statuses()[0].name == "COMPLETED":
                 entry["metrics"] = regulation_metrics(result, scenario.initial_state)
             report[key] = entry
+    if args.save:
+        from quadtrack.storage import save
+
+        saved = save(args.save, results)
+        if not args.json:
+            print(f"saved {len(results)} runs to {saved.resolve()}")
     if args.json:
         print(json.dumps(report, indent=2, allow_nan=False))
         return 0
@@ -75,6 +84,23 @@ def _run(args: argparse.Namespace) -> int:
                 ts = m["settling_time_s"]
                 shown = "not settled" if ts is None else f"{ts:.3f} s"
                 print(f"  {signal:<6} settling {shown:<12} overshoot {m['overshoot_pct']:.3g} %")
+    return 0
+
+
+def _plot(args: argparse.Namespace) -> int:
+    from quadtrack.report.figures import plot_inputs, plot_responses
+    from quadtrack.storage import load
+
+    results = load(args.file)
+    stem = Path(args.out) if args.out else Path(args.file).with_suffix("")
+    written = plot_responses(
+        results, stem.with_name(stem.name + "_responses"), title=Path(args.file).name
+    )
+    written += plot_inputs(
+        results, stem.with_name(stem.name + "_inputs"), title=Path(args.file).name
+    )
+    for path in written:
+        print(path.resolve())
     return 0
 
 
@@ -103,7 +129,12 @@ def build_parser() -> argparse.ArgumentParser:
     run = commands.add_parser("run", help="run a scenario file (or a built-in name)")
     run.add_argument("scenario", help="path to a scenario TOML file, or I, II, III, IV")
     run.add_argument("--json", action="store_true", help="print the metrics as JSON")
+    run.add_argument("--save", metavar="FILE", help="save the time series and metadata (.npz)")
     run.set_defaults(handler=_run)
+    plot = commands.add_parser("plot", help="re-draw the responses of a file saved by 'run --save'")
+    plot.add_argument("file", help="a .npz file written by 'quadtrack run --save'")
+    plot.add_argument("--out", help="output path stem (default: beside the file)")
+    plot.set_defaults(handler=_plot)
     return parser
 
 
@@ -121,6 +152,14 @@ def main(argv: Sequence[str] | None = None) -> int:
             raise
         print(f"quadtrack: error: {error}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        print("quadtrack: interrupted; files already written are complete", file=sys.stderr)
+        return 130
+    except Exception:
+        traceback.print_exc()
+        print("quadtrack: internal error (a bug in quadtrack): please report it with the "
+              "traceback above", file=sys.stderr)  # fmt: skip
+        return 1
     return code
 
 

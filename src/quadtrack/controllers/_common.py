@@ -12,7 +12,8 @@ from quadtrack.trig import asin, sincos
 @njit(inline="always", error_model="numpy", cache=True)
 def switch(s, width, use_sign):  # type: ignore[no-untyped-def]  # pragma: no cover
     """``sign(s)`` if ``use_sign`` else ``sat(s / width)`` (the boundary-layer saturation)."""
-    ratio = s / width
+    # Multiply by the reciprocal: it is loop-invariant, so the compiled loop divides once.
+    ratio = s * (1.0 / width)
     sat = min(max(ratio, -1.0), 1.0)
     sgn = 1.0 if s > 0.0 else (-1.0 if s < 0.0 else 0.0)
     return sgn if use_sign else sat

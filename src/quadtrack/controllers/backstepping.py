@@ -132,12 +132,13 @@ def backstepping_law(t, x, ref, gains, memory):  # type: ignore[no-untyped-def] 
         + _step(ref[6] - x[4], x[5] - ref[7], ref[8], g[4], g[5])
     )
     bx, by, bz = g[c + dynamics.C_BX], g[c + dynamics.C_BY], g[c + dynamics.C_BZ]
-    u4 = v_psi / bz
+    inv_bx, inv_by = 1.0 / bx, 1.0 / by  # loop-invariant: hoisted, one division per run
+    u4 = v_psi * (1.0 / bz)
     omega_r = residual_rotor_speed(
-        u1, v_phi / bx, v_theta / by, u4, g[c + dynamics.C_INV_B], g[c + dynamics.C_INV_D]
+        u1, v_phi * inv_bx, v_theta * inv_by, u4, g[c + dynamics.C_INV_B], g[c + dynamics.C_INV_D]
     )
-    u2 = (v_phi + a2 * x[3] * omega_r) / bx
-    u3 = (v_theta - a4 * x[1] * omega_r) / by
+    u2 = (v_phi + a2 * x[3] * omega_r) * inv_bx
+    u3 = (v_theta - a4 * x[1] * omega_r) * inv_by
     out_x = u_x if (literal and position) else 0.0
     out_y = u_y if (literal and position) else 0.0
     return (u1, u2, u3, u4, out_x, out_y), ZERO_MEMORY

@@ -65,6 +65,16 @@ def lqr_gain(
     return np.asarray(k), np.asarray(s), np.asarray(e)
 
 
+@njit(inline="always", error_model="numpy", cache=True)
+def _row(g, k, e):  # type: ignore[no-untyped-def]  # pragma: no cover
+    """``g[k:k+12] · e``."""
+    return (
+        g[k] * e[0] + g[k + 1] * e[1] + g[k + 2] * e[2] + g[k + 3] * e[3]
+        + g[k + 4] * e[4] + g[k + 5] * e[5] + g[k + 6] * e[6] + g[k + 7] * e[7]
+        + g[k + 8] * e[8] + g[k + 9] * e[9] + g[k + 10] * e[10] + g[k + 11] * e[11]
+    )  # fmt: skip
+
+
 @njit(error_model="numpy", cache=True, forceinline=True)
 def lqr_law(t, x, ref, gains, memory):  # type: ignore[no-untyped-def]  # pragma: no cover
     """``U = U_hover − K (X − X_ref)``; gains = (m g, K row-major 6 x 12)."""
@@ -73,21 +83,14 @@ def lqr_law(t, x, ref, gains, memory):  # type: ignore[no-untyped-def]  # pragma
         x[5] - ref[7], x[6] - ref[9], x[7] - ref[10], x[8] - ref[12], x[9] - ref[13],
         x[10] - ref[15], x[11] - ref[16],
     )  # fmt: skip
-    u0 = gains[0]
-    u1 = u0
-    u2 = 0.0
-    u3 = 0.0
-    u4 = 0.0
-    u5 = 0.0
-    u6 = 0.0
-    for i in range(12):
-        e = err[i]
-        u1 -= gains[1 + i] * e
-        u2 -= gains[13 + i] * e
-        u3 -= gains[25 + i] * e
-        u4 -= gains[37 + i] * e
-        u5 -= gains[49 + i] * e
-        u6 -= gains[61 + i] * e
+    # Rows at constant offsets, written out: indexing the gain tuple with a loop variable makes
+    # numba copy the tuple to the stack on every call.
+    u1 = gains[0] - _row(gains, 1, err)
+    u2 = -_row(gains, 13, err)
+    u3 = -_row(gains, 25, err)
+    u4 = -_row(gains, 37, err)
+    u5 = -_row(gains, 49, err)
+    u6 = -_row(gains, 61, err)
     return (u1, u2, u3, u4, u5, u6), ZERO_MEMORY
 
 

@@ -181,15 +181,17 @@ def smc_bs_law(t, x, ref, gains, memory):  # type: ignore[no-untyped-def]  # pra
     )  # fmt: skip
     bx, by, bz = g[c + dynamics.C_BX], g[c + dynamics.C_BY], g[c + dynamics.C_BZ]
     # Eq. (10) divides by b2 = l/Iy where b3 belongs (errata E13); the paper law keeps it.
-    yaw_gain = 1.0 / bz if derived else 1.0 / by
+    # Reciprocals of gain constants: hoisted out of the compiled loop, one division per run.
+    inv_bx, inv_by = 1.0 / bx, 1.0 / by
+    yaw_gain = 1.0 / bz if derived else inv_by
     u4 = yaw_gain * v_psi
     # Gyroscopic compensation with Omega_r of the command computed so far (one refinement; the
     # term is small: Jr/Ix * rate * Omega_r).
     omega_r = residual_rotor_speed(
-        u1, v_phi / bx, v_theta / by, u4, g[c + dynamics.C_INV_B], g[c + dynamics.C_INV_D]
+        u1, v_phi * inv_bx, v_theta * inv_by, u4, g[c + dynamics.C_INV_B], g[c + dynamics.C_INV_D]
     )
-    u2 = (v_phi + a2 * x[3] * omega_r) / bx
-    u3 = (v_theta - a4 * x[1] * omega_r) / by
+    u2 = (v_phi + a2 * x[3] * omega_r) * inv_bx
+    u3 = (v_theta - a4 * x[1] * omega_r) * inv_by
     out_x = u_x if (literal and position) else 0.0
     out_y = u_y if (literal and position) else 0.0
     return (u1, u2, u3, u4, out_x, out_y), ZERO_MEMORY

@@ -11,11 +11,11 @@ those loops run four vehicles per AVX2 instruction. A single run is the same loo
 Per integration step ``n`` (time ``t_n = n dt``):
 
 1. the measurement-noise row for the step is loaded and held over all stages;
-2. in sampled mode, at every ``hold``-th step the controller runs once and its command and
-   memory rate are held (zero-order hold) until the next control instant;
+2. the controller runs at ``(t_n, x_n)``: every step in continuous mode, every ``hold``-th step
+   in sampled mode, where its command and memory rate are then held (zero-order hold);
 3. recorded samples are written (state, command realised by the rotors, rotor speeds, memory);
 4. one explicit Runge-Kutta step of the plant and the controller memory; in continuous mode
-   the controller runs at every stage;
+   the controller runs again at every later stage (a stage at ``t_n`` reuses step 2);
 5. every lane is checked: a non-finite state ends it as diverged, ``|phi|`` or ``|theta|`` at
    or beyond the envelope bound as left-envelope. A finished lane keeps its last good state
    and never touches the others.
@@ -177,6 +177,7 @@ def make_kernel(block: int) -> Callable[..., Any]:
                 for j in range(B):
                     w[(c_row + r) * B + j] = coef[r, blk * B + j]
             stat = np.zeros(B, dtype=np.int64)
+            ref_time = -1.0  # time of the reference and disturbance now in `ref`, `dist`
             for n in range(n_steps + 1):
                 t = n * dt
                 if has_noise:
@@ -184,8 +185,13 @@ def make_kernel(block: int) -> Callable[..., Any]:
                     for i in range(NX):
                         for j in range(B):
                             w[(nz_row + i) * B + j] = noise[blk * B + j, step, i]
-                if hold > 0 and n % hold == 0:
-                    reference_at(t, ref_table, ref_counts, ref)
+                # The command at (t_n, x_n): every step in continuous mode (it is stage 0's
+                # command and the recorded one), every `hold` steps in sampled mode.
+                if hold == 0 or n % hold == 0:
+                    if t != ref_time:
+                        reference_at(t, ref_table, ref_counts, ref)
+                        disturbance_at(t, dist_bias, dist_terms, dist)
+                        ref_time = t
                     rt = as_tuple18(ref)
                     for j in range(B):
                         y = lane_inputs(w, x_row, j)
@@ -196,16 +202,11 @@ def make_kernel(block: int) -> Callable[..., Any]:
                         store12(w, hm_row, j, mr)
                 if n % every == 0:
                     rec = n // every
-                    reference_at(t, ref_table, ref_counts, ref)
-                    rt = as_tuple18(ref)
                     for j in range(B):
                         g = blk * B + j
                         y = lane_inputs(w, x_row, j)
                         mem = lane_inputs(w, x_row + NX, j)
-                        if hold > 0:
-                            u = lane_command(w, hu_row, j)
-                        else:
-                            u, _ = control(t, measured(y, w, nz_row, j), rt, gains, mem)
+                        u = lane_command(w, hu_row, j)
                         a = actuate(u, lane_coefficients(w, c_row, j))
                         for i in range(NX):
                             rec_x[g, rec, i] = y[i]
@@ -220,15 +221,19 @@ def make_kernel(block: int) -> Callable[..., Any]:
                 for s in range(stages):
                     copy_rows(w, y_row + s * NA, x_row, n_int)
                 for s in range(stages):
-                    ts = t + c_tab[s] * dt
+                    # (n + c) dt, not t + c dt: the last stage's time then equals the next step's
+                    # t exactly, and repeated stage times hit the reference cache.
+                    ts = (n + c_tab[s]) * dt
                     # The lane loop reads the stage input from fixed rows: with every offset a
                     # compile-time constant, LLVM proves loads and stores disjoint and vectorises.
                     copy_rows(w, cur_row, y_row + s * NA, n_int)
-                    reference_at(ts, ref_table, ref_counts, ref)
-                    rt = as_tuple18(ref)
-                    disturbance_at(ts, dist_bias, dist_terms, dist)
+                    if ts != ref_time:
+                        reference_at(ts, ref_table, ref_counts, ref)
+                        disturbance_at(ts, dist_bias, dist_terms, dist)
+                        ref_time = ts
                     dt6 = (dist[0], dist[1], dist[2], dist[3], dist[4], dist[5])
-                    if hold > 0:
+                    if hold > 0 or s == 0:
+                        # Held command: sampled mode, or a stage at t_n (computed above).
                         for j in range(B):
                             y = lane_inputs(w, cur_row, j)
                             u = lane_command(w, hu_row, j)
@@ -236,6 +241,7 @@ def make_kernel(block: int) -> Callable[..., Any]:
                             store12(w, k_row, j, add_disturbance(f, dt6))
                             store12(w, k_row + NX, j, lane_inputs(w, hm_row, j))
                     else:
+                        rt = as_tuple18(ref)
                         for j in range(B):
                             y = lane_inputs(w, cur_row, j)
                             mem = lane_inputs(w, cur_row + NX, j)
