@@ -240,12 +240,23 @@ def make_kernel(block: int) -> Callable[..., Any]:
                             f = state_derivative(y, u, lane_coefficients(w, c_row, j))
                             store12(w, k_row, j, add_disturbance(f, dt6))
                             store12(w, k_row + NX, j, lane_inputs(w, hm_row, j))
-                    else:
+                    elif has_noise:
                         rt = as_tuple18(ref)
                         for j in range(B):
                             y = lane_inputs(w, cur_row, j)
                             mem = lane_inputs(w, cur_row + NX, j)
                             u, mr = control(ts, measured(y, w, nz_row, j), rt, gains, mem)
+                            f = state_derivative(y, u, lane_coefficients(w, c_row, j))
+                            store12(w, k_row, j, add_disturbance(f, dt6))
+                            store12(w, k_row + NX, j, mr)
+                    else:
+                        # Without noise the law sees the very values the model does, so LLVM
+                        # computes shared terms (the sin/cos of the angles) once for both.
+                        rt = as_tuple18(ref)
+                        for j in range(B):
+                            y = lane_inputs(w, cur_row, j)
+                            mem = lane_inputs(w, cur_row + NX, j)
+                            u, mr = control(ts, y, rt, gains, mem)
                             f = state_derivative(y, u, lane_coefficients(w, c_row, j))
                             store12(w, k_row, j, add_disturbance(f, dt6))
                             store12(w, k_row + NX, j, mr)
