@@ -2,8 +2,9 @@
 
 The closed loop is the model with the attitude-and-altitude PD controller, float64, RK4 at
 dt = 1 ms, continuous control, recording every 100th step. The baseline is the same closed
-loop through ``scipy.integrate.solve_ivp`` (RK45) restarted at every 1 ms control period with
-the command held, the usual way a sampled controller is simulated with SciPy. Each figure is
+loop through ``scipy.integrate.solve_ivp`` (RK45, rtol 1e-9) restarted at every 1 ms control
+period with the command held, the usual way a sampled controller is simulated with SciPy; its
+right-hand side is quadtrack's compiled model. Each figure is
 the best of ``--repeat`` timed runs after a warm-up (compilation excluded).
 
 Run: ``python benchmarks/engine.py [--duration 10] [--batch 1 100 10000]``.
@@ -21,6 +22,7 @@ import quadtrack as qt
 from quadtrack import dynamics
 from quadtrack.controllers import PD
 from quadtrack.controllers.pd import pd_law
+from quadtrack.dynamics import state_derivative
 
 
 def _initial_states(n: int) -> np.ndarray:
@@ -45,6 +47,9 @@ def solve_ivp_rate(params: qt.QuadrotorParams, duration: float, dt: float) -> fl
     """Steps/s of the PD closed loop through solve_ivp, restarted each control period."""
     bound = PD().bind(params, "coupled")
     gains = tuple(bound.gains)
+    # The compiled model itself as right-hand side: the baseline pays for solve_ivp, not for
+    # a slow model.
+    coef = tuple(dynamics.coefficients(params))
     ref = (0.0,) * 9 + (1.0,) + (0.0,) * 8
     x = _initial_states(1)[0]
     n_steps = round(duration / dt)
@@ -52,7 +57,7 @@ def solve_ivp_rate(params: qt.QuadrotorParams, duration: float, dt: float) -> fl
     for n in range(n_steps):
         u, _ = pd_law(n * dt, tuple(x), ref, gains, qt.controllers.ZERO_MEMORY)
         sol = solve_ivp(
-            lambda t, y, u=u: dynamics.derivatives(y, np.asarray(u[:4]), params),
+            lambda t, y, u=u: np.array(state_derivative(tuple(y), u, coef)),
             (n * dt, (n + 1) * dt),
             x,
             rtol=1e-9,

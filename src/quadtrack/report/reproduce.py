@@ -154,6 +154,18 @@ def _table2_rows(metrics: dict[str, dict[str, dict[str, Any]]]) -> list[dict[str
     return rows
 
 
+def _table2_wide(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """Table 2's layout: a row per quantity and controller, a column per signal, with cells
+    "paper → ours (difference)"."""
+    wide: dict[tuple[str, str], dict[str, Any]] = {}
+    for r in rows:
+        key = (r["quantity"], r["controller"])
+        row = wide.setdefault(key, {"quantity": r["quantity"], "controller": r["controller"]})
+        diff = "" if r["difference"] is None else f" ({r['difference']:+.3g})"
+        row[r["signal"]] = f"{_fmt(r['paper'])} → {_fmt(r['ours'])}{diff}"
+    return list(wide.values())
+
+
 def _fmt(value: Any) -> str:
     if value is None:
         return "not settled"
@@ -429,9 +441,7 @@ def reproduce(
             writer.writeheader()
             writer.writerows(rows)
         out.files.append(d / f"table2_{tag}.csv")
-        table = _markdown_table(
-            rows, ["signal", "controller", "quantity", "paper", "ours", "difference"]
-        )
+        table = _markdown_table(_table2_wide(rows), ["quantity", "controller", *SIGNAL_INDEX])
         out.files.append(
             write_text(d / f"table2_{tag}.md", f"# Table 2, {variant} model\n\n{table}\n")
         )
