@@ -30,16 +30,9 @@ Variant = Literal["coupled", "paper-literal"]
 VARIANTS: tuple[str, ...] = ("coupled", "paper-literal")
 
 STATE_NAMES = ("phi", "dphi", "theta", "dtheta", "psi", "dpsi", "z", "dz", "x", "dx", "y", "dy")
-STATE_UNITS = ("rad", "rad/s", "rad", "rad/s", "rad", "rad/s", "m", "m/s", "m", "m/s", "m", "m/s")
-INPUT_NAMES = ("U1", "U2", "U3", "U4", "u_x", "u_y")
-INPUT_UNITS = ("N", "N", "N", "N m", "-", "-")
 N_STATES = 12
 N_INPUTS = 4
 N_COMMANDS = 6  # U1..U4 plus u_x, u_y of the paper-literal variant
-# Indices of the configuration coordinates in the state vector.
-PHI, THETA, PSI, Z, X, Y = 0, 2, 4, 6, 8, 10
-# Index of each second-order channel's acceleration in the state derivative.
-ACCELERATION_INDEX = (1, 3, 5, 7, 9, 11)
 
 # Layout of the coefficient vector made by `coefficients`.
 (

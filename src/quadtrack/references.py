@@ -18,7 +18,6 @@ from quadtrack._validate import finite, non_negative
 from quadtrack.errors import ConfigurationError, ParameterError
 
 CHANNELS = ("phi", "theta", "psi", "z", "x", "y")
-CHANNEL_UNITS = ("rad", "rad", "rad", "m", "m", "m")
 SHAPES = ("step", "ramp", "minimum-jerk")
 N_FIELDS = 5  # start, from, to, duration, shape code
 

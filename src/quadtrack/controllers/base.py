@@ -41,9 +41,6 @@ from quadtrack.params import QuadrotorParams
 
 MEMORY_SIZE = 12
 ZERO_MEMORY = (0.0,) * MEMORY_SIZE
-REFERENCE_SIZE = 18
-# Offsets of each channel's (value, rate, acceleration) triple in the reference array.
-REF_PHI, REF_THETA, REF_PSI, REF_Z, REF_X, REF_Y = 0, 3, 6, 9, 12, 15
 
 
 @dataclass(frozen=True)

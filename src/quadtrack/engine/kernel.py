@@ -157,8 +157,8 @@ def make_kernel(block: int) -> Callable[..., Any]:
         # only the stage rows, whose number depends on the tableau, sit at runtime offsets.
         k_row = 0  # current stage derivative
         nz_row = k_row + NA  # held measurement noise
-        hu_row = nz_row + NX  # held command (sampled mode)
-        hm_row = hu_row + NU  # held memory rate (sampled mode)
+        hu_row = nz_row + NX  # command at t_n (held through the period in sampled mode)
+        hm_row = hu_row + NU  # memory rate at t_n (likewise)
         c_row = hm_row + NM  # vehicle coefficients, copied in so that all lane loads are
         x_row = c_row + NC  # from one buffer: the state at the start of the step, accumulated
         cur_row = x_row + NA  # input of the stage being evaluated
