@@ -121,7 +121,7 @@ def coefficients(params: QuadrotorParams, variant: str = "coupled") -> np.ndarra
     return c
 
 
-@njit(inline="always", error_model="numpy", cache=True)
+@njit(forceinline=True, error_model="numpy", cache=True)
 def actuate(u, c):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
     """Realise a command through the four rotors.
 
@@ -166,7 +166,7 @@ def actuate(u, c):  # type: ignore[no-untyped-def]  # pragma: no cover - compile
     return (a1, a2, a3, a4, math.sqrt(w1), math.sqrt(w2), math.sqrt(w3), math.sqrt(w4))
 
 
-@njit(inline="always", error_model="numpy", cache=True)
+@njit(forceinline=True, error_model="numpy", cache=True)
 def state_derivative(x, u, c):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
     """Time derivative of the state (eq. 3 corrected), without external disturbance.
 

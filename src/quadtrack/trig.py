@@ -71,7 +71,7 @@ _ASIN = _asin_series()
 _N_ASIN = len(_ASIN)
 
 
-@njit(inline="always", error_model="numpy", cache=True)
+@njit(forceinline=True, error_model="numpy", cache=True)
 def sincos(x: float) -> tuple[float, float]:  # pragma: no cover - compiled
     """Return ``(sin x, cos x)`` without branches or libm calls."""
     k = np.floor(x * _TWO_OVER_PI + 0.5)
@@ -96,7 +96,7 @@ def sincos(x: float) -> tuple[float, float]:  # pragma: no cover - compiled
     return sin_x, cos_x
 
 
-@njit(inline="always", error_model="numpy", cache=True)
+@njit(forceinline=True, error_model="numpy", cache=True)
 def asin(x: float) -> float:  # pragma: no cover - compiled
     """Arcsine of ``x`` in [-1, 1] without branches or libm calls (NaN outside, like libm)."""
     a = abs(x)

@@ -9,7 +9,7 @@ from numba import njit
 from quadtrack.trig import asin, sincos
 
 
-@njit(inline="always", error_model="numpy", cache=True)
+@njit(forceinline=True, error_model="numpy", cache=True)
 def switch(s, width, use_sign):  # type: ignore[no-untyped-def]  # pragma: no cover
     """``sign(s)`` if ``use_sign`` else ``sat(s / width)`` (the boundary-layer saturation)."""
     # Multiply by the reciprocal: it is loop-invariant, so the compiled loop divides once.
@@ -19,7 +19,7 @@ def switch(s, width, use_sign):  # type: ignore[no-untyped-def]  # pragma: no co
     return sgn if use_sign else sat
 
 
-@njit(inline="always", error_model="numpy", cache=True)
+@njit(forceinline=True, error_model="numpy", cache=True)
 def tilt_from_direction(u_x, u_y, psi, sin_max_tilt, min_cos):  # type: ignore[no-untyped-def]  # pragma: no cover
     """Roll and pitch that point the thrust along ``(u_x, u_y)`` at yaw ``psi``.
 
@@ -36,7 +36,7 @@ def tilt_from_direction(u_x, u_y, psi, sin_max_tilt, min_cos):  # type: ignore[n
     return phi_d, asin(b)
 
 
-@njit(inline="always", error_model="numpy", cache=True)
+@njit(forceinline=True, error_model="numpy", cache=True)
 def residual_rotor_speed(u1, u2, u3, u4, inv_b, inv_d):  # type: ignore[no-untyped-def]  # pragma: no cover
     """``Ω_r = −Ω1 + Ω2 − Ω3 + Ω4`` [rad/s] of a command, through the nominal mixer."""
     front_rear = 0.5 * (u1 * inv_b + u4 * inv_d)

@@ -71,7 +71,7 @@ G_POSITION, G_LITERAL, G_SIN_TILT, G_MIN_COS, G_MIN_U1 = range(12, 17)
 G_MODEL = 17
 
 
-@njit(inline="always", error_model="numpy", cache=True)
+@njit(forceinline=True, error_model="numpy", cache=True)
 def _step(e, rate_error, dd_ref, a_first, a_second):  # type: ignore[no-untyped-def]  # pragma: no cover
     """The model-free part of the backstepping acceleration: z1 + q̈_d − α1(z2 + α1 z1) − α2 z2."""
     z2 = rate_error - a_first * e

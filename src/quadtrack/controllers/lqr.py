@@ -65,7 +65,7 @@ def lqr_gain(
     return np.asarray(k), np.asarray(s), np.asarray(e)
 
 
-@njit(inline="always", error_model="numpy", cache=True)
+@njit(forceinline=True, error_model="numpy", cache=True)
 def _row(g, k, e):  # type: ignore[no-untyped-def]  # pragma: no cover
     """``g[k:k+12] · e``."""
     return (

@@ -69,7 +69,7 @@ class PIDGains:
             raise ParameterError(f"PIDGains.min_tilt_cos must be < 1, got {self.min_tilt_cos}")
 
 
-@njit(inline="always", error_model="numpy", cache=True)
+@njit(forceinline=True, error_model="numpy", cache=True)
 def _pid(e, rate_ref, rate_filtered, integral, kp, ki, kd, limit):  # type: ignore[no-untyped-def]  # pragma: no cover
     """PID action and the clamped integrator rate."""
     action = ki * integral

@@ -50,11 +50,11 @@ def make_kernel(block: int) -> Callable[..., Any]:
     OFF = tuple(np.uint64(k * block) for k in range(N_COEFFICIENTS))
     UB = np.uint64(block)
 
-    @njit(inline="always", error_model="numpy")
+    @njit(forceinline=True, error_model="numpy")
     def at(row, j):  # type: ignore[no-untyped-def]  # pragma: no cover
         return np.uint64(row) * UB + np.uint64(j)
 
-    @njit(inline="always", error_model="numpy")
+    @njit(forceinline=True, error_model="numpy")
     def lane_inputs(w, row, j):  # type: ignore[no-untyped-def]  # pragma: no cover
         o = at(row, j)
         return (
@@ -63,7 +63,7 @@ def make_kernel(block: int) -> Callable[..., Any]:
             w[o + OFF[11]],
         )  # fmt: skip
 
-    @njit(inline="always", error_model="numpy")
+    @njit(forceinline=True, error_model="numpy")
     def lane_coefficients(w, row, j):  # type: ignore[no-untyped-def]  # pragma: no cover
         o = at(row, j)
         return (
@@ -74,12 +74,12 @@ def make_kernel(block: int) -> Callable[..., Any]:
             w[o + OFF[21]], w[o + OFF[22]], w[o + OFF[23]],
         )  # fmt: skip
 
-    @njit(inline="always", error_model="numpy")
+    @njit(forceinline=True, error_model="numpy")
     def lane_command(w, row, j):  # type: ignore[no-untyped-def]  # pragma: no cover
         o = at(row, j)
         return (w[o], w[o + OFF[1]], w[o + OFF[2]], w[o + OFF[3]], w[o + OFF[4]], w[o + OFF[5]])
 
-    @njit(inline="always", error_model="numpy")
+    @njit(forceinline=True, error_model="numpy")
     def store12(w, row, j, v):  # type: ignore[no-untyped-def]  # pragma: no cover
         o = at(row, j)
         w[o] = v[0]
@@ -95,7 +95,7 @@ def make_kernel(block: int) -> Callable[..., Any]:
         w[o + OFF[10]] = v[10]
         w[o + OFF[11]] = v[11]
 
-    @njit(inline="always", error_model="numpy")
+    @njit(forceinline=True, error_model="numpy")
     def store6(w, row, j, v):  # type: ignore[no-untyped-def]  # pragma: no cover
         o = at(row, j)
         w[o] = v[0]
@@ -105,7 +105,7 @@ def make_kernel(block: int) -> Callable[..., Any]:
         w[o + OFF[4]] = v[4]
         w[o + OFF[5]] = v[5]
 
-    @njit(inline="always", error_model="numpy")
+    @njit(forceinline=True, error_model="numpy")
     def axpy_rows(w, dst_row, src_row, n_rows, a):  # type: ignore[no-untyped-def]  # pragma: no cover
         """Rows ``[dst, dst+n)`` += ``a`` times rows ``[src, src+n)``."""
         dst = at(dst_row, 0)
@@ -113,21 +113,21 @@ def make_kernel(block: int) -> Callable[..., Any]:
         for i in range(np.uint64(n_rows) * UB):
             w[dst + i] += a * w[src + i]
 
-    @njit(inline="always", error_model="numpy")
+    @njit(forceinline=True, error_model="numpy")
     def copy_rows(w, dst_row, src_row, n_rows):  # type: ignore[no-untyped-def]  # pragma: no cover
         dst = at(dst_row, 0)
         src = at(src_row, 0)
         for i in range(np.uint64(n_rows) * UB):
             w[dst + i] = w[src + i]
 
-    @njit(inline="always", error_model="numpy")
+    @njit(forceinline=True, error_model="numpy")
     def as_tuple18(a):  # type: ignore[no-untyped-def]  # pragma: no cover
         return (
             a[0], a[1], a[2], a[3], a[4], a[5], a[6], a[7], a[8],
             a[9], a[10], a[11], a[12], a[13], a[14], a[15], a[16], a[17],
         )  # fmt: skip
 
-    @njit(inline="always", error_model="numpy")
+    @njit(forceinline=True, error_model="numpy")
     def measured(y, w, nz_row, j):  # type: ignore[no-untyped-def]  # pragma: no cover
         n = lane_inputs(w, nz_row, j)
         return (
@@ -135,7 +135,7 @@ def make_kernel(block: int) -> Callable[..., Any]:
             y[6] + n[6], y[7] + n[7], y[8] + n[8], y[9] + n[9], y[10] + n[10], y[11] + n[11],
         )  # fmt: skip
 
-    @njit(inline="always", error_model="numpy")
+    @njit(forceinline=True, error_model="numpy")
     def add_disturbance(f, d):  # type: ignore[no-untyped-def]  # pragma: no cover
         return (
             f[0], f[1] + d[0], f[2], f[3] + d[1], f[4], f[5] + d[2],
