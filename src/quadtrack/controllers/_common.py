@@ -37,6 +37,19 @@ def tilt_from_direction(u_x, u_y, psi, sin_max_tilt, min_cos):  # type: ignore[n
 
 
 @njit(forceinline=True, error_model="numpy", cache=True)
+def attitude_reference(u_x, u_y, psi, ref, from_position, sin_max_tilt, min_cos):  # type: ignore[no-untyped-def]  # pragma: no cover
+    """Desired roll and pitch with their rates and accelerations.
+
+    From the position loop (:func:`tilt_from_direction`, rates taken as zero) when
+    ``from_position``, else the reference's roll and pitch channels.
+    """
+    phi_c, theta_c = tilt_from_direction(u_x, u_y, psi, sin_max_tilt, min_cos)
+    if from_position:
+        return phi_c, 0.0, 0.0, theta_c, 0.0, 0.0
+    return ref[0], ref[1], ref[2], ref[3], ref[4], ref[5]
+
+
+@njit(forceinline=True, error_model="numpy", cache=True)
 def residual_rotor_speed(u1, u2, u3, u4, inv_b, inv_d):  # type: ignore[no-untyped-def]  # pragma: no cover
     """``Ω_r = −Ω1 + Ω2 − Ω3 + Ω4`` [rad/s] of a command, through the nominal mixer."""
     front_rear = 0.5 * (u1 * inv_b + u4 * inv_d)

@@ -22,7 +22,7 @@ from numba import njit
 
 from quadtrack import dynamics
 from quadtrack._validate import positive
-from quadtrack.controllers._common import residual_rotor_speed, tilt_from_direction
+from quadtrack.controllers._common import attitude_reference, residual_rotor_speed
 from quadtrack.controllers.base import ZERO_MEMORY, BoundController
 from quadtrack.errors import ParameterError
 from quadtrack.params import QuadrotorParams
@@ -104,14 +104,9 @@ def backstepping_law(t, x, ref, gains, memory):  # type: ignore[no-untyped-def] 
         g[c + dynamics.C_F6] * x[11]
         + _step(ref[15] - x[10], x[11] - ref[16], ref[17], g[10], g[11])
     )
-    tilt_cmd = position and not literal
-    phi_c, theta_c = tilt_from_direction(u_x, u_y, x[4], g[G_SIN_TILT], g[G_MIN_COS])
-    phi_d = phi_c if tilt_cmd else ref[0]
-    dphi_d = 0.0 if tilt_cmd else ref[1]
-    ddphi_d = 0.0 if tilt_cmd else ref[2]
-    theta_d = theta_c if tilt_cmd else ref[3]
-    dtheta_d = 0.0 if tilt_cmd else ref[4]
-    ddtheta_d = 0.0 if tilt_cmd else ref[5]
+    phi_d, dphi_d, ddphi_d, theta_d, dtheta_d, ddtheta_d = attitude_reference(
+        u_x, u_y, x[4], ref, position and not literal, g[G_SIN_TILT], g[G_MIN_COS]
+    )
     a1, a2, a3, a4, a5 = (
         g[c + dynamics.C_A1], g[c + dynamics.C_A2], g[c + dynamics.C_A3],
         g[c + dynamics.C_A4], g[c + dynamics.C_A5],
