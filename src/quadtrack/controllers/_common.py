@@ -6,6 +6,7 @@ import math
 
 from numba import njit
 
+from quadtrack import dynamics
 from quadtrack.trig import asin, sincos
 
 
@@ -59,3 +60,24 @@ def residual_rotor_speed(u1, u2, u3, u4, inv_b, inv_d):  # type: ignore[no-untyp
     w2 = max(0.5 * (left_right - u2 * inv_b), 0.0)
     w4 = max(0.5 * (left_right + u2 * inv_b), 0.0)
     return -math.sqrt(w1) + math.sqrt(w2) - math.sqrt(w3) + math.sqrt(w4)
+
+
+@njit(forceinline=True, error_model="numpy", cache=True)
+def roll_pitch_inputs(v_phi, v_theta, u1, u4, dphi, dtheta, g, c):  # type: ignore[no-untyped-def]  # pragma: no cover
+    """U2, U3 from the desired roll and pitch accelerations, with gyroscopic compensation.
+
+    ``v_phi``, ``v_theta`` are the accelerations the laws want from the inputs, before the
+    rotors' gyroscopic torque; ``g[c:]`` is the nominal vehicle's coefficient vector.
+    ``Omega_r`` is taken from the command without the compensation (one refinement; the term
+    is small: Jr/Ix * rate * Omega_r), then ``(Jr/Ix) dtheta Omega_r`` and
+    ``-(Jr/Iy) dphi Omega_r`` are cancelled.
+    """
+    # Reciprocals of gain constants: loop-invariant, so the compiled loop divides once.
+    inv_bx = 1.0 / g[c + dynamics.C_BX]
+    inv_by = 1.0 / g[c + dynamics.C_BY]
+    omega_r = residual_rotor_speed(
+        u1, v_phi * inv_bx, v_theta * inv_by, u4, g[c + dynamics.C_INV_B], g[c + dynamics.C_INV_D]
+    )
+    u2 = (v_phi + g[c + dynamics.C_A2] * dtheta * omega_r) * inv_bx
+    u3 = (v_theta - g[c + dynamics.C_A4] * dphi * omega_r) * inv_by
+    return u2, u3

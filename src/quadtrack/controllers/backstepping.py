@@ -22,7 +22,7 @@ from numba import njit
 
 from quadtrack import dynamics
 from quadtrack._validate import positive
-from quadtrack.controllers._common import attitude_reference, residual_rotor_speed
+from quadtrack.controllers._common import attitude_reference, roll_pitch_inputs
 from quadtrack.controllers.base import ZERO_MEMORY, BoundController
 from quadtrack.errors import ParameterError
 from quadtrack.params import QuadrotorParams
@@ -107,10 +107,7 @@ def backstepping_law(t, x, ref, gains, memory):  # type: ignore[no-untyped-def] 
     phi_d, dphi_d, ddphi_d, theta_d, dtheta_d, ddtheta_d = attitude_reference(
         u_x, u_y, x[4], ref, position and not literal, g[G_SIN_TILT], g[G_MIN_COS]
     )
-    a1, a2, a3, a4, a5 = (
-        g[c + dynamics.C_A1], g[c + dynamics.C_A2], g[c + dynamics.C_A3],
-        g[c + dynamics.C_A4], g[c + dynamics.C_A5],
-    )  # fmt: skip
+    a1, a3, a5 = g[c + dynamics.C_A1], g[c + dynamics.C_A3], g[c + dynamics.C_A5]
     v_phi = (
         -a1 * x[3] * x[5]
         + g[c + dynamics.C_F1] * x[1]
@@ -126,14 +123,10 @@ def backstepping_law(t, x, ref, gains, memory):  # type: ignore[no-untyped-def] 
         + g[c + dynamics.C_F3] * x[5]
         + _step(ref[6] - x[4], x[5] - ref[7], ref[8], g[4], g[5])
     )
-    bx, by, bz = g[c + dynamics.C_BX], g[c + dynamics.C_BY], g[c + dynamics.C_BZ]
-    inv_bx, inv_by = 1.0 / bx, 1.0 / by  # loop-invariant: hoisted, one division per run
-    u4 = v_psi * (1.0 / bz)
-    omega_r = residual_rotor_speed(
-        u1, v_phi * inv_bx, v_theta * inv_by, u4, g[c + dynamics.C_INV_B], g[c + dynamics.C_INV_D]
-    )
-    u2 = (v_phi + a2 * x[3] * omega_r) * inv_bx
-    u3 = (v_theta - a4 * x[1] * omega_r) * inv_by
+    u4 = v_psi * (
+        1.0 / g[c + dynamics.C_BZ]
+    )  # loop-invariant reciprocal: hoisted, one division per run
+    u2, u3 = roll_pitch_inputs(v_phi, v_theta, u1, u4, x[1], x[3], g, c)
     out_x = u_x if (literal and position) else 0.0
     out_y = u_y if (literal and position) else 0.0
     return (u1, u2, u3, u4, out_x, out_y), ZERO_MEMORY

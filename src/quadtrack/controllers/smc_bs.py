@@ -31,7 +31,7 @@ from numba import njit
 
 from quadtrack import dynamics
 from quadtrack._validate import positive
-from quadtrack.controllers._common import attitude_reference, residual_rotor_speed, switch
+from quadtrack.controllers._common import attitude_reference, roll_pitch_inputs, switch
 from quadtrack.controllers.base import ZERO_MEMORY, BoundController
 from quadtrack.errors import ConfigurationError, ParameterError
 from quadtrack.params import QuadrotorParams
@@ -149,10 +149,7 @@ def smc_bs_law(t, x, ref, gains, memory):  # type: ignore[no-untyped-def]  # pra
     )
 
     # Attitude (eqs. 8-10), first without the gyroscopic term, which needs the rotor speeds.
-    a1, a2, a3, a4, a5 = (
-        g[c + dynamics.C_A1], g[c + dynamics.C_A2], g[c + dynamics.C_A3],
-        g[c + dynamics.C_A4], g[c + dynamics.C_A5],
-    )  # fmt: skip
+    a1, a3, a5 = g[c + dynamics.C_A1], g[c + dynamics.C_A3], g[c + dynamics.C_A5]
     ap, k1, k2 = g[G_ALPHA], g[G_KSAT], g[G_KLIN]
     e_phi = phi_d - x[0]
     s_phi = x[1] - dphi_d - ap * e_phi
@@ -174,19 +171,11 @@ def smc_bs_law(t, x, ref, gains, memory):  # type: ignore[no-untyped-def]  # pra
         -a5 * x[1] * x[3] + g[c + dynamics.C_F3] * x[5] + keep * (ref[8] - aps * s_psi)
         - aps * aps * e_psi - k5 * switch(s_psi, width, use_sign) - k6 * s_psi
     )  # fmt: skip
-    bx, by, bz = g[c + dynamics.C_BX], g[c + dynamics.C_BY], g[c + dynamics.C_BZ]
     # Eq. (10) divides by b2 = l/Iy where b3 belongs (errata E13); the paper law keeps it.
     # Reciprocals of gain constants: hoisted out of the compiled loop, one division per run.
-    inv_bx, inv_by = 1.0 / bx, 1.0 / by
-    yaw_gain = 1.0 / bz if derived else inv_by
+    yaw_gain = 1.0 / g[c + dynamics.C_BZ] if derived else 1.0 / g[c + dynamics.C_BY]
     u4 = yaw_gain * v_psi
-    # Gyroscopic compensation with Omega_r of the command computed so far (one refinement; the
-    # term is small: Jr/Ix * rate * Omega_r).
-    omega_r = residual_rotor_speed(
-        u1, v_phi * inv_bx, v_theta * inv_by, u4, g[c + dynamics.C_INV_B], g[c + dynamics.C_INV_D]
-    )
-    u2 = (v_phi + a2 * x[3] * omega_r) * inv_bx
-    u3 = (v_theta - a4 * x[1] * omega_r) * inv_by
+    u2, u3 = roll_pitch_inputs(v_phi, v_theta, u1, u4, x[1], x[3], g, c)
     out_x = u_x if (literal and position) else 0.0
     out_y = u_y if (literal and position) else 0.0
     return (u1, u2, u3, u4, out_x, out_y), ZERO_MEMORY
