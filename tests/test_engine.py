@@ -178,9 +178,9 @@ def test_sampled_mode_holds_the_command(params: qt.QuadrotorParams, tilted: np.n
 
 
 @njit(error_model="numpy")
-def _blow_up(t, x, ref, gains, memory):  # type: ignore[no-untyped-def]
-    # Thrust that grows with the state: diverges to inf quickly, without leaving the envelope.
-    return (1e3 * np.exp(x[7] * x[7]), 0.0, 0.0, 0.0, 0.0, 0.0), ZERO_MEMORY
+def _nan_from_half_a_second(t, x, ref, gains, memory):  # type: ignore[no-untyped-def]
+    # A law that breaks (returns NaN) at t = 0.5 s: the state after that step is not finite.
+    return (gains[0] if t < 0.5 else np.nan, 0.0, 0.0, 0.0, 0.0, 0.0), ZERO_MEMORY
 
 
 @njit(error_model="numpy")
@@ -193,9 +193,12 @@ def test_every_status_is_reachable(params: qt.QuadrotorParams) -> None:
     assert ok.statuses() == [qt.Status.COMPLETED] and ok.t_end == pytest.approx(0.1)
     assert "completed" in ok.message()
 
-    div = qt.simulate(_blow_up, params=params, duration=2.0)
+    div = qt.simulate(
+        _nan_from_half_a_second, gains=(params.m * params.g,), params=params, duration=2.0
+    )
     assert div.statuses() == [qt.Status.DIVERGED]
-    assert 0 < div.t_end < 2.0 and np.all(np.isfinite(div.final_state))
+    # The step from 0.499 s has its last RK4 stage at 0.5 s: 0.499 s is the last good state.
+    assert div.t_end == pytest.approx(0.499) and np.all(np.isfinite(div.final_state))
     assert np.all(np.isfinite(div.state)) and div.t[-1] == pytest.approx(float(div.t_end))
     assert "diverged after" in div.message()
 
@@ -218,7 +221,7 @@ def test_a_diverged_run_does_not_spoil_the_batch(params: qt.QuadrotorParams) -> 
     codes = r.statuses()
     assert codes[77] is qt.Status.DIVERGED
     assert all(c is qt.Status.COMPLETED for k, c in enumerate(codes) if k != 77)
-    assert r.status_counts() == {"completed": 129, "diverged": 1, "left_envelope": 0}
+    assert r.status_counts() == {"completed": 129, "diverged": 1, "left_envelope": 0, "unstable": 0}
     assert np.isnan(r.state[77, 1:]).all() and np.isfinite(np.delete(r.state, 77, axis=0)).all()
     alone = qt.simulate(PD(), params=params, initial_state=x0[76], duration=0.5, record_every=50)
     np.testing.assert_allclose(r.state[76], alone.state, atol=1e-12)

@@ -3,7 +3,7 @@
 from importlib.metadata import PackageNotFoundError, version
 
 from quadtrack import dynamics
-from quadtrack.engine.result import SimResult, Status
+from quadtrack.engine.result import Event, SimResult, Status
 from quadtrack.engine.simulate import simulate
 from quadtrack.params import QuadrotorParams
 from quadtrack.references import Reference, Segment
@@ -15,6 +15,7 @@ except PackageNotFoundError:  # pragma: no cover - running from a source tree
     __version__ = "0.0.0+unknown"
 
 __all__ = [
+    "Event",
     "QuadrotorParams",
     "Reference",
     "Segment",

@@ -122,6 +122,44 @@ def coefficients(params: QuadrotorParams, variant: str = "coupled") -> np.ndarra
 
 
 @njit(forceinline=True, error_model="numpy", cache=True)
+def rotor_squares(u, c):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+    """Squared rotor speeds ``(W1 .. W4)`` [rad²/s²] a command asks for, before any limit.
+
+    The mixer ``U1 = b sum(W)``, ``U2 = b (W4 - W2)``, ``U3 = b (W3 - W1)``,
+    ``U4 = d (W1 - W2 + W3 - W4)`` inverted; ``u`` is ``(U1, U2, U3, U4, ...)`` [N, N, N, N m]
+    and ``c`` the vehicle coefficients (:func:`coefficients`).
+    """
+    u1 = u[0] * c[C_INV_B]
+    u4 = u[3] * c[C_INV_D]
+    front_rear = 0.5 * (u1 + u4)  # W1 + W3
+    left_right = 0.5 * (u1 - u4)  # W2 + W4
+    return (
+        0.5 * (front_rear - u[2] * c[C_INV_B]),
+        0.5 * (left_right - u[1] * c[C_INV_B]),
+        0.5 * (front_rear + u[2] * c[C_INV_B]),
+        0.5 * (left_right + u[1] * c[C_INV_B]),
+    )
+
+
+@njit(forceinline=True, error_model="numpy", cache=True)
+def rotor_limit_exceeded(u, c):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+    """Whether a command needs a squared rotor speed outside the rotors' range.
+
+    The range is ``[omega_min², omega_max²]`` with rotor limits, else ``[0, inf)``: a negative
+    square is a rotor that would have to pull. A relative tolerance of 1e-9 of the total keeps
+    rounding in the mixer from flagging a command that sits exactly on a limit.
+    """
+    w1, w2, w3, w4 = rotor_squares(u, c)
+    limited = c[C_LIMITED] != 0.0
+    lo = c[C_WMIN] if limited else 0.0
+    hi = c[C_WMAX] if limited else np.inf
+    tol = 1e-9 * (abs(w1) + abs(w2) + abs(w3) + abs(w4))
+    low = min(min(w1, w2), min(w3, w4)) < lo - tol
+    high = max(max(w1, w2), max(w3, w4)) > hi + tol
+    return low or high
+
+
+@njit(forceinline=True, error_model="numpy", cache=True)
 def actuate(u, c):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
     """Realise a command through the four rotors.
 
@@ -136,28 +174,20 @@ def actuate(u, c):  # type: ignore[no-untyped-def]  # pragma: no cover - compile
     -------
     tuple of 8 float
         Applied ``(U1, U2, U3, U4)`` and rotor speeds ``(Omega1 .. Omega4)`` [rad/s]. The mixer
-        ``U1 = b sum(W)``, ``U2 = b (W4 - W2)``, ``U3 = b (W3 - W1)``,
-        ``U4 = d (W1 - W2 + W3 - W4)`` (``W = Omega^2``) is inverted; negative squares count as 0
-        for the speeds. With rotor limits the squares are clipped to the limits and the applied
-        inputs recomputed from them; without, the command is applied as given.
+        is inverted (:func:`rotor_squares`); negative squares count as 0 for the speeds. With
+        rotor limits the squares are clipped to the limits and the applied inputs recomputed
+        from them; without, the command is applied as given.
     """
-    u1 = u[0] * c[15]
-    u4 = u[3] * c[16]
-    front_rear = 0.5 * (u1 + u4)  # W1 + W3
-    left_right = 0.5 * (u1 - u4)  # W2 + W4
-    w1 = 0.5 * (front_rear - u[2] * c[15])
-    w3 = 0.5 * (front_rear + u[2] * c[15])
-    w2 = 0.5 * (left_right - u[1] * c[15])
-    w4 = 0.5 * (left_right + u[1] * c[15])
-    limited = c[22] != 0.0
-    lo = c[20] if limited else 0.0
-    hi = c[21] if limited else np.inf
+    w1, w2, w3, w4 = rotor_squares(u, c)
+    limited = c[C_LIMITED] != 0.0
+    lo = c[C_WMIN] if limited else 0.0
+    hi = c[C_WMAX] if limited else np.inf
     w1 = min(max(w1, lo), hi)
     w2 = min(max(w2, lo), hi)
     w3 = min(max(w3, lo), hi)
     w4 = min(max(w4, lo), hi)
-    b = c[18]
-    d = c[19]
+    b = c[C_B]
+    d = c[C_D]
     a1 = b * (w1 + w2 + w3 + w4) if limited else u[0]
     a2 = b * (w4 - w2) if limited else u[1]
     a3 = b * (w3 - w1) if limited else u[2]

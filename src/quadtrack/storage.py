@@ -27,8 +27,11 @@ ARRAYS = (
     "status",
     "t_end",
     "final_state",
+    "events",
+    "event_time",
+    "event_state",
 )
-FORMAT = "quadtrack-results-1"
+FORMAT = "quadtrack-results-2"
 
 
 class StorageError(QuadtrackError, ValueError):
@@ -47,7 +50,11 @@ def save(path: str | Path, results: Mapping[str, SimResult]) -> Path:
             raise StorageError(f"run name {name!r} must not contain '/'")
         for key in ARRAYS:
             arrays[f"{name}/{key}"] = np.asarray(getattr(result, key))
-        meta["runs"][name] = {"envelope": result.envelope, "metadata": result.metadata}  # type: ignore[index]
+        meta["runs"][name] = {  # type: ignore[index]
+            "envelope": result.envelope,
+            "runaway": result.runaway,
+            "metadata": result.metadata,
+        }
     # Metadata may hold infinities (an unlimited rotor speed); Python's JSON round-trips them.
     arrays["__meta__"] = np.frombuffer(json.dumps(meta).encode(), dtype=np.uint8)
     with atomic_path(target) as tmp, tmp.open("wb") as fh:
@@ -71,7 +78,10 @@ def load(path: str | Path) -> dict[str, SimResult]:
             for name, info in meta["runs"].items():
                 arrays = {key: data[f"{name}/{key}"] for key in ARRAYS}
                 out[name] = SimResult(
-                    envelope=float(info["envelope"]), metadata=info["metadata"], **arrays
+                    envelope=float(info["envelope"]),
+                    runaway=float(info["runaway"]),
+                    metadata=info["metadata"],
+                    **arrays,
                 )
     except (OSError, KeyError, ValueError) as error:
         if isinstance(error, StorageError):

@@ -11,9 +11,11 @@ A control law is a function
 * ``gains``: tuple of floats, the law's packed gains (and any nominal model it uses);
 * ``memory``: tuple of :data:`MEMORY_SIZE` floats, the law's continuous states (integrators,
   filters), integrated by the engine together with the plant;
-* returns ``command``: tuple of 6 floats ``(U1, U2, U3, U4, u_x, u_y)`` (``u_x, u_y`` read only
-  by the paper-literal model) and ``memory_rate``: tuple of :data:`MEMORY_SIZE` floats, the time
-  derivative of ``memory``.
+* returns ``command``: tuple of 6 floats ``(U1, U2, U3, U4, u_x, u_y)`` and ``memory_rate``:
+  tuple of :data:`MEMORY_SIZE` floats, the time derivative of ``memory``. ``u_x, u_y`` are the
+  horizontal components of the thrust direction a position loop asks for (0 if it has none):
+  the paper-literal model is driven by them; in the coupled model the engine only checks them
+  (``u_x² + u_y² > 1`` is outside the tilt inversion's domain, a ``TILT_DOMAIN`` event).
 
 Everything is passed as tuples, by value: inside the compiled batch loop they become
 registers, which is what lets LLVM vectorise the loop across vehicles.

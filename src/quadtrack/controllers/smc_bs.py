@@ -176,8 +176,8 @@ def smc_bs_law(t, x, ref, gains, memory):  # type: ignore[no-untyped-def]  # pra
     yaw_gain = 1.0 / g[c + dynamics.C_BZ] if derived else 1.0 / g[c + dynamics.C_BY]
     u4 = yaw_gain * v_psi
     u2, u3 = roll_pitch_inputs(v_phi, v_theta, u1, u4, x[1], x[3], g, c)
-    out_x = u_x if (literal and position) else 0.0
-    out_y = u_y if (literal and position) else 0.0
+    out_x = u_x if position else 0.0
+    out_y = u_y if position else 0.0
     return (u1, u2, u3, u4, out_x, out_y), ZERO_MEMORY
 
 

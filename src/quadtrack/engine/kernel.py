@@ -12,13 +12,16 @@ Per integration step ``n`` (time ``t_n = n dt``):
 
 1. the measurement-noise row for the step is loaded and held over all stages;
 2. the controller runs at ``(t_n, x_n)``: every step in continuous mode, every ``hold``-th step
-   in sampled mode, where its command and memory rate are then held (zero-order hold);
+   in sampled mode, where its command and memory rate are then held (zero-order hold); the
+   command's events (:data:`THRUST_SINGULAR`, :data:`TILT_DOMAIN`, :data:`ROTOR_LIMIT`) are
+   noted with the time and state of their first occurrence;
 3. recorded samples are written (state, command realised by the rotors, rotor speeds, memory);
 4. one explicit Runge-Kutta step of the plant and the controller memory; in continuous mode
    the controller runs again at every later stage (a stage at ``t_n`` reuses step 2);
 5. every lane is checked: a non-finite state ends it as diverged, ``|phi|`` or ``|theta|`` at
-   or beyond the envelope bound as left-envelope. A finished lane keeps its last good state
-   and never touches the others.
+   or beyond the envelope bound as left-envelope, any plant state beyond ``runaway`` in
+   magnitude as unstable. A finished lane keeps its last good state and never touches the
+   others.
 """
 
 from __future__ import annotations
@@ -30,15 +33,22 @@ import numpy as np
 from numba import njit
 
 from quadtrack.disturbances import disturbance_at
-from quadtrack.dynamics import N_COEFFICIENTS, actuate, state_derivative
+from quadtrack.dynamics import N_COEFFICIENTS, actuate, rotor_limit_exceeded, state_derivative
 from quadtrack.references import reference_at
+from quadtrack.trig import sincos
 
 NX = 12  # plant states
 NM = 12  # controller memory slots (continuous states integrated with the plant)
 NA = NX + NM  # integrated rows per lane
 NU = 6  # command width: U1..U4, u_x, u_y
 NC = N_COEFFICIENTS
-RUNNING, COMPLETED, DIVERGED, LEFT_ENVELOPE = 0, 1, 2, 3
+# Termination codes (a run ends on the first one) and event bits (recorded, the run goes on).
+RUNNING, COMPLETED, DIVERGED, LEFT_ENVELOPE, UNSTABLE = 0, 1, 2, 3, 4
+THRUST_SINGULAR, TILT_DOMAIN, ROTOR_LIMIT = 1, 2, 4
+N_EVENTS = 3
+# cos(phi) cos(theta) below this makes U1 = m (g + ...) / (cos phi cos theta) ten times the
+# thrust the same vertical acceleration needs level; the controllers floor the divisor here.
+THRUST_COS_FLOOR = 0.1
 
 
 def make_kernel(block: int) -> Callable[..., Any]:
@@ -147,8 +157,9 @@ def make_kernel(block: int) -> Callable[..., Any]:
     @njit(nogil=True, error_model="numpy", fastmath={"contract"})
     def run(  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
         control, x0, m0, coef, gains, ref_table, ref_counts, dist_bias, dist_terms, noise,
-        n_steps, dt, hold, a_tab, b_tab, c_tab, bound, every,
-        rec_x, rec_u, rec_w, rec_m, status, t_end, x_end, n_memory, first_block, last_block,
+        n_steps, dt, hold, a_tab, b_tab, c_tab, bound, runaway, every,
+        rec_x, rec_u, rec_w, rec_m, status, t_end, x_end, events, event_t, event_x, n_memory,
+        first_block, last_block,
     ):  # fmt: skip
         stages = b_tab.size
         n_int = NX + n_memory  # integrated rows: the plant and the memory slots in use
@@ -163,7 +174,8 @@ def make_kernel(block: int) -> Callable[..., Any]:
         x_row = c_row + NC  # from one buffer: the state at the start of the step, accumulated
         cur_row = x_row + NA  # input of the stage being evaluated
         flag_row = cur_row + NA  # per-lane termination flag of the last step
-        y_row = flag_row + 1  # stage inputs Y_s: rows [y_row + s*NA, y_row + (s+1)*NA)
+        ev_row = flag_row + 1  # per-lane event bits of the last command
+        y_row = ev_row + 1  # stage inputs Y_s: rows [y_row + s*NA, y_row + (s+1)*NA)
         rows = y_row + stages * NA
         for blk in range(first_block, last_block):
             w = np.zeros(rows * B)
@@ -177,6 +189,7 @@ def make_kernel(block: int) -> Callable[..., Any]:
                 for j in range(B):
                     w[(c_row + r) * B + j] = coef[r, blk * B + j]
             stat = np.zeros(B, dtype=np.int64)
+            seen = np.zeros(B, dtype=np.int64)  # event bits met so far
             ref_time = -1.0  # time of the reference and disturbance now in `ref`, `dist`
             for n in range(n_steps + 1):
                 t = n * dt
@@ -195,11 +208,32 @@ def make_kernel(block: int) -> Callable[..., Any]:
                     rt = as_tuple18(ref)
                     for j in range(B):
                         y = lane_inputs(w, x_row, j)
-                        u, mr = control(
-                            t, measured(y, w, nz_row, j), rt, gains, lane_inputs(w, x_row + NX, j)
-                        )
+                        ym = measured(y, w, nz_row, j)
+                        u, mr = control(t, ym, rt, gains, lane_inputs(w, x_row + NX, j))
                         store6(w, hu_row, j, u)
                         store12(w, hm_row, j, mr)
+                        # Events of this command, from what the law saw: U1's divisor, the
+                        # tilt inversion's asin domain (u_x² + u_y² > 1), the rotors' range.
+                        _, c_phi = sincos(ym[0])
+                        _, c_theta = sincos(ym[2])
+                        ev = THRUST_SINGULAR if c_phi * c_theta < THRUST_COS_FLOOR else 0
+                        ev += TILT_DOMAIN if u[4] * u[4] + u[5] * u[5] > 1.0 else 0
+                        ev += (
+                            ROTOR_LIMIT
+                            if rotor_limit_exceeded(u, lane_coefficients(w, c_row, j))
+                            else 0
+                        )
+                        w[at(ev_row, j)] = ev
+                    for j in range(B):  # rarely taken: the first time of each event
+                        new = np.int64(w[at(ev_row, j)]) & ~seen[j]
+                        if stat[j] == RUNNING and new != 0:
+                            g = blk * B + j
+                            for e in range(N_EVENTS):
+                                if new & (1 << e):
+                                    event_t[g, e] = t
+                                    for i in range(NX):
+                                        event_x[g, e, i] = w[at(x_row + i, j)]
+                            seen[j] |= new
                 if n % every == 0:
                     rec = n // every
                     for j in range(B):
@@ -266,18 +300,28 @@ def make_kernel(block: int) -> Callable[..., Any]:
                             axpy_rows(w, y_row + r * NA, k_row, n_int, a_rs)
                     axpy_rows(w, x_row, k_row, n_int, dt * b_tab[s])
                 # A vectorised pass flags lanes that need attention: NaN when a value is not
-                # finite (x * 0 is NaN exactly then), 1 when the tilt left the envelope. The
-                # scalar pass below then only branches, rarely taken.
+                # finite (x * 0 is NaN exactly then), 1 when the tilt left the envelope, 2 when
+                # a plant state ran away beyond `runaway`. The scalar pass below only branches.
                 for j in range(B):
                     probe = 0.0
                     for r in range(n_int):
                         probe += w[at(x_row + r, j)] * 0.0
+                    largest = 0.0
+                    for r in range(NX):
+                        largest = max(largest, abs(w[at(x_row + r, j)]))
                     tilt = max(abs(w[at(x_row, j)]), abs(w[at(x_row + 2, j)]))
-                    w[at(flag_row, j)] = (1.0 if tilt >= bound else 0.0) + probe
+                    w[at(flag_row, j)] = (
+                        (1.0 if tilt >= bound else 0.0)
+                        + (2.0 if largest > runaway else 0.0)
+                        + probe
+                    )
                 for j in range(B):
                     flag = w[at(flag_row, j)]
                     if stat[j] == RUNNING and flag != 0.0:
-                        stat[j] = DIVERGED if flag != flag else LEFT_ENVELOPE  # NaN: not finite
+                        if flag != flag:  # NaN: not finite
+                            stat[j] = DIVERGED
+                        else:
+                            stat[j] = UNSTABLE if flag >= 2.0 else LEFT_ENVELOPE
                         g = blk * B + j
                         t_end[g] = t
                         for i in range(NX):
@@ -293,6 +337,7 @@ def make_kernel(block: int) -> Callable[..., Any]:
                     for i in range(NX):
                         x_end[g, i] = w[(x_row + i) * B + j]
                 status[g] = stat[j]
+                events[g] = seen[j]
 
     return run
 

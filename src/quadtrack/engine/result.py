@@ -12,22 +12,33 @@ from quadtrack.dynamics import STATE_NAMES
 from quadtrack.engine import kernel
 
 
+def _state_text(state: np.ndarray) -> str:
+    return ", ".join(f"{n}={v:.4g}" for n, v in zip(STATE_NAMES, state, strict=True))
+
+
 class Status(enum.IntEnum):
     """How a run ended."""
 
     COMPLETED = kernel.COMPLETED
     DIVERGED = kernel.DIVERGED
     LEFT_ENVELOPE = kernel.LEFT_ENVELOPE
+    UNSTABLE = kernel.UNSTABLE
 
-    def describe(self, t_end: float, state: np.ndarray, bound: float) -> str:
+    def describe(self, t_end: float, state: np.ndarray, bound: float, runaway: float) -> str:
         """One line saying what happened at ``t_end`` and what to try."""
         if self is Status.COMPLETED:
             return f"completed at t = {t_end:g} s"
         if self is Status.DIVERGED:
-            bad = ", ".join(f"{n}={v:.4g}" for n, v in zip(STATE_NAMES, state, strict=True))
             return (
                 f"diverged after t = {t_end:g} s (the next step was not finite; last finite "
-                f"state: {bad}); try a smaller dt, gentler gains or a feasible reference"
+                f"state: {_state_text(state)}); try a smaller dt, gentler gains or a feasible "
+                "reference"
+            )
+        if self is Status.UNSTABLE:
+            return (
+                f"unstable: a state exceeded {runaway:g} in magnitude after t = {t_end:g} s "
+                f"(last state inside: {_state_text(state)}); the closed loop is unstable with "
+                "these gains"
             )
         return (
             f"left the envelope after t = {t_end:g} s: |phi| or |theta| reached "
@@ -36,14 +47,57 @@ class Status(enum.IntEnum):
         )
 
 
+class Event(enum.IntFlag):
+    """What a command ran into; recorded with its first time and state, the run goes on."""
+
+    THRUST_SINGULAR = kernel.THRUST_SINGULAR
+    TILT_DOMAIN = kernel.TILT_DOMAIN
+    ROTOR_LIMIT = kernel.ROTOR_LIMIT
+
+    @property
+    def index(self) -> int:
+        """Column of this event in ``SimResult.event_time`` and ``event_state``."""
+        return int(self.value).bit_length() - 1
+
+    @property
+    def label(self) -> str:
+        """Lower-case name, as in summaries (``"rotor_limit"``)."""
+        return str(self.name).lower()
+
+    @property
+    def meaning(self) -> str:
+        """What the event means, in words."""
+        return _EVENT_MEANING[self]
+
+
+EVENTS: tuple[Event, ...] = (Event.THRUST_SINGULAR, Event.TILT_DOMAIN, Event.ROTOR_LIMIT)
+_EVENT_MEANING = {
+    Event.THRUST_SINGULAR: (
+        f"cos(phi) cos(theta) < {kernel.THRUST_COS_FLOOR:g} in the measured state: U1's "
+        "divisor is near zero (the controllers floor it)"
+    ),
+    Event.TILT_DOMAIN: (
+        "the position loop asked for u_x^2 + u_y^2 > 1, outside the domain of the tilt "
+        "inversion's asin (the controllers clip it)"
+    ),
+    Event.ROTOR_LIMIT: (
+        "a command needed a squared rotor speed outside the rotors' range (negative, or beyond "
+        "omega_min/omega_max)"
+    ),
+}
+
+
 @dataclass(frozen=True)
 class SimResult:
     """Output of :func:`quadtrack.simulate`.
 
     Arrays are time-first for a single run, ``(n_samples, ...)``, and run-first for a batch,
     ``(n_runs, n_samples, ...)``. Samples are taken every ``record_every`` integration steps.
-    In a batch, samples after a run ended early (diverged, left the envelope) are NaN and
-    ``status`` says why; a single run's arrays stop at its last good sample.
+    In a batch, samples after a run ended early (diverged, left the envelope, unstable) are
+    NaN and ``status`` says why; a single run's arrays stop at its last good sample.
+    ``events`` holds the :class:`Event` bits each run met, ``event_time`` and ``event_state``
+    the time and true state of the first occurrence of each (NaN if never), in :data:`EVENTS`
+    order.
     """
 
     t: np.ndarray  # sample times [s], shape (n_samples,)
@@ -56,6 +110,10 @@ class SimResult:
     t_end: np.ndarray  # time of the last good state [s], shape () or (n_runs,)
     final_state: np.ndarray  # last good state, (12,) or (n_runs, 12)
     envelope: float  # |phi|, |theta| bound [rad]
+    events: np.ndarray  # Event bits met, shape () or (n_runs,)
+    event_time: np.ndarray  # first time of each event [s], (3,) or (n_runs, 3); NaN if never
+    event_state: np.ndarray  # true state then, (3, 12) or (n_runs, 3, 12)
+    runaway: float = 1e4  # |state| bound of the unstable status [SI units]
     metadata: dict[str, Any] = field(default_factory=dict)
 
     @property
@@ -77,12 +135,27 @@ class SimResult:
         codes = np.atleast_1d(self.status)
         return {member.name.lower(): int(np.sum(codes == member)) for member in Status}
 
+    def event_counts(self) -> dict[str, int]:
+        """How many runs met each event (every event listed, zeros included)."""
+        bits = np.atleast_1d(self.events)
+        return {e.label: int(np.sum((bits & e.value) != 0)) for e in EVENTS}
+
+    def run_events(self, run: int = 0) -> list[tuple[Event, float]]:
+        """The events run ``run`` met, with the time of the first occurrence of each [s]."""
+        bits = int(np.atleast_1d(self.events)[run])
+        times = np.atleast_2d(self.event_time)[run]
+        return [(e, float(times[e.index])) for e in EVENTS if bits & e.value]
+
     def message(self, run: int = 0) -> str:
-        """What happened to run ``run``, in one line."""
+        """What happened to run ``run``, in one line (its events appended)."""
         status = self.statuses()[run]
         t_end = float(np.atleast_1d(self.t_end)[run])
         state = np.atleast_2d(self.final_state)[run]
-        return status.describe(t_end, state, self.envelope)
+        text = status.describe(t_end, state, self.envelope, self.runaway)
+        met = self.run_events(run)
+        if met:
+            text += "; events: " + ", ".join(f"{e.label} from t = {t:g} s" for e, t in met)
+        return text
 
     def run(self, k: int) -> SimResult:
         """Run ``k`` of a batch as a single-run result (truncated at its last good sample)."""
@@ -102,5 +175,9 @@ class SimResult:
             t_end=self.t_end[k],
             final_state=self.final_state[k],
             envelope=self.envelope,
+            events=self.events[k],
+            event_time=self.event_time[k],
+            event_state=self.event_state[k],
+            runaway=self.runaway,
             metadata={**self.metadata, "run": k},
         )

@@ -85,6 +85,7 @@ def simulate(
     seed: int = 0,
     record_every: int = 1,
     envelope_deg: float = 90.0,
+    runaway: float = 1e4,
     gains: object = None,
     threads: int | None = None,
     nominal: QuadrotorParams | None = None,
@@ -129,6 +130,9 @@ def simulate(
         Record one sample every this many steps.
     envelope_deg : float
         ``|phi|`` or ``|theta|`` at or beyond this ends a run as left-envelope [deg], in (0, 90].
+    runaway : float
+        Any plant state beyond this in magnitude (in its SI unit: rad, rad/s, m, m/s) ends a run
+        as unstable: an unstable loop is reported when it runs away, not when it overflows.
     gains : array_like, optional
         Gain vector passed to a bare control function.
     threads : int, optional
@@ -152,6 +156,7 @@ def simulate(
     if envelope_deg > 90.0:
         raise ParameterError(f"envelope_deg must be <= 90, got {envelope_deg:g}")
     bound = math.radians(envelope_deg)
+    runaway = positive("simulate", "runaway", runaway)
     dynamics.check_variant(variant)
     tableau = scheme(integrator)
     threads = numba.get_num_threads() if threads is None else threads
@@ -248,16 +253,21 @@ def simulate(
     status = np.zeros(n_pad, dtype=np.int64)
     t_end = np.zeros(n_pad)
     x_end = np.zeros((n_pad, dynamics.N_STATES))
+    events = np.zeros(n_pad, dtype=np.int64)
+    event_t = np.full((n_pad, kernel.N_EVENTS), np.nan)
+    event_x = np.full((n_pad, kernel.N_EVENTS, dynamics.N_STATES), np.nan)
     args = (
         bound_ctrl.law, padded(x0.T, 1), padded(m0, 1), padded(coef, 1),
         tuple(float(g) for g in bound_ctrl.gains), ref_table, ref_counts,
         dist_bias, dist_terms, noise_arr if noise is None else padded(noise_arr, 0),
-        n_steps, dt, hold, tableau.a, tableau.b, tableau.c, bound, record_every,
-        rec_x, rec_u, rec_w, rec_m, status, t_end, x_end, bound_ctrl.memory_size,
+        n_steps, dt, hold, tableau.a, tableau.b, tableau.c, bound, runaway, record_every,
+        rec_x, rec_u, rec_w, rec_m, status, t_end, x_end, events, event_t, event_x,
+        bound_ctrl.memory_size,
     )  # fmt: skip
     _run_blocks(run, args, n_pad // block, threads if bound_ctrl.compiled else 1)
     rec_x, rec_u, rec_w, rec_m = rec_x[:n_runs], rec_u[:n_runs], rec_w[:n_runs], rec_m[:n_runs]
     status, t_end, x_end = status[:n_runs], t_end[:n_runs], x_end[:n_runs]
+    events, event_t, event_x = events[:n_runs], event_t[:n_runs], event_x[:n_runs]
 
     t = np.arange(n_rec) * (record_every * dt)
     # Samples after a run ended are the frozen last good state: blank them.
@@ -288,6 +298,10 @@ def simulate(
         t_end=t_end,
         final_state=x_end,
         envelope=bound,
+        events=events,
+        event_time=event_t,
+        event_state=event_x,
+        runaway=runaway,
         metadata=metadata,
     )
     return result if batch else result.run(0)
