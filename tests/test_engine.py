@@ -304,3 +304,32 @@ def test_noise_is_reproducible_and_independent_of_batch_size(
 def test_bad_arguments_are_refused(kwargs: dict, message: str) -> None:  # type: ignore[type-arg]
     with pytest.raises((ParameterError, ConfigurationError), match=message):
         qt.simulate(zero_law, **kwargs)
+
+
+def test_per_run_disturbances_match_lone_runs(params: qt.QuadrotorParams) -> None:
+    # Amplitude and phase differ per run; each batch member equals its own lone run.
+    runs = [
+        Disturbance(bias={"x": 0.1 * k}, sinusoids=(Sinusoid("z", 1.0 + k, 2.0, 0.3 * k),))
+        for k in range(3)
+    ]
+    batch = qt.simulate(PD(), params=params, disturbance=runs, duration=1.0, record_every=10)
+    assert batch.n_runs == 3
+    for k, d in enumerate(runs):
+        alone = qt.simulate(PD(), params=params, disturbance=d, duration=1.0, record_every=10)
+        np.testing.assert_allclose(batch.state[k], alone.state, rtol=0, atol=1e-12)
+    with pytest.raises(ConfigurationError, match="same channels and frequencies"):
+        qt.simulate(PD(), params=params, disturbance=[runs[0], Disturbance()], duration=0.1)
+
+
+def test_block_64_replays_a_batch_member_bit_for_bit(params: qt.QuadrotorParams) -> None:
+    x0 = np.zeros((70, 12))
+    x0[:, 0] = np.linspace(-0.4, 0.4, 70)
+    noise = MeasurementNoise({"phi": 1e-4}, 0.001)
+    batch = qt.simulate(PD(), params=params, initial_state=x0, noise=noise, duration=0.5,
+                        seed=3)  # fmt: skip
+    for k in (0, 41, 69):
+        alone = qt.simulate(PD(), params=params, initial_state=x0[k], noise=noise, duration=0.5,
+                            seed=3, first_run=k, block=64)  # fmt: skip
+        np.testing.assert_array_equal(alone.state, batch.state[k])
+    with pytest.raises(ParameterError, match="block"):
+        qt.simulate(PD(), params=params, duration=0.1, block=8)

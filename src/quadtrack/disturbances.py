@@ -78,6 +78,37 @@ class Disturbance:
         return result
 
 
+def lane_table(runs: Sequence[Disturbance]) -> tuple[np.ndarray, np.ndarray]:
+    """Compile one disturbance per run into the engine's per-lane form.
+
+    All runs must have sinusoids on the same channels at the same frequencies, in the same
+    order; amplitudes, phases and biases may differ (a Monte Carlo draw). Run 0's phases are
+    the reference: run ``k``'s term ``A sin(w t + phi_k)`` is stored as ``P = A cos(phi_k -
+    phi_0)``, ``Q = A sin(phi_k - phi_0)`` on ``sin(w t + phi_0)`` and ``cos(w t + phi_0)``.
+
+    Returns
+    -------
+    terms : ndarray, shape (n_terms, 4)
+        Channel index, amplitude of run 0, omega [rad/s], phase of run 0 [rad].
+    lanes : ndarray, shape (6 + 2 n_terms, n_runs)
+        Bias rows in :data:`CHANNELS` order, then ``P_i``, ``Q_i`` per term.
+    """
+    _, terms = runs[0].table()
+    lanes = np.zeros((6 + 2 * terms.shape[0], len(runs)))
+    for k, run in enumerate(runs):
+        bias, own = run.table()
+        if own.shape != terms.shape or not np.array_equal(own[:, [0, 2]], terms[:, [0, 2]]):
+            raise ConfigurationError(
+                f"disturbance[{k}] must have sinusoids on the same channels and frequencies as "
+                "disturbance[0]; only amplitudes, phases and biases may differ between runs"
+            )
+        lanes[:6, k] = bias
+        delta = own[:, 3] - terms[:, 3]
+        lanes[6::2, k] = own[:, 1] * np.cos(delta)
+        lanes[7::2, k] = own[:, 1] * np.sin(delta)
+    return terms, lanes
+
+
 @njit(error_model="numpy", cache=True)
 def disturbance_at(t, bias, terms, out):  # type: ignore[no-untyped-def]  # pragma: no cover
     """Fill ``out[:6]`` with the disturbance accelerations at time ``t``."""

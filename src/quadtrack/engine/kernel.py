@@ -26,13 +26,13 @@ Per integration step ``n`` (time ``t_n = n dt``):
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from typing import Any
 
 import numpy as np
 from numba import njit
 
-from quadtrack.disturbances import disturbance_at
 from quadtrack.dynamics import N_COEFFICIENTS, actuate, rotor_limit_exceeded, state_derivative
 from quadtrack.references import reference_at
 from quadtrack.trig import sincos
@@ -146,6 +146,26 @@ def make_kernel(block: int) -> Callable[..., Any]:
         )  # fmt: skip
 
     @njit(forceinline=True, error_model="numpy")
+    def lane_disturbances(w, t, terms, d_row, dl_row):  # type: ignore[no-untyped-def]  # pragma: no cover
+        """Rows ``[d_row, d_row + 6)`` = each lane's disturbance accelerations at ``t``.
+
+        Lane coefficients at ``dl_row``: 6 bias rows, then per sinusoid ``i`` the rows ``P_i``
+        and ``Q_i`` of ``A sin(w t + phi_i + delta) = P sin(w t + phi_i) + Q cos(w t + phi_i)``
+        (``P = A cos delta``, ``Q = A sin delta``): the sines are computed once per block and a
+        lane's own amplitude and phase cost two multiply-adds.
+        """
+        copy_rows(w, d_row, dl_row, 6)
+        for i in range(terms.shape[0]):
+            arg = terms[i, 2] * t + terms[i, 3]
+            s_i = math.sin(arg)
+            c_i = math.cos(arg)
+            dst = at(d_row + np.int64(terms[i, 0]), 0)
+            p = at(dl_row + 6 + 2 * i, 0)
+            q = at(dl_row + 7 + 2 * i, 0)
+            for j in range(UB):
+                w[dst + j] += w[p + j] * s_i + w[q + j] * c_i
+
+    @njit(forceinline=True, error_model="numpy")
     def add_disturbance(f, d):  # type: ignore[no-untyped-def]  # pragma: no cover
         return (
             f[0], f[1] + d[0], f[2], f[3] + d[1], f[4], f[5] + d[2],
@@ -156,7 +176,7 @@ def make_kernel(block: int) -> Callable[..., Any]:
     # vectorising the lanes (measured: 4x slower), so threads run disjoint block ranges instead.
     @njit(nogil=True, error_model="numpy", fastmath={"contract"})
     def run(  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
-        control, x0, m0, coef, gains, ref_table, ref_counts, dist_bias, dist_terms, noise,
+        control, x0, m0, coef, gains, ref_table, ref_counts, dist_terms, dist_lanes, noise,
         n_steps, dt, hold, a_tab, b_tab, c_tab, bound, runaway, every,
         rec_x, rec_u, rec_w, rec_m, status, t_end, x_end, events, event_t, event_x, n_memory,
         first_block, last_block,
@@ -175,12 +195,13 @@ def make_kernel(block: int) -> Callable[..., Any]:
         cur_row = x_row + NA  # input of the stage being evaluated
         flag_row = cur_row + NA  # per-lane termination flag of the last step
         ev_row = flag_row + 1  # per-lane event bits of the last command
-        y_row = ev_row + 1  # stage inputs Y_s: rows [y_row + s*NA, y_row + (s+1)*NA)
-        rows = y_row + stages * NA
+        d_row = ev_row + 1  # disturbance accelerations at the current stage time
+        y_row = d_row + 6  # stage inputs Y_s: rows [y_row + s*NA, y_row + (s+1)*NA)
+        dl_row = y_row + stages * NA  # per-lane disturbance coefficients (lane_disturbances)
+        rows = dl_row + dist_lanes.shape[0]
         for blk in range(first_block, last_block):
             w = np.zeros(rows * B)
             ref = np.zeros(18)
-            dist = np.zeros(6)
             for r in range(NX):
                 for j in range(B):
                     w[(x_row + r) * B + j] = x0[r, blk * B + j]
@@ -188,9 +209,12 @@ def make_kernel(block: int) -> Callable[..., Any]:
             for r in range(NC):
                 for j in range(B):
                     w[(c_row + r) * B + j] = coef[r, blk * B + j]
+            for r in range(dist_lanes.shape[0]):
+                for j in range(B):
+                    w[(dl_row + r) * B + j] = dist_lanes[r, blk * B + j]
             stat = np.zeros(B, dtype=np.int64)
             seen = np.zeros(B, dtype=np.int64)  # event bits met so far
-            ref_time = -1.0  # time of the reference and disturbance now in `ref`, `dist`
+            ref_time = -1.0  # time of the reference and disturbances now in `ref`, `d_row`
             for n in range(n_steps + 1):
                 t = n * dt
                 if has_noise:
@@ -203,7 +227,7 @@ def make_kernel(block: int) -> Callable[..., Any]:
                 if hold == 0 or n % hold == 0:
                     if t != ref_time:
                         reference_at(t, ref_table, ref_counts, ref)
-                        disturbance_at(t, dist_bias, dist_terms, dist)
+                        lane_disturbances(w, t, dist_terms, d_row, dl_row)
                         ref_time = t
                     rt = as_tuple18(ref)
                     for j in range(B):
@@ -263,16 +287,15 @@ def make_kernel(block: int) -> Callable[..., Any]:
                     copy_rows(w, cur_row, y_row + s * NA, n_int)
                     if ts != ref_time:
                         reference_at(ts, ref_table, ref_counts, ref)
-                        disturbance_at(ts, dist_bias, dist_terms, dist)
+                        lane_disturbances(w, ts, dist_terms, d_row, dl_row)
                         ref_time = ts
-                    dt6 = (dist[0], dist[1], dist[2], dist[3], dist[4], dist[5])
                     if hold > 0 or s == 0:
                         # Held command: sampled mode, or a stage at t_n (computed above).
                         for j in range(B):
                             y = lane_inputs(w, cur_row, j)
                             u = lane_command(w, hu_row, j)
                             f = state_derivative(y, u, lane_coefficients(w, c_row, j))
-                            store12(w, k_row, j, add_disturbance(f, dt6))
+                            store12(w, k_row, j, add_disturbance(f, lane_command(w, d_row, j)))
                             store12(w, k_row + NX, j, lane_inputs(w, hm_row, j))
                     elif has_noise:
                         rt = as_tuple18(ref)
@@ -281,7 +304,7 @@ def make_kernel(block: int) -> Callable[..., Any]:
                             mem = lane_inputs(w, cur_row + NX, j)
                             u, mr = control(ts, measured(y, w, nz_row, j), rt, gains, mem)
                             f = state_derivative(y, u, lane_coefficients(w, c_row, j))
-                            store12(w, k_row, j, add_disturbance(f, dt6))
+                            store12(w, k_row, j, add_disturbance(f, lane_command(w, d_row, j)))
                             store12(w, k_row + NX, j, mr)
                     else:
                         # Without noise the law sees the very values the model does, so LLVM
@@ -292,7 +315,7 @@ def make_kernel(block: int) -> Callable[..., Any]:
                             mem = lane_inputs(w, cur_row + NX, j)
                             u, mr = control(ts, y, rt, gains, mem)
                             f = state_derivative(y, u, lane_coefficients(w, c_row, j))
-                            store12(w, k_row, j, add_disturbance(f, dt6))
+                            store12(w, k_row, j, add_disturbance(f, lane_command(w, d_row, j)))
                             store12(w, k_row + NX, j, mr)
                     for r in range(s + 1, stages):
                         a_rs = dt * a_tab[r, s]

@@ -14,7 +14,7 @@ import numpy as np
 from quadtrack import dynamics
 from quadtrack._validate import positive
 from quadtrack.controllers.base import MEMORY_SIZE, BoundController, Controller, FunctionController
-from quadtrack.disturbances import Disturbance, MeasurementNoise
+from quadtrack.disturbances import Disturbance, MeasurementNoise, lane_table
 from quadtrack.engine import kernel
 from quadtrack.engine.result import SimResult
 from quadtrack.engine.tableau import scheme
@@ -80,15 +80,17 @@ def simulate(
     variant: str = "coupled",
     integrator: str = "rk4",
     control_period: float | None = None,
-    disturbance: Disturbance | None = None,
+    disturbance: Disturbance | Sequence[Disturbance] | None = None,
     noise: MeasurementNoise | None = None,
     seed: int = 0,
+    first_run: int = 0,
     record_every: int = 1,
     envelope_deg: float = 90.0,
     runaway: float = 1e4,
     gains: object = None,
     threads: int | None = None,
     nominal: QuadrotorParams | None = None,
+    block: int | None = None,
 ) -> SimResult:
     """Simulate a controller on the quadrotor model with a fixed-step Runge-Kutta scheme.
 
@@ -120,12 +122,16 @@ def simulate(
         ``None``: continuous control (the law runs at every integrator stage, as a Simulink
         continuous model). Otherwise the law runs every ``control_period`` seconds (a whole
         multiple of ``dt``) and its command is held in between.
-    disturbance : Disturbance, optional
-        Additive accelerations, evaluated at every stage.
+    disturbance : Disturbance or sequence of them, optional
+        Additive accelerations, evaluated at every stage; or one per run, differing only in
+        amplitudes, phases and biases (:func:`quadtrack.disturbances.lane_table`).
     noise : MeasurementNoise, optional
-        Noise on the measured state; run ``k`` draws from ``(seed, k)``.
+        Noise on the measured state; run ``k`` draws from ``(seed, first_run + k)``.
     seed : int
         Seed of the noise streams.
+    first_run : int
+        Index of this batch's first run in a larger campaign (Monte Carlo chunks), so that a
+        run's noise depends on its campaign index only, never on how the campaign is split.
     record_every : int
         Record one sample every this many steps.
     envelope_deg : float
@@ -141,6 +147,11 @@ def simulate(
         The vehicle the controller is designed for (its model-based terms and gains). Default:
         ``params``, or its first entry for a batch of different vehicles (the usual Monte
         Carlo setting: one controller, perturbed vehicles).
+    block : {None, 1, 64}
+        Vehicles per compiled block: ``None`` takes 1 for a single run and 64 for a batch.
+        Vector and scalar code round differently in the last bits; ``block=64`` makes a lone
+        run bit-identical to the same run inside any batch (how ``quadtrack run --mc-run``
+        replays a Monte Carlo case).
 
     Returns
     -------
@@ -170,16 +181,16 @@ def simulate(
         )
     if not np.all(np.isfinite(x0)):
         raise ParameterError("initial_state must be finite")
-    batch = (
-        n_runs is not None
-        or x0.ndim == 2
-        or (isinstance(params, Sequence) and not isinstance(params, QuadrotorParams))
-    )
+    many_params = isinstance(params, Sequence) and not isinstance(params, QuadrotorParams)
+    many_disturbances = isinstance(disturbance, Sequence)
+    batch = n_runs is not None or x0.ndim == 2 or many_params or many_disturbances
     if n_runs is None:
         if x0.ndim == 2:
             n_runs = x0.shape[0]
-        elif isinstance(params, Sequence):
-            n_runs = len(params)
+        elif many_params:
+            n_runs = len(params)  # type: ignore[arg-type]
+        elif many_disturbances:
+            n_runs = len(disturbance)  # type: ignore[arg-type]
         else:
             n_runs = 1
     if isinstance(n_runs, bool) or not isinstance(n_runs, int) or n_runs < 1:
@@ -224,16 +235,28 @@ def simulate(
         np.stack([np.asarray(bound_ctrl.initial_memory(x0[k]), float) for k in range(n_runs)], 1)
     )
     ref_table, ref_counts = (reference or Reference()).table()
-    dist_bias, dist_terms = (disturbance or Disturbance()).table()
+    disturbances = _per_run("disturbance", disturbance or Disturbance(), n_runs)
+    for k, d in enumerate(disturbances):
+        if not isinstance(d, Disturbance):
+            raise ConfigurationError(
+                f"disturbance[{k}] must be a Disturbance, got {type(d).__name__}"
+            )
+    dist_terms, dist_lanes = lane_table(disturbances)
+    if isinstance(first_run, bool) or not isinstance(first_run, int) or first_run < 0:
+        raise ParameterError(f"first_run must be an integer >= 0, got {first_run!r}")
     if noise is None:
         noise_arr = np.zeros((0, 1, dynamics.N_STATES))
     else:
-        noise_arr = np.stack([noise.samples(n_steps, dt, seed, k) for k in range(n_runs)])
-
-    if bound_ctrl.compiled:
-        run, block = (
-            (kernel.single_kernel, 1) if n_runs == 1 else (kernel.batch_kernel, kernel.BLOCK)
+        noise_arr = np.stack(
+            [noise.samples(n_steps, dt, seed, first_run + k) for k in range(n_runs)]
         )
+
+    if block not in (None, 1, kernel.BLOCK):
+        raise ParameterError(f"block must be None, 1 or {kernel.BLOCK}, got {block!r}")
+    if block is None:
+        block = 1 if n_runs == 1 else kernel.BLOCK
+    if bound_ctrl.compiled:
+        run = kernel.single_kernel if block == 1 else kernel.batch_kernel
     else:
         run, block = kernel.single_kernel.py_func, 1  # type: ignore[attr-defined]  # uncompiled
     # Pad to whole blocks by repeating the last run; the padding is dropped afterwards.
@@ -259,7 +282,7 @@ def simulate(
     args = (
         bound_ctrl.law, padded(x0.T, 1), padded(m0, 1), padded(coef, 1),
         tuple(float(g) for g in bound_ctrl.gains), ref_table, ref_counts,
-        dist_bias, dist_terms, noise_arr if noise is None else padded(noise_arr, 0),
+        dist_terms, padded(dist_lanes, 1), noise_arr if noise is None else padded(noise_arr, 0),
         n_steps, dt, hold, tableau.a, tableau.b, tableau.c, bound, runaway, record_every,
         rec_x, rec_u, rec_w, rec_m, status, t_end, x_end, events, event_t, event_x,
         bound_ctrl.memory_size,
@@ -283,6 +306,7 @@ def simulate(
         "control_period": control_period,
         "record_every": record_every,
         "seed": seed,
+        "first_run": first_run,
         "compiled": bound_ctrl.compiled,
         "gains": bound_ctrl.gains.tolist(),
         **bound_ctrl.description,
