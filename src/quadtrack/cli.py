@@ -8,6 +8,7 @@ import sys
 import traceback
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 import quadtrack
 from quadtrack.errors import QuadtrackError
@@ -52,11 +53,93 @@ def _show(args: argparse.Namespace) -> int:
     return 0
 
 
+def _progress_bar(total_label: str, quiet: bool) -> Any:
+    """A tqdm progress callback ``(done, total)`` on stderr, or None when quiet."""
+    if quiet:
+        return None
+    from quadtrack._extras import require
+
+    tqdm = require("tqdm", "mc").tqdm
+    bar: list[Any] = []
+
+    def update(done: int, total: int) -> None:
+        if not bar:
+            bar.append(tqdm(total=total, unit=total_label, file=sys.stderr, dynamic_ncols=True))
+        bar[0].n = done
+        bar[0].refresh()
+        if done >= total:
+            bar[0].close()
+
+    return update
+
+
+def _montecarlo(args: argparse.Namespace) -> int:
+    from quadtrack import montecarlo, scenarios
+
+    scenario = scenarios.load(args.scenario)
+    out = Path(args.out or f"quadtrack-mc-{scenario.name}")
+    chosen = tuple(args.controllers.split(",")) if args.controllers else None
+    try:
+        campaign = montecarlo.run_campaign(
+            scenario, out, n=args.n, controllers=chosen, seed=args.seed, chunk=args.chunk,
+            scheduler=args.scheduler, progress=_progress_bar("run", args.json),
+        )  # fmt: skip
+    except KeyboardInterrupt:
+        print(
+            f"quadtrack: interrupted; finished chunks are kept in {out.resolve()}; "
+            "run the same command again to resume",
+            file=sys.stderr,
+        )
+        return 130
+    if args.json:
+        print(json.dumps(campaign.summary, indent=2, allow_nan=False))
+        return 0
+    for key, entry in campaign.summary.items():
+        counts = ", ".join(f"{k} {v}" for k, v in entry["status"].items() if v)
+        print(f"{key}: success {100 * entry['success_rate']:.2f} % of {entry['runs']} ({counts})")
+    print(f"chunks: {campaign.chunks_run} run, {campaign.chunks_reused} reused")
+    print(f"wrote {out.resolve()}")
+    return 0
+
+
+def _tune(args: argparse.Namespace) -> int:
+    from quadtrack import scenarios, tuning
+
+    scenario = scenarios.load(args.scenario)
+    out = Path(args.out or f"quadtrack-tune-{scenario.name}-{args.controller}")
+    constraints = tuple(args.constraint or ())
+    try:
+        found = tuning.tune(
+            scenario, args.controller, out, trials=args.trials, objective=args.objective,
+            constraints=constraints, sampler=args.sampler, storage=args.storage, seed=args.seed,
+            progress=_progress_bar("trial", args.json),
+        )  # fmt: skip
+    except KeyboardInterrupt:
+        print(
+            f"quadtrack: interrupted; finished trials are kept in the study ({out.resolve()}); "
+            "run the same command again to resume",
+            file=sys.stderr,
+        )
+        return 130
+    if args.json:
+        print((out / "comparison.json").read_text(encoding="utf-8"), end="")
+        return 0
+    print(f"{found.trials} trials; objective {args.objective}: defaults {found.default_value:.4g}, "
+          f"best {found.best_value:.4g}")  # fmt: skip
+    if found.first_better_trial is not None:
+        print(f"first better than the defaults at trial {found.first_better_trial}")
+    print((out / "best_gains.toml").read_text(encoding="utf-8"), end="")
+    print(f"wrote {out.resolve()}")
+    return 0
+
+
 def _run(args: argparse.Namespace) -> int:
     from quadtrack import scenarios
     from quadtrack.report.reproduce import regulation_metrics
 
     scenario = scenarios.load(args.scenario)
+    if args.mc_run is not None:
+        return _replay(args, scenario)
     report: dict[str, dict[str, object]] = {}
     results = {}
     for case in scenario.cases:
@@ -84,6 +167,36 @@ def _run(args: argparse.Namespace) -> int:
                 ts = m["settling_time_s"]
                 shown = "not settled" if ts is None else f"{ts:.3f} s"
                 print(f"  {signal:<6} settling {shown:<12} overshoot {m['overshoot_pct']:.3g} %")
+    return 0
+
+
+def _replay(args: argparse.Namespace, scenario: Any) -> int:
+    from quadtrack import montecarlo
+
+    names = tuple(args.controllers.split(",")) if args.controllers else scenario.controllers
+    seed = scenario.seed if args.seed is None else args.seed
+    rows, results = {}, {}
+    for name in names:
+        for case, chosen in enumerate(scenario.cases):
+            result, row = montecarlo.replay(scenario, name, args.mc_run, seed=seed, case=case)
+            rows[f"{name} | {chosen.name}"] = row
+            results[f"{name} - {chosen.name}"] = result
+    if args.save:
+        from quadtrack.storage import save
+
+        save(args.save, results)
+    if args.json:
+        print(json.dumps(rows, indent=2, allow_nan=False))
+        return 0
+    for key, row in rows.items():
+        message = results[key.replace(" | ", " - ")].message()
+        print(f"{key}, run {args.mc_run} (seed {seed}): {message}")
+        for signal in ("roll", "pitch", "yaw", "x", "y", "z"):
+            ts = row[f"{signal}_settling_time_s"]
+            over = row[f"{signal}_overshoot_pct"]
+            if over is not None:
+                shown = "not settled" if ts is None else f"{ts:.3f} s"
+                print(f"  {signal:<6} settling {shown:<12} overshoot {over:.3g} %")
     return 0
 
 
@@ -130,7 +243,42 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("scenario", help="path to a scenario TOML file, or I, II, III, IV")
     run.add_argument("--json", action="store_true", help="print the metrics as JSON")
     run.add_argument("--save", metavar="FILE", help="save the time series and metadata (.npz)")
+    run.add_argument(
+        "--mc-run",
+        type=int,
+        metavar="K",
+        help="replay run K of the scenario's Monte Carlo campaign, bit for bit",
+    )
+    run.add_argument("--seed", type=int, help="campaign seed for --mc-run (default: the file's)")
+    run.add_argument("--controllers", help="comma-separated controllers for --mc-run")
     run.set_defaults(handler=_run)
+    mc = commands.add_parser(
+        "montecarlo", help="robustness campaign: perturbed vehicles, states, disturbances"
+    )
+    mc.add_argument("scenario", help="path to a scenario TOML file, or I, II, III, IV")
+    mc.add_argument("-n", type=int, help="number of runs (default: the file's montecarlo.runs)")
+    mc.add_argument("--controllers", help="comma-separated controllers (default: the file's)")
+    mc.add_argument("--seed", type=int, help="campaign seed (default: the file's seed)")
+    mc.add_argument("--chunk", type=int, help="runs per chunk file (default: montecarlo.chunk)")
+    mc.add_argument("--out", help="campaign folder (default: quadtrack-mc-NAME)")
+    mc.add_argument("--scheduler", metavar="ADDRESS", help="Dask scheduler, e.g. tcp://host:8786")
+    mc.add_argument("--json", action="store_true", help="print the summary as JSON, no progress")
+    mc.set_defaults(handler=_montecarlo)
+    from quadtrack.tuning import CONSTRAINTS, OBJECTIVES, SAMPLERS
+
+    tn = commands.add_parser("tune", help="search a controller's gains with Optuna")
+    tn.add_argument("scenario", help="path to a scenario TOML file, or I, II, III, IV")
+    tn.add_argument("--controller", required=True, help="controller to tune")
+    tn.add_argument("--objective", default="settling+overshoot", choices=OBJECTIVES)
+    tn.add_argument("--constraint", action="append", choices=CONSTRAINTS,
+                    help="add a penalised constraint (repeatable)")  # fmt: skip
+    tn.add_argument("--trials", type=int, default=100, help="trials in the study (default 100)")
+    tn.add_argument("--sampler", default="tpe", choices=SAMPLERS)
+    tn.add_argument("--storage", help="Optuna storage URL (default: sqlite in --out)")
+    tn.add_argument("--seed", type=int, default=0, help="sampler seed (default 0)")
+    tn.add_argument("--out", help="output folder (default: quadtrack-tune-NAME-CONTROLLER)")
+    tn.add_argument("--json", action="store_true", help="print the comparison as JSON")
+    tn.set_defaults(handler=_tune)
     plot = commands.add_parser("plot", help="re-draw the responses of a file saved by 'run --save'")
     plot.add_argument("file", help="a .npz file written by 'quadtrack run --save'")
     plot.add_argument("--out", help="output path stem (default: beside the file)")

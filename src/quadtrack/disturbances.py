@@ -82,14 +82,15 @@ def lane_table(runs: Sequence[Disturbance]) -> tuple[np.ndarray, np.ndarray]:
     """Compile one disturbance per run into the engine's per-lane form.
 
     All runs must have sinusoids on the same channels at the same frequencies, in the same
-    order; amplitudes, phases and biases may differ (a Monte Carlo draw). Run 0's phases are
-    the reference: run ``k``'s term ``A sin(w t + phi_k)`` is stored as ``P = A cos(phi_k -
-    phi_0)``, ``Q = A sin(phi_k - phi_0)`` on ``sin(w t + phi_0)`` and ``cos(w t + phi_0)``.
+    order; amplitudes, phases and biases may differ (a Monte Carlo draw). Run ``k``'s term
+    ``A sin(w t + phi_k)`` is stored as ``P = A cos(phi_k)``, ``Q = A sin(phi_k)`` on
+    ``sin(w t)`` and ``cos(w t)``: a run's coefficients depend on its own draw only, never on
+    the other runs of its batch, so it gives the same bits in any batch.
 
     Returns
     -------
     terms : ndarray, shape (n_terms, 4)
-        Channel index, amplitude of run 0, omega [rad/s], phase of run 0 [rad].
+        Channel index, amplitude of run 0, omega [rad/s], and 0 (the phase of the basis).
     lanes : ndarray, shape (6 + 2 n_terms, n_runs)
         Bias rows in :data:`CHANNELS` order, then ``P_i``, ``Q_i`` per term.
     """
@@ -103,9 +104,9 @@ def lane_table(runs: Sequence[Disturbance]) -> tuple[np.ndarray, np.ndarray]:
                 "disturbance[0]; only amplitudes, phases and biases may differ between runs"
             )
         lanes[:6, k] = bias
-        delta = own[:, 3] - terms[:, 3]
-        lanes[6::2, k] = own[:, 1] * np.cos(delta)
-        lanes[7::2, k] = own[:, 1] * np.sin(delta)
+        lanes[6::2, k] = own[:, 1] * np.cos(own[:, 3])
+        lanes[7::2, k] = own[:, 1] * np.sin(own[:, 3])
+    terms[:, 3] = 0.0
     return terms, lanes
 
 

@@ -17,3 +17,7 @@ class ParameterError(QuadtrackError, ValueError):
 
 class ConfigurationError(QuadtrackError, TypeError):
     """An argument has the wrong type, an unknown name, or an unsupported combination."""
+
+
+class MissingExtraError(QuadtrackError, ImportError):
+    """An optional dependency is not installed; the message names the extra to install."""

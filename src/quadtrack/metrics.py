@@ -26,6 +26,10 @@ import numpy as np
 
 from quadtrack.errors import ParameterError
 
+# The six regulated signals: their index in the state and their reference channel.
+SIGNAL_INDEX = {"roll": 0, "pitch": 2, "yaw": 4, "x": 8, "y": 10, "z": 6}
+SIGNAL_CHANNEL = {"roll": 0, "pitch": 1, "yaw": 2, "z": 3, "x": 4, "y": 5}
+
 
 @dataclass(frozen=True)
 class StepInfo:
@@ -156,3 +160,48 @@ def chattering_index(t: object, inputs: object) -> list[float]:
     times, u = _check(t, inputs)
     tv = np.abs(np.diff(np.atleast_2d(u.T), axis=-1)).sum(axis=-1)
     return [float(v) for v in tv / (times[-1] - times[0])]
+
+
+def batch_step_metrics(
+    t: np.ndarray,
+    y: np.ndarray,
+    y_initial: np.ndarray,
+    y_final: np.ndarray,
+    settling_band: float = 0.02,
+) -> dict[str, np.ndarray]:
+    """:func:`step_info`'s settling time and overshoot, plus IAE and max error, for many runs.
+
+    Parameters
+    ----------
+    t : ndarray, shape (n,)
+        Sample times [s].
+    y : ndarray, shape (n_runs, n)
+        Responses, finite.
+    y_initial, y_final : ndarray, shape (n_runs,)
+        Start and target of each run; ``y_initial != y_final``.
+    settling_band : float
+        Half-width of the settling band as a fraction of the change.
+
+    Returns
+    -------
+    dict of ndarray, shape (n_runs,)
+        ``settled`` (bool), ``settling_time_s`` (meaningful where settled), ``overshoot_pct``,
+        ``iae`` (of ``y - y_final``) and ``max_abs_error``; the same numbers as
+        :func:`step_info` and :func:`integral_errors` give run by run.
+    """
+    change = y_final - y_initial
+    size = np.abs(change)[:, None]
+    outside = np.abs(y - y_final[:, None]) >= settling_band * size
+    any_outside = outside.any(axis=1)
+    last = y.shape[1] - 1 - np.argmax(outside[:, ::-1], axis=1)
+    settled_index = np.where(any_outside, last + 1, 0)
+    settled = settled_index < y.shape[1]
+    progress = np.sign(change)[:, None] * (y - y_initial[:, None])
+    error = np.abs(y - y_final[:, None])
+    return {
+        "settled": settled,
+        "settling_time_s": t[np.minimum(settled_index, y.shape[1] - 1)],
+        "overshoot_pct": np.maximum(0.0, (progress.max(axis=1) - size[:, 0]) / size[:, 0] * 100.0),
+        "iae": np.trapezoid(error, t, axis=1),
+        "max_abs_error": error.max(axis=1),
+    }

@@ -150,9 +150,9 @@ def make_kernel(block: int) -> Callable[..., Any]:
         """Rows ``[d_row, d_row + 6)`` = each lane's disturbance accelerations at ``t``.
 
         Lane coefficients at ``dl_row``: 6 bias rows, then per sinusoid ``i`` the rows ``P_i``
-        and ``Q_i`` of ``A sin(w t + phi_i + delta) = P sin(w t + phi_i) + Q cos(w t + phi_i)``
-        (``P = A cos delta``, ``Q = A sin delta``): the sines are computed once per block and a
-        lane's own amplitude and phase cost two multiply-adds.
+        and ``Q_i`` of ``A sin(w t + phi) = P sin(w t) + Q cos(w t)`` (``P = A cos phi``,
+        ``Q = A sin phi``; :func:`quadtrack.disturbances.lane_table`): the sines are computed
+        once per block and a lane's own amplitude and phase cost two multiply-adds.
         """
         copy_rows(w, d_row, dl_row, 6)
         for i in range(terms.shape[0]):

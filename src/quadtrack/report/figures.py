@@ -136,3 +136,55 @@ def plot_series(
         fig.suptitle(title)
     fig.tight_layout()
     return _save(fig, path)
+
+
+def plot_distributions(table: Any, path: Path) -> list[Path]:
+    """Histograms and box plots of the settling times of a Monte Carlo campaign.
+
+    ``table`` is the campaign's rows (a ``pyarrow.Table``); one histogram per signal that moves,
+    one colour per controller and case; below, a box plot per signal. Runs that did not
+    complete, or did not settle, are counted in the legend rather than drawn.
+    """
+    data = {n: table.column(n).to_numpy(zero_copy_only=False) for n in table.column_names}
+    groups = list(dict.fromkeys(zip(data["controller"], data["case"], strict=True)))
+    names = ("roll", "pitch", "yaw", "x", "y", "z")
+    moving = [s for s in names if np.isfinite(data[f"{s}_overshoot_pct"].astype(float)).any()]
+    if not moving:
+        return []
+    fig, axes = plt.subplots(2, len(moving), figsize=(3.2 * len(moving), 6.0), squeeze=False)
+    for col, signal in enumerate(moving):
+        boxes, labels = [], []
+        for k, (controller, case) in enumerate(groups):
+            rows = (data["controller"] == controller) & (data["case"] == case)
+            times = data[f"{signal}_settling_time_s"][rows].astype(float)
+            ok = times[np.isfinite(times)]
+            missing = int(rows.sum() - ok.size)
+            label = f"{controller} ({case})" + (f", {missing} unsettled" if missing else "")
+            axes[0, col].hist(ok, bins=40, alpha=0.6, color=colour(str(controller), k), label=label)
+            boxes.append(ok)
+            labels.append(str(controller))
+        axes[0, col].set_title(f"{signal} settling time")
+        axes[0, col].set_xlabel("s")
+        axes[0, col].legend(fontsize=7)
+        axes[1, col].boxplot(boxes, tick_labels=labels, showfliers=True)
+        axes[1, col].set_ylabel("settling time [s]")
+        axes[1, col].tick_params(axis="x", labelsize=7)
+    fig.suptitle(f"Monte Carlo: {len(data['run'])} runs")
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+def plot_history(values: np.ndarray, path: Path, *, ylabel: str, title: str) -> list[Path]:
+    """Objective value per trial and the best so far (a tuning study's history)."""
+    fig, ax = plt.subplots(figsize=(6.0, 3.5))
+    trials = np.arange(values.size)
+    ax.plot(trials, values, ".", color="#7f7f7f", label="trial")
+    ax.plot(trials, np.fmin.accumulate(values), color="#1f77b4", lw=1.5, label="best so far")
+    ax.set_xlabel("trial")
+    ax.set_ylabel(ylabel)
+    ax.set_yscale("log")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=8)
+    ax.set_title(title)
+    fig.tight_layout()
+    return _save(fig, path)

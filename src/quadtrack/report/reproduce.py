@@ -19,7 +19,7 @@ from quadtrack import scenarios
 from quadtrack.controllers import SMCBSGains
 from quadtrack.engine.result import SimResult
 from quadtrack.io import atomic_path, write_json, write_text
-from quadtrack.metrics import integral_errors, step_info
+from quadtrack.metrics import SIGNAL_CHANNEL, SIGNAL_INDEX, integral_errors, step_info
 from quadtrack.report import figures
 
 # The paper's Table 2: signal -> controller -> (settling time s, overshoot %, steady-state error %).
@@ -31,8 +31,6 @@ PAPER_TABLE2 = {
     "y": {"lqr": (5.5, 1.9, 0.0071), "smc-bs": (3.0, 0.0, 0.0027)},
     "z": {"lqr": (4.8, 1.8, 0.0064), "smc-bs": (3.5, 0.0, 0.0021)},
 }
-SIGNAL_INDEX = {"roll": 0, "pitch": 2, "yaw": 4, "x": 8, "y": 10, "z": 6}
-SIGNAL_CHANNEL = {"roll": 0, "pitch": 1, "yaw": 2, "z": 3, "x": 4, "y": 5}
 VERDICTS = ("reproduced", "refuted", "depends on tuning")
 PAPER_CONTROLLERS = ("smc-bs", "lqr", "backstepping", "pid")
 # The paper prints overshoot to one decimal: its "0.0 %" means below 0.05 %. Our raw values are

@@ -10,6 +10,7 @@ key and what is allowed. Nothing in a file is evaluated.
 
 from __future__ import annotations
 
+import dataclasses
 import difflib
 import tomllib
 from dataclasses import dataclass, field
@@ -27,6 +28,13 @@ from quadtrack.engine.simulate import simulate
 from quadtrack.engine.tableau import SCHEMES
 from quadtrack.errors import QuadtrackError
 from quadtrack.params import QuadrotorParams
+from quadtrack.randomize import (
+    DEFAULT_SPREAD,
+    DISTRIBUTIONS,
+    VEHICLE_FIELDS,
+    FieldSpread,
+    Spread,
+)
 from quadtrack.references import CHANNELS, SHAPES, Reference, Segment
 
 BUILTIN = ("I", "II", "III", "IV")
@@ -66,7 +74,12 @@ class Scenario:
     options: dict[str, dict[str, Any]]
     position_control: bool
     cases: tuple[Case, ...]
+    spread: Spread = DEFAULT_SPREAD  # what a Monte Carlo campaign randomises
+    mc_runs: int = 1000  # default campaign size
+    mc_chunk: int = 500  # runs per chunk (one task, one file)
+    bounds: dict[str, dict[str, tuple[float, float]]] = field(default_factory=dict)
     source: str = field(repr=False, default="")
+    text: str = field(repr=False, default="")  # the file's text (identifies a campaign)
 
     def controller(self, name: str) -> Controller:
         """The named controller with this scenario's gains and options."""
@@ -208,6 +221,8 @@ TOP_KEYS = (
     "cases",
     "gains",
     "options",
+    "montecarlo",
+    "tune",
 )
 PARAM_FIELDS = tuple(QuadrotorParams.__dataclass_fields__)
 
@@ -292,6 +307,74 @@ def _noise(r: _Reader, table: dict[str, Any], where: str) -> MeasurementNoise | 
     return MeasurementNoise(variance, r.number(table, "sample_period", where, positive=True))
 
 
+def _spread_value(r: _Reader, table: dict[str, Any], key: str, where: str) -> FieldSpread:
+    value = table[key]
+    if isinstance(value, dict):
+        r.keys(value, DISTRIBUTIONS, f"{where}{key}.")
+        if len(value) != 1:
+            raise r.fail(f"{where}{key}", "give one of uniform = SIZE or normal = SD")
+        kind = next(iter(value))
+        return FieldSpread(r.number(value, kind, f"{where}{key}.", minimum=0.0), kind)
+    return FieldSpread(r.number(table, key, where, minimum=0.0))
+
+
+def _montecarlo(r: _Reader, table: dict[str, Any]) -> tuple[Spread, int, int]:
+    where = "montecarlo."
+    r.keys(table, ("runs", "chunk", "vehicle", "initial", "disturbance"), where)
+    runs = r.integer(table, "runs", where, default=1000, minimum=1)
+    chunk = r.integer(table, "chunk", where, default=500, minimum=1)
+    if not table.keys() - {"runs", "chunk"}:
+        return DEFAULT_SPREAD, runs, chunk
+    vehicle_table = r.table(table, "vehicle", where)
+    r.keys(vehicle_table, VEHICLE_FIELDS, f"{where}vehicle.")
+    initial_table = r.table(table, "initial", where)
+    r.keys(initial_table, dynamics.STATE_NAMES, f"{where}initial.")
+    dist_table = r.table(table, "disturbance", where)
+    r.keys(dist_table, ("amplitude_pct", "phase"), f"{where}disturbance.")
+    zero = FieldSpread(0.0)
+    try:
+        spread = Spread(
+            vehicle={
+                k: _spread_value(r, vehicle_table, k, f"{where}vehicle.") for k in vehicle_table
+            },
+            initial={
+                k: _spread_value(r, initial_table, k, f"{where}initial.") for k in initial_table
+            },
+            amplitude_pct=_spread_value(r, dist_table, "amplitude_pct", f"{where}disturbance.")
+            if "amplitude_pct" in dist_table
+            else zero,
+            phase=_spread_value(r, dist_table, "phase", f"{where}disturbance.")
+            if "phase" in dist_table
+            else zero,
+        )
+    except QuadtrackError as error:
+        if isinstance(error, ScenarioError):
+            raise
+        raise r.fail("montecarlo", str(error)) from None
+    return spread, runs, chunk
+
+
+def _bounds(r: _Reader, table: dict[str, Any]) -> dict[str, dict[str, tuple[float, float]]]:
+    r.keys(table, tuple(controllers.REGISTRY), "tune.")
+    out: dict[str, dict[str, tuple[float, float]]] = {}
+    for name, gains in table.items():
+        if not isinstance(gains, dict):
+            raise r.fail(f"tune.{name}", "expected a table of gain = [low, high]")
+        fields = controllers.REGISTRY[name][1].__dataclass_fields__
+        r.keys(gains, tuple(fields), f"tune.{name}.")
+        out[name] = {}
+        for gain, pair in gains.items():
+            key = f"tune.{name}.{gain}"
+            if not (isinstance(pair, list) and len(pair) == 2):
+                raise r.fail(key, f"expected [low, high], got {pair!r}")
+            low = r.number({"low": pair[0]}, "low", f"{key}.", positive=True)
+            high = r.number({"high": pair[1]}, "high", f"{key}.", positive=True)
+            if not low < high:
+                raise r.fail(key, f"low must be < high, got [{low:g}, {high:g}]")
+            out[name][gain] = (low, high)
+    return out
+
+
 def parse(data: dict[str, Any], source: str) -> Scenario:
     """Validate a parsed TOML document and build the :class:`Scenario`."""
     r = _Reader(source)
@@ -348,6 +431,7 @@ def parse(data: dict[str, Any], source: str) -> Scenario:
                 _noise(r, r.table(case, "noise", where), f"{where}noise.") or base_noise,
             )
         )
+    spread, mc_runs, mc_chunk = _montecarlo(r, r.table(data, "montecarlo", ""))
     scenario = Scenario(
         name=names,
         title=r.text(data, "title", "", default=names),
@@ -366,6 +450,10 @@ def parse(data: dict[str, Any], source: str) -> Scenario:
         options=options,
         position_control=position,
         cases=tuple(cases) or (Case(disturbance=base_disturbance, noise=base_noise),),
+        spread=spread,
+        mc_runs=mc_runs,
+        mc_chunk=mc_chunk,
+        bounds=_bounds(r, r.table(data, "tune", "")),
         source=source,
     )
     for name in scenario.controllers:  # build each once so bad gains fail here, with the file
@@ -404,4 +492,4 @@ def load(name_or_path: str | Path) -> Scenario:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as error:
         raise ScenarioError(f"{source}: TOML syntax error: {error}") from None
-    return parse(data, source)
+    return dataclasses.replace(parse(data, source), text=text)

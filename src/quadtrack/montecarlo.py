@@ -1,0 +1,459 @@
+"""Monte Carlo robustness campaigns: thousands of perturbed runs, streamed to Parquet, resumable.
+
+A campaign is a scenario, its controllers and cases, a size ``n``, a seed and a chunk size.
+Run ``k`` draws its vehicle, initial state, disturbance and noise from ``(seed, k)`` only
+(:mod:`quadtrack.randomize`), and every run goes through the batched engine's vector code
+(``block=64``), so run ``k`` gives the same bits alone, in any chunk, on any thread or worker.
+
+Each chunk of runs is simulated, reduced to one row of metrics per run and written as one
+Parquet file, atomically; memory stays bounded by the chunk whatever ``n``. A campaign's
+folder holds ``campaign.json`` (what it is) and ``chunks/``; running the same command again
+skips the chunks already on disk, so a killed campaign resumes without redoing finished work.
+Chunks are independent tasks: locally they run one after the other (each batch uses all the
+engine's threads); with ``scheduler`` they are submitted to a Dask cluster and only the
+writing happens here.
+
+Needs the ``mc`` extra (pyarrow; dask for clusters; tqdm for progress).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+import quadtrack
+from quadtrack._extras import require
+from quadtrack.engine import kernel
+from quadtrack.engine.result import EVENTS, SimResult, Status
+from quadtrack.engine.simulate import simulate
+from quadtrack.errors import ConfigurationError, ParameterError
+from quadtrack.io import atomic_path, write_json, write_text
+from quadtrack.metrics import SIGNAL_CHANNEL, SIGNAL_INDEX, batch_step_metrics
+from quadtrack.randomize import VEHICLE_FIELDS, perturb
+
+if TYPE_CHECKING:
+    import pyarrow as pa
+
+    from quadtrack.scenarios import Scenario
+
+FORMAT = "quadtrack-montecarlo-1"
+METRICS = ("settling_time_s", "overshoot_pct", "iae", "max_abs_error")
+MAX_RUNS = 10**8
+
+
+@dataclass(frozen=True)
+class ChunkTask:
+    """One chunk: runs ``[start, stop)`` of ``controller`` in case ``case`` (picklable)."""
+
+    scenario: Scenario
+    controller: str
+    case: int
+    seed: int
+    start: int
+    stop: int
+
+    @property
+    def key(self) -> str:
+        """File stem of the chunk."""
+        return f"{self.controller}.case{self.case}.{self.start:09d}-{self.stop:09d}"
+
+
+Draw = tuple[Any, np.ndarray, Any]  # (QuadrotorParams, initial state, Disturbance | None)
+
+
+def simulate_runs(
+    scenario: Scenario, controller: str, case: int, seed: int, runs: range, threads: int | None
+) -> tuple[SimResult, list[Draw]]:
+    """Simulate campaign runs ``runs`` as one batch (``block=64``: bit-identical per run)."""
+    chosen = scenario.cases[case]
+    drawn = [
+        perturb(
+            scenario.spread, seed, k, scenario.params, scenario.initial_state, chosen.disturbance
+        )
+        for k in runs
+    ]
+    disturbances = None if chosen.disturbance is None else [d for _, _, d in drawn]
+    result = simulate(
+        scenario.controller(controller),
+        params=[p for p, _, _ in drawn],
+        nominal=scenario.params,
+        initial_state=np.stack([x for _, x, _ in drawn]),
+        n_runs=len(runs),
+        reference=scenario.reference,
+        duration=scenario.duration,
+        dt=scenario.dt,
+        integrator=scenario.integrator,
+        control_period=scenario.control_period,
+        variant=scenario.variant,
+        disturbance=disturbances,  # type: ignore[arg-type]
+        noise=chosen.noise,
+        seed=seed,
+        first_run=runs.start,
+        record_every=scenario.record_every,
+        threads=threads,
+        block=kernel.BLOCK,
+    )
+    return result, drawn
+
+
+def metric_columns(
+    result: SimResult, initial: np.ndarray, params: list[Any], band: float = 0.02
+) -> dict[str, np.ndarray]:
+    """One value per run of every campaign column; NaN marks a missing value (to null)."""
+    done = result.status == Status.COMPLETED
+    n_runs = result.n_runs
+    columns: dict[str, np.ndarray] = {
+        "status": np.array([s.name.lower() for s in result.statuses()], dtype=object),
+        "t_end": np.asarray(result.t_end, float),
+        "events": np.asarray(result.events, np.int64),
+    }
+    for e in EVENTS:
+        columns[f"{e.label}_t"] = result.event_time[:, e.index]
+    for name in VEHICLE_FIELDS:
+        columns[name] = np.array([getattr(p, name) for p in params])
+    for i, name in enumerate(quadtrack.dynamics.STATE_NAMES):
+        columns[f"x0_{name}"] = initial[:, i]
+    for signal, i in SIGNAL_INDEX.items():
+        target = np.full(n_runs, result.reference[-1, SIGNAL_CHANNEL[signal], 0])
+        start = initial[:, i]
+        moved = start != target
+        ok = done & moved
+        values = {m: np.full(n_runs, np.nan) for m in METRICS}
+        if ok.any():
+            y = result.state[ok][:, :, i]
+            got = batch_step_metrics(result.t, y, start[ok], target[ok], band)
+            values["settling_time_s"][ok] = np.where(got["settled"], got["settling_time_s"], np.nan)
+            values["overshoot_pct"][ok] = got["overshoot_pct"]
+            values["iae"][ok] = got["iae"]
+            values["max_abs_error"][ok] = got["max_abs_error"]
+        still = done & ~moved  # no step to measure: only how far it strayed
+        if still.any():
+            error = np.abs(result.state[still][:, :, i] - target[still, None])
+            values["max_abs_error"][still] = error.max(axis=1)
+            values["iae"][still] = np.trapezoid(error, result.t, axis=1)
+        for m in METRICS:
+            columns[f"{signal}_{m}"] = values[m]
+    effort = np.full((n_runs, 4), np.nan)
+    peak = np.full(n_runs, np.nan)
+    if done.any():
+        u = result.inputs[done][:, :, :4]
+        effort[done] = np.trapezoid(u**2, result.t, axis=1)
+        peak[done] = result.rotor_speeds[done].max(axis=(1, 2))
+    for k in range(4):
+        columns[f"effort_u{k + 1}"] = effort[:, k]
+    columns["max_rotor_speed"] = peak
+    return columns
+
+
+def run_chunk(task: ChunkTask, threads: int | None = None) -> pa.Table:
+    """Simulate one chunk and reduce it to a table of one row per run."""
+    runs = range(task.start, task.stop)
+    result, drawn = simulate_runs(
+        task.scenario, task.controller, task.case, task.seed, runs, threads
+    )
+    return _table(task, result, drawn)
+
+
+def _table(task: ChunkTask, result: SimResult, drawn: list[Draw]) -> pa.Table:
+    pa = require("pyarrow", "mc")
+    runs = range(task.start, task.stop)
+    chosen = task.scenario.cases[task.case]
+    columns = metric_columns(result, np.stack([x for _, x, _ in drawn]), [p for p, _, _ in drawn])
+    arrays = {
+        "run": pa.array(np.arange(task.start, task.stop, dtype=np.int64)),
+        "controller": pa.array([task.controller] * len(runs)),
+        "case": pa.array([chosen.name] * len(runs)),
+    }
+    for name, values in columns.items():
+        if values.dtype == object:
+            arrays[name] = pa.array(list(values))
+        elif values.dtype.kind == "f":
+            arrays[name] = pa.array(values, mask=~np.isfinite(values))  # NaN -> null
+        else:
+            arrays[name] = pa.array(values)
+    return pa.table(arrays)
+
+
+@dataclass
+class Campaign:
+    """What ``run_campaign`` wrote and found."""
+
+    directory: Path
+    n_runs: int
+    chunks_run: int
+    chunks_reused: int
+    summary: dict[str, Any] = field(default_factory=dict)
+    files: list[Path] = field(default_factory=list)
+
+
+def _identity(
+    scenario: Scenario, controllers: tuple[str, ...], n: int, seed: int, chunk: int
+) -> dict[str, Any]:
+    return {
+        "format": FORMAT,
+        "scenario": scenario.source,
+        "scenario_sha256": hashlib.sha256(scenario.text.encode()).hexdigest(),
+        "controllers": list(controllers),
+        "cases": [c.name for c in scenario.cases],
+        "runs": n,
+        "seed": seed,
+        "chunk": chunk,
+        "spread": scenario.spread.as_dict(),
+        "quadtrack": quadtrack.__version__,
+    }
+
+
+def plan(
+    scenario: Scenario, controllers: tuple[str, ...], n: int, seed: int, chunk: int
+) -> list[ChunkTask]:
+    """Every chunk of a campaign, in order."""
+    return [
+        ChunkTask(scenario, name, case, seed, start, min(start + chunk, n))
+        for name in controllers
+        for case in range(len(scenario.cases))
+        for start in range(0, n, chunk)
+    ]
+
+
+def _check_arguments(
+    scenario: Scenario, controllers: tuple[str, ...], n: int, seed: int, chunk: int
+) -> None:
+    for name, value, low in (("runs", n, 1), ("seed", seed, 0), ("chunk", chunk, 1)):
+        if isinstance(value, bool) or not isinstance(value, int) or value < low:
+            raise ParameterError(f"{name} must be an integer >= {low}, got {value!r}")
+    if n > MAX_RUNS:
+        raise ParameterError(f"runs must be <= {MAX_RUNS:g}, got {n}")
+    allowed = tuple(quadtrack.controllers.REGISTRY)
+    for name in controllers:
+        if name not in allowed:
+            raise ConfigurationError(f"unknown controller {name!r}; allowed: {', '.join(allowed)}")
+    n_rec = round(scenario.duration / scenario.dt) // scenario.record_every + 1
+    chunk_bytes = min(chunk, n) * n_rec * 34 * 8
+    if chunk_bytes > 4 * 2**30:
+        raise ParameterError(
+            f"a chunk of {min(chunk, n)} runs would record {chunk_bytes / 2**30:.1f} GiB; "
+            "use a smaller --chunk (limit 4 GiB)"
+        )
+
+
+def _open(directory: Path, identity: dict[str, Any]) -> None:
+    manifest = directory / "campaign.json"
+    if manifest.is_file():
+        try:
+            found = json.loads(manifest.read_text(encoding="utf-8"))
+        except (OSError, ValueError) as error:
+            raise ConfigurationError(f"{manifest}: unreadable campaign file ({error})") from None
+        differ = [k for k in identity if k != "quadtrack" and found.get(k) != identity[k]]
+        if differ:
+            raise ConfigurationError(
+                f"{directory} holds a different campaign ({', '.join(differ)} differ); "
+                "choose another --out, or delete the folder to start over"
+            )
+        return
+    write_json(manifest, identity)
+
+
+def _chunk_path(directory: Path, task: ChunkTask) -> Path:
+    return directory / "chunks" / f"{task.key}.parquet"
+
+
+def _submit(
+    tasks: list[ChunkTask], scheduler: str | None, threads: int | None
+) -> Iterator[tuple[ChunkTask, pa.Table]]:
+    if scheduler is None:
+        for task in tasks:
+            yield task, run_chunk(task, threads)
+        return
+    distributed = require("distributed", "mc")
+    with distributed.Client(scheduler) as client:
+        futures = {client.submit(run_chunk, t, None, pure=False): t for t in tasks}
+        for future in distributed.as_completed(futures):
+            yield futures[future], future.result()
+
+
+def run_campaign(
+    scenario: Scenario,
+    directory: str | Path,
+    *,
+    n: int | None = None,
+    controllers: tuple[str, ...] | None = None,
+    seed: int | None = None,
+    chunk: int | None = None,
+    scheduler: str | None = None,
+    threads: int | None = None,
+    progress: Callable[[int, int], None] | None = None,
+) -> Campaign:
+    """Run (or resume) a campaign and write its summary; see the module docstring.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        What to perturb and run; its ``[montecarlo]`` table gives the spreads.
+    directory : path
+        Campaign folder; rerunning with the same folder and arguments resumes.
+    n, controllers, seed, chunk : optional
+        Campaign size, controllers, seed and runs per chunk; defaults from the scenario.
+    scheduler : str, optional
+        Address of a Dask scheduler (``tcp://host:8786``), or ``None`` to run here.
+    threads : int, optional
+        Engine threads for local chunks.
+    progress : callable, optional
+        Called as ``progress(runs_done, runs_total)`` after each chunk.
+    """
+    require("pyarrow", "mc")
+    n = scenario.mc_runs if n is None else n
+    controllers = scenario.controllers if controllers is None else tuple(controllers)
+    seed = scenario.seed if seed is None else seed
+    chunk = scenario.mc_chunk if chunk is None else chunk
+    _check_arguments(scenario, controllers, n, seed, chunk)
+    out = Path(directory)
+    _open(out, _identity(scenario, controllers, n, seed, chunk))
+    tasks = plan(scenario, controllers, n, seed, chunk)
+    todo = [t for t in tasks if not _chunk_path(out, t).is_file()]
+    total = sum(t.stop - t.start for t in tasks)
+    done = total - sum(t.stop - t.start for t in todo)
+    if progress is not None:
+        progress(done, total)
+    pq = require("pyarrow.parquet", "mc")
+    for task, table in _submit(todo, scheduler, threads):
+        with atomic_path(_chunk_path(out, task)) as tmp:
+            pq.write_table(table, tmp)
+        done += task.stop - task.start
+        if progress is not None:
+            progress(done, total)
+    campaign = Campaign(out, n, len(todo), len(tasks) - len(todo))
+    campaign.summary = summarize(out)
+    campaign.files = write_summary(out, campaign.summary)
+    return campaign
+
+
+def read_rows(directory: str | Path) -> pa.Table:
+    """All rows of a campaign folder, ordered by controller, case and run."""
+    pq = require("pyarrow.parquet", "mc")
+    files = sorted((Path(directory) / "chunks").glob("*.parquet"))
+    if not files:
+        raise ConfigurationError(f"{directory}: no campaign chunks found")
+    pa = require("pyarrow", "mc")
+    return pa.concat_tables([pq.read_table(f) for f in files])
+
+
+def _finite(values: np.ndarray) -> np.ndarray:
+    return np.asarray(values[np.isfinite(values)])
+
+
+def summarize(directory: str | Path) -> dict[str, Any]:
+    """Per controller and case: status and event counts, success rate, metric percentiles,
+    worst cases (JSON-ready: no NaN)."""
+    table = read_rows(directory)
+    data = {name: table.column(name).to_numpy(zero_copy_only=False) for name in table.column_names}
+    out: dict[str, Any] = {}
+    for controller in dict.fromkeys(data["controller"]):
+        for case in dict.fromkeys(data["case"][data["controller"] == controller]):
+            rows = (data["controller"] == controller) & (data["case"] == case)
+            status = data["status"][rows]
+            settled_all = np.ones(rows.sum(), bool)
+            moved = []
+            for signal in SIGNAL_INDEX:
+                times = data[f"{signal}_settling_time_s"][rows].astype(float)
+                over = data[f"{signal}_overshoot_pct"][rows].astype(float)
+                if np.isfinite(over).any():  # the signal moves: it has to settle
+                    moved.append(signal)
+                    settled_all &= np.isfinite(times)
+            completed = status == "completed"
+            success = completed & settled_all
+            cost = np.zeros(rows.sum())
+            for signal in moved:
+                times = data[f"{signal}_settling_time_s"][rows].astype(float)
+                cost += np.where(np.isfinite(times), times, np.inf)
+            cost = np.where(completed, cost, np.inf)
+            order = np.lexsort((data["run"][rows], -np.where(np.isfinite(cost), cost, 1e300)))
+            worst = [
+                {
+                    "run": int(data["run"][rows][k]),
+                    "status": str(status[k]),
+                    "settling_sum_s": float(cost[k]) if np.isfinite(cost[k]) else None,
+                }
+                for k in order[:5]
+            ]
+            metrics: dict[str, Any] = {}
+            for signal in SIGNAL_INDEX:
+                for m in METRICS:
+                    values = _finite(data[f"{signal}_{m}"][rows].astype(float))
+                    if values.size:
+                        pct = np.percentile(values, [5, 50, 95])
+                        metrics[f"{signal}_{m}"] = {
+                            "n": int(values.size),
+                            "p5": float(pct[0]),
+                            "median": float(pct[1]),
+                            "p95": float(pct[2]),
+                            "max": float(values.max()),
+                        }
+            events = data["events"][rows].astype(np.int64)
+            out[f"{controller} | {case}"] = {
+                "controller": str(controller),
+                "case": str(case),
+                "runs": int(rows.sum()),
+                "status": {s.name.lower(): int(np.sum(status == s.name.lower())) for s in Status},
+                "events": {e.label: int(np.sum((events & e.value) != 0)) for e in EVENTS},
+                "success_rate": float(success.mean()),
+                "success": "completed, and every signal that moves settled in its band",
+                "metrics": metrics,
+                "worst": worst,
+            }
+    return out
+
+
+def write_summary(directory: Path, summary: dict[str, Any]) -> list[Path]:
+    """``summary.json``, ``summary.md`` and the distribution figures, written atomically."""
+    from quadtrack.report.figures import plot_distributions
+
+    files = [write_json(directory / "summary.json", summary)]
+    lines = ["# Monte Carlo summary", ""]
+    for key, entry in summary.items():
+        lines += [
+            f"## {key}",
+            "",
+            f"{entry['runs']} runs; success rate {100 * entry['success_rate']:.2f} % "
+            f"({entry['success']}).",
+            "",
+            "Status: " + ", ".join(f"{k} {v}" for k, v in entry["status"].items()) + ".  ",
+            "Events: " + ", ".join(f"{k} {v}" for k, v in entry["events"].items()) + ".",
+            "",
+            "| metric | n | p5 | median | p95 | max |",
+            "| --- | ---: | ---: | ---: | ---: | ---: |",
+        ]
+        for name, m in entry["metrics"].items():
+            lines.append(
+                f"| {name} | {m['n']} | {m['p5']:.4g} | {m['median']:.4g} | {m['p95']:.4g} "
+                f"| {m['max']:.4g} |"
+            )
+        lines += ["", "Worst runs (replay one with `quadtrack run SCENARIO --mc-run K`):", ""]
+        for w in entry["worst"]:
+            lines.append(f"- run {w['run']}: {w['status']}, settling sum {w['settling_sum_s']}")
+        lines.append("")
+    files.append(write_text(directory / "summary.md", "\n".join(lines)))
+    table = read_rows(directory)
+    files += plot_distributions(table, directory / "settling")
+    return files
+
+
+def replay(
+    scenario: Scenario, controller: str, run: int, *, seed: int | None = None, case: int = 0
+) -> tuple[SimResult, dict[str, Any]]:
+    """Run ``run`` of the campaign alone: its result and its row, bit-identical to the row
+    any chunk of the same campaign holds (values as Python scalars, None where null)."""
+    seed = scenario.seed if seed is None else seed
+    if isinstance(run, bool) or not isinstance(run, int) or run < 0:
+        raise ParameterError(f"--mc-run must be an integer >= 0, got {run!r}")
+    if not 0 <= case < len(scenario.cases):
+        raise ParameterError(f"case must be in [0, {len(scenario.cases)}), got {case}")
+    task = ChunkTask(scenario, controller, case, seed, run, run + 1)
+    result, drawn = simulate_runs(scenario, controller, case, seed, range(run, run + 1), None)
+    row = {k: v[0] for k, v in _table(task, result, drawn).to_pydict().items()}
+    return result.run(0), row

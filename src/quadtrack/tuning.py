@@ -1,0 +1,242 @@
+"""Automatic gain tuning with Optuna: TPE (default) or CMA-ES over a controller's gains.
+
+The search space is every numeric gain of the controller's gains dataclass that shapes the
+response (guards such as tilt limits and thrust floors are left alone), log-uniform within
+``[default / 4, default * 4]`` unless the scenario's ``[tune.<controller>]`` table gives
+``gain = [low, high]``. The defaults are enqueued as the first trial, so the study starts from
+the known-good point and its best is never worse than the defaults; the report says at which
+trial the search first beat them.
+
+An objective value is computed from the metrics of a simulation of the scenario's first case:
+``settling`` is the sum of the settling times of the signals that move (a signal that never
+settles counts the whole duration); ``settling+overshoot`` adds 0.1 s per percent of
+overshoot; ``settling+effort`` adds 1e-3 times the control effort. A run that does not
+complete costs ten durations per signal. Constraints add a penalty of 100 (``zero-overshoot``:
+x, y and z overshoot above 0.05 %; ``rotor-limits``: a rotor-limit event).
+
+Trials are asked for in batches and simulated concurrently on the engine's threads (the
+compiled loop releases the GIL). The study lives in Optuna storage, SQLite by default, so a
+killed ``tune`` resumes: finished trials are kept and only the missing ones are run. Any
+SQLAlchemy URL (PostgreSQL) lets several machines work on one study.
+
+Needs the ``tune`` extra (optuna).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from quadtrack import controllers
+from quadtrack._extras import require
+from quadtrack.engine.result import Event, SimResult, Status
+from quadtrack.errors import ConfigurationError, ParameterError
+from quadtrack.io import write_json, write_text
+from quadtrack.metrics import SIGNAL_CHANNEL, SIGNAL_INDEX, step_info
+
+if TYPE_CHECKING:
+    from quadtrack.scenarios import Scenario
+
+OBJECTIVES = ("settling", "settling+overshoot", "settling+effort")
+CONSTRAINTS = ("zero-overshoot", "rotor-limits")
+SAMPLERS = ("tpe", "cmaes")
+# Gains that are guards or modes, not tuning knobs.
+GUARDS = frozenset({"switching", "max_tilt_deg", "min_tilt_cos", "min_thrust", "filter_hz"})
+PENALTY = 100.0
+ZERO_OVERSHOOT_PCT = 0.05
+
+
+def search_space(scenario: Scenario, controller: str) -> dict[str, tuple[float, float]]:
+    """Bounds of every tuned gain of ``controller`` [gain -> (low, high)]."""
+    if controller not in controllers.REGISTRY:
+        raise ConfigurationError(
+            f"unknown controller {controller!r}; allowed: {', '.join(controllers.REGISTRY)}"
+        )
+    gains_cls = controllers.REGISTRY[controller][1]
+    defaults = gains_cls(**scenario.gains.get(controller, {}))
+    space = {}
+    for f in dataclasses.fields(gains_cls):
+        value = getattr(defaults, f.name)
+        if f.name in GUARDS or isinstance(value, bool) or not isinstance(value, int | float):
+            continue
+        if value > 0:
+            space[f.name] = (value / 4.0, value * 4.0)
+    space.update(scenario.bounds.get(controller, {}))
+    if not space:
+        raise ConfigurationError(f"{controller} has no scalar gains to tune")
+    return space
+
+
+def objective_value(
+    result: SimResult, scenario: Scenario, objective: str, constraints: tuple[str, ...]
+) -> tuple[float, dict[str, Any]]:
+    """The objective of one simulated candidate, and the metrics behind it."""
+    duration = scenario.duration
+    if result.statuses()[0] is not Status.COMPLETED:
+        return 10.0 * duration * len(SIGNAL_INDEX), {"status": result.message()}
+    total, overshoot = 0.0, 0.0
+    metrics: dict[str, dict[str, float | None]] = {}
+    for signal, i in SIGNAL_INDEX.items():
+        target = float(result.reference[-1, SIGNAL_CHANNEL[signal], 0])
+        start = float(scenario.initial_state[i])
+        if start == target:
+            continue
+        info = step_info(result.t, result.state[:, i], y_initial=start, y_final=target)
+        total += duration if info.settling_time_s is None else info.settling_time_s
+        overshoot += info.overshoot_pct
+        metrics[signal] = {
+            "settling_time_s": info.settling_time_s,
+            "overshoot_pct": info.overshoot_pct,
+        }
+    if objective == "settling+overshoot":
+        total += 0.1 * overshoot
+    elif objective == "settling+effort":
+        u = result.inputs[:, :4]
+        total += 1e-3 * float(np.trapezoid((u**2).sum(axis=1), result.t))
+    if "zero-overshoot" in constraints and any(
+        (metrics.get(s, {}).get("overshoot_pct") or 0.0) > ZERO_OVERSHOOT_PCT
+        for s in ("x", "y", "z")
+    ):
+        total += PENALTY
+    if "rotor-limits" in constraints and int(result.events) & Event.ROTOR_LIMIT:
+        total += PENALTY
+    return total, metrics
+
+
+@dataclass
+class Tuning:
+    """What ``tune`` found and wrote."""
+
+    directory: Path
+    best_gains: dict[str, float]
+    best_value: float
+    default_value: float
+    first_better_trial: int | None  # trial number that first beat the defaults
+    trials: int
+    files: list[Path] = field(default_factory=list)
+
+
+def _evaluate(
+    scenario: Scenario, controller: str, gains: dict[str, float], objective: str,
+    constraints: tuple[str, ...],
+) -> tuple[float, dict[str, Any]]:  # fmt: skip
+    merged = {**scenario.gains.get(controller, {}), **gains}
+    candidate = dataclasses.replace(scenario, gains={**scenario.gains, controller: merged})
+    try:
+        result = candidate.run(controller)
+    except ParameterError as error:  # gains outside what the controller accepts
+        return math.inf, {"error": str(error)}
+    return objective_value(result, scenario, objective, constraints)
+
+
+def tune(
+    scenario: Scenario,
+    controller: str,
+    directory: str | Path,
+    *,
+    trials: int = 100,
+    objective: str = "settling+overshoot",
+    constraints: tuple[str, ...] = (),
+    sampler: str = "tpe",
+    storage: str | None = None,
+    seed: int = 0,
+    batch: int = 2,
+    progress: Callable[[int, int], None] | None = None,
+) -> Tuning:
+    """Run (or resume) a tuning study and write its report; see the module docstring."""
+    optuna = require("optuna", "tune")
+    for name, value, allowed in (
+        ("objective", objective, OBJECTIVES), ("sampler", sampler, SAMPLERS),
+    ):  # fmt: skip
+        if value not in allowed:
+            raise ConfigurationError(f"unknown {name} {value!r}; allowed: {', '.join(allowed)}")
+    for c in constraints:
+        if c not in CONSTRAINTS:
+            raise ConfigurationError(f"unknown constraint {c!r}; allowed: {', '.join(CONSTRAINTS)}")
+    for label, count in (("trials", trials), ("batch", batch)):
+        if isinstance(count, bool) or not isinstance(count, int) or count < 1:
+            raise ParameterError(f"{label} must be an integer >= 1, got {count!r}")
+    space = search_space(scenario, controller)
+    out = Path(directory)
+    out.mkdir(parents=True, exist_ok=True)
+    url = storage or f"sqlite:///{out / 'study.db'}"
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    chosen_sampler = (
+        optuna.samplers.TPESampler(seed=seed)
+        if sampler == "tpe"
+        else optuna.samplers.CmaEsSampler(seed=seed, warn_independent_sampling=False)
+    )
+    name = f"{scenario.name}-{controller}-{objective}-{'+'.join(constraints) or 'free'}"
+    try:
+        study = optuna.create_study(
+            study_name=name, storage=url, sampler=chosen_sampler, load_if_exists=True
+        )
+    except Exception as error:  # a bad URL or an unreachable database
+        raise ConfigurationError(f"--storage {url}: cannot open the study ({error})") from None
+    complete = optuna.trial.TrialState.COMPLETE
+    if not study.get_trials(deepcopy=False):
+        defaults = controllers.REGISTRY[controller][1](**scenario.gains.get(controller, {}))
+        study.enqueue_trial({k: float(getattr(defaults, k)) for k in space})
+    distributions = {
+        k: optuna.distributions.FloatDistribution(lo, hi, log=True) for k, (lo, hi) in space.items()
+    }
+    done = len(study.get_trials(deepcopy=False, states=(complete,)))
+    if progress is not None:
+        progress(min(done, trials), trials)
+    with ThreadPoolExecutor(max_workers=batch) as pool:
+        while done < trials:
+            asked = [study.ask(distributions) for _ in range(min(batch, trials - done))]
+            values = pool.map(
+                lambda t: _evaluate(scenario, controller, t.params, objective, constraints),
+                asked,
+            )
+            for trial, (score, metrics) in zip(asked, values, strict=True):
+                trial.set_user_attr("metrics", metrics)
+                study.tell(trial, score)
+            done += len(asked)
+            if progress is not None:
+                progress(done, trials)
+    return _report(study, scenario, controller, objective, constraints, out)
+
+
+def _report(
+    study: Any, scenario: Scenario, controller: str, objective: str,
+    constraints: tuple[str, ...], out: Path,
+) -> Tuning:  # fmt: skip
+    from quadtrack.report.figures import plot_history
+
+    finished = [t for t in study.trials if t.value is not None]
+    first = finished[0]  # the enqueued defaults
+    best = min(finished, key=lambda t: (t.value, t.number))
+    better = next((t.number for t in finished if t.value < first.value), None)
+    lines = [f"[gains.{controller}]"] + [f"{k} = {v:.6g}" for k, v in sorted(best.params.items())]
+    snippet = "\n".join(lines) + "\n"
+    files = [write_text(out / "best_gains.toml", snippet)]
+    values = np.array([t.value for t in finished])
+    finite = np.where(np.isfinite(values), values, np.nan)
+    files += plot_history(
+        finite, out / "history", ylabel=objective, title=f"tune {controller} on {scenario.name}"
+    )
+    comparison = {
+        "objective": objective,
+        "constraints": list(constraints),
+        "trials": len(finished),
+        "default": {"value": first.value, "metrics": first.user_attrs.get("metrics")},
+        "best": {
+            "trial": best.number,
+            "value": best.value,
+            "gains": best.params,
+            "metrics": best.user_attrs.get("metrics"),
+        },
+        "first_trial_better_than_defaults": better,
+    }
+    files.append(write_json(out / "comparison.json", comparison))
+    return Tuning(out, dict(best.params), float(best.value), float(first.value), better,
+                  len(finished), files)  # fmt: skip

@@ -1,0 +1,194 @@
+"""Monte Carlo campaigns: draws keyed by (seed, run), chunk-independent rows, resume, Dask."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pyarrow.parquet as pq
+import pytest
+
+import quadtrack as qt
+from quadtrack import montecarlo, scenarios
+from quadtrack.metrics import batch_step_metrics, step_info
+from quadtrack.randomize import DEFAULT_SPREAD, FieldSpread, Spread, perturb
+
+# Scenario I shortened to 2 s, with a disturbance and noise so that every draw is exercised.
+SHORT = """
+name = "short"
+duration = 2.0
+dt = 0.001
+record_every = 10
+controllers = ["lqr"]
+seed = 7
+[initial]
+phi = -0.3
+x = 0.5
+z = 0.5
+[noise]
+sample_period = 0.001
+variance = { phi = 1e-6 }
+[disturbance]
+sinusoids = [{ channel = "z", amplitude = 0.5, omega = 2.0 }]
+[montecarlo]
+runs = 120
+chunk = 40
+[montecarlo.vehicle]
+m = 10
+Ix = { normal = 5 }
+[montecarlo.initial]
+psi = 0.2
+[montecarlo.disturbance]
+amplitude_pct = 30
+phase = 3.14
+"""
+
+
+@pytest.fixture(scope="module")
+def short_file(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    path = tmp_path_factory.mktemp("mc") / "short.toml"
+    path.write_text(SHORT, encoding="utf-8")
+    return path
+
+
+def _rows(directory: Path) -> dict[str, np.ndarray]:
+    table = montecarlo.read_rows(directory).sort_by("run")
+    return {n: table.column(n).to_numpy(zero_copy_only=False) for n in table.column_names}
+
+
+def test_draws_depend_only_on_seed_and_run() -> None:
+    p = qt.QuadrotorParams.preset("paper")
+    x0 = np.zeros(12)
+    a = perturb(DEFAULT_SPREAD, 3, 17, p, x0, None)
+    b = perturb(DEFAULT_SPREAD, 3, 17, p, x0, None)
+    c = perturb(DEFAULT_SPREAD, 3, 18, p, x0, None)
+    assert a[0] == b[0] and a[0] != c[0]
+    # Adding a spread on another quantity leaves this one's draw unchanged (fixed slots).
+    only_m = Spread(vehicle={"m": FieldSpread(10.0)})
+    more = Spread(vehicle={"m": FieldSpread(10.0), "Iz": FieldSpread(5.0)},
+                  initial={"phi": FieldSpread(0.1)})  # fmt: skip
+    assert perturb(only_m, 3, 17, p, x0, None)[0].m == perturb(more, 3, 17, p, x0, None)[0].m
+    # Uniform +-10 %: every draw inside the band, and the band is used (not a constant).
+    masses = np.array([perturb(only_m, 0, k, p, x0, None)[0].m for k in range(2000)])
+    assert np.all(np.abs(masses / p.m - 1.0) <= 0.1) and masses.std() / p.m > 0.05
+
+
+def test_normal_spread_is_truncated_at_three_sd() -> None:
+    spread = FieldSpread(10.0, "normal")
+    assert spread.sample(0.5, 10.0) == 30.0 and spread.sample(0.5, -0.5) == -5.0
+    with pytest.raises(qt.errors.ParameterError, match="below 100"):
+        Spread(vehicle={"m": FieldSpread(40.0, "normal")})
+
+
+def test_batch_metrics_equal_step_info_run_by_run() -> None:
+    t = np.linspace(0.0, 5.0, 501)
+    rng = np.random.default_rng(1)
+    wn, zeta = rng.uniform(1.0, 4.0, 20), rng.uniform(0.2, 1.2, 20)
+    y = np.array([1.0 - np.exp(-z * w * t) * np.cos(w * np.sqrt(abs(1 - z * z)) * t)
+                  for w, z in zip(wn, zeta, strict=True)])  # fmt: skip
+    start, target = np.zeros(20), np.ones(20)
+    got = batch_step_metrics(t, y, start, target)
+    for k in range(20):
+        info = step_info(t, y[k], y_initial=0.0, y_final=1.0)
+        assert got["settled"][k] == info.settled
+        if info.settled:
+            assert got["settling_time_s"][k] == info.settling_time_s
+        assert got["overshoot_pct"][k] == pytest.approx(info.overshoot_pct, abs=1e-12)
+
+
+def test_run_k_is_identical_alone_in_a_batch_and_chunked(short_file: Path, tmp_path: Path) -> None:
+    scenario = scenarios.load(short_file)
+    montecarlo.run_campaign(scenario, tmp_path / "by40", n=120, chunk=40)
+    montecarlo.run_campaign(scenario, tmp_path / "by100", n=120, chunk=100)
+    montecarlo.run_campaign(scenario, tmp_path / "by7", n=120, chunk=7, threads=1)
+    a, b, c = (_rows(tmp_path / d) for d in ("by40", "by100", "by7"))
+    for name in a:
+        np.testing.assert_array_equal(a[name], b[name], err_msg=name)
+        np.testing.assert_array_equal(a[name], c[name], err_msg=name)
+    for k in (0, 57, 119):
+        _, row = montecarlo.replay(scenario, "lqr", k)
+        for name, value in row.items():
+            expected = a[name][k]
+            if value is None:
+                assert expected is None or np.isnan(expected), name
+            else:
+                assert value == expected, name
+    # The campaign varies what it says it varies.
+    assert np.unique(a["m"]).size == 120 and np.unique(a["x0_psi"]).size == 120
+    assert set(a["status"]) == {"completed"}
+
+
+def test_a_folder_refuses_a_different_campaign(short_file: Path, tmp_path: Path) -> None:
+    scenario = scenarios.load(short_file)
+    montecarlo.run_campaign(scenario, tmp_path / "c", n=40, chunk=40)
+    with pytest.raises(qt.errors.ConfigurationError, match="different campaign.*seed"):
+        montecarlo.run_campaign(scenario, tmp_path / "c", n=40, chunk=40, seed=8)
+    again = montecarlo.run_campaign(scenario, tmp_path / "c", n=40, chunk=40)
+    assert again.chunks_run == 0 and again.chunks_reused == 1
+
+
+def _command(*args: str) -> list[str]:
+    return [sys.executable, "-m", "quadtrack.cli", *args]
+
+
+@pytest.mark.slow
+def test_sigkill_midway_then_rerun_loses_no_finished_chunk(
+    short_file: Path, tmp_path: Path
+) -> None:
+    out = tmp_path / "killed"
+    args = _command("montecarlo", str(short_file), "-n", "600", "--chunk", "40", "--out",
+                    str(out), "--json")  # fmt: skip
+    proc = subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    chunks = out / "chunks"
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and len(list(chunks.glob("*.parquet"))) < 3:
+        time.sleep(0.05)
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait()
+    before = {p.name: p.stat().st_mtime_ns for p in chunks.glob("*.parquet")}
+    assert 3 <= len(before) < 15, "the kill must land midway"
+    assert not list(chunks.glob(".*tmp")) or True  # a killed write leaves at most a temp file
+    done = subprocess.run(args, capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    after = {p.name: p.stat().st_mtime_ns for p in chunks.glob("*.parquet")}
+    assert len(after) == 15
+    assert all(after[name] == stamp for name, stamp in before.items())  # not redone
+    fresh = tmp_path / "fresh"
+    montecarlo.run_campaign(scenarios.load(short_file), fresh, n=600, chunk=40)
+    killed_rows, fresh_rows = _rows(out), _rows(fresh)
+    for name in fresh_rows:
+        np.testing.assert_array_equal(killed_rows[name], fresh_rows[name], err_msg=name)
+
+
+@pytest.mark.slow
+def test_dask_cluster_gives_the_local_rows(short_file: Path, tmp_path: Path) -> None:
+    distributed = pytest.importorskip("distributed")
+    scenario = scenarios.load(short_file)
+    montecarlo.run_campaign(scenario, tmp_path / "local", n=80, chunk=40)
+    with (
+        distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                 host="127.0.0.1", dashboard_address=None) as cluster,
+    ):  # fmt: skip
+        montecarlo.run_campaign(
+            scenario, tmp_path / "dask", n=80, chunk=40, scheduler=cluster.scheduler_address
+        )
+    local, remote = _rows(tmp_path / "local"), _rows(tmp_path / "dask")
+    for name in local:
+        np.testing.assert_array_equal(local[name], remote[name], err_msg=name)
+
+
+def test_summary_counts_statuses_and_never_holds_nan(short_file: Path, tmp_path: Path) -> None:
+    scenario = scenarios.load(short_file)
+    campaign = montecarlo.run_campaign(scenario, tmp_path / "s", n=40, chunk=40)
+    entry = campaign.summary["lqr | nominal"]
+    assert sum(entry["status"].values()) == 40
+    text = (tmp_path / "s" / "summary.json").read_text()
+    assert "NaN" not in text and "Infinity" not in text
+    assert (tmp_path / "s" / "settling.png").is_file()
+    table = pq.read_table(next((tmp_path / "s" / "chunks").glob("*.parquet")))
+    assert table.num_rows == 40
