@@ -14,7 +14,8 @@ Per integration step ``n`` (time ``t_n = n dt``):
 2. the controller runs at ``(t_n, x_n)``: every step in continuous mode, every ``hold``-th step
    in sampled mode, where its command and memory rate are then held (zero-order hold); the
    command's events (:data:`THRUST_SINGULAR`, :data:`TILT_DOMAIN`, :data:`ROTOR_LIMIT`) are
-   noted with the time and state of their first occurrence;
+   noted with the time and state of their first occurrence, and the derivative of the stage
+   at ``t_n`` is computed in the same pass;
 3. recorded samples are written (state, command realised by the rotors, rotor speeds, memory);
 4. one explicit Runge-Kutta step of the plant and the controller memory; in continuous mode
    the controller runs again at every later stage (a stage at ``t_n`` reuses step 2);
@@ -166,6 +167,17 @@ def make_kernel(block: int) -> Callable[..., Any]:
                 w[dst + j] += w[p + j] * s_i + w[q + j] * c_i
 
     @njit(forceinline=True, error_model="numpy")
+    def command_events(ym, u, c):  # type: ignore[no-untyped-def]  # pragma: no cover
+        """Event bits of command ``u`` at measured state ``ym``: U1's divisor, the tilt
+        inversion's asin domain (``u_x² + u_y² > 1``), the rotors' range."""
+        _, c_phi = sincos(ym[0])
+        _, c_theta = sincos(ym[2])
+        ev = THRUST_SINGULAR if c_phi * c_theta < THRUST_COS_FLOOR else 0
+        ev += TILT_DOMAIN if u[4] * u[4] + u[5] * u[5] > 1.0 else 0
+        ev += ROTOR_LIMIT if rotor_limit_exceeded(u, c) else 0
+        return ev
+
+    @njit(forceinline=True, error_model="numpy")
     def add_disturbance(f, d):  # type: ignore[no-untyped-def]  # pragma: no cover
         return (
             f[0], f[1] + d[0], f[2], f[3] + d[1], f[4], f[5] + d[2],
@@ -224,30 +236,39 @@ def make_kernel(block: int) -> Callable[..., Any]:
                             w[(nz_row + i) * B + j] = noise[blk * B + j, step, i]
                 # The command at (t_n, x_n): every step in continuous mode (it is stage 0's
                 # command and the recorded one), every `hold` steps in sampled mode.
-                if hold == 0 or n % hold == 0:
+                commanded = hold == 0 or n % hold == 0
+                if commanded:
                     if t != ref_time:
                         reference_at(t, ref_table, ref_counts, ref)
                         lane_disturbances(w, t, dist_terms, d_row, dl_row)
                         ref_time = t
                     rt = as_tuple18(ref)
-                    for j in range(B):
-                        y = lane_inputs(w, x_row, j)
-                        ym = measured(y, w, nz_row, j)
-                        u, mr = control(t, ym, rt, gains, lane_inputs(w, x_row + NX, j))
-                        store6(w, hu_row, j, u)
-                        store12(w, hm_row, j, mr)
-                        # Events of this command, from what the law saw: U1's divisor, the
-                        # tilt inversion's asin domain (u_x² + u_y² > 1), the rotors' range.
-                        _, c_phi = sincos(ym[0])
-                        _, c_theta = sincos(ym[2])
-                        ev = THRUST_SINGULAR if c_phi * c_theta < THRUST_COS_FLOOR else 0
-                        ev += TILT_DOMAIN if u[4] * u[4] + u[5] * u[5] > 1.0 else 0
-                        ev += (
-                            ROTOR_LIMIT
-                            if rotor_limit_exceeded(u, lane_coefficients(w, c_row, j))
-                            else 0
-                        )
-                        w[at(ev_row, j)] = ev
+                    # One pass: the command, its events and stage 0's derivative (the stage at
+                    # t_n, whose command this is). Without noise the law, the event check and
+                    # the model read the same values, so LLVM computes their trig once.
+                    if has_noise:
+                        for j in range(B):
+                            y = lane_inputs(w, x_row, j)
+                            ym = measured(y, w, nz_row, j)
+                            cj = lane_coefficients(w, c_row, j)
+                            u, mr = control(t, ym, rt, gains, lane_inputs(w, x_row + NX, j))
+                            store6(w, hu_row, j, u)
+                            store12(w, hm_row, j, mr)
+                            w[at(ev_row, j)] = command_events(ym, u, cj)
+                            f = state_derivative(y, u, cj)
+                            store12(w, k_row, j, add_disturbance(f, lane_command(w, d_row, j)))
+                            store12(w, k_row + NX, j, mr)
+                    else:
+                        for j in range(B):
+                            y = lane_inputs(w, x_row, j)
+                            cj = lane_coefficients(w, c_row, j)
+                            u, mr = control(t, y, rt, gains, lane_inputs(w, x_row + NX, j))
+                            store6(w, hu_row, j, u)
+                            store12(w, hm_row, j, mr)
+                            w[at(ev_row, j)] = command_events(y, u, cj)
+                            f = state_derivative(y, u, cj)
+                            store12(w, k_row, j, add_disturbance(f, lane_command(w, d_row, j)))
+                            store12(w, k_row + NX, j, mr)
                     for j in range(B):  # rarely taken: the first time of each event
                         new = np.int64(w[at(ev_row, j)]) & ~seen[j]
                         if stat[j] == RUNNING and new != 0:
@@ -289,8 +310,10 @@ def make_kernel(block: int) -> Callable[..., Any]:
                         reference_at(ts, ref_table, ref_counts, ref)
                         lane_disturbances(w, ts, dist_terms, d_row, dl_row)
                         ref_time = ts
-                    if hold > 0 or s == 0:
-                        # Held command: sampled mode, or a stage at t_n (computed above).
+                    if s == 0 and commanded:
+                        pass  # stage 0's derivative came with the command
+                    elif hold > 0 or s == 0:
+                        # Held command: sampled mode, or a stage at t_n.
                         for j in range(B):
                             y = lane_inputs(w, cur_row, j)
                             u = lane_command(w, hu_row, j)

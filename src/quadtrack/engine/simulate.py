@@ -269,10 +269,12 @@ def simulate(
         last = np.take(array, [-1], axis=axis)
         return np.ascontiguousarray(np.concatenate([array, np.repeat(last, pad, axis)], axis))
 
-    rec_x = np.full((n_pad, n_rec, dynamics.N_STATES), np.nan)
-    rec_u = np.full((n_pad, n_rec, dynamics.N_COMMANDS), np.nan)
-    rec_w = np.full((n_pad, n_rec, 4), np.nan)
-    rec_m = np.full((n_pad, n_rec, MEMORY_SIZE), np.nan)
+    # The kernel writes every sample of every lane, so the outputs need no fill: their pages
+    # are first touched by the kernel's threads, in parallel.
+    rec_x = np.empty((n_pad, n_rec, dynamics.N_STATES))
+    rec_u = np.empty((n_pad, n_rec, dynamics.N_COMMANDS))
+    rec_w = np.empty((n_pad, n_rec, 4))
+    rec_m = np.empty((n_pad, n_rec, MEMORY_SIZE))
     status = np.zeros(n_pad, dtype=np.int64)
     t_end = np.zeros(n_pad)
     x_end = np.zeros((n_pad, dynamics.N_STATES))
@@ -294,9 +296,10 @@ def simulate(
 
     t = np.arange(n_rec) * (record_every * dt)
     # Samples after a run ended are the frozen last good state: blank them.
-    after = t[None, :] > t_end[:, None] + 0.5 * dt
-    for arr in (rec_x, rec_u, rec_w, rec_m):
-        arr[after] = np.nan
+    first_after = np.searchsorted(t, t_end + 0.5 * dt, side="right")
+    for ended in np.flatnonzero(first_after < n_rec):
+        for arr in (rec_x, rec_u, rec_w, rec_m):
+            arr[ended, first_after[ended] :] = np.nan
     metadata = {
         "controller": bound_ctrl.name,
         "variant": variant,
