@@ -34,3 +34,14 @@ def tilted() -> np.ndarray:
     x0 = np.zeros(12)
     x0[[0, 2, 4]] = (0.3, -0.2, 0.4)
     return x0
+
+
+def pytest_terminal_summary(terminalreporter, exitstatus, config):  # type: ignore[no-untyped-def]
+    """Print how many bad inputs the table-driven suite checked."""
+    import test_bad_inputs
+
+    ran = [r for r in terminalreporter.stats.get("passed", []) if "test_bad_inputs" in r.nodeid]
+    terminalreporter.write_line(
+        f"bad-input cases: {test_bad_inputs.N_BAD_INPUTS} in the table, "
+        f"{sum('[' in r.nodeid for r in ran)} passed in this run"
+    )

@@ -79,3 +79,28 @@ def test_run_save_load_and_plot(tmp_path: Path, capsys: pytest.CaptureFixture[st
     assert (tmp_path / "runs_responses.png").stat().st_size > 10_000
     assert main(["plot", str(tmp_path / "missing.npz")]) == 2
     assert "no such results file" in capsys.readouterr().err
+
+
+def test_a_noisy_scenario_reruns_bit_identically(tmp_path: Path) -> None:
+    # Scenario IV has measurement noise and a disturbance: two runs, same seed, same bits.
+    for name in ("a", "b"):
+        assert main(["run", "IV", "--json", "--save", str(tmp_path / f"{name}.npz")]) == 0
+    a, b = quadtrack.load(tmp_path / "a.npz"), quadtrack.load(tmp_path / "b.npz")
+    assert a.keys() == b.keys()
+    for key in a:
+        np.testing.assert_array_equal(a[key].state, b[key].state)
+
+
+def test_debug_shows_the_traceback_of_a_user_error() -> None:
+    with pytest.raises(quadtrack.errors.QuadtrackError, match="no such scenario file"):
+        main(["--debug", "run", "missing.toml"])
+
+
+def test_an_internal_error_exits_1_with_a_hint(monkeypatch, capsys) -> None:  # type: ignore[no-untyped-def]
+    def broken(name: str) -> None:
+        raise RuntimeError("boom")
+
+    monkeypatch.setattr(scenarios, "load", broken)
+    assert main(["run", "I"]) == 1
+    err = capsys.readouterr().err
+    assert "Traceback" in err and "please report it" in err

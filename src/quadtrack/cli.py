@@ -8,7 +8,7 @@ import sys
 import traceback
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
+from typing import Any, NoReturn
 
 import quadtrack
 from quadtrack.errors import QuadtrackError
@@ -217,15 +217,22 @@ def _plot(args: argparse.Namespace) -> int:
     return 0
 
 
+class _Parser(argparse.ArgumentParser):
+    """An argument parser whose errors are one line on stderr and exit code 2."""
+
+    def error(self, message: str) -> NoReturn:
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The ``quadtrack`` argument parser."""
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="quadtrack",
         description="Design, simulate and compare quadrotor flight controllers.",
     )
     parser.add_argument("--version", action="version", version=f"quadtrack {quadtrack.__version__}")
     parser.add_argument("--debug", action="store_true", help="show tracebacks of errors")
-    commands = parser.add_subparsers(dest="command", metavar="COMMAND")
+    commands = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     demo = commands.add_parser("demo", help="hover and step responses of the built-in controllers")
     demo.add_argument("--out", default="quadtrack-out", help="output folder (default: %(default)s)")
     demo.set_defaults(handler=_demo)
@@ -301,7 +308,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"quadtrack: error: {error}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
-        print("quadtrack: interrupted; files already written are complete", file=sys.stderr)
+        print(
+            "quadtrack: interrupted; the files already written are complete; run the same "
+            "command again to finish",
+            file=sys.stderr,
+        )
         return 130
     except Exception:
         traceback.print_exc()

@@ -24,7 +24,7 @@ from quadtrack import controllers, dynamics
 from quadtrack.controllers import Controller
 from quadtrack.disturbances import Disturbance, MeasurementNoise, Sinusoid
 from quadtrack.engine.result import SimResult
-from quadtrack.engine.simulate import simulate
+from quadtrack.engine.simulate import MAX_OUTPUT_BYTES, simulate
 from quadtrack.engine.tableau import SCHEMES
 from quadtrack.errors import QuadtrackError
 from quadtrack.params import QuadrotorParams
@@ -295,6 +295,11 @@ def _disturbance(r: _Reader, table: dict[str, Any], where: str) -> Disturbance |
     return Disturbance(bias=bias, sinusoids=tuple(terms))
 
 
+def _whole_multiple(value: float, dt: float) -> bool:
+    count = round(value / dt)
+    return count >= 1 and abs(count * dt - value) <= 1e-9 * value
+
+
 def _noise(r: _Reader, table: dict[str, Any], where: str) -> MeasurementNoise | None:
     if not table:
         return None
@@ -389,6 +394,18 @@ def parse(data: dict[str, Any], source: str) -> Scenario:
     control_period = (
         r.number(data, "control_period", "", positive=True) if "control_period" in data else None
     )
+    for key, value in (("duration", duration), ("control_period", control_period)):
+        if value is not None and not _whole_multiple(value, dt):
+            raise r.fail(key, f"must be a whole multiple of dt = {dt:g} s, got {value:g} s")
+    record_every = r.integer(data, "record_every", "", default=1, minimum=1)
+    n_rec = round(duration / dt) // record_every + 1
+    per_run = n_rec * (12 + 6 + 4 + 12) * 8
+    if per_run > MAX_OUTPUT_BYTES:
+        raise r.fail(
+            "duration",
+            f"one run would record {per_run / 2**30:.1f} GiB ({n_rec} samples); raise "
+            f"record_every or dt (limit {MAX_OUTPUT_BYTES / 2**30:.0f} GiB)",
+        )
     chosen = data.get("controllers", ["smc-bs"])
     if not isinstance(chosen, list) or not chosen or not all(isinstance(c, str) for c in chosen):
         raise r.fail("controllers", "expected a non-empty array of controller names")
@@ -431,6 +448,13 @@ def parse(data: dict[str, Any], source: str) -> Scenario:
                 _noise(r, r.table(case, "noise", where), f"{where}noise.") or base_noise,
             )
         )
+    for variation in cases or [Case(noise=base_noise)]:
+        held = variation.noise
+        if held is not None and not _whole_multiple(held.sample_period, dt):
+            raise r.fail(
+                "noise.sample_period",
+                f"must be a whole multiple of dt = {dt:g} s, got {held.sample_period:g} s",
+            )
     spread, mc_runs, mc_chunk = _montecarlo(r, r.table(data, "montecarlo", ""))
     scenario = Scenario(
         name=names,
@@ -441,7 +465,7 @@ def parse(data: dict[str, Any], source: str) -> Scenario:
         duration=duration,
         dt=dt,
         integrator=r.text(data, "integrator", "", default="rk4", choices=tuple(SCHEMES)),
-        record_every=r.integer(data, "record_every", "", default=1, minimum=1),
+        record_every=record_every,
         control_period=control_period,
         variant=r.text(data, "variant", "", default="coupled", choices=dynamics.VARIANTS),
         seed=r.integer(data, "seed", "", default=0, minimum=0),
@@ -456,7 +480,8 @@ def parse(data: dict[str, Any], source: str) -> Scenario:
         bounds=_bounds(r, r.table(data, "tune", "")),
         source=source,
     )
-    for name in scenario.controllers:  # build each once so bad gains fail here, with the file
+    # Build each controller once (those run, and those given gains) so bad gains fail here.
+    for name in dict.fromkeys([*scenario.controllers, *gains, *options]):
         try:
             scenario.controller(name)
         except QuadtrackError as error:

@@ -1,0 +1,253 @@
+"""Table-driven bad inputs: each gets exit code 2 and one line naming what is wrong.
+
+Every case is a scenario file (a valid base with one mutation) or a command line. The CLI
+runs in-process; each case asserts the exit code, that stderr is a single line, that it names
+the offending key (or argument), and that no traceback is printed. The number of cases is
+printed at the end of the test run (``conftest.py``).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from quadtrack import cli
+from quadtrack.params import QuadrotorParams
+
+BASE = """\
+name = "base"
+duration = 0.2
+dt = 0.001
+record_every = 10
+controllers = ["pd"]
+position_control = false
+seed = 1
+
+[vehicle]
+preset = "paper"
+
+[initial]
+phi = 0.1
+
+[[reference]]
+channel = "z"
+segments = [{ start = 0.0, target = 1.0, duration = 0.1, shape = "ramp" }]
+"""
+
+# (case id, text appended to or replacing part of BASE, fragment the message must contain)
+FILE_CASES: list[tuple[str, str, str]] = []
+
+
+def _top(key: str, value: str, expect: str) -> None:
+    FILE_CASES.append((f"top-{key}={value}", f"@{key} = {value}", expect))
+
+
+for key in ("duration", "dt"):
+    for value in ('"1"', "true", "[1]", "nan", "inf", "-inf", "-1.0", "0.0"):
+        _top(key, value, key)
+for value in ('"10"', "1.5", "0", "-3", "true"):
+    _top("record_every", value, "record_every")
+for value in ('"1"', "-1", "1.5", "false"):
+    _top("seed", value, "seed")
+for value in ("0.0", "-0.01", "nan", '"fast"', "0.0015"):
+    _top("control_period", value, "control_period")
+for value in ('"lqr"', "[]", '["mpc"]', "[1]", '["pd", "smcbs"]'):
+    _top("controllers", value, "controllers")
+for value in ('"yes"', "1"):
+    _top("position_control", value, "position_control")
+for value in ('"rk5"', '"RK4"', "4"):
+    _top("integrator", value, "integrator")
+for value in ('"literal"', '"Coupled"'):
+    _top("variant", value, "variant")
+_top("name", "3", "name")
+_top("duration", "1.0005", "whole multiple")
+_top("duration", "1e7", "duration")
+_top("record_every", "1", "")  # placeholder: valid; replaced below
+FILE_CASES.pop()
+for typo, expect in (("durration", "did you mean 'duration'"), ("dtt", "did you mean 'dt'"),
+                     ("controller", "did you mean 'controllers'"), ("sead", "did you mean 'seed'"),
+                     ("refrence", "refrence")):  # fmt: skip
+    FILE_CASES.append((f"unknown-top-{typo}", f"@{typo} = 1", expect))
+
+for name in QuadrotorParams.__dataclass_fields__:
+    if name in ("omega_min", "omega_max"):
+        continue
+    for value in ("-1.0", "0.0", '"heavy"', "nan"):
+        FILE_CASES.append((f"vehicle-{name}={value}", f"[vehicle]{name} = {value}", name))
+FILE_CASES += [
+    ("vehicle-preset", '[vehicle]preset = "dji"', "preset"),
+    ("vehicle-typo", "[vehicle]Izz = 1.0", "did you mean 'Iz'"),
+    ("vehicle-omega-order", "[vehicle]omega_min = 500.0\nomega_max = 100.0", "omega_min"),
+]
+for state in ("phi", "dz", "x", "psi"):
+    for value in ('"a"', "nan", "inf", "true"):
+        FILE_CASES.append((f"initial-{state}={value}", f"[initial]{state} = {value}", state))
+FILE_CASES.append(("initial-typo", "[initial]roll = 0.1", "initial.roll"))
+
+FILE_CASES += [
+    ("ref-channel", '~channel = "z"~channel = "altitude"', "channel"),
+    ("ref-shape", '~shape = "ramp"~shape = "spline"', "shape"),
+    ("ref-start-negative", "~start = 0.0~start = -1.0", "start"),
+    ("ref-duration-negative", "~duration = 0.1~duration = -0.1", "duration"),
+    ("ref-target-text", "~target = 1.0~target = \"up\"", "target"),
+    ("ref-missing-target", "~target = 1.0, ~", "target"),
+    ("ref-typo", "~shape = \"ramp\"~shap = \"ramp\"", "did you mean 'shape'"),
+    ("ref-duplicate", '+[[reference]]\nchannel = "z"\ninitial = 1.0', "given twice"),
+    ("ref-order", '~segments = [{ start = 0.0, target = 1.0, duration = 0.1, shape = "ramp" }]'
+     '~segments = [{ start = 1.0, target = 1.0 }, { start = 0.5, target = 2.0 }]', "reference"),
+    ("ref-segments-type", '~segments = [{ start = 0.0, target = 1.0, duration = 0.1, '
+     'shape = "ramp" }]~segments = 3', "segments"),
+]  # fmt: skip
+
+FILE_CASES += [
+    ("dist-channel", '+[disturbance]\nsinusoids = [{ channel = "w", amplitude = 1.0, '
+     'omega = 2.0 }]', "channel"),
+    ("dist-amplitude", '+[disturbance]\nsinusoids = [{ channel = "z", amplitude = "big", '
+     'omega = 2.0 }]', "amplitude"),
+    ("dist-omega-nan", '+[disturbance]\nsinusoids = [{ channel = "z", amplitude = 1.0, '
+     "omega = nan }]", "omega"),
+    ("dist-missing-omega", '+[disturbance]\nsinusoids = [{ channel = "z", amplitude = 1.0 }]',
+     "omega"),
+    ("dist-bias-channel", "+[disturbance]\nbias = { w = 1.0 }", "bias.w"),
+    ("dist-typo", "+[disturbance]\nbiass = { z = 1.0 }", "did you mean 'bias'"),
+    ("noise-variance-negative", "+[noise]\nsample_period = 0.001\nvariance = { phi = -1.0 }",
+     "variance.phi"),
+    ("noise-state", "+[noise]\nsample_period = 0.001\nvariance = { roll = 1.0 }",
+     "variance.roll"),
+    ("noise-period-zero", "+[noise]\nsample_period = 0.0\nvariance = { phi = 1.0 }",
+     "sample_period"),
+    ("noise-period-fraction", "+[noise]\nsample_period = 0.0015\nvariance = { phi = 1.0 }",
+     "sample_period"),
+    ("cases-missing-name", "+[[cases]]\nnoise = { sample_period = 0.001, variance = {} }",
+     "cases[0].name"),
+    ("cases-typo", '+[[cases]]\nname = "a"\nnoize = {}', "did you mean 'noise'"),
+]  # fmt: skip
+
+FILE_CASES += [
+    ("gains-controller", "+[gains.mpc]\nk = 1.0", "gains.mpc"),
+    ("gains-unknown", "+[gains.pd]\nkp = 1.0", "gains.pd.kp"),
+    ("gains-negative", "+[gains.pd]\nkp_att = -1.0", "kp_att"),
+    ("gains-zero", "+[gains.pd]\nkd_z = 0.0", "kd_z"),
+    ("gains-text", '+[gains.pd]\nkp_z = "high"', "kp_z"),
+    ("gains-smc-switching", '+[gains.smc-bs]\nswitching = "tanh"', "switching"),
+    ("gains-smc-tilt", "+[gains.smc-bs]\nmax_tilt_deg = 95.0", "max_tilt_deg"),
+    ("gains-not-table", "@gains = 3", "gains"),
+    ("options-controller", "+[options.mpc]\nx = 1", "options.mpc"),
+    ("options-unknown", "+[options.pd]\nhorizon = 3", "options.pd"),
+    ("mc-runs", "+[montecarlo]\nruns = 0", "montecarlo.runs"),
+    ("mc-chunk", "+[montecarlo]\nchunk = -1", "montecarlo.chunk"),
+    ("mc-typo", "+[montecarlo]\nrun = 10", "did you mean 'runs'"),
+    ("mc-vehicle-field", "+[montecarlo.vehicle]\nJr = 10", "montecarlo.vehicle.Jr"),
+    ("mc-vehicle-negative", "+[montecarlo.vehicle]\nm = -5", "montecarlo.vehicle.m"),
+    ("mc-vehicle-100", "+[montecarlo.vehicle]\nm = 100", "m"),
+    ("mc-normal-wide", "+[montecarlo.vehicle]\nIx = { normal = 40 }", "Ix"),
+    ("mc-distribution", "+[montecarlo.vehicle]\nIx = { gamma = 4 }", "gamma"),
+    ("mc-two-distributions", "+[montecarlo.vehicle]\nIx = { normal = 4, uniform = 2 }", "Ix"),
+    ("mc-initial-state", "+[montecarlo.initial]\nroll = 0.1", "montecarlo.initial.roll"),
+    ("mc-dist-key", "+[montecarlo.disturbance]\namplitude = 10", "montecarlo.disturbance"),
+    ("mc-amplitude-100", "+[montecarlo.disturbance]\namplitude_pct = 150", "amplitude"),
+    ("tune-controller", "+[tune.mpc]\nk = [1, 2]", "tune.mpc"),
+    ("tune-gain", "+[tune.pd]\nkp = [1, 2]", "tune.pd.kp"),
+    ("tune-order", "+[tune.pd]\nkp_att = [5.0, 1.0]", "tune.pd.kp_att"),
+    ("tune-shape", "+[tune.pd]\nkp_att = 5.0", "tune.pd.kp_att"),
+    ("tune-negative", "+[tune.pd]\nkp_att = [-1.0, 2.0]", "tune.pd.kp_att"),
+    ("tune-three", "+[tune.pd]\nkp_att = [1.0, 2.0, 3.0]", "tune.pd.kp_att"),
+    ("toml-syntax", "+duration = = 3", "line"),
+    ("toml-duplicate-key", "~seed = 1~seed = 1\\nseed = 2", "TOML"),
+    ("toml-unclosed", '+title = "open', "TOML"),
+]  # fmt: skip
+
+
+def _mutate(mutation: str) -> str:
+    """``@key = v``: replace a top-level key; ``+text``: append; ``[table]k = v``: set in a
+    table; ``~old~new``: replace text."""
+    if mutation.startswith("@"):
+        key = mutation[1:].split("=", 1)[0].strip()
+        lines = [ln for ln in BASE.splitlines() if not ln.startswith(f"{key} =")]
+        return "\n".join([mutation[1:], *lines]) + "\n"
+    if mutation.startswith("+"):
+        return BASE + mutation[1:] + "\n"
+    if mutation.startswith("~"):
+        _, old, new = mutation.split("~")
+        assert old in BASE, old
+        return BASE.replace(old, new, 1)
+    table, body = mutation[1:].split("]", 1)
+    key = body.split("=", 1)[0].strip()
+    head = f"[{table}]\n"
+    if head in BASE:
+        before, after = BASE.split(head, 1)
+        kept = [ln for ln in after.split("\n\n", 1)[0].splitlines() if not ln.startswith(key)]
+        rest = after.split("\n\n", 1)[1] if "\n\n" in after else ""
+        return before + head + "\n".join([*kept, body]) + "\n\n" + rest
+    return BASE + f"\n{head}{body}\n"
+
+
+ARG_CASES: list[tuple[str, list[str], str]] = [
+    ("no-such-file", ["run", "missing.toml"], "missing.toml"),
+    ("no-such-builtin", ["show", "V"], "V"),
+    ("unknown-command", ["fly"], "fly"),
+    ("run-mc-negative", ["run", "I", "--mc-run", "-1"], "--mc-run"),
+    ("run-mc-text", ["run", "I", "--mc-run", "first"], "--mc-run"),
+    ("mc-n-zero", ["montecarlo", "I", "-n", "0"], "runs"),
+    ("mc-n-negative", ["montecarlo", "I", "-n", "-5"], "runs"),
+    ("mc-n-text", ["montecarlo", "I", "-n", "many"], "-n"),
+    ("mc-chunk-zero", ["montecarlo", "I", "--chunk", "0"], "chunk"),
+    ("mc-seed-negative", ["montecarlo", "I", "--seed", "-1"], "seed"),
+    ("mc-controller", ["montecarlo", "I", "--controllers", "mpc"], "mpc"),
+    ("mc-huge", ["montecarlo", "I", "-n", "1000000000"], "runs"),
+    ("mc-huge-chunk", ["montecarlo", "I", "-n", "100000", "--chunk", "100000"], "chunk"),
+    ("tune-controller", ["tune", "I", "--controller", "mpc"], "mpc"),
+    ("tune-no-controller", ["tune", "I"], "--controller"),
+    ("tune-trials", ["tune", "I", "--controller", "pd", "--trials", "0"], "trials"),
+    ("tune-objective", ["tune", "I", "--controller", "pd", "--objective", "fast"], "objective"),
+    ("tune-sampler", ["tune", "I", "--controller", "pd", "--sampler", "grid"], "sampler"),
+    ("tune-constraint", ["tune", "I", "--controller", "pd", "--constraint", "x"], "constraint"),
+    ("tune-storage", ["tune", "I", "--controller", "pd", "--storage", "nosuch://x"], "storage"),
+    ("plot-missing", ["plot", "missing.npz"], "missing.npz"),
+    ("run-flag", ["run", "I", "--jsn"], "--jsn"),
+]
+
+
+def _check(code: int, err: str, expect: str) -> None:
+    lines = err.strip().splitlines()
+    assert code == 2, err
+    assert len(lines) == 1, err
+    assert "Traceback" not in err
+    assert expect in lines[0], lines[0]
+
+
+@pytest.mark.parametrize(("mutation", "expect"), [c[1:] for c in FILE_CASES],
+                         ids=[c[0] for c in FILE_CASES])  # fmt: skip
+def test_bad_scenario_file(mutation: str, expect: str, tmp_path: Path, capsys) -> None:  # type: ignore[no-untyped-def]
+    path = tmp_path / "bad.toml"
+    path.write_text(_mutate(mutation), encoding="utf-8")
+    code = cli.main(["run", str(path)])
+    err = capsys.readouterr().err
+    _check(code, err, expect)
+    assert str(path) in err  # the file is named
+
+
+@pytest.mark.parametrize(("argv", "expect"), [c[1:] for c in ARG_CASES],
+                         ids=[c[0] for c in ARG_CASES])  # fmt: skip
+def test_bad_command_line(argv: list[str], expect: str, tmp_path: Path, capsys, monkeypatch) -> None:  # type: ignore[no-untyped-def]
+    monkeypatch.chdir(tmp_path)
+    try:
+        code = cli.main(argv)
+    except SystemExit as exit_:  # argparse's own refusals
+        code = int(exit_.code or 0)
+    _check(code, capsys.readouterr().err, expect)
+
+
+def test_the_base_file_is_valid(tmp_path: Path, capsys) -> None:  # type: ignore[no-untyped-def]
+    path = tmp_path / "base.toml"
+    path.write_text(BASE, encoding="utf-8")
+    assert cli.main(["run", str(path)]) == 0, capsys.readouterr().err
+
+
+def test_every_table_edit_changes_the_file() -> None:
+    for _, mutation, _ in FILE_CASES:
+        assert _mutate(mutation) != BASE, mutation
+
+
+N_BAD_INPUTS = len(FILE_CASES) + len(ARG_CASES)
