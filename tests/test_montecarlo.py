@@ -126,7 +126,7 @@ def test_run_k_is_identical_alone_in_a_batch_and_chunked(short_file: Path, tmp_p
 def test_a_folder_refuses_a_different_campaign(short_file: Path, tmp_path: Path) -> None:
     scenario = scenarios.load(short_file)
     montecarlo.run_campaign(scenario, tmp_path / "c", n=40, chunk=40)
-    with pytest.raises(qt.errors.ConfigurationError, match="different campaign.*seed"):
+    with pytest.raises(qt.errors.ConfigurationError, match=r"different campaign.*seed"):
         montecarlo.run_campaign(scenario, tmp_path / "c", n=40, chunk=40, seed=8)
     again = montecarlo.run_campaign(scenario, tmp_path / "c", n=40, chunk=40)
     assert again.chunks_run == 0 and again.chunks_reused == 1
@@ -152,7 +152,6 @@ def test_sigkill_midway_then_rerun_loses_no_finished_chunk(
     proc.wait()
     before = {p.name: p.stat().st_mtime_ns for p in chunks.glob("*.parquet")}
     assert 3 <= len(before) < 15, "the kill must land midway"
-    assert not list(chunks.glob(".*tmp")) or True  # a killed write leaves at most a temp file
     done = subprocess.run(args, capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stderr
     after = {p.name: p.stat().st_mtime_ns for p in chunks.glob("*.parquet")}
@@ -192,3 +191,25 @@ def test_summary_counts_statuses_and_never_holds_nan(short_file: Path, tmp_path:
     assert (tmp_path / "s" / "settling.png").is_file()
     table = pq.read_table(next((tmp_path / "s" / "chunks").glob("*.parquet")))
     assert table.num_rows == 40
+
+
+@pytest.mark.slow
+def test_ctrl_c_keeps_finished_chunks_and_says_how_to_resume(
+    short_file: Path, tmp_path: Path
+) -> None:
+    out = tmp_path / "interrupted"
+    args = _command("montecarlo", str(short_file), "-n", "600", "--chunk", "40", "--out",
+                    str(out), "--json")  # fmt: skip
+    proc = subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    chunks = out / "chunks"
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and len(list(chunks.glob("*.parquet"))) < 2:
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130
+    assert "run the same command again to resume" in err and "Traceback" not in err
+    kept = list(chunks.glob("*.parquet"))
+    assert 2 <= len(kept) < 15
+    for path in kept:  # every kept chunk is whole and readable
+        assert pq.read_table(path).num_rows == 40

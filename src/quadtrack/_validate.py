@@ -26,6 +26,10 @@ def non_negative(owner: str, name: str, value: object) -> float:
 
 def finite(owner: str, name: str, value: object) -> float:
     """Return ``value`` as a float, refusing booleans, non-numbers, NaN and infinities."""
+    if isinstance(value, float):  # float and numpy.float64: the common case, no ABC check
+        if not math.isfinite(value):
+            raise ParameterError(f"{owner}.{name} must be finite, got {value!r}")
+        return value
     if isinstance(value, bool) or not isinstance(value, numbers.Real):
         raise ParameterError(
             f"{owner}.{name} must be a real number, got {type(value).__name__} {value!r}"

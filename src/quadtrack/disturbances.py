@@ -96,7 +96,8 @@ def lane_table(runs: Sequence[Disturbance]) -> tuple[np.ndarray, np.ndarray]:
     """
     _, terms = runs[0].table()
     lanes = np.zeros((6 + 2 * terms.shape[0], len(runs)))
-    for k, run in enumerate(runs):
+    shared = all(run is runs[0] for run in runs)  # one disturbance for all: one column
+    for k, run in enumerate(runs[:1] if shared else runs):
         bias, own = run.table()
         if own.shape != terms.shape or not np.array_equal(own[:, [0, 2]], terms[:, [0, 2]]):
             raise ConfigurationError(
@@ -106,6 +107,8 @@ def lane_table(runs: Sequence[Disturbance]) -> tuple[np.ndarray, np.ndarray]:
         lanes[:6, k] = bias
         lanes[6::2, k] = own[:, 1] * np.cos(own[:, 3])
         lanes[7::2, k] = own[:, 1] * np.sin(own[:, 3])
+    if shared:
+        lanes[:, 1:] = lanes[:, :1]
     terms[:, 3] = 0.0
     return terms, lanes
 

@@ -125,8 +125,9 @@ def metric_columns(
         moved = start != target
         ok = done & moved
         values = {m: np.full(n_runs, np.nan) for m in METRICS}
+        signal_values = result.state[:, :, i]  # a view; rows are picked below
         if ok.any():
-            y = result.state[ok][:, :, i]
+            y = signal_values[ok]
             got = batch_step_metrics(result.t, y, start[ok], target[ok], band)
             values["settling_time_s"][ok] = np.where(got["settled"], got["settling_time_s"], np.nan)
             values["overshoot_pct"][ok] = got["overshoot_pct"]
@@ -134,7 +135,7 @@ def metric_columns(
             values["max_abs_error"][ok] = got["max_abs_error"]
         still = done & ~moved  # no step to measure: only how far it strayed
         if still.any():
-            error = np.abs(result.state[still][:, :, i] - target[still, None])
+            error = np.abs(signal_values[still] - target[still, None])
             values["max_abs_error"][still] = error.max(axis=1)
             values["iae"][still] = np.trapezoid(error, result.t, axis=1)
         for m in METRICS:

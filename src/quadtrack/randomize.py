@@ -1,16 +1,18 @@
 """Monte Carlo draws: perturbed vehicles, initial states and disturbances, per run index.
 
 Run ``k`` of a campaign with seed ``s`` draws everything from one counter-based generator,
-``Philox`` keyed by ``SeedSequence(s, spawn_key=(k, STREAM))``, and reads its numbers from fixed
-slots (a fixed number of uniforms and normals per run, each quantity at its own slot). A run's
-draws therefore depend on ``(s, k)`` only: not on the batch size, the chunking, the thread or
-the worker that runs it, nor on which other quantities are randomised. The measurement-noise
-stream of run ``k`` is the engine's, ``(s, k)`` with its own key (:mod:`quadtrack.disturbances`).
+``Philox`` keyed by the seed with its counter set by ``k`` (:func:`draws`), and reads its
+numbers from fixed slots (a fixed number of uniforms and normals per run, each quantity at its
+own slot). A run's draws therefore depend on ``(s, k)`` only: not on the batch size, the
+chunking, the thread or the worker that runs it, nor on which other quantities are randomised.
+The measurement-noise stream of run ``k`` is the engine's, from ``SeedSequence(s,
+spawn_key=(k,))`` (:mod:`quadtrack.disturbances`), independent of these draws.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -112,10 +114,19 @@ DEFAULT_SPREAD = Spread(
 )  # a scenario file without a [montecarlo] table: +-10 % vehicle, +-20 % and any phase
 
 
+@functools.lru_cache(maxsize=64)
+def _key(seed: int) -> np.ndarray:
+    return np.random.SeedSequence(seed).generate_state(2, np.uint64)
+
+
 def draws(seed: int, run: int) -> tuple[np.ndarray, np.ndarray]:
-    """The uniforms and standard normals of run ``run``: two arrays of :data:`N_SLOTS`."""
-    key = np.random.SeedSequence(seed, spawn_key=(run, STREAM))
-    rng = np.random.Generator(np.random.Philox(key))
+    """The uniforms and standard normals of run ``run``: two arrays of :data:`N_SLOTS`.
+
+    Philox is counter-based: the key comes from the seed, and run ``k`` starts its counter at
+    ``(0, 0, k, STREAM)``, 2**128 blocks away from any other run's, so runs never share draws.
+    """
+    counter = np.array([0, 0, run, STREAM], dtype=np.uint64)
+    rng = np.random.Generator(np.random.Philox(key=_key(seed), counter=counter))
     return rng.random(N_SLOTS), rng.standard_normal(N_SLOTS)
 
 
@@ -132,7 +143,8 @@ def perturb(
     changes = {}
     for name, s in spread.vehicle.items():
         slot = _VEHICLE_SLOT + VEHICLE_FIELDS.index(name)
-        changes[name] = getattr(params, name) * (1.0 + 0.01 * s.sample(uniform[slot], normal[slot]))
+        deviation = s.sample(float(uniform[slot]), float(normal[slot]))
+        changes[name] = getattr(params, name) * (1.0 + 0.01 * deviation)
     vehicle = dataclasses.replace(params, **changes) if changes else params
     x0 = np.array(initial_state, dtype=float)
     for name, s in spread.initial.items():
