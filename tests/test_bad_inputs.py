@@ -204,6 +204,11 @@ ARG_CASES: list[tuple[str, list[str], str]] = [
     ("tune-sampler", ["tune", "I", "--controller", "pd", "--sampler", "grid"], "sampler"),
     ("tune-constraint", ["tune", "I", "--controller", "pd", "--constraint", "x"], "constraint"),
     ("tune-storage", ["tune", "I", "--controller", "pd", "--storage", "nosuch://x"], "storage"),
+    (
+        "mc-scheduler",
+        ["montecarlo", "I", "-n", "16", "--scheduler", "tcp://127.0.0.1:9"],
+        "--scheduler",
+    ),
     ("plot-missing", ["plot", "missing.npz"], "missing.npz"),
     ("run-flag", ["run", "I", "--jsn"], "--jsn"),
 ]
@@ -230,7 +235,9 @@ def test_bad_scenario_file(mutation: str, expect: str, tmp_path: Path, capsys) -
 
 @pytest.mark.parametrize(("argv", "expect"), [c[1:] for c in ARG_CASES],
                          ids=[c[0] for c in ARG_CASES])  # fmt: skip
-def test_bad_command_line(argv: list[str], expect: str, tmp_path: Path, capsys, monkeypatch) -> None:  # type: ignore[no-untyped-def]
+def test_bad_command_line(  # type: ignore[no-untyped-def]
+    argv: list[str], expect: str, tmp_path: Path, capsys, monkeypatch
+) -> None:
     monkeypatch.chdir(tmp_path)
     try:
         code = cli.main(argv)

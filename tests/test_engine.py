@@ -14,6 +14,7 @@ from conftest import open_loop_law, zero_law
 from quadtrack import dynamics
 from quadtrack.controllers import PD, ZERO_MEMORY, BoundController
 from quadtrack.disturbances import Disturbance, MeasurementNoise, Sinusoid
+from quadtrack.engine import kernel
 from quadtrack.engine.tableau import SCHEMES, ButcherTableau
 from quadtrack.errors import ConfigurationError, ParameterError
 
@@ -94,7 +95,7 @@ def test_rk4_agrees_with_solve_ivp(params: qt.QuadrotorParams, tilted: np.ndarra
 
 def test_batch_equals_single_runs(params: qt.QuadrotorParams) -> None:
     rng = np.random.default_rng(2)
-    n = 70  # more than one block of 64 lanes, and a partial block
+    n = 70  # several blocks of lanes, and a partial block
     x0 = np.zeros((n, 12))
     x0[:, [0, 2, 4]] = rng.uniform(-0.5, 0.5, (n, 3))
     vehicles = [qt.QuadrotorParams.preset("os4", m=m) for m in rng.uniform(0.5, 0.8, n)]
@@ -321,7 +322,7 @@ def test_per_run_disturbances_match_lone_runs(params: qt.QuadrotorParams) -> Non
         qt.simulate(PD(), params=params, disturbance=[runs[0], Disturbance()], duration=0.1)
 
 
-def test_block_64_replays_a_batch_member_bit_for_bit(params: qt.QuadrotorParams) -> None:
+def test_batch_block_replays_a_batch_member_bit_for_bit(params: qt.QuadrotorParams) -> None:
     x0 = np.zeros((70, 12))
     x0[:, 0] = np.linspace(-0.4, 0.4, 70)
     noise = MeasurementNoise({"phi": 1e-4}, 0.001)
@@ -329,7 +330,7 @@ def test_block_64_replays_a_batch_member_bit_for_bit(params: qt.QuadrotorParams)
                         seed=3)  # fmt: skip
     for k in (0, 41, 69):
         alone = qt.simulate(PD(), params=params, initial_state=x0[k], noise=noise, duration=0.5,
-                            seed=3, first_run=k, block=64)  # fmt: skip
+                            seed=3, first_run=k, block=kernel.BLOCK)  # fmt: skip
         np.testing.assert_array_equal(alone.state, batch.state[k])
     with pytest.raises(ParameterError, match="block"):
         qt.simulate(PD(), params=params, duration=0.1, block=8)

@@ -32,11 +32,27 @@ def valid_scenarios(draw: st.DrawFn) -> dict[str, object]:
         "variant": draw(st.sampled_from(["coupled", "paper-literal"])),
         "seed": draw(st.integers(0, 2**31)),
         "vehicle": {"preset": draw(st.sampled_from(["paper", "os4"]))},
-        "initial": {"phi": draw(angle), "theta": draw(angle), "psi": draw(angle),
-                    "x": draw(offset), "y": draw(offset), "z": draw(offset)},  # fmt: skip
-        "reference": [{"channel": "z", "segments": [
-            {"start": 0.0, "target": draw(offset), "duration": draw(st.floats(0.0, 1.0)),
-             "shape": draw(st.sampled_from(["step", "ramp", "minimum-jerk"]))}]}],  # fmt: skip
+        "initial": {
+            "phi": draw(angle),
+            "theta": draw(angle),
+            "psi": draw(angle),
+            "x": draw(offset),
+            "y": draw(offset),
+            "z": draw(offset),
+        },
+        "reference": [
+            {
+                "channel": "z",
+                "segments": [
+                    {
+                        "start": 0.0,
+                        "target": draw(offset),
+                        "duration": draw(st.floats(0.0, 1.0)),
+                        "shape": draw(st.sampled_from(["step", "ramp", "minimum-jerk"])),
+                    }
+                ],
+            }
+        ],
     }
     if draw(st.booleans()):
         data["control_period"] = dt * draw(st.integers(1, 5))

@@ -175,22 +175,21 @@ def _replay(args: argparse.Namespace, scenario: Any) -> int:
 
     names = tuple(args.controllers.split(",")) if args.controllers else scenario.controllers
     seed = scenario.seed if args.seed is None else args.seed
-    rows, results = {}, {}
-    for name in names:
-        for case, chosen in enumerate(scenario.cases):
-            result, row = montecarlo.replay(scenario, name, args.mc_run, seed=seed, case=case)
-            rows[f"{name} | {chosen.name}"] = row
-            results[f"{name} - {chosen.name}"] = result
+    replays = {  # (controller, case name) -> (result, campaign row)
+        (name, chosen.name): montecarlo.replay(scenario, name, args.mc_run, seed=seed, case=k)
+        for name in names
+        for k, chosen in enumerate(scenario.cases)
+    }
     if args.save:
         from quadtrack.storage import save
 
-        save(args.save, results)
+        save(args.save, {f"{n} - {c}": result for (n, c), (result, _) in replays.items()})
     if args.json:
+        rows = {f"{n} | {c}": row for (n, c), (_, row) in replays.items()}
         print(json.dumps(rows, indent=2, allow_nan=False))
         return 0
-    for key, row in rows.items():
-        message = results[key.replace(" | ", " - ")].message()
-        print(f"{key}, run {args.mc_run} (seed {seed}): {message}")
+    for (name, case), (result, row) in replays.items():
+        print(f"{name} | {case}, run {args.mc_run} (seed {seed}): {result.message()}")
         for signal in ("roll", "pitch", "yaw", "x", "y", "z"):
             ts = row[f"{signal}_settling_time_s"]
             over = row[f"{signal}_overshoot_pct"]

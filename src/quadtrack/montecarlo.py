@@ -3,7 +3,8 @@
 A campaign is a scenario, its controllers and cases, a size ``n``, a seed and a chunk size.
 Run ``k`` draws its vehicle, initial state, disturbance and noise from ``(seed, k)`` only
 (:mod:`quadtrack.randomize`), and every run goes through the batched engine's vector code
-(``block=64``), so run ``k`` gives the same bits alone, in any chunk, on any thread or worker.
+(``block=kernel.BLOCK``), so run ``k`` gives the same bits alone, in any chunk, on any thread
+or worker.
 
 Each chunk of runs is simulated, reduced to one row of metrics per run and written as one
 Parquet file, atomically; memory stays bounded by the chunk whatever ``n``. A campaign's
@@ -70,7 +71,7 @@ Draw = tuple[Any, np.ndarray, Any]  # (QuadrotorParams, initial state, Disturban
 def simulate_runs(
     scenario: Scenario, controller: str, case: int, seed: int, runs: range, threads: int | None
 ) -> tuple[SimResult, list[Draw]]:
-    """Simulate campaign runs ``runs`` as one batch (``block=64``: bit-identical per run)."""
+    """Simulate campaign runs ``runs`` as one batch (vector code: bit-identical per run)."""
     chosen = scenario.cases[case]
     drawn = [
         perturb(
@@ -250,7 +251,8 @@ def _open(directory: Path, identity: dict[str, Any]) -> None:
             found = json.loads(manifest.read_text(encoding="utf-8"))
         except (OSError, ValueError) as error:
             raise ConfigurationError(f"{manifest}: unreadable campaign file ({error})") from None
-        differ = [k for k in identity if k != "quadtrack" and found.get(k) != identity[k]]
+        # The file's path may be spelled differently between runs; its content may not.
+        differ = [k for k in identity if k != "scenario" and found.get(k) != identity[k]]
         if differ:
             raise ConfigurationError(
                 f"{directory} holds a different campaign ({', '.join(differ)} differ); "
@@ -264,15 +266,26 @@ def _chunk_path(directory: Path, task: ChunkTask) -> Path:
     return directory / "chunks" / f"{task.key}.parquet"
 
 
-def _submit(
-    tasks: list[ChunkTask], scheduler: str | None, threads: int | None
-) -> Iterator[tuple[ChunkTask, pa.Table]]:
+def _connect(scheduler: str | None) -> Any:
+    """A Dask client for ``scheduler``, or None to run here."""
     if scheduler is None:
+        return None
+    distributed = require("distributed", "mc")
+    try:
+        return distributed.Client(scheduler, timeout="5s")
+    except (OSError, ValueError, TypeError) as error:  # unreachable, or not an address
+        raise ConfigurationError(f"--scheduler {scheduler}: cannot connect ({error})") from None
+
+
+def _submit(
+    tasks: list[ChunkTask], client: Any, threads: int | None
+) -> Iterator[tuple[ChunkTask, pa.Table]]:
+    if client is None:
         for task in tasks:
             yield task, run_chunk(task, threads)
         return
     distributed = require("distributed", "mc")
-    with distributed.Client(scheduler) as client:
+    with client:
         futures = {client.submit(run_chunk, t, None, pure=False): t for t in tasks}
         for future in distributed.as_completed(futures):
             yield futures[future], future.result()
@@ -317,12 +330,13 @@ def run_campaign(
     _open(out, _identity(scenario, controllers, n, seed, chunk))
     tasks = plan(scenario, controllers, n, seed, chunk)
     todo = [t for t in tasks if not _chunk_path(out, t).is_file()]
+    client = _connect(scheduler) if todo else None
     total = sum(t.stop - t.start for t in tasks)
     done = total - sum(t.stop - t.start for t in todo)
     if progress is not None:
         progress(done, total)
     pq = require("pyarrow.parquet", "mc")
-    for task, table in _submit(todo, scheduler, threads):
+    for task, table in _submit(todo, client, threads):
         with atomic_path(_chunk_path(out, task)) as tmp:
             pq.write_table(table, tmp)
         done += task.stop - task.start

@@ -388,6 +388,8 @@ def make_kernel(block: int) -> Callable[..., Any]:
     return run
 
 
-BLOCK = 64
+# 16 lanes: the work buffer (~30 KB) stays in L1; measured 11 % faster than 64 lanes for
+# SMC-BS and LQR batches (benchmarks/controllers.py), 8 lanes no faster than 16.
+BLOCK = 16
 single_kernel = make_kernel(1)
 batch_kernel = make_kernel(BLOCK)

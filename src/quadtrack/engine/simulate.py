@@ -147,9 +147,10 @@ def simulate(
         The vehicle the controller is designed for (its model-based terms and gains). Default:
         ``params``, or its first entry for a batch of different vehicles (the usual Monte
         Carlo setting: one controller, perturbed vehicles).
-    block : {None, 1, 64}
-        Vehicles per compiled block: ``None`` takes 1 for a single run and 64 for a batch.
-        Vector and scalar code round differently in the last bits; ``block=64`` makes a lone
+    block : {None, 1, 16}
+        Vehicles per compiled block: ``None`` takes 1 for a single run and 16
+        (``kernel.BLOCK``) for a batch. Vector and scalar code round differently in the last
+        bits; ``block=16`` makes a lone
         run bit-identical to the same run inside any batch (how ``quadtrack run --mc-run``
         replays a Monte Carlo case).
 

@@ -33,10 +33,10 @@ def colour(name: str, position: int = 0) -> str:
     return COLOURS.get(name, CASE_COLOURS[position % len(CASE_COLOURS)])
 
 
-def _save(fig: Any, path: Path) -> list[Path]:
-    """Write ``fig`` as PNG and SVG next to ``path``, atomically, and close it."""
+def _save(fig: Any, path: Path, suffixes: tuple[str, ...] = (".png", ".svg")) -> list[Path]:
+    """Write ``fig`` as PNG and SVG (or ``suffixes``) next to ``path``, atomically; close it."""
     written = []
-    for suffix in (".png", ".svg"):
+    for suffix in suffixes:
         target = path.with_suffix(suffix)
         with atomic_path(target) as tmp:
             fig.savefig(tmp, dpi=130, format=suffix[1:])
@@ -160,7 +160,8 @@ def plot_distributions(table: Any, path: Path) -> list[Path]:
             ok = times[np.isfinite(times)]
             missing = int(rows.sum() - ok.size)
             label = f"{controller} ({case})" + (f", {missing} unsettled" if missing else "")
-            axes[0, col].hist(ok, bins=40, alpha=0.6, color=colour(str(controller), k), label=label)
+            axes[0, col].hist(ok, bins=40, alpha=0.6, color=colour(str(controller), k),
+                              label=label, histtype="stepfilled")  # fmt: skip
             boxes.append(ok)
             labels.append(str(controller))
         axes[0, col].set_title(f"{signal} settling time")
@@ -171,7 +172,8 @@ def plot_distributions(table: Any, path: Path) -> list[Path]:
         axes[1, col].tick_params(axis="x", labelsize=7)
     fig.suptitle(f"Monte Carlo: {len(data['run'])} runs")
     fig.tight_layout()
-    return _save(fig, path)
+    # PNG only: with thousands of outliers an SVG is megabytes and seconds to write.
+    return _save(fig, path, (".png",))
 
 
 def plot_history(values: np.ndarray, path: Path, *, ylabel: str, title: str) -> list[Path]:
