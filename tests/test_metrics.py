@@ -66,8 +66,11 @@ def test_never_settled_and_bad_input() -> None:
     assert info.settled is False and info.settling_time_s is None
     with pytest.raises(ParameterError, match="must be finite"):
         step_info(t, np.full(101, np.nan), y_final=1.0)
-    with pytest.raises(ParameterError, match="step of size zero"):
+    with pytest.raises(ParameterError, match="too small for step metrics"):
         step_info(t, np.zeros(101), y_final=0.0)
+    # A subnormal change (found by the property tests): no metrics, rather than an overflow.
+    with pytest.raises(ParameterError, match="too small for step metrics"):
+        step_info(t, np.zeros(101), y_initial=-2.2250738585072014e-308, y_final=0.0)
 
 
 def test_integral_metrics_closed_forms() -> None:

@@ -132,8 +132,17 @@ def test_a_folder_refuses_a_different_campaign(short_file: Path, tmp_path: Path)
     assert again.chunks_run == 0 and again.chunks_reused == 1
 
 
-def _command(*args: str) -> list[str]:
-    return [sys.executable, "-m", "quadtrack.cli", *args]
+def _start_campaign(
+    scenario_file: Path, out: Path, chunks_before: int
+) -> tuple[list[str], subprocess.Popen[str]]:
+    """Start a 600-run campaign in a subprocess; return once ``chunks_before`` chunks exist."""
+    args = [sys.executable, "-m", "quadtrack.cli", "montecarlo", str(scenario_file), "-n", "600",
+            "--chunk", "40", "--out", str(out), "--json"]  # fmt: skip
+    proc = subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and len(list(out.glob("chunks/*.parquet"))) < chunks_before:
+        time.sleep(0.05)
+    return args, proc
 
 
 @pytest.mark.slow
@@ -141,15 +150,10 @@ def test_sigkill_midway_then_rerun_loses_no_finished_chunk(
     short_file: Path, tmp_path: Path
 ) -> None:
     out = tmp_path / "killed"
-    args = _command("montecarlo", str(short_file), "-n", "600", "--chunk", "40", "--out",
-                    str(out), "--json")  # fmt: skip
-    proc = subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    args, proc = _start_campaign(short_file, out, 3)
     chunks = out / "chunks"
-    deadline = time.monotonic() + 120
-    while time.monotonic() < deadline and len(list(chunks.glob("*.parquet"))) < 3:
-        time.sleep(0.05)
     os.kill(proc.pid, signal.SIGKILL)
-    proc.wait()
+    proc.communicate()
     before = {p.name: p.stat().st_mtime_ns for p in chunks.glob("*.parquet")}
     assert 3 <= len(before) < 15, "the kill must land midway"
     done = subprocess.run(args, capture_output=True, text=True, timeout=300)
@@ -198,13 +202,8 @@ def test_ctrl_c_keeps_finished_chunks_and_says_how_to_resume(
     short_file: Path, tmp_path: Path
 ) -> None:
     out = tmp_path / "interrupted"
-    args = _command("montecarlo", str(short_file), "-n", "600", "--chunk", "40", "--out",
-                    str(out), "--json")  # fmt: skip
-    proc = subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    _, proc = _start_campaign(short_file, out, 2)
     chunks = out / "chunks"
-    deadline = time.monotonic() + 120
-    while time.monotonic() < deadline and len(list(chunks.glob("*.parquet"))) < 2:
-        time.sleep(0.05)
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == 130

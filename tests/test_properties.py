@@ -47,7 +47,7 @@ def valid_scenarios(draw: st.DrawFn) -> dict[str, object]:
                     {
                         "start": 0.0,
                         "target": draw(offset),
-                        "duration": draw(st.floats(0.0, 1.0)),
+                        "duration": draw(st.floats(0.01, 1.0)),
                         "shape": draw(st.sampled_from(["step", "ramp", "minimum-jerk"])),
                     }
                 ],

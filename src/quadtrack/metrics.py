@@ -29,6 +29,14 @@ from quadtrack.errors import ParameterError
 # The six regulated signals: their index in the state and their reference channel.
 SIGNAL_INDEX = {"roll": 0, "pitch": 2, "yaw": 4, "x": 8, "y": 10, "z": 6}
 SIGNAL_CHANNEL = {"roll": 0, "pitch": 1, "yaw": 2, "z": 3, "x": 4, "y": 5}
+# A commanded change at or below this [rad or m] has no step metrics: percentages of it would
+# measure rounding (and overflow for subnormal changes). Found by the property tests.
+MIN_STEP = 1e-9
+
+
+def moves(y_initial: float | np.ndarray, y_final: float | np.ndarray) -> np.ndarray:
+    """Whether a signal has a step to measure: ``|y_final - y_initial| > MIN_STEP``."""
+    return np.asarray(np.abs(np.asarray(y_final) - np.asarray(y_initial)) > MIN_STEP)
 
 
 @dataclass(frozen=True)
@@ -96,8 +104,11 @@ def step_info(
     start = float(values[0] if y_initial is None else y_initial)
     target = float(values[-1] if y_final is None else y_final)
     change = target - start
-    if change == 0.0:
-        raise ParameterError("y_final equals y_initial: a step of size zero has no step metrics")
+    if abs(change) <= MIN_STEP:
+        raise ParameterError(
+            f"the step from y_initial to y_final is {abs(change):g}, at most {MIN_STEP:g}: "
+            "too small for step metrics"
+        )
     size = abs(change)
     direction = np.sign(change)
     progress = direction * (values - start)  # distance travelled towards the target
@@ -178,7 +189,7 @@ def batch_step_metrics(
     y : ndarray, shape (n_runs, n)
         Responses, finite.
     y_initial, y_final : ndarray, shape (n_runs,)
-        Start and target of each run; ``y_initial != y_final``.
+        Start and target of each run, with a step to measure (:func:`moves`).
     settling_band : float
         Half-width of the settling band as a fraction of the change.
 

@@ -35,7 +35,7 @@ from quadtrack.engine.result import EVENTS, SimResult, Status
 from quadtrack.engine.simulate import simulate
 from quadtrack.errors import ConfigurationError, ParameterError
 from quadtrack.io import atomic_path, write_json, write_text
-from quadtrack.metrics import SIGNAL_CHANNEL, SIGNAL_INDEX, batch_step_metrics
+from quadtrack.metrics import SIGNAL_CHANNEL, SIGNAL_INDEX, batch_step_metrics, moves
 from quadtrack.randomize import VEHICLE_FIELDS, perturb
 
 if TYPE_CHECKING:
@@ -87,18 +87,13 @@ def simulate_runs(
         initial_state=np.stack([x for _, x, _ in drawn]),
         n_runs=len(runs),
         reference=scenario.reference,
-        duration=scenario.duration,
-        dt=scenario.dt,
-        integrator=scenario.integrator,
-        control_period=scenario.control_period,
-        variant=scenario.variant,
         disturbance=disturbances,  # type: ignore[arg-type]
         noise=chosen.noise,
         seed=seed,
         first_run=runs.start,
-        record_every=scenario.record_every,
         threads=threads,
         block=kernel.BLOCK,
+        **scenario.timing(),
     )
     return result, drawn
 
@@ -123,7 +118,7 @@ def metric_columns(
     for signal, i in SIGNAL_INDEX.items():
         target = np.full(n_runs, result.reference[-1, SIGNAL_CHANNEL[signal], 0])
         start = initial[:, i]
-        moved = start != target
+        moved = moves(start, target)
         ok = done & moved
         values = {m: np.full(n_runs, np.nan) for m in METRICS}
         signal_values = result.state[:, :, i]  # a view; rows are picked below

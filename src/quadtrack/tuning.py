@@ -39,7 +39,7 @@ from quadtrack._extras import require
 from quadtrack.engine.result import Event, SimResult, Status
 from quadtrack.errors import ConfigurationError, ParameterError
 from quadtrack.io import write_json, write_text
-from quadtrack.metrics import SIGNAL_CHANNEL, SIGNAL_INDEX, step_info
+from quadtrack.metrics import SIGNAL_CHANNEL, SIGNAL_INDEX, moves, step_info
 
 if TYPE_CHECKING:
     from quadtrack.scenarios import Scenario
@@ -86,7 +86,7 @@ def objective_value(
     for signal, i in SIGNAL_INDEX.items():
         target = float(result.reference[-1, SIGNAL_CHANNEL[signal], 0])
         start = float(scenario.initial_state[i])
-        if start == target:
+        if not moves(start, target):
             continue
         info = step_info(result.t, result.state[:, i], y_initial=start, y_final=target)
         total += duration if info.settling_time_s is None else info.settling_time_s

@@ -19,7 +19,7 @@ from quadtrack import scenarios
 from quadtrack.controllers import SMCBSGains
 from quadtrack.engine.result import SimResult
 from quadtrack.io import atomic_path, write_json, write_text
-from quadtrack.metrics import SIGNAL_CHANNEL, SIGNAL_INDEX, integral_errors, step_info
+from quadtrack.metrics import SIGNAL_CHANNEL, SIGNAL_INDEX, integral_errors, moves, step_info
 from quadtrack.report import figures
 
 # The paper's Table 2: signal -> controller -> (settling time s, overshoot %, steady-state error %).
@@ -63,7 +63,7 @@ def regulation_metrics(result: SimResult, initial: np.ndarray) -> dict[str, dict
     out = {}
     for signal, i in SIGNAL_INDEX.items():
         target = float(result.reference[-1, SIGNAL_CHANNEL[signal], 0])
-        if initial[i] == target:
+        if not moves(initial[i], target):
             out[signal] = {
                 "moved": False,
                 "max_abs_error": float(np.abs(result.state[:, i] - target).max()),

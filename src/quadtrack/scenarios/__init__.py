@@ -91,21 +91,28 @@ class Scenario:
     def run(self, name: str, case: Case | None = None, *, variant: str | None = None) -> SimResult:
         """Simulate controller ``name`` in ``case`` (default: the first case)."""
         chosen = case or self.cases[0]
+        options = {**self.timing(), "variant": variant or self.variant}
         return simulate(
             self.controller(name),
             params=self.params,
             initial_state=self.initial_state,
             reference=self.reference,
-            duration=self.duration,
-            dt=self.dt,
-            integrator=self.integrator,
-            control_period=self.control_period,
-            variant=variant or self.variant,
             disturbance=chosen.disturbance,
             noise=chosen.noise,
             seed=self.seed,
-            record_every=self.record_every,
+            **options,
         )
+
+    def timing(self) -> dict[str, Any]:
+        """The ``simulate`` arguments of how this scenario is integrated and recorded."""
+        return {
+            "duration": self.duration,
+            "dt": self.dt,
+            "integrator": self.integrator,
+            "control_period": self.control_period,
+            "variant": self.variant,
+            "record_every": self.record_every,
+        }
 
 
 class _Reader:
