@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 
 from quadtrack import controllers, scenarios
 from quadtrack.engine.result import Status
-from quadtrack.report.reproduce import regulation_metrics
+from quadtrack.metrics import regulation_metrics
 
 SETTINGS = settings(max_examples=25, deadline=None,
                     suppress_health_check=[HealthCheck.too_slow])  # fmt: skip

@@ -135,7 +135,7 @@ def _tune(args: argparse.Namespace) -> int:
 
 def _run(args: argparse.Namespace) -> int:
     from quadtrack import scenarios
-    from quadtrack.report.reproduce import regulation_metrics
+    from quadtrack.metrics import regulation_metrics
 
     scenario = scenarios.load(args.scenario)
     if args.mc_run is not None:

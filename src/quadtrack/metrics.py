@@ -20,11 +20,14 @@ are never NaN.
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from quadtrack.errors import ParameterError
+
+if TYPE_CHECKING:
+    from quadtrack.engine.result import SimResult
 
 # The six regulated signals: their index in the state and their reference channel.
 SIGNAL_INDEX = {"roll": 0, "pitch": 2, "yaw": 4, "x": 8, "y": 10, "z": 6}
@@ -130,6 +133,27 @@ def step_info(
         peak_time_s=float(times[peak_index]),
         steady_state_error_pct=float(abs(target - values[-1]) / size * 100.0),
     )
+
+
+def regulation_metrics(result: SimResult, initial: np.ndarray) -> dict[str, dict[str, Any]]:
+    """Step metrics of the six signals for a regulation to the (constant) reference.
+
+    A signal without a step to measure (:func:`moves`) gets ``moved: False`` and its largest
+    error instead.
+    """
+    out = {}
+    for signal, i in SIGNAL_INDEX.items():
+        target = float(result.reference[-1, SIGNAL_CHANNEL[signal], 0])
+        if not moves(initial[i], target):
+            out[signal] = {
+                "moved": False,
+                "max_abs_error": float(np.abs(result.state[:, i] - target).max()),
+            }
+            continue
+        out[signal] = step_info(
+            result.t, result.state[:, i], y_initial=initial[i], y_final=target
+        ).as_dict()
+    return out
 
 
 def _check(t: object, e: object) -> tuple[np.ndarray, np.ndarray]:

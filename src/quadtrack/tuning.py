@@ -39,7 +39,7 @@ from quadtrack._extras import require
 from quadtrack.engine.result import Event, SimResult, Status
 from quadtrack.errors import ConfigurationError, ParameterError
 from quadtrack.io import write_json, write_text
-from quadtrack.metrics import SIGNAL_CHANNEL, SIGNAL_INDEX, moves, step_info
+from quadtrack.metrics import SIGNAL_INDEX, regulation_metrics
 
 if TYPE_CHECKING:
     from quadtrack.scenarios import Scenario
@@ -81,20 +81,14 @@ def objective_value(
     duration = scenario.duration
     if result.statuses()[0] is not Status.COMPLETED:
         return 10.0 * duration * len(SIGNAL_INDEX), {"status": result.message()}
-    total, overshoot = 0.0, 0.0
-    metrics: dict[str, dict[str, float | None]] = {}
-    for signal, i in SIGNAL_INDEX.items():
-        target = float(result.reference[-1, SIGNAL_CHANNEL[signal], 0])
-        start = float(scenario.initial_state[i])
-        if not moves(start, target):
-            continue
-        info = step_info(result.t, result.state[:, i], y_initial=start, y_final=target)
-        total += duration if info.settling_time_s is None else info.settling_time_s
-        overshoot += info.overshoot_pct
-        metrics[signal] = {
-            "settling_time_s": info.settling_time_s,
-            "overshoot_pct": info.overshoot_pct,
-        }
+    metrics = {
+        signal: {"settling_time_s": m["settling_time_s"], "overshoot_pct": m["overshoot_pct"]}
+        for signal, m in regulation_metrics(result, scenario.initial_state).items()
+        if m.get("moved", True)
+    }
+    total = sum(duration if m["settling_time_s"] is None else m["settling_time_s"]
+                for m in metrics.values())  # fmt: skip
+    overshoot = sum(m["overshoot_pct"] for m in metrics.values())
     if objective == "settling+overshoot":
         total += 0.1 * overshoot
     elif objective == "settling+effort":

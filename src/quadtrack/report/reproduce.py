@@ -19,7 +19,13 @@ from quadtrack import scenarios
 from quadtrack.controllers import SMCBSGains
 from quadtrack.engine.result import SimResult
 from quadtrack.io import atomic_path, write_json, write_text
-from quadtrack.metrics import SIGNAL_CHANNEL, SIGNAL_INDEX, integral_errors, moves, step_info
+from quadtrack.metrics import (
+    SIGNAL_CHANNEL,
+    SIGNAL_INDEX,
+    integral_errors,
+    regulation_metrics,
+    step_info,
+)
 from quadtrack.report import figures
 
 # The paper's Table 2: signal -> controller -> (settling time s, overshoot %, steady-state error %).
@@ -56,23 +62,6 @@ class Reproduction:
     results: dict[str, Any] = field(default_factory=dict)
     claims: list[Claim] = field(default_factory=list)
     files: list[Path] = field(default_factory=list)
-
-
-def regulation_metrics(result: SimResult, initial: np.ndarray) -> dict[str, dict[str, Any]]:
-    """Step metrics of the six signals for a regulation to the (constant) reference."""
-    out = {}
-    for signal, i in SIGNAL_INDEX.items():
-        target = float(result.reference[-1, SIGNAL_CHANNEL[signal], 0])
-        if not moves(initial[i], target):
-            out[signal] = {
-                "moved": False,
-                "max_abs_error": float(np.abs(result.state[:, i] - target).max()),
-            }
-            continue
-        out[signal] = step_info(
-            result.t, result.state[:, i], y_initial=initial[i], y_final=target
-        ).as_dict()
-    return out
 
 
 def segment_metrics(result: SimResult) -> dict[str, Any]:
