@@ -53,13 +53,14 @@ def _show(args: argparse.Namespace) -> int:
     return 0
 
 
-def _progress_bar(total_label: str, quiet: bool) -> Any:
-    """A tqdm progress callback ``(done, total)`` on stderr, or None when quiet."""
+def _progress_bar(total_label: str, quiet: bool, extra: str) -> Any:
+    """A tqdm progress callback ``(done, total)`` on stderr, or None when quiet; tqdm comes
+    with the ``extra`` the command needs."""
     if quiet:
         return None
     from quadtrack._extras import require
 
-    tqdm = require("tqdm", "mc").tqdm
+    tqdm = require("tqdm", extra).tqdm
     bar: list[Any] = []
 
     def update(done: int, total: int) -> None:
@@ -82,7 +83,7 @@ def _montecarlo(args: argparse.Namespace) -> int:
     try:
         campaign = montecarlo.run_campaign(
             scenario, out, n=args.n, controllers=chosen, seed=args.seed, chunk=args.chunk,
-            scheduler=args.scheduler, progress=_progress_bar("run", args.json),
+            scheduler=args.scheduler, progress=_progress_bar("run", args.json, "mc"),
         )  # fmt: skip
     except KeyboardInterrupt:
         print(
@@ -112,7 +113,7 @@ def _tune(args: argparse.Namespace) -> int:
         found = tuning.tune(
             scenario, args.controller, out, trials=args.trials, objective=args.objective,
             constraints=constraints, sampler=args.sampler, storage=args.storage, seed=args.seed,
-            progress=_progress_bar("trial", args.json),
+            progress=_progress_bar("trial", args.json, "tune"),
         )  # fmt: skip
     except KeyboardInterrupt:
         print(

@@ -338,8 +338,9 @@ def run_campaign(
         if progress is not None:
             progress(done, total)
     campaign = Campaign(out, n, len(todo), len(tasks) - len(todo))
-    campaign.summary = summarize(out)
-    campaign.files = write_summary(out, campaign.summary)
+    rows = read_rows(out)
+    campaign.summary = summarize(rows)
+    campaign.files = write_summary(out, campaign.summary, rows)
     return campaign
 
 
@@ -357,10 +358,9 @@ def _finite(values: np.ndarray) -> np.ndarray:
     return np.asarray(values[np.isfinite(values)])
 
 
-def summarize(directory: str | Path) -> dict[str, Any]:
-    """Per controller and case: status and event counts, success rate, metric percentiles,
-    worst cases (JSON-ready: no NaN)."""
-    table = read_rows(directory)
+def summarize(table: pa.Table) -> dict[str, Any]:
+    """Per controller and case of a campaign's rows (:func:`read_rows`): status and event
+    counts, success rate, metric percentiles, worst cases (JSON-ready: no NaN)."""
     data = {name: table.column(name).to_numpy(zero_copy_only=False) for name in table.column_names}
     out: dict[str, Any] = {}
     for controller in dict.fromkeys(data["controller"]):
@@ -368,19 +368,15 @@ def summarize(directory: str | Path) -> dict[str, Any]:
             rows = (data["controller"] == controller) & (data["case"] == case)
             status = data["status"][rows]
             settled_all = np.ones(rows.sum(), bool)
-            moved = []
+            cost = np.zeros(rows.sum())  # sum of settling times; inf if one never settles
             for signal in SIGNAL_INDEX:
                 times = data[f"{signal}_settling_time_s"][rows].astype(float)
                 over = data[f"{signal}_overshoot_pct"][rows].astype(float)
                 if np.isfinite(over).any():  # the signal moves: it has to settle
-                    moved.append(signal)
                     settled_all &= np.isfinite(times)
+                    cost += np.where(np.isfinite(times), times, np.inf)
             completed = status == "completed"
             success = completed & settled_all
-            cost = np.zeros(rows.sum())
-            for signal in moved:
-                times = data[f"{signal}_settling_time_s"][rows].astype(float)
-                cost += np.where(np.isfinite(times), times, np.inf)
             cost = np.where(completed, cost, np.inf)
             order = np.lexsort((data["run"][rows], -np.where(np.isfinite(cost), cost, 1e300)))
             worst = [
@@ -419,8 +415,9 @@ def summarize(directory: str | Path) -> dict[str, Any]:
     return out
 
 
-def write_summary(directory: Path, summary: dict[str, Any]) -> list[Path]:
-    """``summary.json``, ``summary.md`` and the distribution figures, written atomically."""
+def write_summary(directory: Path, summary: dict[str, Any], table: pa.Table) -> list[Path]:
+    """``summary.json``, ``summary.md`` and the distribution figures of ``table`` (the rows
+    ``summary`` was made from), written atomically."""
     from quadtrack.report.figures import plot_distributions
 
     files = [write_json(directory / "summary.json", summary)]
@@ -448,7 +445,6 @@ def write_summary(directory: Path, summary: dict[str, Any]) -> list[Path]:
             lines.append(f"- run {w['run']}: {w['status']}, settling sum {w['settling_sum_s']}")
         lines.append("")
     files.append(write_text(directory / "summary.md", "\n".join(lines)))
-    table = read_rows(directory)
     files += plot_distributions(table, directory / "settling")
     return files
 
