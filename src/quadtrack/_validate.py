@@ -38,3 +38,15 @@ def finite(owner: str, name: str, value: object) -> float:
     if not math.isfinite(number):
         raise ParameterError(f"{owner}.{name} must be finite, got {number!r}")
     return number
+
+
+def whole_multiple(value: float, dt: float) -> int | None:
+    """How many steps ``dt`` make ``value`` (>= 1), or None if it is not a whole multiple.
+
+    One tolerance for every period checked against the step (duration, control period, noise
+    sample period), so a scenario file, ``simulate`` and the noise agree on what they accept.
+    """
+    count = round(value / dt)
+    if count < 1 or not math.isclose(count * dt, value, rel_tol=1e-9, abs_tol=1e-12):
+        return None
+    return int(count)

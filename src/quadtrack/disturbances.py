@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numba import njit
 
-from quadtrack._validate import finite, non_negative, positive
+from quadtrack._validate import finite, non_negative, positive, whole_multiple
 from quadtrack.dynamics import N_STATES, STATE_NAMES
 from quadtrack.errors import ConfigurationError, ParameterError
 from quadtrack.references import CHANNELS
@@ -163,8 +163,8 @@ class MeasurementNoise:
         -------
         ndarray, shape (n_steps, 12)
         """
-        hold = round(self.sample_period / dt)
-        if hold < 1 or not math.isclose(hold * dt, self.sample_period, rel_tol=1e-9):
+        hold = whole_multiple(self.sample_period, dt)
+        if hold is None:
             raise ParameterError(
                 f"MeasurementNoise.sample_period must be a whole multiple of dt={dt}, got "
                 f"{self.sample_period}"

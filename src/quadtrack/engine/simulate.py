@@ -12,7 +12,7 @@ import numba
 import numpy as np
 
 from quadtrack import dynamics
-from quadtrack._validate import positive
+from quadtrack._validate import positive, whole_multiple
 from quadtrack.controllers.base import MEMORY_SIZE, BoundController, Controller, FunctionController
 from quadtrack.disturbances import Disturbance, MeasurementNoise, lane_table
 from quadtrack.engine import kernel
@@ -43,10 +43,10 @@ def _run_blocks(
 
 
 def _whole_multiple(name: str, value: float, dt: float) -> int:
-    count = round(value / dt)
-    if count < 1 or not math.isclose(count * dt, value, rel_tol=1e-9, abs_tol=1e-12):
+    count = whole_multiple(value, dt)
+    if count is None:
         raise ParameterError(f"{name} must be a whole multiple of dt={dt:g} s, got {value:g} s")
-    return int(count)
+    return count
 
 
 def _controller(controller: Controller | Callable[..., Any]) -> Controller:
@@ -150,9 +150,8 @@ def simulate(
     block : {None, 1, 16}
         Vehicles per compiled block: ``None`` takes 1 for a single run and 16
         (``kernel.BLOCK``) for a batch. Vector and scalar code round differently in the last
-        bits; ``block=16`` makes a lone
-        run bit-identical to the same run inside any batch (how ``quadtrack run --mc-run``
-        replays a Monte Carlo case).
+        bits; ``block=16`` makes a lone run bit-identical to the same run inside any batch
+        (how ``quadtrack run --mc-run`` replays a Monte Carlo case).
 
     Returns
     -------

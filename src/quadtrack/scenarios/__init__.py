@@ -21,6 +21,7 @@ from typing import Any
 import numpy as np
 
 from quadtrack import controllers, dynamics
+from quadtrack._validate import whole_multiple
 from quadtrack.controllers import Controller
 from quadtrack.disturbances import Disturbance, MeasurementNoise, Sinusoid
 from quadtrack.engine.result import SimResult
@@ -302,11 +303,6 @@ def _disturbance(r: _Reader, table: dict[str, Any], where: str) -> Disturbance |
     return Disturbance(bias=bias, sinusoids=tuple(terms))
 
 
-def _whole_multiple(value: float, dt: float) -> bool:
-    count = round(value / dt)
-    return count >= 1 and abs(count * dt - value) <= 1e-9 * value
-
-
 def _noise(r: _Reader, table: dict[str, Any], where: str) -> MeasurementNoise | None:
     if not table:
         return None
@@ -402,7 +398,7 @@ def parse(data: dict[str, Any], source: str) -> Scenario:
         r.number(data, "control_period", "", positive=True) if "control_period" in data else None
     )
     for key, value in (("duration", duration), ("control_period", control_period)):
-        if value is not None and not _whole_multiple(value, dt):
+        if value is not None and whole_multiple(value, dt) is None:
             raise r.fail(key, f"must be a whole multiple of dt = {dt:g} s, got {value:g} s")
     record_every = r.integer(data, "record_every", "", default=1, minimum=1)
     n_rec = round(duration / dt) // record_every + 1
@@ -457,7 +453,7 @@ def parse(data: dict[str, Any], source: str) -> Scenario:
         )
     for variation in cases or [Case(noise=base_noise)]:
         held = variation.noise
-        if held is not None and not _whole_multiple(held.sample_period, dt):
+        if held is not None and whole_multiple(held.sample_period, dt) is None:
             raise r.fail(
                 "noise.sample_period",
                 f"must be a whole multiple of dt = {dt:g} s, got {held.sample_period:g} s",
