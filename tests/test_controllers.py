@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import control
@@ -137,6 +138,19 @@ def test_lqr_gain_matches_independently_typed_matrices(paper: qt.QuadrotorParams
     np.testing.assert_allclose(k, k_ref, rtol=1e-8, atol=1e-10)
     assert np.all(eigenvalues.real < 0)
     assert np.all(np.linalg.eigvals(a - b @ k).real < 0)
+
+
+def test_lqr_solution_is_reused_and_never_shared(paper: qt.QuadrotorParams) -> None:
+    # Binding again (every simulate call does) reuses the Riccati solution, but the caller gets
+    # its own arrays: changing one must not change the next design's gain.
+    k1, _, _ = lqr_gain(paper, LQRGains())
+    expected = k1.copy()
+    k1[:] = 0.0
+    k2, _, _ = lqr_gain(paper, LQRGains())
+    np.testing.assert_array_equal(k2, expected)
+    heavier = dataclasses.replace(paper, m=2.0 * paper.m)
+    k3, _, _ = lqr_gain(heavier, LQRGains())
+    assert not np.allclose(k3, expected)  # a different vehicle is solved, not looked up
 
 
 def test_lqr_scalar_closed_form() -> None:

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from functools import lru_cache
 
 import control
 import numpy as np
@@ -57,6 +58,16 @@ def lqr_gain(
     params: QuadrotorParams, gains: LQRGains, variant: str = "coupled"
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """``K, S, E`` of the hover LQR (python-control's ``lqr``), K shaped (inputs, 12)."""
+    k, s, e = _solve(params, gains, variant)
+    return k.copy(), s.copy(), e.copy()
+
+
+# Solving the Riccati equation takes about 3 ms, as long as simulating 10 s of a single run;
+# every simulate() binds the controller again, so repeated runs of one design reuse it.
+@lru_cache(maxsize=128)
+def _solve(
+    params: QuadrotorParams, gains: LQRGains, variant: str
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     a, b = dynamics.linearize(
         np.zeros(12), dynamics.hover_inputs(params, variant), params, variant=variant
     )
