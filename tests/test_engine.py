@@ -165,6 +165,37 @@ def test_python_controller_memory_is_integrated(params: qt.QuadrotorParams) -> N
     np.testing.assert_allclose(r.memory[:, 1], r.t**2, atol=1e-12)
 
 
+def test_memory_is_recorded_only_for_laws_with_memory(params: qt.QuadrotorParams) -> None:
+    # A law without memory keeps its initial memory (the kernel skips recording it); a law
+    # with memory records what RK4 integrates.
+    @njit
+    def law(t, x, ref, gains, memory):  # type: ignore[no-untyped-def]
+        rate = (1.0,) + (0.0,) * 11
+        return (gains[0], 0.0, 0.0, 0.0, 0.0, 0.0), rate
+
+    initial = np.arange(1.0, 13.0)
+
+    class Probe:
+        name = "probe"
+
+        def __init__(self, size: int) -> None:
+            self.size = size
+
+        def bind(self, p: qt.QuadrotorParams, variant: str) -> BoundController:
+            return BoundController(
+                "probe", law, np.array([p.m * p.g]), self.size, initial_memory=lambda x: initial
+            )
+
+    for size in (0, 12):
+        r = qt.simulate(Probe(size), params=params, duration=1.0, record_every=100, n_runs=3)
+        held = initial if size == 0 else np.concatenate([[np.nan], initial[1:]])
+        np.testing.assert_array_equal(r.memory[:, :, 1:], np.broadcast_to(held[1:], (3, 11, 11)))
+        if size == 0:
+            np.testing.assert_array_equal(r.memory[:, :, 0], 1.0)
+        else:  # slot 0 integrates a unit rate from 1 (exactly, with RK4)
+            np.testing.assert_allclose(r.memory[:, :, 0], np.tile(1.0 + r.t, (3, 1)), atol=1e-12)
+
+
 def test_sampled_mode_holds_the_command(params: qt.QuadrotorParams, tilted: np.ndarray) -> None:
     r = qt.simulate(PD(), params=params, initial_state=tilted, duration=0.2, control_period=0.01)
     u = r.inputs[:, 1]

@@ -226,6 +226,7 @@ def make_kernel(block: int) -> Callable[..., Any]:
                     w[(dl_row + r) * B + j] = dist_lanes[r, blk * B + j]
             stat = np.zeros(B, dtype=np.int64)
             seen = np.zeros(B, dtype=np.int64)  # event bits met so far
+            next_rec = 0  # the next step to record: a compare, not n % every (a division)
             ref_time = -1.0  # time of the reference and disturbances now in `ref`, `d_row`
             for n in range(n_steps + 1):
                 t = n * dt
@@ -279,8 +280,9 @@ def make_kernel(block: int) -> Callable[..., Any]:
                                     for i in range(NX):
                                         event_x[g, e, i] = w[at(x_row + i, j)]
                             seen[j] |= new
-                if n % every == 0:
+                if n == next_rec:
                     rec = n // every
+                    next_rec += every
                     for j in range(B):
                         g = blk * B + j
                         y = lane_inputs(w, x_row, j)
@@ -289,7 +291,9 @@ def make_kernel(block: int) -> Callable[..., Any]:
                         a = actuate(u, lane_coefficients(w, c_row, j))
                         for i in range(NX):
                             rec_x[g, rec, i] = y[i]
-                            rec_m[g, rec, i] = mem[i]
+                        if n_memory > 0:  # else the caller's zero-filled pages stay untouched
+                            for i in range(NM):
+                                rec_m[g, rec, i] = mem[i]
                         for i in range(4):
                             rec_u[g, rec, i] = a[i]
                             rec_w[g, rec, i] = a[4 + i]

@@ -274,7 +274,14 @@ def simulate(
     rec_x = np.empty((n_pad, n_rec, dynamics.N_STATES))
     rec_u = np.empty((n_pad, n_rec, dynamics.N_COMMANDS))
     rec_w = np.empty((n_pad, n_rec, 4))
-    rec_m = np.empty((n_pad, n_rec, MEMORY_SIZE))
+    if bound_ctrl.memory_size > 0:
+        rec_m = np.empty((n_pad, n_rec, MEMORY_SIZE))
+    else:
+        # A law without memory leaves its initial memory as it is: the kernel skips these
+        # samples, and np.zeros maps zero pages that are never touched (a third of the output).
+        rec_m = np.zeros((n_pad, n_rec, MEMORY_SIZE))
+        if np.any(m0):
+            rec_m[:] = padded(m0, 1).T[:, None, :]
     status = np.zeros(n_pad, dtype=np.int64)
     t_end = np.zeros(n_pad)
     x_end = np.zeros((n_pad, dynamics.N_STATES))
