@@ -15,7 +15,7 @@ import pytest
 
 import quadtrack as qt
 from quadtrack import montecarlo, scenarios
-from quadtrack.metrics import batch_step_metrics, step_info
+from quadtrack.metrics import batch_step_metrics, integral_errors, step_info
 from quadtrack.randomize import DEFAULT_SPREAD, FieldSpread, Spread, perturb
 
 # Scenario I shortened to 2 s, with a disturbance and noise so that every draw is exercised.
@@ -92,13 +92,20 @@ def test_batch_metrics_equal_step_info_run_by_run() -> None:
     y = np.array([1.0 - np.exp(-z * w * t) * np.cos(w * np.sqrt(abs(1 - z * z)) * t)
                   for w, z in zip(wn, zeta, strict=True)])  # fmt: skip
     start, target = np.zeros(20), np.ones(20)
-    got = batch_step_metrics(t, y, start, target)
+    # As the engine records it: one column of a (runs, samples, states) array, read in place.
+    recorded = np.zeros((20, t.size, 3))
+    recorded[:, :, 1] = y
+    got = batch_step_metrics(t, recorded[:, :, 1], start, target)
     for k in range(20):
         info = step_info(t, y[k], y_initial=0.0, y_final=1.0)
+        errors = integral_errors(t, y[k] - 1.0)
         assert got["settled"][k] == info.settled
         if info.settled:
             assert got["settling_time_s"][k] == info.settling_time_s
         assert got["overshoot_pct"][k] == pytest.approx(info.overshoot_pct, abs=1e-12)
+        assert got["iae"][k] == pytest.approx(errors["iae"], rel=1e-13)
+        assert got["max_abs_error"][k] == errors["max_abs"]
+    assert not got["settled"].all() and got["settled"].any()  # both kinds are exercised
 
 
 def test_run_k_is_identical_alone_in_a_batch_and_chunked(short_file: Path, tmp_path: Path) -> None:

@@ -23,6 +23,7 @@ from dataclasses import asdict, dataclass
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
+from numba import njit
 
 from quadtrack.errors import ParameterError
 
@@ -211,7 +212,7 @@ def batch_step_metrics(
     t : ndarray, shape (n,)
         Sample times [s].
     y : ndarray, shape (n_runs, n)
-        Responses, finite.
+        Responses, finite; any strides (a column of a recorded state is read in place).
     y_initial, y_final : ndarray, shape (n_runs,)
         Start and target of each run, with a step to measure (:func:`moves`).
     settling_band : float
@@ -221,22 +222,52 @@ def batch_step_metrics(
     -------
     dict of ndarray, shape (n_runs,)
         ``settled`` (bool), ``settling_time_s`` (meaningful where settled), ``overshoot_pct``,
-        ``iae`` (of ``y - y_final``) and ``max_abs_error``; the same numbers as
-        :func:`step_info` and :func:`integral_errors` give run by run.
+        ``iae`` (of ``y - y_final``, trapezoidal) and ``max_abs_error``; the same numbers as
+        :func:`step_info` and :func:`integral_errors` give run by run (the IAE summed in time
+        order, so to rounding).
     """
-    change = y_final - y_initial
-    size = np.abs(change)[:, None]
-    outside = np.abs(y - y_final[:, None]) >= settling_band * size
-    any_outside = outside.any(axis=1)
-    last = y.shape[1] - 1 - np.argmax(outside[:, ::-1], axis=1)
-    settled_index = np.where(any_outside, last + 1, 0)
-    settled = settled_index < y.shape[1]
-    progress = np.sign(change)[:, None] * (y - y_initial[:, None])
-    error = np.abs(y - y_final[:, None])
+    out = np.empty((y.shape[0], 5))
+    _step_rows(
+        np.asarray(t, float), y, np.asarray(y_initial, float), np.asarray(y_final, float),
+        float(settling_band), out,
+    )  # fmt: skip
     return {
-        "settled": settled,
-        "settling_time_s": t[np.minimum(settled_index, y.shape[1] - 1)],
-        "overshoot_pct": np.maximum(0.0, (progress.max(axis=1) - size[:, 0]) / size[:, 0] * 100.0),
-        "iae": np.trapezoid(error, t, axis=1),
-        "max_abs_error": error.max(axis=1),
+        "settled": out[:, 0] != 0.0,
+        "settling_time_s": out[:, 1],
+        "overshoot_pct": out[:, 2],
+        "iae": out[:, 3],
+        "max_abs_error": out[:, 4],
     }
+
+
+# One pass per response: a Monte Carlo chunk reduces its whole recording here, and the NumPy
+# form (a temporary per quantity and a gathered copy per signal) took as long as a sixth of
+# the simulation that produced it.
+@njit(nogil=True, cache=True, error_model="numpy")
+def _step_rows(t, y, y_initial, y_final, band, out):  # type: ignore[no-untyped-def]  # pragma: no cover
+    n = t.size
+    for k in range(y.shape[0]):
+        change = y_final[k] - y_initial[k]
+        size = abs(change)
+        direction = np.sign(change)
+        limit = band * size
+        last_outside = -1
+        furthest = -np.inf
+        worst = 0.0
+        iae = 0.0
+        previous = 0.0
+        for i in range(n):
+            error = abs(y[k, i] - y_final[k])
+            if error >= limit:
+                last_outside = i
+            furthest = max(furthest, direction * (y[k, i] - y_initial[k]))
+            worst = max(worst, error)
+            if i > 0:
+                iae += (t[i] - t[i - 1]) * (error + previous) / 2.0
+            previous = error
+        settled_index = last_outside + 1
+        out[k, 0] = 1.0 if settled_index < n else 0.0
+        out[k, 1] = t[min(settled_index, n - 1)]
+        out[k, 2] = max(0.0, (furthest - size) / size * 100.0)
+        out[k, 3] = iae
+        out[k, 4] = worst

@@ -120,22 +120,17 @@ def metric_columns(
         start = initial[:, i]
         moved = moves(start, target)
         ok = done & moved
-        values = {m: np.full(n_runs, np.nan) for m in METRICS}
-        signal_values = result.state[:, :, i]  # a view; rows are picked below
-        if ok.any():
-            y = signal_values[ok]
-            got = batch_step_metrics(result.t, y, start[ok], target[ok], band)
-            values["settling_time_s"][ok] = np.where(got["settled"], got["settling_time_s"], np.nan)
-            values["overshoot_pct"][ok] = got["overshoot_pct"]
-            values["iae"][ok] = got["iae"]
-            values["max_abs_error"][ok] = got["max_abs_error"]
-        still = done & ~moved  # no step to measure: only how far it strayed
-        if still.any():
-            error = np.abs(signal_values[still] - target[still, None])
-            values["max_abs_error"][still] = error.max(axis=1)
-            values["iae"][still] = np.trapezoid(error, result.t, axis=1)
-        for m in METRICS:
-            columns[f"{signal}_{m}"] = values[m]
+        # Every run in one pass over the recording in place; the values of runs that did not
+        # complete (NaN samples) or have no step to measure (a zero change) are dropped here.
+        got = batch_step_metrics(result.t, result.state[:, :, i], start, target, band)
+        missing = np.full(n_runs, np.nan)
+        columns[f"{signal}_settling_time_s"] = np.where(
+            ok & got["settled"], got["settling_time_s"], missing
+        )
+        columns[f"{signal}_overshoot_pct"] = np.where(ok, got["overshoot_pct"], missing)
+        # A run with no step to measure still has its error: how far it strayed.
+        columns[f"{signal}_iae"] = np.where(done, got["iae"], missing)
+        columns[f"{signal}_max_abs_error"] = np.where(done, got["max_abs_error"], missing)
     effort = np.full((n_runs, 4), np.nan)
     peak = np.full(n_runs, np.nan)
     if done.any():
