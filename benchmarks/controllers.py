@@ -2,7 +2,9 @@
 
 Scenario I's initial condition (angles -1 rad, x = y = z = 1 m, references 0), preset "paper",
 coupled model, RK4 at 1 ms, continuous control, recording every 100th step. Best of
-``--repeat`` timed runs after a warm-up (compilation excluded).
+``--repeat`` timed runs after a warm-up (compilation excluded). Baseline in the same run: the
+same engine and model under a constant hover command (``open loop``), so each controller's
+figure shows what its law costs on top of the model it drives.
 
 Run: ``python benchmarks/controllers.py [--duration 10] [--batch 10000]``.
 """
@@ -14,9 +16,16 @@ import time
 from collections.abc import Callable
 
 import numpy as np
+from numba import njit
 
 import quadtrack as qt
-from quadtrack.controllers import Controller, make
+from quadtrack.controllers import ZERO_MEMORY, Controller, FunctionController, make
+
+
+@njit(forceinline=True)
+def hover(t, x, ref, gains, memory):  # type: ignore[no-untyped-def]
+    """Constant hover thrust: the open-loop baseline."""
+    return (gains[0], 0.0, 0.0, 0.0, 0.0, 0.0), ZERO_MEMORY
 
 
 def best_of(fn: Callable[[], object], repeat: int) -> float:
@@ -47,8 +56,9 @@ def main() -> None:
     x0s = np.tile(x0, (args.batch, 1))
     x0s[:, [0, 2, 4]] += rng.uniform(-0.1, 0.1, (args.batch, 3))
     n_steps = round(args.duration / 1e-3)
-    for name in args.controllers:
-        controller = make(name)
+    open_loop = FunctionController(hover, (params.m * params.g,), "open loop", memory_size=0)
+    for name in ["open loop", *args.controllers]:
+        controller = open_loop if name == "open loop" else make(name)
 
         def single(controller: Controller = controller) -> object:
             return qt.simulate(controller, params=params, initial_state=x0, duration=args.duration,
