@@ -15,7 +15,13 @@ import pytest
 
 import quadtrack as qt
 from quadtrack import montecarlo, scenarios
-from quadtrack.metrics import batch_step_metrics, integral_errors, step_info
+from quadtrack.metrics import (
+    batch_effort,
+    batch_step_metrics,
+    control_effort,
+    integral_errors,
+    step_info,
+)
 from quadtrack.randomize import DEFAULT_SPREAD, FieldSpread, Spread, perturb
 
 # Scenario I shortened to 2 s, with a disturbance and noise so that every draw is exercised.
@@ -106,6 +112,18 @@ def test_batch_metrics_equal_step_info_run_by_run() -> None:
         assert got["iae"][k] == pytest.approx(errors["iae"], rel=1e-13)
         assert got["max_abs_error"][k] == errors["max_abs"]
     assert not got["settled"].all() and got["settled"].any()  # both kinds are exercised
+
+
+def test_batch_effort_equals_control_effort_run_by_run() -> None:
+    t = np.linspace(0.0, 2.0, 201)
+    rng = np.random.default_rng(2)
+    recorded = rng.normal(size=(5, t.size, 6))  # as recorded: 6 command columns, 4 inputs
+    got = batch_effort(t, recorded[:, :, :4])
+    for k in range(5):
+        np.testing.assert_allclose(got[k], control_effort(t, recorded[k, :, :4]), rtol=1e-13)
+    # u = t on [0, 2]: the trapezoid of t^2 is 8/3 plus h^2 T / 6 = 8/3 + 1e-4 / 3.
+    ramp = np.broadcast_to(t[None, :, None], (1, t.size, 1))
+    assert batch_effort(t, ramp)[0, 0] == pytest.approx(8.0 / 3.0 + 1e-4 / 3.0, rel=1e-12)
 
 
 def test_run_k_is_identical_alone_in_a_batch_and_chunked(short_file: Path, tmp_path: Path) -> None:

@@ -35,7 +35,13 @@ from quadtrack.engine.result import EVENTS, SimResult, Status
 from quadtrack.engine.simulate import simulate
 from quadtrack.errors import ConfigurationError, ParameterError
 from quadtrack.io import atomic_path, write_json, write_text
-from quadtrack.metrics import SIGNAL_CHANNEL, SIGNAL_INDEX, batch_step_metrics, moves
+from quadtrack.metrics import (
+    SIGNAL_CHANNEL,
+    SIGNAL_INDEX,
+    batch_effort,
+    batch_step_metrics,
+    moves,
+)
 from quadtrack.randomize import VEHICLE_FIELDS, perturb
 
 if TYPE_CHECKING:
@@ -131,11 +137,9 @@ def metric_columns(
         # A run with no step to measure still has its error: how far it strayed.
         columns[f"{signal}_iae"] = np.where(done, got["iae"], missing)
         columns[f"{signal}_max_abs_error"] = np.where(done, got["max_abs_error"], missing)
-    effort = np.full((n_runs, 4), np.nan)
+    effort = np.where(done[:, None], batch_effort(result.t, result.inputs[:, :, :4]), np.nan)
     peak = np.full(n_runs, np.nan)
     if done.any():
-        u = result.inputs[done][:, :, :4]
-        effort[done] = np.trapezoid(u**2, result.t, axis=1)
         peak[done] = result.rotor_speeds[done].max(axis=(1, 2))
     for k in range(4):
         columns[f"effort_u{k + 1}"] = effort[:, k]
