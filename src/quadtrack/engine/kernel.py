@@ -16,7 +16,8 @@ Per integration step ``n`` (time ``t_n = n dt``):
    command's events (:data:`THRUST_SINGULAR`, :data:`TILT_DOMAIN`, :data:`ROTOR_LIMIT`) are
    noted with the time and state of their first occurrence, and the derivative of the stage
    at ``t_n`` is computed in the same pass;
-3. recorded samples are written (state, command realised by the rotors, rotor speeds, memory);
+3. recorded samples are written (state, command realised by the rotors, rotor speeds, and the
+   memory of a law that has one);
 4. one explicit Runge-Kutta step of the plant and the controller memory; in continuous mode
    the controller runs again at every later stage (a stage at ``t_n`` reuses step 2);
 5. every lane is checked: a non-finite state ends it as diverged, ``|phi|`` or ``|theta|`` at
