@@ -270,9 +270,9 @@ def _effort_rows(t, u, out):  # type: ignore[no-untyped-def]  # pragma: no cover
             out[k, c] = total
 
 
-# One pass per response: a Monte Carlo chunk reduces its whole recording here. The NumPy form
-# (a gathered copy per signal, a temporary per quantity) took 0.47 s for 2,000 runs of 1,001
-# samples, a ninth of their simulation; this takes 0.07 s.
+# One pass per response: a Monte Carlo chunk reduces its whole recording here. With the NumPy
+# forms (a gathered copy per signal, a temporary per quantity) a campaign's metrics took 0.47 s
+# for 2,000 runs of 1,001 samples, a ninth of their simulation; with these passes, 0.10 s.
 @njit(nogil=True, cache=True, error_model="numpy")
 def _step_rows(t, y, y_initial, y_final, band, out):  # type: ignore[no-untyped-def]  # pragma: no cover
     n = t.size
