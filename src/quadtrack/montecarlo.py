@@ -138,9 +138,7 @@ def metric_columns(
         columns[f"{signal}_iae"] = np.where(done, got["iae"], missing)
         columns[f"{signal}_max_abs_error"] = np.where(done, got["max_abs_error"], missing)
     effort = np.where(done[:, None], batch_effort(result.t, result.inputs[:, :, :4]), np.nan)
-    peak = np.full(n_runs, np.nan)
-    if done.any():
-        peak[done] = result.rotor_speeds[done].max(axis=(1, 2))
+    peak = np.where(done, result.rotor_speeds.max(axis=(1, 2)), np.nan)
     for k in range(4):
         columns[f"effort_u{k + 1}"] = effort[:, k]
     columns["max_rotor_speed"] = peak
