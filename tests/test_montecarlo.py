@@ -67,6 +67,11 @@ def _rows(directory: Path) -> dict[str, np.ndarray]:
     return {n: table.column(n).to_numpy(zero_copy_only=False) for n in table.column_names}
 
 
+def _assert_same_rows(expected: dict[str, np.ndarray], got: dict[str, np.ndarray]) -> None:
+    for name in expected:
+        np.testing.assert_array_equal(got[name], expected[name], err_msg=name)
+
+
 def test_draws_depend_only_on_seed_and_run() -> None:
     p = qt.QuadrotorParams.preset("paper")
     x0 = np.zeros(12)
@@ -132,9 +137,8 @@ def test_run_k_is_identical_alone_in_a_batch_and_chunked(short_file: Path, tmp_p
     montecarlo.run_campaign(scenario, tmp_path / "by100", n=120, chunk=100)
     montecarlo.run_campaign(scenario, tmp_path / "by7", n=120, chunk=7, threads=1)
     a, b, c = (_rows(tmp_path / d) for d in ("by40", "by100", "by7"))
-    for name in a:
-        np.testing.assert_array_equal(a[name], b[name], err_msg=name)
-        np.testing.assert_array_equal(a[name], c[name], err_msg=name)
+    _assert_same_rows(a, b)
+    _assert_same_rows(a, c)
     for k in (0, 57, 119):
         _, row = montecarlo.replay(scenario, "lqr", k)
         for name, value in row.items():
@@ -188,9 +192,7 @@ def test_sigkill_midway_then_rerun_loses_no_finished_chunk(
     assert all(after[name] == stamp for name, stamp in before.items())  # not redone
     fresh = tmp_path / "fresh"
     montecarlo.run_campaign(scenarios.load(short_file), fresh, n=600, chunk=40)
-    killed_rows, fresh_rows = _rows(out), _rows(fresh)
-    for name in fresh_rows:
-        np.testing.assert_array_equal(killed_rows[name], fresh_rows[name], err_msg=name)
+    _assert_same_rows(_rows(fresh), _rows(out))
 
 
 @pytest.mark.slow
@@ -205,9 +207,7 @@ def test_dask_cluster_gives_the_local_rows(short_file: Path, tmp_path: Path) -> 
         montecarlo.run_campaign(
             scenario, tmp_path / "dask", n=80, chunk=40, scheduler=cluster.scheduler_address
         )
-    local, remote = _rows(tmp_path / "local"), _rows(tmp_path / "dask")
-    for name in local:
-        np.testing.assert_array_equal(local[name], remote[name], err_msg=name)
+    _assert_same_rows(_rows(tmp_path / "local"), _rows(tmp_path / "dask"))
 
 
 def test_summary_counts_statuses_and_never_holds_nan(short_file: Path, tmp_path: Path) -> None:
