@@ -21,8 +21,8 @@ from scipy.integrate import solve_ivp
 import quadtrack as qt
 from quadtrack import dynamics
 from quadtrack.controllers import PD
-from quadtrack.controllers.pd import pd_law
-from quadtrack.dynamics import state_derivative
+from quadtrack.kernels.laws.pd import pd_law
+from quadtrack.kernels.model import coupled
 
 
 def _initial_states(n: int) -> np.ndarray:
@@ -57,7 +57,7 @@ def solve_ivp_rate(params: qt.QuadrotorParams, duration: float, dt: float) -> fl
     for n in range(n_steps):
         u, _ = pd_law(n * dt, tuple(x), ref, gains, qt.controllers.ZERO_MEMORY)
         sol = solve_ivp(
-            lambda t, y, u=u: np.array(state_derivative(tuple(y), u, coef)),
+            lambda t, y, u=u: np.array(coupled(tuple(y), u, coef)[0]),
             (n * dt, (n + 1) * dt),
             x,
             rtol=1e-9,

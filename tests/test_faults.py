@@ -160,6 +160,6 @@ def test_event_state_is_the_true_state_at_the_event(params: qt.QuadrotorParams) 
 def test_events_and_statuses_survive_save_and_load(tmp_path, params: qt.QuadrotorParams) -> None:  # type: ignore[no-untyped-def]
     far = qt.Reference(initial={"x": 100.0})
     r = qt.simulate(SMCBS(), params=params, reference=far, duration=0.1)
-    back = qt.load(qt.save(tmp_path / "r.npz", {"far": r}))["far"]
+    back = qt.load_results(qt.save_results(tmp_path / "r.npz", {"far": r}))["far"]
     assert back.message() == r.message() and back.runaway == r.runaway
     np.testing.assert_array_equal(back.event_time, r.event_time)

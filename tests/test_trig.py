@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from quadtrack.trig import asin, sincos
+from quadtrack.kernels.trig import asin, sincos
 
 
 @pytest.mark.parametrize("span", [math.pi, 100.0, 1e4, 1e6])

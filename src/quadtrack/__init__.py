@@ -1,29 +1,86 @@
-"""quadtrack: design, simulate and compare quadrotor flight controllers."""
+"""quadtrack: design, simulate and compare quadrotor flight controllers.
 
+The names below are imported on first use (PEP 562), so ``import quadtrack`` and the command
+line start without loading numba, SciPy or Matplotlib.
+"""
+
+from __future__ import annotations
+
+import importlib
 from importlib.metadata import PackageNotFoundError, version
+from typing import TYPE_CHECKING, Any
 
-from quadtrack import dynamics
-from quadtrack.engine.result import Event, SimResult, Status
-from quadtrack.engine.simulate import simulate
-from quadtrack.params import QuadrotorParams
-from quadtrack.references import Reference, Segment
-from quadtrack.storage import load, save
+from quadtrack.engine import compile_cache
+
+# Before anything imports numba, which reads NUMBA_CACHE_DIR once.
+compile_cache.configure()
 
 try:
     __version__ = version("quadtrack")
 except PackageNotFoundError:  # pragma: no cover - running from a source tree
     __version__ = "0.0.0+unknown"
 
+# name -> (module, its name there)
+_EXPORTS = {
+    "Disturbance": ("quadtrack.disturbances", "Disturbance"),
+    "Event": ("quadtrack.engine.result", "Event"),
+    "MeasurementNoise": ("quadtrack.disturbances", "MeasurementNoise"),
+    "QuadrotorParams": ("quadtrack.params", "QuadrotorParams"),
+    "Reference": ("quadtrack.references", "Reference"),
+    "Segment": ("quadtrack.references", "Segment"),
+    "SimResult": ("quadtrack.engine.result", "SimResult"),
+    "Status": ("quadtrack.engine.result", "Status"),
+    "load_results": ("quadtrack.storage", "load"),
+    "save_results": ("quadtrack.storage", "save"),
+    "simulate": ("quadtrack.engine.simulate", "simulate"),
+    "step_info": ("quadtrack.metrics", "step_info"),
+}
+_MODULES = ("controllers", "dynamics", "metrics", "scenarios")
+
+if TYPE_CHECKING:
+    from quadtrack import controllers, dynamics, metrics, scenarios
+    from quadtrack.disturbances import Disturbance, MeasurementNoise
+    from quadtrack.engine.result import Event, SimResult, Status
+    from quadtrack.engine.simulate import simulate
+    from quadtrack.metrics import step_info
+    from quadtrack.params import QuadrotorParams
+    from quadtrack.references import Reference, Segment
+    from quadtrack.storage import load as load_results
+    from quadtrack.storage import save as save_results
+
+
+def __getattr__(name: str) -> Any:
+    if name in _EXPORTS:
+        module, attr = _EXPORTS[name]
+        value = getattr(importlib.import_module(module), attr)
+    elif name in _MODULES:
+        value = importlib.import_module(f"quadtrack.{name}")
+    else:
+        raise AttributeError(f"module 'quadtrack' has no attribute {name!r}")
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted([*globals(), *_EXPORTS, *_MODULES])
+
+
 __all__ = [
+    "Disturbance",
     "Event",
+    "MeasurementNoise",
     "QuadrotorParams",
     "Reference",
     "Segment",
     "SimResult",
     "Status",
     "__version__",
+    "controllers",
     "dynamics",
-    "load",
-    "save",
+    "load_results",
+    "metrics",
+    "save_results",
+    "scenarios",
     "simulate",
+    "step_info",
 ]

@@ -16,7 +16,6 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
-from numba import njit
 
 from quadtrack._validate import finite, non_negative, positive, whole_multiple
 from quadtrack.dynamics import N_STATES, STATE_NAMES
@@ -70,11 +69,9 @@ class Disturbance:
         """Accelerations at times ``t``: shape (n, 6), channels in :data:`CHANNELS` order."""
         times = np.atleast_1d(np.asarray(t, dtype=float))
         bias, terms = self.table()
-        out = np.empty(6)
-        result = np.empty((times.size, 6))
-        for n, tn in enumerate(times):
-            disturbance_at(float(tn), bias, terms, out)
-            result[n] = out
+        result = np.tile(bias, (times.size, 1))
+        for channel, amplitude, omega, phase in terms:
+            result[:, int(channel)] += amplitude * np.sin(omega * times + phase)
         return result
 
 
@@ -111,15 +108,6 @@ def lane_table(runs: Sequence[Disturbance]) -> tuple[np.ndarray, np.ndarray]:
         lanes[:, 1:] = lanes[:, :1]
     terms[:, 3] = 0.0
     return terms, lanes
-
-
-@njit(error_model="numpy", cache=True)
-def disturbance_at(t, bias, terms, out):  # type: ignore[no-untyped-def]  # pragma: no cover
-    """Fill ``out[:6]`` with the disturbance accelerations at time ``t``."""
-    for k in range(6):
-        out[k] = bias[k]
-    for n in range(terms.shape[0]):
-        out[int(terms[n, 0])] += terms[n, 1] * math.sin(terms[n, 2] * t + terms[n, 3])
 
 
 @dataclass(frozen=True)

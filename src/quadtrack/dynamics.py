@@ -9,22 +9,20 @@ Inputs ``U = [U1, U2, U3, U4]``: total thrust U1 [N], the roll and pitch "inputs
 variant two more inputs ``u_x, u_y`` [-] replace the attitude-dependent thrust directions of
 the x and y equations (the eq. 6 reading in which the controller supplies them directly).
 
-The compiled kernels (:func:`state_derivative`, :func:`actuate`) take the vehicle as a flat
-tuple of derived coefficients (:func:`coefficients`) so that one compiled function serves the
-single-run and batched engines, and the hot loop multiplies instead of dividing.
+The compiled model (:mod:`quadtrack.kernels.model`) takes the vehicle as a flat tuple of
+derived coefficients (:func:`coefficients`) so that one compiled function serves the single-run
+and batched engines, and the hot loop multiplies instead of dividing. This module imports
+numba only when one of its functions evaluates the model.
 """
 
 from __future__ import annotations
 
-import math
 from typing import Literal
 
 import numpy as np
-from numba import njit
 
 from quadtrack.errors import ConfigurationError
 from quadtrack.params import QuadrotorParams
-from quadtrack.trig import sincos
 
 Variant = Literal["coupled", "paper-literal"]
 VARIANTS: tuple[str, ...] = ("coupled", "paper-literal")
@@ -58,10 +56,8 @@ N_COMMANDS = 6  # U1..U4 plus u_x, u_y of the paper-literal variant
     C_D,
     C_WMIN,
     C_WMAX,
-    C_LIMITED,
-    C_LITERAL,
-) = range(24)
-N_COEFFICIENTS = 24
+) = range(22)
+N_COEFFICIENTS = 22
 
 
 def check_variant(variant: str) -> None:
@@ -72,24 +68,22 @@ def check_variant(variant: str) -> None:
         )
 
 
-def coefficients(params: QuadrotorParams, variant: str = "coupled") -> np.ndarray:
+def coefficients(params: QuadrotorParams) -> np.ndarray:
     """Flatten ``params`` into the coefficient vector the compiled model reads.
 
     Parameters
     ----------
     params : QuadrotorParams
         The vehicle.
-    variant : {"coupled", "paper-literal"}
-        Model variant; stored in the vector so that one compiled kernel runs both.
 
     Returns
     -------
     ndarray, shape (N_COEFFICIENTS,)
         Derived coefficients: ``a1 = (Iy - Iz)/Ix``, ``a2 = Jr/Ix``, ``a3 = (Iz - Ix)/Iy``,
         ``a4 = Jr/Iy``, ``a5 = (Ix - Iy)/Iz``, input gains ``l/Ix``, ``l/Iy``, ``1/Iz``, drag rates
-        ``K1 l/Ix`` ... ``K6 l/m`` [1/s], reciprocals, squared rotor limits and two flags.
+        ``K1 l/Ix`` ... ``K6 l/m`` [1/s], reciprocals and the squared rotor limits
+        (``[0, inf)`` without limits).
     """
-    check_variant(variant)
     p = params
     w_min = 0.0 if p.omega_min is None else p.omega_min**2
     w_max = np.inf if p.omega_max is None else p.omega_max**2
@@ -116,156 +110,7 @@ def coefficients(params: QuadrotorParams, variant: str = "coupled") -> np.ndarra
     c[C_D] = p.d
     c[C_WMIN] = w_min
     c[C_WMAX] = w_max
-    c[C_LIMITED] = 1.0 if p.has_rotor_limits else 0.0
-    c[C_LITERAL] = 1.0 if variant == "paper-literal" else 0.0
     return c
-
-
-@njit(forceinline=True, error_model="numpy", cache=True)
-def rotor_squares(u, c):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
-    """Squared rotor speeds ``(W1 .. W4)`` [rad²/s²] a command asks for, before any limit.
-
-    The mixer ``U1 = b sum(W)``, ``U2 = b (W4 - W2)``, ``U3 = b (W3 - W1)``,
-    ``U4 = d (W1 - W2 + W3 - W4)`` inverted; ``u`` is ``(U1, U2, U3, U4, ...)`` [N, N, N, N m]
-    and ``c`` the vehicle coefficients (:func:`coefficients`).
-    """
-    u1 = u[0] * c[C_INV_B]
-    u4 = u[3] * c[C_INV_D]
-    front_rear = 0.5 * (u1 + u4)  # W1 + W3
-    left_right = 0.5 * (u1 - u4)  # W2 + W4
-    return (
-        0.5 * (front_rear - u[2] * c[C_INV_B]),
-        0.5 * (left_right - u[1] * c[C_INV_B]),
-        0.5 * (front_rear + u[2] * c[C_INV_B]),
-        0.5 * (left_right + u[1] * c[C_INV_B]),
-    )
-
-
-@njit(forceinline=True, error_model="numpy", cache=True)
-def rotor_limit_exceeded(u, c):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
-    """Whether a command needs a squared rotor speed outside the rotors' range.
-
-    The range is ``[omega_min², omega_max²]`` with rotor limits, else ``[0, inf)``: a negative
-    square is a rotor that would have to pull. A relative tolerance of 1e-9 of the total keeps
-    rounding in the mixer from flagging a command that sits exactly on a limit.
-    """
-    w1, w2, w3, w4 = rotor_squares(u, c)
-    limited = c[C_LIMITED] != 0.0
-    lo = c[C_WMIN] if limited else 0.0
-    hi = c[C_WMAX] if limited else np.inf
-    tol = 1e-9 * (abs(w1) + abs(w2) + abs(w3) + abs(w4))
-    low = min(min(w1, w2), min(w3, w4)) < lo - tol
-    high = max(max(w1, w2), max(w3, w4)) > hi + tol
-    return low or high
-
-
-@njit(forceinline=True, error_model="numpy", cache=True)
-def actuate(u, c):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
-    """Realise a command through the four rotors.
-
-    Parameters
-    ----------
-    u : tuple of float, length >= 4
-        Commanded ``(U1, U2, U3, U4, ...)`` [N, N, N, N m].
-    c : tuple of float
-        Vehicle coefficients (:func:`coefficients`).
-
-    Returns
-    -------
-    tuple of 8 float
-        Applied ``(U1, U2, U3, U4)`` and rotor speeds ``(Omega1 .. Omega4)`` [rad/s]. The mixer
-        is inverted (:func:`rotor_squares`); negative squares count as 0 for the speeds. With
-        rotor limits the squares are clipped to the limits and the applied inputs recomputed
-        from them; without, the command is applied as given.
-    """
-    w1, w2, w3, w4 = rotor_squares(u, c)
-    limited = c[C_LIMITED] != 0.0
-    lo = c[C_WMIN] if limited else 0.0
-    hi = c[C_WMAX] if limited else np.inf
-    w1 = min(max(w1, lo), hi)
-    w2 = min(max(w2, lo), hi)
-    w3 = min(max(w3, lo), hi)
-    w4 = min(max(w4, lo), hi)
-    b = c[C_B]
-    d = c[C_D]
-    a1 = b * (w1 + w2 + w3 + w4) if limited else u[0]
-    a2 = b * (w4 - w2) if limited else u[1]
-    a3 = b * (w3 - w1) if limited else u[2]
-    a4 = d * (w1 - w2 + w3 - w4) if limited else u[3]
-    # math.sqrt lowers to the llvm.sqrt intrinsic (vectorisable); np.sqrt to a libm call.
-    return (a1, a2, a3, a4, math.sqrt(w1), math.sqrt(w2), math.sqrt(w3), math.sqrt(w4))
-
-
-@njit(forceinline=True, error_model="numpy", cache=True)
-def state_derivative(x, u, c):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
-    """Time derivative of the state (eq. 3 corrected), without external disturbance.
-
-    Parameters
-    ----------
-    x : tuple of 12 float
-        State in eq. (5) order.
-    u : tuple of 6 float
-        Command ``(U1, U2, U3, U4, u_x, u_y)``; ``u_x, u_y`` are read only by the
-        ``paper-literal`` variant.
-    c : tuple of float
-        Vehicle coefficients (:func:`coefficients`).
-
-    Returns
-    -------
-    tuple of 12 float
-        ``dX/dt``.
-    """
-    a = actuate(u, c)
-    u1, u2, u3, u4 = a[0], a[1], a[2], a[3]
-    omega_r = -a[4] + a[5] - a[6] + a[7]
-    dphi, dtheta, dpsi = x[1], x[3], x[5]
-    s_phi, c_phi = sincos(x[0])
-    s_theta, c_theta = sincos(x[2])
-    s_psi, c_psi = sincos(x[4])
-    # Gyroscopic torque -omega x (0, 0, Jr Omega_r): -Jr q Omega_r on roll, +Jr p Omega_r on pitch.
-    ddphi = c[1] * dtheta * dpsi - c[2] * dtheta * omega_r + c[6] * u2 - c[9] * dphi
-    ddtheta = c[3] * dphi * dpsi + c[4] * dphi * omega_r + c[7] * u3 - c[10] * dtheta
-    ddpsi = c[5] * dphi * dtheta + c[8] * u4 - c[11] * dpsi
-    thrust = u1 * c[0]
-    literal = c[23] != 0.0
-    dir_x = u[4] if literal else c_phi * s_theta * c_psi + s_phi * s_psi
-    dir_y = u[5] if literal else c_phi * s_theta * s_psi - s_phi * c_psi
-    ddz = c_phi * c_theta * thrust - c[17] - c[12] * x[7]
-    ddx = dir_x * thrust - c[13] * x[9]
-    ddy = dir_y * thrust - c[14] * x[11]
-    return (x[1], ddphi, x[3], ddtheta, x[5], ddpsi, x[7], ddz, x[9], ddx, x[11], ddy)
-
-
-@njit(error_model="numpy", cache=True)
-def _derivative_rows(states, commands, coef, disturbance, out):  # type: ignore[no-untyped-def]  # pragma: no cover
-    c = (
-        coef[0], coef[1], coef[2], coef[3], coef[4], coef[5], coef[6], coef[7],
-        coef[8], coef[9], coef[10], coef[11], coef[12], coef[13], coef[14], coef[15],
-        coef[16], coef[17], coef[18], coef[19], coef[20], coef[21], coef[22], coef[23],
-    )  # fmt: skip
-    for n in range(states.shape[0]):
-        s = states[n]
-        v = commands[n]
-        x = (s[0], s[1], s[2], s[3], s[4], s[5], s[6], s[7], s[8], s[9], s[10], s[11])
-        d = state_derivative(x, (v[0], v[1], v[2], v[3], v[4], v[5]), c)
-        for i in range(12):
-            out[n, i] = d[i]
-        for k in range(6):
-            out[n, 2 * k + 1] += disturbance[n, k]
-
-
-@njit(error_model="numpy", cache=True)
-def _actuate_rows(commands, coef, out):  # type: ignore[no-untyped-def]  # pragma: no cover
-    c = (
-        coef[0], coef[1], coef[2], coef[3], coef[4], coef[5], coef[6], coef[7],
-        coef[8], coef[9], coef[10], coef[11], coef[12], coef[13], coef[14], coef[15],
-        coef[16], coef[17], coef[18], coef[19], coef[20], coef[21], coef[22], coef[23],
-    )  # fmt: skip
-    for n in range(commands.shape[0]):
-        v = commands[n]
-        a = actuate((v[0], v[1], v[2], v[3]), c)
-        for i in range(8):
-            out[n, i] = a[i]
 
 
 def _as_rows(name: str, array: object, width: int | tuple[int, ...]) -> np.ndarray:
@@ -330,7 +175,10 @@ def derivatives(
     us = np.ascontiguousarray(np.broadcast_to(u, (*lead, N_COMMANDS)).reshape(-1, N_COMMANDS))
     ds = np.ascontiguousarray(np.broadcast_to(dist, (*lead, 6)).reshape(-1, 6))
     out = np.empty_like(xs)
-    _derivative_rows(xs, us, coefficients(params, variant), ds, out)
+    from quadtrack.kernels import model
+
+    plant = model.PLANTS[variant, params.has_rotor_limits]
+    model.derivative_rows(plant, xs, us, coefficients(params), ds, out)
     return out.reshape((*lead, N_STATES))
 
 
@@ -353,7 +201,9 @@ def mix(inputs: object, params: QuadrotorParams) -> np.ndarray:
     u = _as_rows("inputs", inputs, N_INPUTS)
     rows = np.ascontiguousarray(u.reshape(-1, N_INPUTS))
     out = np.empty((rows.shape[0], 8))
-    _actuate_rows(rows, coefficients(params), out)
+    from quadtrack.kernels import model
+
+    model.actuate_rows(rows, coefficients(params), params.has_rotor_limits, out)
     return out[:, 4:].reshape(u.shape)
 
 
@@ -426,7 +276,7 @@ def linearize(
         raise ConfigurationError(f"inputs must be 1-dimensional, got shape {u.shape}")
     u = _commands(u, variant)
     p = params
-    c = coefficients(p, variant)
+    c = coefficients(p)
     phi, p_rate, theta, q_rate, psi, r_rate = x[0], x[1], x[2], x[3], x[4], x[5]
     sf, cf = np.sin(phi), np.cos(phi)
     st, ct = np.sin(theta), np.cos(theta)

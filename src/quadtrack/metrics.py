@@ -23,9 +23,9 @@ from dataclasses import asdict, dataclass
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
-from numba import njit
 
 from quadtrack.errors import ParameterError
+from quadtrack.kernels import entry
 
 if TYPE_CHECKING:
     from quadtrack.engine.result import SimResult
@@ -260,7 +260,7 @@ def batch_effort(t: np.ndarray, inputs: np.ndarray) -> np.ndarray:
     return out
 
 
-@njit(nogil=True, cache=True, error_model="numpy")
+@entry
 def _effort_rows(t, u, out):  # type: ignore[no-untyped-def]  # pragma: no cover
     for k in range(u.shape[0]):
         for c in range(u.shape[2]):
@@ -273,7 +273,7 @@ def _effort_rows(t, u, out):  # type: ignore[no-untyped-def]  # pragma: no cover
 # One pass per response: a Monte Carlo chunk reduces its whole recording here. With the NumPy
 # forms (a gathered copy per signal, a temporary per quantity) a campaign's metrics took 0.47 s
 # for 2,000 runs of 1,001 samples, a ninth of their simulation; with these passes, 0.10 s.
-@njit(nogil=True, cache=True, error_model="numpy")
+@entry
 def _step_rows(t, y, y_initial, y_final, band, out):  # type: ignore[no-untyped-def]  # pragma: no cover
     n = t.size
     for k in range(y.shape[0]):

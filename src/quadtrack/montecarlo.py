@@ -3,7 +3,7 @@
 A campaign is a scenario, its controllers and cases, a size ``n``, a seed and a chunk size.
 Run ``k`` draws its vehicle, initial state, disturbance and noise from ``(seed, k)`` only
 (:mod:`quadtrack.randomize`), and every run goes through the batched engine's vector code
-(``block=kernel.BLOCK``), so run ``k`` gives the same bits alone, in any chunk, on any thread
+(``block=codes.BLOCK``), so run ``k`` gives the same bits alone, in any chunk, on any thread
 or worker.
 
 Each chunk of runs is simulated, reduced to one row of metrics per run and written as one
@@ -30,7 +30,7 @@ import numpy as np
 
 import quadtrack
 from quadtrack._extras import require
-from quadtrack.engine import kernel
+from quadtrack.engine import codes
 from quadtrack.engine.result import EVENTS, SimResult, Status
 from quadtrack.engine.simulate import simulate
 from quadtrack.errors import ConfigurationError, ParameterError
@@ -98,7 +98,7 @@ def simulate_runs(
         seed=seed,
         first_run=runs.start,
         threads=threads,
-        block=kernel.BLOCK,
+        block=codes.BLOCK,
         **scenario.timing(),
     )
     return result, drawn

@@ -2,8 +2,8 @@
 
 A :class:`Reference` holds, for each of the six channels (phi, theta, psi, z, x, y), an initial
 value and time-ordered :class:`Segment` transitions. It compiles to a small numeric table that
-the engine evaluates inside its compiled loop (:func:`reference_at`), giving each channel's
-value, rate and acceleration.
+the engine evaluates inside its compiled loop (:mod:`quadtrack.kernels.references`), giving
+each channel's value, rate and acceleration.
 """
 
 from __future__ import annotations
@@ -12,7 +12,6 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
-from numba import njit
 
 from quadtrack._validate import finite, non_negative
 from quadtrack.errors import ConfigurationError, ParameterError
@@ -138,46 +137,7 @@ class Reference:
         times = np.ascontiguousarray(np.atleast_1d(np.asarray(t, dtype=float)))
         table, counts = self.table()
         result = np.empty((times.size, 18))
-        _reference_rows(times, table, counts, result)
+        from quadtrack.kernels.references import reference_rows
+
+        reference_rows(times, table, counts, result)
         return result.reshape(times.size, 6, 3)
-
-
-@njit(error_model="numpy", cache=True)
-def reference_at(t, table, counts, out):  # type: ignore[no-untyped-def]  # pragma: no cover
-    """Fill ``out[:18]`` with ``(value, rate, acceleration)`` of the six channels at ``t``."""
-    for ch in range(6):
-        value = table[ch, 0, 1]
-        rate = 0.0
-        accel = 0.0
-        for k in range(counts[ch]):
-            start = table[ch, k, 0]
-            if t < start:
-                break
-            v0 = table[ch, k, 1]
-            v1 = table[ch, k, 2]
-            duration = table[ch, k, 3]
-            shape = table[ch, k, 4]
-            elapsed = t - start
-            if shape == 0.0 or elapsed >= duration:
-                value = v1
-                rate = 0.0
-                accel = 0.0
-            elif shape == 1.0:
-                value = v0 + (v1 - v0) * elapsed / duration
-                rate = (v1 - v0) / duration
-                accel = 0.0
-            else:
-                s = elapsed / duration
-                delta = v1 - v0
-                value = v0 + delta * s * s * s * (10.0 + s * (-15.0 + 6.0 * s))
-                rate = delta * s * s * (30.0 + s * (-60.0 + 30.0 * s)) / duration
-                accel = delta * s * (60.0 + s * (-180.0 + 120.0 * s)) / (duration * duration)
-        out[3 * ch] = value
-        out[3 * ch + 1] = rate
-        out[3 * ch + 2] = accel
-
-
-@njit(error_model="numpy", cache=True)
-def _reference_rows(times, table, counts, out):  # type: ignore[no-untyped-def]  # pragma: no cover
-    for n in range(times.size):
-        reference_at(times[n], table, counts, out[n])

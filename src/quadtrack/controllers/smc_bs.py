@@ -27,15 +27,12 @@ import math
 from dataclasses import dataclass, fields
 
 import numpy as np
-from numba import njit
 
 from quadtrack import dynamics
 from quadtrack._validate import positive
-from quadtrack.controllers._common import attitude_reference, roll_pitch_inputs, switch
-from quadtrack.controllers.base import ZERO_MEMORY, BoundController
+from quadtrack.controllers.base import BoundController
 from quadtrack.errors import ConfigurationError, ParameterError
 from quadtrack.params import QuadrotorParams
-from quadtrack.trig import sincos
 
 LAWS = ("derived", "paper")
 SWITCHING = ("sat", "sign")
@@ -97,90 +94,6 @@ G_WIDTH, G_SIGN, G_DERIVED, G_POSITION, G_LITERAL, G_SIN_TILT, G_MIN_COS, G_MIN_
 G_MODEL = 26  # the nominal vehicle's coefficient vector (quadtrack.dynamics.coefficients)
 
 
-@njit(error_model="numpy", cache=True, forceinline=True)
-def smc_bs_law(t, x, ref, gains, memory):  # type: ignore[no-untyped-def]  # pragma: no cover
-    """SMC-BS (signature of :mod:`quadtrack.controllers.base`)."""
-    g = gains
-    width = g[G_WIDTH]
-    use_sign = g[G_SIGN] != 0.0
-    derived = g[G_DERIVED] != 0.0
-    position = g[G_POSITION] != 0.0
-    literal = g[G_LITERAL] != 0.0
-    c = G_MODEL
-    m = 1.0 / g[c + dynamics.C_INV_M]
-    grav = g[c + dynamics.C_G]
-    # Derived law: the q̈_d and −α s terms; the printed law has neither (errata E11).
-    keep = 1.0 if derived else 0.0
-
-    # Altitude (eq. 11).
-    az, k7, k8 = g[G_ALPHA + 3], g[G_KSAT + 3], g[G_KLIN + 3]
-    ez = ref[9] - x[6]
-    sz = x[7] - ref[10] - az * ez
-    _, c_phi = sincos(x[0])
-    _, c_theta = sincos(x[2])
-    tilt = max(c_phi * c_theta, g[G_MIN_COS])
-    acc_z = (
-        grav + g[c + dynamics.C_F4] * x[7] + keep * (ref[11] - az * sz)
-        - az * az * ez - k7 * switch(sz, width, use_sign) - k8 * sz
-    )  # fmt: skip
-    # Rotors cannot pull: the thrust is floored, and u_x, u_y below divide by the same U1.
-    u1 = max(m * acc_z / tilt, g[G_MIN_U1] * m * grav)
-
-    # Position (eq. 12): thrust-direction commands u_x, u_y.
-    m_over_u1 = m / u1
-    ax, k9, k10 = g[G_ALPHA + 4], g[G_KSAT + 4], g[G_KLIN + 4]
-    ex = ref[12] - x[8]
-    sx = x[9] - ref[13] - ax * ex
-    u_x = m_over_u1 * (
-        g[c + dynamics.C_F5] * x[9] + keep * (ref[14] - ax * sx)
-        - ax * ax * ex - k9 * switch(sx, width, use_sign) - k10 * sx
-    )  # fmt: skip
-    ay, k11, k12 = g[G_ALPHA + 5], g[G_KSAT + 5], g[G_KLIN + 5]
-    ey = ref[15] - x[10]
-    sy = x[11] - ref[16] - ay * ey
-    u_y = m_over_u1 * (
-        g[c + dynamics.C_F6] * x[11] + keep * (ref[17] - ay * sy)
-        - ay * ay * ey - k11 * switch(sy, width, use_sign) - k12 * sy
-    )  # fmt: skip
-
-    # Desired attitude: from the position loop (coupled model), else the reference.
-    phi_d, dphi_d, ddphi_d, theta_d, dtheta_d, ddtheta_d = attitude_reference(
-        u_x, u_y, x[4], ref, position and not literal, g[G_SIN_TILT], g[G_MIN_COS]
-    )
-
-    # Attitude (eqs. 8-10), first without the gyroscopic term, which needs the rotor speeds.
-    a1, a3, a5 = g[c + dynamics.C_A1], g[c + dynamics.C_A3], g[c + dynamics.C_A5]
-    ap, k1, k2 = g[G_ALPHA], g[G_KSAT], g[G_KLIN]
-    e_phi = phi_d - x[0]
-    s_phi = x[1] - dphi_d - ap * e_phi
-    v_phi = (
-        -a1 * x[3] * x[5] + g[c + dynamics.C_F1] * x[1] + keep * (ddphi_d - ap * s_phi)
-        - ap * ap * e_phi - k1 * switch(s_phi, width, use_sign) - k2 * s_phi
-    )  # fmt: skip
-    at, k3, k4 = g[G_ALPHA + 1], g[G_KSAT + 1], g[G_KLIN + 1]
-    e_theta = theta_d - x[2]
-    s_theta = x[3] - dtheta_d - at * e_theta
-    v_theta = (
-        -a3 * x[1] * x[5] + g[c + dynamics.C_F2] * x[3] + keep * (ddtheta_d - at * s_theta)
-        - at * at * e_theta - k3 * switch(s_theta, width, use_sign) - k4 * s_theta
-    )  # fmt: skip
-    aps, k5, k6 = g[G_ALPHA + 2], g[G_KSAT + 2], g[G_KLIN + 2]
-    e_psi = ref[6] - x[4]
-    s_psi = x[5] - ref[7] - aps * e_psi
-    v_psi = (
-        -a5 * x[1] * x[3] + g[c + dynamics.C_F3] * x[5] + keep * (ref[8] - aps * s_psi)
-        - aps * aps * e_psi - k5 * switch(s_psi, width, use_sign) - k6 * s_psi
-    )  # fmt: skip
-    # Eq. (10) divides by b2 = l/Iy where b3 belongs (errata E13); the paper law keeps it.
-    # Reciprocals of gain constants: hoisted out of the compiled loop, one division per run.
-    yaw_gain = 1.0 / g[c + dynamics.C_BZ] if derived else 1.0 / g[c + dynamics.C_BY]
-    u4 = yaw_gain * v_psi
-    u2, u3 = roll_pitch_inputs(v_phi, v_theta, u1, u4, x[1], x[3], g, c)
-    out_x = u_x if position else 0.0
-    out_y = u_y if position else 0.0
-    return (u1, u2, u3, u4, out_x, out_y), ZERO_MEMORY
-
-
 @dataclass(frozen=True)
 class SMCBS:
     """The paper's SMC-BS controller (module docstring).
@@ -223,7 +136,9 @@ class SMCBS:
         vector[G_SIN_TILT] = math.sin(math.radians(k.max_tilt_deg))
         vector[G_MIN_COS] = k.min_tilt_cos
         vector[G_MIN_U1] = k.min_thrust
-        vector[G_MODEL:] = dynamics.coefficients(params, variant)
+        vector[G_MODEL:] = dynamics.coefficients(params)
+        from quadtrack.kernels.laws.smc_bs import smc_bs_law
+
         return BoundController(
             self.name,
             smc_bs_law,

@@ -1,25 +1,35 @@
 """The compiled simulation loop, shared by single runs and batches.
 
-Runs (vehicles) are processed in blocks of ``block`` lanes held in structure-of-arrays layout in one
-work buffer (row ``r`` of lane ``j`` at ``w[r * block + j]``). ``block`` is a compile-time
-constant, so LLVM can prove that rows do not overlap and vectorise every loop over lanes; the
-model and the controllers are branch-free and free of libm calls (:mod:`quadtrack.trig`), so
-those loops run four vehicles per AVX2 instruction. A single run is the same loop with
-``block = 1``. The caller pads the runs to whole blocks and hands block ranges to threads
-(the loop releases the GIL).
+Runs (vehicles) are processed in blocks of ``B`` lanes held in structure-of-arrays layout in one
+work buffer (row ``r`` of lane ``j`` at ``w[r * B + j]``). ``B`` is a compile-time constant (one
+entry point per block size: :func:`run_single` with 1 lane, :func:`run_batch` with
+:data:`~quadtrack.engine.codes.BLOCK`), so LLVM vectorises every loop over lanes; the model and
+the laws are branch-free and free of libm calls (:mod:`quadtrack.kernels.trig`), so those loops
+run four vehicles per AVX2 instruction.
+
+Each lane's whole Runge-Kutta step is one call of an integrator (:func:`rk4`, :func:`rk2`,
+:func:`euler`) whose stage values are tuples, so they live in registers: per lane and step the
+loop loads the state, the vehicle and the held inputs once and stores the new state once.
+
+What a loop is compiled for is fixed by its function arguments, since numba specialises a
+function for every function it receives: the law, the plant (model variant and rotor limits,
+:data:`quadtrack.kernels.model.PLANTS`), the integrator, and three switches, each :func:`on` or
+:func:`off`: whether the law's memory is integrated, whether the law sees measurement noise, and
+whether every run has its own vehicle (else one vehicle's coefficients are loop constants).
+Every piece is a module-level function compiled with ``cache=True``, so each compiled loop is
+written to numba's on-disk cache and reused by the next process.
 
 Per integration step ``n`` (time ``t_n = n dt``):
 
 1. the measurement-noise row for the step is loaded and held over all stages;
-2. the controller runs at ``(t_n, x_n)``: every step in continuous mode, every ``hold``-th step
-   in sampled mode, where its command and memory rate are then held (zero-order hold); the
-   command's events (:data:`THRUST_SINGULAR`, :data:`TILT_DOMAIN`, :data:`ROTOR_LIMIT`) are
-   noted with the time and state of their first occurrence, and the derivative of the stage
-   at ``t_n`` is computed in the same pass;
-3. recorded samples are written (state, command realised by the rotors, rotor speeds, and the
+2. in sampled mode, every ``hold``-th step, the law runs at ``(t_n, x_n)``; its command and
+   memory rate are then held over the period (zero-order hold);
+3. one Runge-Kutta step of the plant and the law's memory; in continuous mode the law runs at
+   every stage, and its stage-0 command is the command at ``t_n``. The command's events
+   (:data:`~quadtrack.engine.codes.THRUST_SINGULAR`, ``TILT_DOMAIN``, ``ROTOR_LIMIT``) are
+   noted with the time and state of their first occurrence;
+4. recorded samples are written (state, command realised by the rotors, rotor speeds, and the
    memory of a law that has one);
-4. one explicit Runge-Kutta step of the plant and the controller memory; in continuous mode
-   the controller runs again at every later stage (a stage at ``t_n`` reuses step 2);
 5. every lane is checked: a non-finite state ends it as diverged, ``|phi|`` or ``|theta|`` at
    or beyond the envelope bound as left-envelope, any plant state beyond ``runaway`` in
    magnitude as unstable. A finished lane keeps its last good state and never touches the
@@ -29,372 +39,598 @@ Per integration step ``n`` (time ``t_n = n dt``):
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+import types
 from typing import Any
 
 import numpy as np
-from numba import njit
 
-from quadtrack.dynamics import N_COEFFICIENTS, actuate, rotor_limit_exceeded, state_derivative
-from quadtrack.references import reference_at
-from quadtrack.trig import sincos
+from quadtrack.engine.codes import (
+    BLOCK,
+    COMPLETED,
+    DIVERGED,
+    LEFT_ENVELOPE,
+    N_EVENTS,
+    ROTOR_LIMIT,
+    RUNNING,
+    THRUST_COS_FLOOR,
+    THRUST_SINGULAR,
+    TILT_DOMAIN,
+    UNSTABLE,
+)
+from quadtrack.kernels import entry, internal
+from quadtrack.kernels.model import rotor_limit_exceeded
+from quadtrack.kernels.references import reference_at
+from quadtrack.kernels.trig import sincos
 
 NX = 12  # plant states
 NM = 12  # controller memory slots (continuous states integrated with the plant)
-NA = NX + NM  # integrated rows per lane
 NU = 6  # command width: U1..U4, u_x, u_y
-NC = N_COEFFICIENTS
-# Termination codes (a run ends on the first one) and event bits (recorded, the run goes on).
-RUNNING, COMPLETED, DIVERGED, LEFT_ENVELOPE, UNSTABLE = 0, 1, 2, 3, 4
-THRUST_SINGULAR, TILT_DOMAIN, ROTOR_LIMIT = 1, 2, 4
-N_EVENTS = 3
-# cos(phi) cos(theta) below this makes U1 = m (g + ...) / (cos phi cos theta) ten times the
-# thrust the same vertical acceleration needs level; the controllers floor the divisor here.
-THRUST_COS_FLOOR = 0.1
+NA = 8  # what the rotors realise: applied U1..U4 and the rotor speeds
+NC = 22  # vehicle coefficients (quadtrack.dynamics.coefficients)
+MAX_STAGES = 4
+ZERO_COMMAND = (0.0,) * NU
+ZERO_RATE = (0.0,) * NM
+
+# Rows of the work buffer, all at offsets fixed at compile time.
+X_ROW = 0  # state at t_n, then memory
+XN_ROW = X_ROW + NX + NM  # state at t_n+1, then memory
+NZ_ROW = XN_ROW + NX + NM  # measurement noise held over the step
+HU_ROW = NZ_ROW + NX  # command at t_n (held through the period in sampled mode)
+HM_ROW = HU_ROW + NU  # memory rate at t_n (likewise)
+HA_ROW = HM_ROW + NM  # what the rotors realise of the command at t_n
+C_ROW = HA_ROW + NA  # the lane's vehicle coefficients
+EV_ROW = C_ROW + NC  # event bits of the last command
+FLAG_ROW = EV_ROW + 1  # _health of the next state
+D_ROW = FLAG_ROW + 1  # disturbance accelerations at each stage time
+DL_ROW = D_ROW + 6 * MAX_STAGES  # per-lane disturbance coefficients (_disturbance_rows)
 
 
-def make_kernel(block: int) -> Callable[..., Any]:
-    """Compile-time specialisation of the loop for ``block`` lanes per work buffer."""
-    B = block
+@internal
+def on():  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+    """A compile-time switch that is on."""
+    return True
 
-    # Offsets are unsigned: numba then emits no negative-index wrap-around selects, which would
-    # make every address data-dependent and stop LLVM from vectorising the lane loops.
-    OFF = tuple(np.uint64(k * block) for k in range(N_COEFFICIENTS))
-    UB = np.uint64(block)
 
-    @njit(forceinline=True, error_model="numpy")
-    def at(row, j):  # type: ignore[no-untyped-def]  # pragma: no cover
-        return np.uint64(row) * UB + np.uint64(j)
+@internal
+def off():  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+    """A compile-time switch that is off."""
+    return False
 
-    @njit(forceinline=True, error_model="numpy")
-    def lane_inputs(w, row, j):  # type: ignore[no-untyped-def]  # pragma: no cover
-        o = at(row, j)
-        return (
-            w[o], w[o + OFF[1]], w[o + OFF[2]], w[o + OFF[3]], w[o + OFF[4]], w[o + OFF[5]],
-            w[o + OFF[6]], w[o + OFF[7]], w[o + OFF[8]], w[o + OFF[9]], w[o + OFF[10]],
-            w[o + OFF[11]],
+
+# ---- lanes of the work buffer -------------------------------------------------------------
+# Offsets are unsigned: numba then emits no negative-index wrap-around selects, which would make
+# every address data-dependent and stop LLVM from vectorising the lane loops.
+
+
+@internal
+def _at(row, j, B):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+    return np.uint64(row) * np.uint64(B) + np.uint64(j)
+
+
+@internal
+def _lane6(w, row, j, B):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+    o = _at(row, j, B)
+    s = np.uint64(B)
+    return (w[o], w[o + s], w[o + 2 * s], w[o + 3 * s], w[o + 4 * s], w[o + 5 * s])
+
+
+@internal
+def _lane8(w, row, j, B):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+    o = _at(row, j, B)
+    s = np.uint64(B)
+    return (
+        w[o], w[o + s], w[o + 2 * s], w[o + 3 * s], w[o + 4 * s], w[o + 5 * s], w[o + 6 * s],
+        w[o + 7 * s],
+    )  # fmt: skip
+
+
+@internal
+def _lane12(w, row, j, B):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+    a = _lane6(w, row, j, B)
+    b = _lane6(w, row + 6, j, B)
+    return (a[0], a[1], a[2], a[3], a[4], a[5], b[0], b[1], b[2], b[3], b[4], b[5])
+
+
+@internal
+def _lane22(w, row, j, B):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+    a = _lane12(w, row, j, B)
+    b = _lane6(w, row + 12, j, B)
+    c = _lane6(w, row + 18, j, B)
+    return (*a, *b, c[0], c[1], c[2], c[3])
+
+
+@internal
+def _store(w, row, j, B, v):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+    o = _at(row, j, B)
+    s = np.uint64(B)
+    for i in range(len(v)):
+        w[o + np.uint64(i) * s] = v[i]
+
+
+@internal
+def _tuple18(a):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+    return (
+        a[0], a[1], a[2], a[3], a[4], a[5], a[6], a[7], a[8],
+        a[9], a[10], a[11], a[12], a[13], a[14], a[15], a[16], a[17],
+    )  # fmt: skip
+
+
+@internal
+def _tuple22(a):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+    return (
+        a[0], a[1], a[2], a[3], a[4], a[5], a[6], a[7], a[8], a[9], a[10],
+        a[11], a[12], a[13], a[14], a[15], a[16], a[17], a[18], a[19], a[20], a[21],
+    )  # fmt: skip
+
+
+# ---- tuple arithmetic ---------------------------------------------------------------------
+
+
+@internal
+def _axpy(y, a, k):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+    """``y + a k`` for 12-tuples."""
+    return (
+        y[0] + a * k[0], y[1] + a * k[1], y[2] + a * k[2], y[3] + a * k[3],
+        y[4] + a * k[4], y[5] + a * k[5], y[6] + a * k[6], y[7] + a * k[7],
+        y[8] + a * k[8], y[9] + a * k[9], y[10] + a * k[10], y[11] + a * k[11],
+    )  # fmt: skip
+
+
+@internal
+def _rk4_sum(y, h6, k1, k2, k3, k4):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+    """``y + h/6 (k1 + 2 k2 + 2 k3 + k4)`` for 12-tuples."""
+    return (
+        y[0] + h6 * (k1[0] + 2.0 * k2[0] + 2.0 * k3[0] + k4[0]),
+        y[1] + h6 * (k1[1] + 2.0 * k2[1] + 2.0 * k3[1] + k4[1]),
+        y[2] + h6 * (k1[2] + 2.0 * k2[2] + 2.0 * k3[2] + k4[2]),
+        y[3] + h6 * (k1[3] + 2.0 * k2[3] + 2.0 * k3[3] + k4[3]),
+        y[4] + h6 * (k1[4] + 2.0 * k2[4] + 2.0 * k3[4] + k4[4]),
+        y[5] + h6 * (k1[5] + 2.0 * k2[5] + 2.0 * k3[5] + k4[5]),
+        y[6] + h6 * (k1[6] + 2.0 * k2[6] + 2.0 * k3[6] + k4[6]),
+        y[7] + h6 * (k1[7] + 2.0 * k2[7] + 2.0 * k3[7] + k4[7]),
+        y[8] + h6 * (k1[8] + 2.0 * k2[8] + 2.0 * k3[8] + k4[8]),
+        y[9] + h6 * (k1[9] + 2.0 * k2[9] + 2.0 * k3[9] + k4[9]),
+        y[10] + h6 * (k1[10] + 2.0 * k2[10] + 2.0 * k3[10] + k4[10]),
+        y[11] + h6 * (k1[11] + 2.0 * k2[11] + 2.0 * k3[11] + k4[11]),
+    )
+
+
+@internal
+def _add_disturbance(f, d):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+    return (
+        f[0], f[1] + d[0], f[2], f[3] + d[1], f[4], f[5] + d[2],
+        f[6], f[7] + d[3], f[8], f[9] + d[4], f[10], f[11] + d[5],
+    )  # fmt: skip
+
+
+# ---- one stage, one step ------------------------------------------------------------------
+
+
+@internal
+def _stage(law, plant, noisy, continuous, t, y, m, ref, d, lane):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+    """Derivative of one stage: plant rates, memory rates, command and what the rotors realise.
+
+    ``lane`` is ``(gains, vehicle, noise, held command, held memory rate)``. ``continuous`` is a
+    compile-time constant: the law runs here, else the held command is applied.
+    """
+    gains, c, nz, hu, hm = lane
+    if continuous:
+        ym = _axpy(y, 1.0, nz) if noisy() else y
+        u, mr = law(t, ym, ref, gains, m)
+    else:
+        u, mr = hu, hm
+    f, a = plant(y, u, c)
+    return _add_disturbance(f, d), mr, u, a
+
+
+@internal
+def euler(law, plant, noisy, memory, continuous, ts, h, y, m, refs, ds, lane):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+    """One explicit Euler step: ``(y_next, m_next, stage-0 command, stage-0 actuation)``."""
+    k1, q1, u, a = _stage(law, plant, noisy, continuous, ts[0], y, m, refs[0], ds[0], lane)
+    return _axpy(y, h, k1), (_axpy(m, h, q1) if memory() else m), u, a
+
+
+@internal
+def rk2(law, plant, noisy, memory, continuous, ts, h, y, m, refs, ds, lane):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+    """One explicit midpoint step (:data:`quadtrack.engine.tableau.RK2`)."""
+    h2 = 0.5 * h
+    k1, q1, u, a = _stage(law, plant, noisy, continuous, ts[0], y, m, refs[0], ds[0], lane)
+    m2 = _axpy(m, h2, q1) if memory() else m
+    k2, q2, _, _ = _stage(
+        law, plant, noisy, continuous, ts[1], _axpy(y, h2, k1), m2, refs[1], ds[1], lane
+    )
+    return _axpy(y, h, k2), (_axpy(m, h, q2) if memory() else m), u, a
+
+
+@internal
+def rk4(law, plant, noisy, memory, continuous, ts, h, y, m, refs, ds, lane):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+    """One classical Runge-Kutta step (:data:`quadtrack.engine.tableau.RK4`)."""
+    h2 = 0.5 * h
+    k1, q1, u, a = _stage(law, plant, noisy, continuous, ts[0], y, m, refs[0], ds[0], lane)
+    m2 = _axpy(m, h2, q1) if memory() else m
+    k2, q2, _, _ = _stage(
+        law, plant, noisy, continuous, ts[1], _axpy(y, h2, k1), m2, refs[1], ds[1], lane
+    )
+    m3 = _axpy(m, h2, q2) if memory() else m
+    k3, q3, _, _ = _stage(
+        law, plant, noisy, continuous, ts[2], _axpy(y, h2, k2), m3, refs[2], ds[2], lane
+    )
+    m4 = _axpy(m, h, q3) if memory() else m
+    k4, q4, _, _ = _stage(
+        law, plant, noisy, continuous, ts[3], _axpy(y, h, k3), m4, refs[3], ds[3], lane
+    )
+    y_next = _rk4_sum(y, h / 6.0, k1, k2, k3, k4)
+    m_next = _rk4_sum(m, h / 6.0, q1, q2, q3, q4) if memory() else m
+    return y_next, m_next, u, a
+
+
+INTEGRATORS = {"euler": euler, "rk2": rk2, "rk4": rk4}
+
+
+@internal
+def _command_events(ym, u, c):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+    """Event bits of command ``u`` at measured state ``ym``: U1's divisor, the tilt inversion's
+    asin domain (``u_x² + u_y² > 1``), the rotors' range."""
+    _, c_phi = sincos(ym[0])
+    _, c_theta = sincos(ym[2])
+    ev = THRUST_SINGULAR if c_phi * c_theta < THRUST_COS_FLOOR else 0
+    ev += TILT_DOMAIN if u[4] * u[4] + u[5] * u[5] > 1.0 else 0
+    ev += ROTOR_LIMIT if rotor_limit_exceeded(u, c) else 0
+    return ev
+
+
+@internal
+def _health(y, bound, runaway):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+    """0 for a healthy state; NaN when a value is not finite (``x * 0`` is NaN exactly then),
+    else 1 when the tilt left the envelope plus 2 when a state ran away beyond ``runaway``."""
+    probe = 0.0
+    largest = 0.0
+    for i in range(NX):
+        probe += y[i] * 0.0
+        largest = max(largest, abs(y[i]))
+    tilt = max(abs(y[0]), abs(y[2]))
+    return (1.0 if tilt >= bound else 0.0) + (2.0 if largest > runaway else 0.0) + probe
+
+
+@internal
+def _disturbance_rows(w, t, terms, d_row, B):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+    """Rows ``[d_row, d_row + 6)`` = each lane's disturbance accelerations at ``t``.
+
+    Lane coefficients at ``DL_ROW``: 6 bias rows, then per sinusoid ``i`` the rows ``P_i`` and
+    ``Q_i`` of ``A sin(w t + phi) = P sin(w t) + Q cos(w t)`` (``P = A cos phi``,
+    ``Q = A sin phi``; :func:`quadtrack.disturbances.lane_table`): the sines are computed once
+    per block and a lane's own amplitude and phase cost two multiply-adds.
+    """
+    for i in range(6 * B):
+        w[_at(d_row, i, B)] = w[_at(DL_ROW, i, B)]
+    for i in range(terms.shape[0]):
+        arg = terms[i, 2] * t + terms[i, 3]
+        s_i = math.sin(arg)
+        c_i = math.cos(arg)
+        dst = _at(d_row + np.int64(terms[i, 0]), 0, B)
+        p = _at(DL_ROW + 6 + 2 * i, 0, B)
+        q = _at(DL_ROW + 7 + 2 * i, 0, B)
+        for j in range(B):
+            w[dst + j] += w[p + j] * s_i + w[q + j] * c_i
+
+
+@internal
+def _reference(t, table, counts, buf, cached_t, cached):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+    """The reference tuple at ``t`` and the new cache ``(time, tuple)``: a stage time equal to
+    the last one evaluated (RK4's two midpoints, a step's end and the next one's start) reuses
+    it."""
+    if t == cached_t:
+        return cached, cached_t, cached
+    reference_at(t, table, counts, buf)
+    r = _tuple18(buf)
+    return r, t, r
+
+
+@internal
+def no_command(law, plant, noisy, own_vehicles, w, B, t, ref, gains, shared):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+    """Continuous control: the law runs inside the step (:func:`continuous_step`)."""
+
+
+@internal
+def sampled_command(law, plant, noisy, own_vehicles, w, B, t, ref, gains, shared):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+    """The law at ``(t_n, x_n)``: the command and memory rate held over the period."""
+    for j in range(B):
+        y = _lane12(w, X_ROW, j, B)
+        ym = _axpy(y, 1.0, _lane12(w, NZ_ROW, j, B)) if noisy() else y
+        c = _lane22(w, C_ROW, j, B) if own_vehicles() else shared
+        u, mr = law(t, ym, ref, gains, _lane12(w, X_ROW + NX, j, B))
+        _, a = plant(y, u, c)
+        _store(w, HU_ROW, j, B, u)
+        _store(w, HM_ROW, j, B, mr)
+        _store(w, HA_ROW, j, B, a)
+        w[_at(EV_ROW, j, B)] = _command_events(ym, u, c)
+
+
+@internal
+def _stage_disturbances(w, j, B):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+    return (
+        _lane6(w, D_ROW, j, B), _lane6(w, D_ROW + 6, j, B),
+        _lane6(w, D_ROW + 12, j, B), _lane6(w, D_ROW + 18, j, B),
+    )  # fmt: skip
+
+
+@internal
+def continuous_step(  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+    law,
+    plant,
+    integrator,
+    memory,
+    noisy,
+    own_vehicles,
+    w,
+    B,
+    ts,
+    refs,
+    gains,
+    shared,
+    dt,
+    bound,
+    runaway,
+):
+    """One step of every lane with the law at every stage; its stage-0 command and events are
+    those at ``t_n``."""
+    for j in range(B):
+        y = _lane12(w, X_ROW, j, B)
+        m = _lane12(w, X_ROW + NX, j, B)
+        c = _lane22(w, C_ROW, j, B) if own_vehicles() else shared
+        nz = _lane12(w, NZ_ROW, j, B) if noisy() else y
+        lane = (gains, c, nz, ZERO_COMMAND, ZERO_RATE)
+        y_next, m_next, u, a = integrator(
+            law, plant, noisy, memory, True, ts, dt, y, m, refs, _stage_disturbances(w, j, B),
+            lane,
         )  # fmt: skip
+        _store(w, XN_ROW, j, B, y_next)
+        _store(w, XN_ROW + NX, j, B, m_next)
+        _store(w, HU_ROW, j, B, u)
+        _store(w, HA_ROW, j, B, a)
+        ym = _axpy(y, 1.0, nz) if noisy() else y
+        w[_at(EV_ROW, j, B)] = _command_events(ym, u, c)
+        w[_at(FLAG_ROW, j, B)] = _health(y_next, bound, runaway)
 
-    @njit(forceinline=True, error_model="numpy")
-    def lane_coefficients(w, row, j):  # type: ignore[no-untyped-def]  # pragma: no cover
-        o = at(row, j)
-        return (
-            w[o], w[o + OFF[1]], w[o + OFF[2]], w[o + OFF[3]], w[o + OFF[4]], w[o + OFF[5]],
-            w[o + OFF[6]], w[o + OFF[7]], w[o + OFF[8]], w[o + OFF[9]], w[o + OFF[10]],
-            w[o + OFF[11]], w[o + OFF[12]], w[o + OFF[13]], w[o + OFF[14]], w[o + OFF[15]],
-            w[o + OFF[16]], w[o + OFF[17]], w[o + OFF[18]], w[o + OFF[19]], w[o + OFF[20]],
-            w[o + OFF[21]], w[o + OFF[22]], w[o + OFF[23]],
+
+@internal
+def held_step(  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+    law,
+    plant,
+    integrator,
+    memory,
+    noisy,
+    own_vehicles,
+    w,
+    B,
+    ts,
+    refs,
+    gains,
+    shared,
+    dt,
+    bound,
+    runaway,
+):
+    """One step of every lane with the held command and memory rate (sampled control)."""
+    for j in range(B):
+        y = _lane12(w, X_ROW, j, B)
+        m = _lane12(w, X_ROW + NX, j, B)
+        c = _lane22(w, C_ROW, j, B) if own_vehicles() else shared
+        lane = (gains, c, y, _lane6(w, HU_ROW, j, B), _lane12(w, HM_ROW, j, B))
+        y_next, m_next, _, _ = integrator(
+            law, plant, noisy, memory, False, ts, dt, y, m, refs, _stage_disturbances(w, j, B),
+            lane,
         )  # fmt: skip
+        _store(w, XN_ROW, j, B, y_next)
+        _store(w, XN_ROW + NX, j, B, m_next)
+        w[_at(FLAG_ROW, j, B)] = _health(y_next, bound, runaway)
 
-    @njit(forceinline=True, error_model="numpy")
-    def lane_command(w, row, j):  # type: ignore[no-untyped-def]  # pragma: no cover
-        o = at(row, j)
-        return (w[o], w[o + OFF[1]], w[o + OFF[2]], w[o + OFF[3]], w[o + OFF[4]], w[o + OFF[5]])
 
-    @njit(forceinline=True, error_model="numpy")
-    def store12(w, row, j, v):  # type: ignore[no-untyped-def]  # pragma: no cover
-        o = at(row, j)
-        w[o] = v[0]
-        w[o + OFF[1]] = v[1]
-        w[o + OFF[2]] = v[2]
-        w[o + OFF[3]] = v[3]
-        w[o + OFF[4]] = v[4]
-        w[o + OFF[5]] = v[5]
-        w[o + OFF[6]] = v[6]
-        w[o + OFF[7]] = v[7]
-        w[o + OFF[8]] = v[8]
-        w[o + OFF[9]] = v[9]
-        w[o + OFF[10]] = v[10]
-        w[o + OFF[11]] = v[11]
+# The two control modes: (command pass at a sample time, step pass).
+CONTROL_MODES = {
+    "continuous": (no_command, continuous_step),
+    "sampled": (sampled_command, held_step),
+}
 
-    @njit(forceinline=True, error_model="numpy")
-    def store6(w, row, j, v):  # type: ignore[no-untyped-def]  # pragma: no cover
-        o = at(row, j)
-        w[o] = v[0]
-        w[o + OFF[1]] = v[1]
-        w[o + OFF[2]] = v[2]
-        w[o + OFF[3]] = v[3]
-        w[o + OFF[4]] = v[4]
-        w[o + OFF[5]] = v[5]
 
-    @njit(forceinline=True, error_model="numpy")
-    def axpy_rows(w, dst_row, src_row, n_rows, a):  # type: ignore[no-untyped-def]  # pragma: no cover
-        """Rows ``[dst, dst+n)`` += ``a`` times rows ``[src, src+n)``."""
-        dst = at(dst_row, 0)
-        src = at(src_row, 0)
-        for i in range(np.uint64(n_rows) * UB):
-            w[dst + i] += a * w[src + i]
+# ---- the loop -----------------------------------------------------------------------------
 
-    @njit(forceinline=True, error_model="numpy")
-    def copy_rows(w, dst_row, src_row, n_rows):  # type: ignore[no-untyped-def]  # pragma: no cover
-        dst = at(dst_row, 0)
-        src = at(src_row, 0)
-        for i in range(np.uint64(n_rows) * UB):
-            w[dst + i] = w[src + i]
 
-    @njit(forceinline=True, error_model="numpy")
-    def as_tuple18(a):  # type: ignore[no-untyped-def]  # pragma: no cover
-        return (
-            a[0], a[1], a[2], a[3], a[4], a[5], a[6], a[7], a[8],
-            a[9], a[10], a[11], a[12], a[13], a[14], a[15], a[16], a[17],
-        )  # fmt: skip
-
-    @njit(forceinline=True, error_model="numpy")
-    def measured(y, w, nz_row, j):  # type: ignore[no-untyped-def]  # pragma: no cover
-        n = lane_inputs(w, nz_row, j)
-        return (
-            y[0] + n[0], y[1] + n[1], y[2] + n[2], y[3] + n[3], y[4] + n[4], y[5] + n[5],
-            y[6] + n[6], y[7] + n[7], y[8] + n[8], y[9] + n[9], y[10] + n[10], y[11] + n[11],
-        )  # fmt: skip
-
-    @njit(forceinline=True, error_model="numpy")
-    def lane_disturbances(w, t, terms, d_row, dl_row):  # type: ignore[no-untyped-def]  # pragma: no cover
-        """Rows ``[d_row, d_row + 6)`` = each lane's disturbance accelerations at ``t``.
-
-        Lane coefficients at ``dl_row``: 6 bias rows, then per sinusoid ``i`` the rows ``P_i``
-        and ``Q_i`` of ``A sin(w t + phi) = P sin(w t) + Q cos(w t)`` (``P = A cos phi``,
-        ``Q = A sin phi``; :func:`quadtrack.disturbances.lane_table`): the sines are computed
-        once per block and a lane's own amplitude and phase cost two multiply-adds.
-        """
-        copy_rows(w, d_row, dl_row, 6)
-        for i in range(terms.shape[0]):
-            arg = terms[i, 2] * t + terms[i, 3]
-            s_i = math.sin(arg)
-            c_i = math.cos(arg)
-            dst = at(d_row + np.int64(terms[i, 0]), 0)
-            p = at(dl_row + 6 + 2 * i, 0)
-            q = at(dl_row + 7 + 2 * i, 0)
-            for j in range(UB):
-                w[dst + j] += w[p + j] * s_i + w[q + j] * c_i
-
-    @njit(forceinline=True, error_model="numpy")
-    def command_events(ym, u, c):  # type: ignore[no-untyped-def]  # pragma: no cover
-        """Event bits of command ``u`` at measured state ``ym``: U1's divisor, the tilt
-        inversion's asin domain (``u_x² + u_y² > 1``), the rotors' range."""
-        _, c_phi = sincos(ym[0])
-        _, c_theta = sincos(ym[2])
-        ev = THRUST_SINGULAR if c_phi * c_theta < THRUST_COS_FLOOR else 0
-        ev += TILT_DOMAIN if u[4] * u[4] + u[5] * u[5] > 1.0 else 0
-        ev += ROTOR_LIMIT if rotor_limit_exceeded(u, c) else 0
-        return ev
-
-    @njit(forceinline=True, error_model="numpy")
-    def add_disturbance(f, d):  # type: ignore[no-untyped-def]  # pragma: no cover
-        return (
-            f[0], f[1] + d[0], f[2], f[3] + d[1], f[4], f[5] + d[2],
-            f[6], f[7] + d[3], f[8], f[9] + d[4], f[10], f[11] + d[5],
-        )  # fmt: skip
-
-    # nogil, not parallel=True: numba's parallel lowering of this loop stopped LLVM from
-    # vectorising the lanes (measured: 4x slower), so threads run disjoint block ranges instead.
-    @njit(nogil=True, error_model="numpy", fastmath={"contract"})
-    def run(  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
-        control, x0, m0, coef, gains, ref_table, ref_counts, dist_terms, dist_lanes, noise,
-        n_steps, dt, hold, a_tab, b_tab, c_tab, bound, runaway, every,
-        rec_x, rec_u, rec_w, rec_m, status, t_end, x_end, events, event_t, event_x, n_memory,
-        first_block, last_block,
-    ):  # fmt: skip
-        stages = b_tab.size
-        n_int = NX + n_memory  # integrated rows: the plant and the memory slots in use
-        has_noise = noise.shape[0] > 0
-        # Row layout of the work buffer. Fixed-size rows come first, at compile-time offsets;
-        # only the stage rows, whose number depends on the tableau, sit at runtime offsets.
-        k_row = 0  # current stage derivative
-        nz_row = k_row + NA  # held measurement noise
-        hu_row = nz_row + NX  # command at t_n (held through the period in sampled mode)
-        hm_row = hu_row + NU  # memory rate at t_n (likewise)
-        c_row = hm_row + NM  # vehicle coefficients, copied in so that all lane loads are
-        x_row = c_row + NC  # from one buffer: the state at the start of the step, accumulated
-        cur_row = x_row + NA  # input of the stage being evaluated
-        flag_row = cur_row + NA  # per-lane termination flag of the last step
-        ev_row = flag_row + 1  # per-lane event bits of the last command
-        d_row = ev_row + 1  # disturbance accelerations at the current stage time
-        y_row = d_row + 6  # stage inputs Y_s: rows [y_row + s*NA, y_row + (s+1)*NA)
-        dl_row = y_row + stages * NA  # per-lane disturbance coefficients (lane_disturbances)
-        rows = dl_row + dist_lanes.shape[0]
-        for blk in range(first_block, last_block):
-            w = np.zeros(rows * B)
-            ref = np.zeros(18)
-            for r in range(NX):
-                for j in range(B):
-                    w[(x_row + r) * B + j] = x0[r, blk * B + j]
-                    w[(x_row + NX + r) * B + j] = m0[r, blk * B + j]
+@internal
+def _simulate(  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+    law,
+    plant,
+    integrator,
+    command_pass,
+    step_pass,
+    memory,
+    noisy,
+    own_vehicles,
+    data,
+    out,
+    first_block,
+    last_block,
+    B,
+):
+    """Simulate blocks ``[first_block, last_block)`` of ``B`` lanes (module docstring)."""
+    (
+        x0, m0, coef, gains, ref_table, ref_counts, dist_terms, dist_lanes, noise,
+        n_steps, dt, hold, nodes, bound, runaway, every,
+    ) = data  # fmt: skip
+    rec_x, rec_u, rec_w, rec_m, status, t_end, x_end, events, event_t, event_x = out
+    stages = nodes.size
+    shared = _tuple22(coef[:, 0])  # the vehicle when runs share one
+    rows = DL_ROW + dist_lanes.shape[0]
+    ref_buf = np.zeros(18)
+    ts_buf = np.zeros(MAX_STAGES)
+    zero = _tuple18(ref_buf)
+    for blk in range(first_block, last_block):
+        base = blk * B
+        w = np.zeros(rows * B)
+        for r in range(NX):
+            for j in range(B):
+                w[_at(X_ROW + r, j, B)] = x0[r, base + j]
+                w[_at(X_ROW + NX + r, j, B)] = m0[r, base + j]
+        if own_vehicles():
             for r in range(NC):
                 for j in range(B):
-                    w[(c_row + r) * B + j] = coef[r, blk * B + j]
-            for r in range(dist_lanes.shape[0]):
-                for j in range(B):
-                    w[(dl_row + r) * B + j] = dist_lanes[r, blk * B + j]
-            stat = np.zeros(B, dtype=np.int64)
-            seen = np.zeros(B, dtype=np.int64)  # event bits met so far
-            next_rec = 0  # the next step to record: a compare, not n % every (a division)
-            ref_time = -1.0  # time of the reference and disturbances now in `ref`, `d_row`
-            for n in range(n_steps + 1):
-                t = n * dt
-                if has_noise:
-                    step = min(n, n_steps - 1)
-                    for i in range(NX):
-                        for j in range(B):
-                            w[(nz_row + i) * B + j] = noise[blk * B + j, step, i]
-                # The command at (t_n, x_n): every step in continuous mode (it is stage 0's
-                # command and the recorded one), every `hold` steps in sampled mode.
-                commanded = hold == 0 or n % hold == 0
-                if commanded:
-                    if t != ref_time:
-                        reference_at(t, ref_table, ref_counts, ref)
-                        lane_disturbances(w, t, dist_terms, d_row, dl_row)
-                        ref_time = t
-                    rt = as_tuple18(ref)
-                    # One pass: the command, its events and stage 0's derivative (the stage at
-                    # t_n, whose command this is). Without noise the law, the event check and
-                    # the model read the same values, so LLVM computes their trig once.
-                    if has_noise:
-                        for j in range(B):
-                            y = lane_inputs(w, x_row, j)
-                            ym = measured(y, w, nz_row, j)
-                            cj = lane_coefficients(w, c_row, j)
-                            u, mr = control(t, ym, rt, gains, lane_inputs(w, x_row + NX, j))
-                            store6(w, hu_row, j, u)
-                            store12(w, hm_row, j, mr)
-                            w[at(ev_row, j)] = command_events(ym, u, cj)
-                            f = state_derivative(y, u, cj)
-                            store12(w, k_row, j, add_disturbance(f, lane_command(w, d_row, j)))
-                            store12(w, k_row + NX, j, mr)
-                    else:
-                        for j in range(B):
-                            y = lane_inputs(w, x_row, j)
-                            cj = lane_coefficients(w, c_row, j)
-                            u, mr = control(t, y, rt, gains, lane_inputs(w, x_row + NX, j))
-                            store6(w, hu_row, j, u)
-                            store12(w, hm_row, j, mr)
-                            w[at(ev_row, j)] = command_events(y, u, cj)
-                            f = state_derivative(y, u, cj)
-                            store12(w, k_row, j, add_disturbance(f, lane_command(w, d_row, j)))
-                            store12(w, k_row + NX, j, mr)
-                    for j in range(B):  # rarely taken: the first time of each event
-                        new = np.int64(w[at(ev_row, j)]) & ~seen[j]
-                        if stat[j] == RUNNING and new != 0:
-                            g = blk * B + j
-                            for e in range(N_EVENTS):
-                                if new & (1 << e):
-                                    event_t[g, e] = t
-                                    for i in range(NX):
-                                        event_x[g, e, i] = w[at(x_row + i, j)]
-                            seen[j] |= new
-                if n == next_rec:
-                    rec = n // every
-                    next_rec += every
-                    for j in range(B):
-                        g = blk * B + j
-                        y = lane_inputs(w, x_row, j)
-                        mem = lane_inputs(w, x_row + NX, j)
-                        u = lane_command(w, hu_row, j)
-                        a = actuate(u, lane_coefficients(w, c_row, j))
-                        for i in range(NX):
-                            rec_x[g, rec, i] = y[i]
-                        if n_memory > 0:  # else the caller's zero-filled pages stay untouched
-                            for i in range(NM):
-                                rec_m[g, rec, i] = mem[i]
-                        for i in range(4):
-                            rec_u[g, rec, i] = a[i]
-                            rec_w[g, rec, i] = a[4 + i]
-                        rec_u[g, rec, 4] = u[4]
-                        rec_u[g, rec, 5] = u[5]
-                if n == n_steps:
-                    break
-                for s in range(stages):
-                    copy_rows(w, y_row + s * NA, x_row, n_int)
-                for s in range(stages):
-                    # (n + c) dt, not t + c dt: the last stage's time then equals the next step's
-                    # t exactly, and repeated stage times hit the reference cache.
-                    ts = (n + c_tab[s]) * dt
-                    # The lane loop reads the stage input from fixed rows: with every offset a
-                    # compile-time constant, LLVM proves loads and stores disjoint and vectorises.
-                    copy_rows(w, cur_row, y_row + s * NA, n_int)
-                    if ts != ref_time:
-                        reference_at(ts, ref_table, ref_counts, ref)
-                        lane_disturbances(w, ts, dist_terms, d_row, dl_row)
-                        ref_time = ts
-                    if s == 0 and commanded:
-                        pass  # stage 0's derivative came with the command
-                    elif hold > 0 or s == 0:
-                        # Held command: sampled mode, or a stage at t_n.
-                        for j in range(B):
-                            y = lane_inputs(w, cur_row, j)
-                            u = lane_command(w, hu_row, j)
-                            f = state_derivative(y, u, lane_coefficients(w, c_row, j))
-                            store12(w, k_row, j, add_disturbance(f, lane_command(w, d_row, j)))
-                            store12(w, k_row + NX, j, lane_inputs(w, hm_row, j))
-                    elif has_noise:
-                        rt = as_tuple18(ref)
-                        for j in range(B):
-                            y = lane_inputs(w, cur_row, j)
-                            mem = lane_inputs(w, cur_row + NX, j)
-                            u, mr = control(ts, measured(y, w, nz_row, j), rt, gains, mem)
-                            f = state_derivative(y, u, lane_coefficients(w, c_row, j))
-                            store12(w, k_row, j, add_disturbance(f, lane_command(w, d_row, j)))
-                            store12(w, k_row + NX, j, mr)
-                    else:
-                        # Without noise the law sees the very values the model does, so LLVM
-                        # computes shared terms (the sin/cos of the angles) once for both.
-                        rt = as_tuple18(ref)
-                        for j in range(B):
-                            y = lane_inputs(w, cur_row, j)
-                            mem = lane_inputs(w, cur_row + NX, j)
-                            u, mr = control(ts, y, rt, gains, mem)
-                            f = state_derivative(y, u, lane_coefficients(w, c_row, j))
-                            store12(w, k_row, j, add_disturbance(f, lane_command(w, d_row, j)))
-                            store12(w, k_row + NX, j, mr)
-                    for r in range(s + 1, stages):
-                        a_rs = dt * a_tab[r, s]
-                        if a_rs != 0.0:
-                            axpy_rows(w, y_row + r * NA, k_row, n_int, a_rs)
-                    axpy_rows(w, x_row, k_row, n_int, dt * b_tab[s])
-                # A vectorised pass flags lanes that need attention: NaN when a value is not
-                # finite (x * 0 is NaN exactly then), 1 when the tilt left the envelope, 2 when
-                # a plant state ran away beyond `runaway`. The scalar pass below only branches.
-                for j in range(B):
-                    probe = 0.0
-                    for r in range(n_int):
-                        probe += w[at(x_row + r, j)] * 0.0
-                    largest = 0.0
-                    for r in range(NX):
-                        largest = max(largest, abs(w[at(x_row + r, j)]))
-                    tilt = max(abs(w[at(x_row, j)]), abs(w[at(x_row + 2, j)]))
-                    w[at(flag_row, j)] = (
-                        (1.0 if tilt >= bound else 0.0)
-                        + (2.0 if largest > runaway else 0.0)
-                        + probe
-                    )
-                for j in range(B):
-                    flag = w[at(flag_row, j)]
-                    if stat[j] == RUNNING and flag != 0.0:
-                        if flag != flag:  # NaN: not finite
-                            stat[j] = DIVERGED
-                        else:
-                            stat[j] = UNSTABLE if flag >= 2.0 else LEFT_ENVELOPE
-                        g = blk * B + j
-                        t_end[g] = t
-                        for i in range(NX):
-                            x_end[g, i] = w[at(y_row + i, j)]
-                    if stat[j] != RUNNING:
-                        for r in range(NA):
-                            w[at(x_row + r, j)] = w[at(y_row + r, j)]
+                    w[_at(C_ROW + r, j, B)] = coef[r, base + j]
+        for r in range(dist_lanes.shape[0]):
             for j in range(B):
-                g = blk * B + j
-                if stat[j] == RUNNING:
-                    stat[j] = COMPLETED
-                    t_end[g] = n_steps * dt
+                w[_at(DL_ROW + r, j, B)] = dist_lanes[r, base + j]
+        stat = np.zeros(B, dtype=np.int64)
+        seen = np.zeros(B, dtype=np.int64)  # event bits met so far
+        next_rec = 0  # the next step to record: a compare, not n % every (a division)
+        ref_time = -1.0  # time of the reference now in `ref_last`
+        ref_last = zero
+        for n in range(n_steps + 1):
+            t = n * dt
+            last = n == n_steps
+            if noisy():
+                step = min(n, n_steps - 1)
+                for i in range(NX):
+                    for j in range(B):
+                        w[_at(NZ_ROW + i, j, B)] = noise[base + j, step, i]
+            # Stage times (n + c) dt, not t + c dt: the last stage's time then equals the next
+            # step's t exactly, and repeated stage times reuse the reference just computed.
+            for s in range(MAX_STAGES):
+                ts_buf[s] = (n + nodes[min(s, stages - 1)]) * dt
+            r0, ref_time, ref_last = _reference(
+                ts_buf[0], ref_table, ref_counts, ref_buf, ref_time, ref_last
+            )
+            commanded = hold > 0 and n % hold == 0
+            if commanded or last:
+                command_pass(law, plant, noisy, own_vehicles, w, B, t, r0, gains, shared)
+            r1, ref_time, ref_last = _reference(
+                ts_buf[1], ref_table, ref_counts, ref_buf, ref_time, ref_last
+            )
+            r2, ref_time, ref_last = _reference(
+                ts_buf[2], ref_table, ref_counts, ref_buf, ref_time, ref_last
+            )
+            r3, ref_time, ref_last = _reference(
+                ts_buf[3], ref_table, ref_counts, ref_buf, ref_time, ref_last
+            )
+            for s in range(stages):
+                _disturbance_rows(w, ts_buf[s], dist_terms, D_ROW + 6 * s, B)
+            # Also at the last step: in continuous mode its stage 0 is the command recorded at
+            # the end; the state it integrates to is never used.
+            step_pass(
+                law, plant, integrator, memory, noisy, own_vehicles, w, B,
+                (ts_buf[0], ts_buf[1], ts_buf[2], ts_buf[3]), (r0, r1, r2, r3), gains, shared,
+                dt, bound, runaway,
+            )  # fmt: skip
+            if hold == 0 or commanded or last:
+                for j in range(B):  # rarely taken: the first time of each event
+                    new = np.int64(w[_at(EV_ROW, j, B)]) & ~seen[j]
+                    if stat[j] == RUNNING and new != 0:
+                        g = base + j
+                        for e in range(N_EVENTS):
+                            if new & (1 << e):
+                                event_t[g, e] = t
+                                for i in range(NX):
+                                    event_x[g, e, i] = w[_at(X_ROW + i, j, B)]
+                        seen[j] |= new
+            if n == next_rec:
+                rec = n // every
+                next_rec += every
+                for j in range(B):
+                    g = base + j
                     for i in range(NX):
-                        x_end[g, i] = w[(x_row + i) * B + j]
-                status[g] = stat[j]
-                events[g] = seen[j]
+                        rec_x[g, rec, i] = w[_at(X_ROW + i, j, B)]
+                    if memory():  # else the caller's zero-filled pages stay untouched
+                        for i in range(NM):
+                            rec_m[g, rec, i] = w[_at(X_ROW + NX + i, j, B)]
+                    for i in range(4):
+                        rec_u[g, rec, i] = w[_at(HA_ROW + i, j, B)]
+                        rec_w[g, rec, i] = w[_at(HA_ROW + 4 + i, j, B)]
+                    rec_u[g, rec, 4] = w[_at(HU_ROW + 4, j, B)]
+                    rec_u[g, rec, 5] = w[_at(HU_ROW + 5, j, B)]
+            if last:
+                break
+            for j in range(B):
+                flag = w[_at(FLAG_ROW, j, B)]
+                if stat[j] == RUNNING and flag != 0.0:
+                    if flag != flag:  # NaN: not finite
+                        stat[j] = DIVERGED
+                    else:
+                        stat[j] = UNSTABLE if flag >= 2.0 else LEFT_ENVELOPE
+                    g = base + j
+                    t_end[g] = t
+                    for i in range(NX):
+                        x_end[g, i] = w[_at(X_ROW + i, j, B)]
+            # A finished lane keeps its last good state: only running lanes advance.
+            n_rows = NX + NM if memory() else NX
+            for r in range(n_rows):
+                for j in range(B):
+                    o = _at(X_ROW + r, j, B)
+                    w[o] = w[_at(XN_ROW + r, j, B)] if stat[j] == RUNNING else w[o]
+        for j in range(B):
+            g = base + j
+            if stat[j] == RUNNING:
+                stat[j] = COMPLETED
+                t_end[g] = n_steps * dt
+                for i in range(NX):
+                    x_end[g, i] = w[_at(X_ROW + i, j, B)]
+            status[g] = stat[j]
+            events[g] = seen[j]
 
-    return run
+
+# One entry point per block size; everything else is chosen by the functions they receive.
+# nogil, not parallel=True: numba's parallel lowering stopped LLVM from vectorising the lanes
+# (measured: 4x slower), so threads run disjoint block ranges instead.
+@entry
+def run_single(  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+    law,
+    plant,
+    integrator,
+    command_pass,
+    step_pass,
+    memory,
+    noisy,
+    own_vehicles,
+    data,
+    out,
+    first_block,
+    last_block,
+):
+    """Simulate blocks of one lane (single runs): see :func:`_simulate`."""
+    _simulate(law, plant, integrator, command_pass, step_pass, memory, noisy, own_vehicles, data, out, first_block, last_block, 1)  # fmt: skip
 
 
-# 16 lanes: the work buffer (~30 KB) stays in L1; measured 11 % faster than 64 lanes for
-# SMC-BS and LQR batches (benchmarks/controllers.py), 8 lanes no faster than 16.
-BLOCK = 16
-single_kernel = make_kernel(1)
-batch_kernel = make_kernel(BLOCK)
+@entry
+def run_batch(  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+    law,
+    plant,
+    integrator,
+    command_pass,
+    step_pass,
+    memory,
+    noisy,
+    own_vehicles,
+    data,
+    out,
+    first_block,
+    last_block,
+):
+    """Simulate blocks of :data:`~quadtrack.engine.codes.BLOCK` lanes: see :func:`_simulate`."""
+    _simulate(law, plant, integrator, command_pass, step_pass, memory, noisy, own_vehicles, data, out, first_block, last_block, BLOCK)  # fmt: skip
+
+
+def python_twin(func: Any) -> Any:
+    """The plain-Python version of a compiled function, calling Python versions of every
+    compiled function it uses: how a plain-Python law runs through this very loop (slowly,
+    for prototyping), since compiled code cannot call an uncompiled function."""
+    if not hasattr(func, "py_func"):
+        return func
+    if func not in _TWINS:
+        source = func.py_func
+        scope = dict(source.__globals__)
+        twin = types.FunctionType(source.__code__, scope, source.__name__, source.__defaults__)
+        _TWINS[func] = twin
+        for name, value in source.__globals__.items():
+            if hasattr(value, "py_func"):
+                scope[name] = python_twin(value)
+    return _TWINS[func]
+
+
+_TWINS: dict[Any, Any] = {}

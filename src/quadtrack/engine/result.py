@@ -9,7 +9,7 @@ from typing import Any
 import numpy as np
 
 from quadtrack.dynamics import STATE_NAMES
-from quadtrack.engine import kernel
+from quadtrack.engine import codes
 
 
 def _state_text(state: np.ndarray) -> str:
@@ -19,10 +19,10 @@ def _state_text(state: np.ndarray) -> str:
 class Status(enum.IntEnum):
     """How a run ended."""
 
-    COMPLETED = kernel.COMPLETED
-    DIVERGED = kernel.DIVERGED
-    LEFT_ENVELOPE = kernel.LEFT_ENVELOPE
-    UNSTABLE = kernel.UNSTABLE
+    COMPLETED = codes.COMPLETED
+    DIVERGED = codes.DIVERGED
+    LEFT_ENVELOPE = codes.LEFT_ENVELOPE
+    UNSTABLE = codes.UNSTABLE
 
     def describe(self, t_end: float, state: np.ndarray, bound: float, runaway: float) -> str:
         """One line saying what happened at ``t_end`` and what to try."""
@@ -50,9 +50,9 @@ class Status(enum.IntEnum):
 class Event(enum.IntFlag):
     """What a command ran into; recorded with its first time and state, the run goes on."""
 
-    THRUST_SINGULAR = kernel.THRUST_SINGULAR
-    TILT_DOMAIN = kernel.TILT_DOMAIN
-    ROTOR_LIMIT = kernel.ROTOR_LIMIT
+    THRUST_SINGULAR = codes.THRUST_SINGULAR
+    TILT_DOMAIN = codes.TILT_DOMAIN
+    ROTOR_LIMIT = codes.ROTOR_LIMIT
 
     @property
     def index(self) -> int:
@@ -73,7 +73,7 @@ class Event(enum.IntFlag):
 EVENTS: tuple[Event, ...] = (Event.THRUST_SINGULAR, Event.TILT_DOMAIN, Event.ROTOR_LIMIT)
 _EVENT_MEANING = {
     Event.THRUST_SINGULAR: (
-        f"cos(phi) cos(theta) < {kernel.THRUST_COS_FLOOR:g} in the measured state: U1's "
+        f"cos(phi) cos(theta) < {codes.THRUST_COS_FLOOR:g} in the measured state: U1's "
         "divisor is near zero (the controllers floor it)"
     ),
     Event.TILT_DOMAIN: (

@@ -1,4 +1,11 @@
-"""``simulate``: one run or a batch of runs of a controller on the quadrotor model."""
+"""``simulate``: one run or a batch of runs of a controller on the quadrotor model.
+
+:func:`simulate` checks its arguments into a :class:`_Job`, lays the job out as the arrays the
+compiled loop reads and writes (:func:`_prepare`), runs the loop over blocks of runs on threads
+(:func:`_run`) and wraps what it recorded into a :class:`SimResult` (:func:`_wrap`). Importing
+this module does not import numba: the loop is compiled (or loaded from the on-disk cache) the
+first time a job runs.
+"""
 
 from __future__ import annotations
 
@@ -6,40 +13,24 @@ import itertools
 import math
 from collections.abc import Callable, Sequence
 from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass
 from typing import Any
 
-import numba
 import numpy as np
 
 from quadtrack import dynamics
 from quadtrack._validate import positive, whole_multiple
 from quadtrack.controllers.base import MEMORY_SIZE, BoundController, Controller, FunctionController
 from quadtrack.disturbances import Disturbance, MeasurementNoise, lane_table
-from quadtrack.engine import kernel
+from quadtrack.engine import codes
 from quadtrack.engine.result import SimResult
-from quadtrack.engine.tableau import scheme
+from quadtrack.engine.tableau import ButcherTableau, scheme
 from quadtrack.errors import ConfigurationError, ParameterError
 from quadtrack.params import QuadrotorParams
 from quadtrack.references import Reference
 
 # Refuse jobs whose recorded output would not fit comfortably in memory.
 MAX_OUTPUT_BYTES = 8 * 2**30
-
-
-def _run_blocks(
-    run: Callable[..., Any], args: tuple[Any, ...], n_blocks: int, threads: int
-) -> None:
-    """Run the kernel over all blocks, split into chunks across ``threads`` threads."""
-    if threads <= 1 or n_blocks == 1:
-        run(*args, 0, n_blocks)
-        return
-    # Several chunks per thread even out blocks that finish early (diverged runs).
-    n_chunks = min(n_blocks, 4 * threads)
-    edges = np.linspace(0, n_blocks, n_chunks + 1).astype(int)
-    with ThreadPoolExecutor(max_workers=threads) as pool:
-        futures = [pool.submit(run, *args, int(a), int(b)) for a, b in itertools.pairwise(edges)]
-        for future in futures:
-            future.result()
 
 
 def _whole_multiple(name: str, value: float, dt: float) -> int:
@@ -66,6 +57,47 @@ def _per_run(name: str, value: Any, n_runs: int) -> list[Any]:
             raise ConfigurationError(f"{name} has {len(value)} entries for n_runs={n_runs}")
         return list(value)
     return [value] * n_runs
+
+
+def _count(name: str, value: object, least: int) -> int:
+    if isinstance(value, bool) or not isinstance(value, int) or value < least:
+        raise ParameterError(f"{name} must be an integer >= {least}, got {value!r}")
+    return value
+
+
+@dataclass(frozen=True)
+class _Job:
+    """A simulation with every argument checked: what :func:`simulate` was asked to do."""
+
+    controller: BoundController
+    vehicles: list[QuadrotorParams]
+    initial_state: np.ndarray  # (n_runs, 12)
+    reference: Reference
+    disturbances: list[Disturbance]
+    noise: MeasurementNoise | None
+    variant: str
+    tableau: ButcherTableau
+    dt: float
+    duration: float
+    n_steps: int
+    control_period: float | None
+    hold: int  # steps per control period; 0: continuous control
+    record_every: int
+    envelope: float  # [rad]
+    runaway: float
+    seed: int
+    first_run: int
+    threads: int
+    block: int
+    batch: bool  # return a batch result (else the single run)
+
+    @property
+    def n_runs(self) -> int:
+        return int(self.initial_state.shape[0])
+
+    @property
+    def n_samples(self) -> int:
+        return self.n_steps // self.record_every + 1
 
 
 def simulate(
@@ -149,7 +181,7 @@ def simulate(
         Carlo setting: one controller, perturbed vehicles).
     block : {None, 1, 16}
         Vehicles per compiled block: ``None`` takes 1 for a single run and 16
-        (``kernel.BLOCK``) for a batch. Vector and scalar code round differently in the last
+        (``codes.BLOCK``) for a batch. Vector and scalar code round differently in the last
         bits; ``block=16`` makes a lone run bit-identical to the same run inside any batch
         (how ``quadtrack run --mc-run`` replays a Monte Carlo case).
 
@@ -157,23 +189,44 @@ def simulate(
     -------
     SimResult
     """
-    dt = positive("simulate", "dt", dt)
-    duration = positive("simulate", "duration", duration)
+    job = _check(
+        controller, params=params, initial_state=initial_state, reference=reference,
+        duration=duration, dt=dt, n_runs=n_runs, variant=variant, integrator=integrator,
+        control_period=control_period, disturbance=disturbance, noise=noise, seed=seed,
+        first_run=first_run, record_every=record_every, envelope_deg=envelope_deg,
+        runaway=runaway, gains=gains, threads=threads, nominal=nominal, block=block,
+    )  # fmt: skip
+    layout = _prepare(job)
+    _run(job, layout)
+    result = _wrap(job, layout)
+    return result if job.batch else result.run(0)
+
+
+def _check(controller: Controller | Callable[..., Any], **kw: Any) -> _Job:
+    """Validate :func:`simulate`'s arguments (one-line errors naming the argument) and bind the
+    controller to its design vehicle."""
+    dt = positive("simulate", "dt", kw["dt"])
+    duration = positive("simulate", "duration", kw["duration"])
     n_steps = _whole_multiple("duration", duration, dt)
-    hold = 0 if control_period is None else _whole_multiple("control_period", control_period, dt)
-    if isinstance(record_every, bool) or not isinstance(record_every, int) or record_every < 1:
-        raise ParameterError(f"record_every must be an integer >= 1, got {record_every!r}")
-    envelope_deg = positive("simulate", "envelope_deg", envelope_deg)
+    period = kw["control_period"]
+    hold = 0 if period is None else _whole_multiple("control_period", period, dt)
+    record_every = _count("record_every", kw["record_every"], 1)
+    envelope_deg = positive("simulate", "envelope_deg", kw["envelope_deg"])
     if envelope_deg > 90.0:
         raise ParameterError(f"envelope_deg must be <= 90, got {envelope_deg:g}")
-    bound = math.radians(envelope_deg)
-    runaway = positive("simulate", "runaway", runaway)
+    runaway = positive("simulate", "runaway", kw["runaway"])
+    variant = kw["variant"]
     dynamics.check_variant(variant)
-    tableau = scheme(integrator)
-    threads = numba.get_num_threads() if threads is None else threads
-    if isinstance(threads, bool) or not isinstance(threads, int) or threads < 1:
-        raise ParameterError(f"threads must be an integer >= 1, got {threads!r}")
+    tableau = scheme(kw["integrator"])
+    threads = kw["threads"]
+    if threads is None:
+        from quadtrack.kernels import default_threads
 
+        threads = default_threads()
+    threads = _count("threads", threads, 1)
+    first_run = _count("first_run", kw["first_run"], 0)
+
+    initial_state, params, disturbance = kw["initial_state"], kw["params"], kw["disturbance"]
     x0 = np.zeros(dynamics.N_STATES) if initial_state is None else np.asarray(initial_state, float)
     if x0.shape[-1:] != (dynamics.N_STATES,) or x0.ndim > 2:
         raise ConfigurationError(
@@ -183,18 +236,18 @@ def simulate(
         raise ParameterError("initial_state must be finite")
     many_params = isinstance(params, Sequence) and not isinstance(params, QuadrotorParams)
     many_disturbances = isinstance(disturbance, Sequence)
+    n_runs = kw["n_runs"]
     batch = n_runs is not None or x0.ndim == 2 or many_params or many_disturbances
     if n_runs is None:
         if x0.ndim == 2:
             n_runs = x0.shape[0]
         elif many_params:
-            n_runs = len(params)  # type: ignore[arg-type]
+            n_runs = len(params)
         elif many_disturbances:
-            n_runs = len(disturbance)  # type: ignore[arg-type]
+            n_runs = len(disturbance)
         else:
             n_runs = 1
-    if isinstance(n_runs, bool) or not isinstance(n_runs, int) or n_runs < 1:
-        raise ParameterError(f"n_runs must be an integer >= 1, got {n_runs!r}")
+    n_runs = _count("n_runs", n_runs, 1)
     x0 = np.broadcast_to(x0, (n_runs, dynamics.N_STATES))
     if x0.shape[0] != n_runs:
         raise ConfigurationError(f"initial_state has {x0.shape[0]} rows for n_runs={n_runs}")
@@ -206,136 +259,223 @@ def simulate(
             raise ConfigurationError(
                 f"params[{k}] must be a QuadrotorParams, got {type(p).__name__}"
             )
-
-    law_source: Controller | Callable[..., Any] = controller
-    if gains is not None:
-        if hasattr(controller, "bind") or not callable(controller):
-            raise ConfigurationError("gains= is only for a bare control function")
-        law_source = FunctionController(controller, tuple(np.asarray(gains, float).ravel()))
-    if nominal is not None and not isinstance(nominal, QuadrotorParams):
-        raise ConfigurationError(f"nominal must be a QuadrotorParams, got {type(nominal).__name__}")
-    design = vehicles[0] if nominal is None else nominal
-    bound_ctrl: BoundController = _controller(law_source).bind(design, variant)
-
-    n_rec = n_steps // record_every + 1
-    n_cmd = dynamics.N_COMMANDS if variant == "paper-literal" else dynamics.N_INPUTS
-    out_bytes = n_runs * n_rec * (12 + 6 + 4 + MEMORY_SIZE) * 8
-    noise_bytes = n_runs * n_steps * 12 * 8 if noise is not None else 0
-    if out_bytes + noise_bytes > MAX_OUTPUT_BYTES:
-        raise ParameterError(
-            f"this job would record {(out_bytes + noise_bytes) / 2**30:.1f} GiB "
-            f"({n_runs} runs x {n_rec} samples); raise record_every or split the batch "
-            f"(limit {MAX_OUTPUT_BYTES / 2**30:.0f} GiB)"
+    if len({p.has_rotor_limits for p in vehicles}) > 1:
+        raise ConfigurationError(
+            "params: either every vehicle of a batch has rotor limits or none has "
+            "(omega_min/omega_max)"
         )
-
-    coef = np.ascontiguousarray(
-        np.stack([dynamics.coefficients(p, variant) for p in vehicles], axis=1)
-    )
-    m0 = np.ascontiguousarray(
-        np.stack([np.asarray(bound_ctrl.initial_memory(x0[k]), float) for k in range(n_runs)], 1)
-    )
-    ref_table, ref_counts = (reference or Reference()).table()
     disturbances = _per_run("disturbance", disturbance or Disturbance(), n_runs)
     for k, d in enumerate(disturbances):
         if not isinstance(d, Disturbance):
             raise ConfigurationError(
                 f"disturbance[{k}] must be a Disturbance, got {type(d).__name__}"
             )
-    dist_terms, dist_lanes = lane_table(disturbances)
-    if isinstance(first_run, bool) or not isinstance(first_run, int) or first_run < 0:
-        raise ParameterError(f"first_run must be an integer >= 0, got {first_run!r}")
-    if noise is None:
-        noise_arr = np.zeros((0, 1, dynamics.N_STATES))
-    else:
-        noise_arr = np.stack(
-            [noise.samples(n_steps, dt, seed, first_run + k) for k in range(n_runs)]
+
+    law_source: Controller | Callable[..., Any] = controller
+    if kw["gains"] is not None:
+        if hasattr(controller, "bind") or not callable(controller):
+            raise ConfigurationError("gains= is only for a bare control function")
+        gain_vector = tuple(np.asarray(kw["gains"], float).ravel())
+        law_source = FunctionController(controller, gain_vector)
+    nominal = kw["nominal"]
+    if nominal is not None and not isinstance(nominal, QuadrotorParams):
+        raise ConfigurationError(f"nominal must be a QuadrotorParams, got {type(nominal).__name__}")
+    design = vehicles[0] if nominal is None else nominal
+    bound_ctrl = _controller(law_source).bind(design, variant)
+
+    n_rec = n_steps // record_every + 1
+    out_bytes = n_runs * n_rec * (12 + 6 + 4 + MEMORY_SIZE) * 8
+    noise_bytes = n_runs * n_steps * 12 * 8 if kw["noise"] is not None else 0
+    if out_bytes + noise_bytes > MAX_OUTPUT_BYTES:
+        raise ParameterError(
+            f"this job would record {(out_bytes + noise_bytes) / 2**30:.1f} GiB "
+            f"({n_runs} runs x {n_rec} samples); raise record_every or split the batch "
+            f"(limit {MAX_OUTPUT_BYTES / 2**30:.0f} GiB)"
         )
-
-    if block not in (None, 1, kernel.BLOCK):
-        raise ParameterError(f"block must be None, 1 or {kernel.BLOCK}, got {block!r}")
+    block = kw["block"]
+    if block not in (None, 1, codes.BLOCK):
+        raise ParameterError(f"block must be None, 1 or {codes.BLOCK}, got {block!r}")
     if block is None:
-        block = 1 if n_runs == 1 else kernel.BLOCK
-    if bound_ctrl.compiled:
-        run = kernel.single_kernel if block == 1 else kernel.batch_kernel
-    else:
-        run, block = kernel.single_kernel.py_func, 1  # type: ignore[attr-defined]  # uncompiled
-    # Pad to whole blocks by repeating the last run; the padding is dropped afterwards.
-    n_pad = -(-n_runs // block) * block
+        block = 1 if n_runs == 1 else codes.BLOCK
+    if not bound_ctrl.compiled:
+        block, threads = 1, 1  # the Python twin of the loop, one lane at a time
+    return _Job(
+        controller=bound_ctrl, vehicles=vehicles, initial_state=x0,
+        reference=kw["reference"] or Reference(), disturbances=disturbances, noise=kw["noise"],
+        variant=variant, tableau=tableau, dt=dt, duration=duration, n_steps=n_steps,
+        control_period=period, hold=hold, record_every=record_every,
+        envelope=math.radians(envelope_deg), runaway=runaway, seed=kw["seed"],
+        first_run=first_run, threads=threads, block=block, batch=batch,
+    )  # fmt: skip
+
+
+@dataclass
+class _Layout:
+    """A job as the compiled loop sees it: runs padded to whole blocks (the last run repeated;
+    the padding is dropped in :func:`_wrap`), inputs and the output arrays it fills."""
+
+    n_pad: int
+    data: tuple[Any, ...]
+    out: tuple[np.ndarray, ...]
+    own_vehicles: bool
+
+
+def _padded(array: np.ndarray, axis: int, pad: int) -> np.ndarray:
+    if pad == 0:
+        return np.ascontiguousarray(array)
+    last = np.take(array, [-1], axis=axis)
+    return np.ascontiguousarray(np.concatenate([array, np.repeat(last, pad, axis)], axis))
+
+
+def _prepare(job: _Job) -> _Layout:
+    """Lay ``job`` out as the arrays of the compiled loop (:mod:`quadtrack.engine.kernel`)."""
+    n_runs, n_rec, ctrl = job.n_runs, job.n_samples, job.controller
+    n_pad = -(-n_runs // job.block) * job.block
     pad = n_pad - n_runs
-
-    def padded(array: np.ndarray, axis: int) -> np.ndarray:
-        if pad == 0:
-            return np.ascontiguousarray(array)
-        last = np.take(array, [-1], axis=axis)
-        return np.ascontiguousarray(np.concatenate([array, np.repeat(last, pad, axis)], axis))
-
-    # The kernel writes every sample of every lane, so the outputs need no fill: their pages
-    # are first touched by the kernel's threads, in parallel.
+    own_vehicles = any(p != job.vehicles[0] for p in job.vehicles[1:])
+    if own_vehicles:
+        coef = np.stack([dynamics.coefficients(p) for p in job.vehicles], axis=1)
+        coef = _padded(coef, 1, pad)
+    else:
+        coef = dynamics.coefficients(job.vehicles[0])[:, None]
+    x0 = job.initial_state
+    m0 = np.stack([np.asarray(ctrl.initial_memory(x0[k]), float) for k in range(n_runs)], 1)
+    ref_table, ref_counts = job.reference.table()
+    dist_terms, dist_lanes = lane_table(job.disturbances)
+    if job.noise is None:
+        noise = np.zeros((0, 1, dynamics.N_STATES))
+    else:
+        draws = [job.noise.samples(job.n_steps, job.dt, job.seed, job.first_run + k)
+                 for k in range(n_runs)]  # fmt: skip
+        noise = _padded(np.stack(draws), 0, pad)
+    data = (
+        _padded(x0.T, 1, pad), _padded(m0, 1, pad), coef,
+        tuple(float(g) for g in ctrl.gains), ref_table, ref_counts, dist_terms,
+        _padded(dist_lanes, 1, pad), noise, job.n_steps, job.dt, job.hold, job.tableau.c,
+        job.envelope, job.runaway, job.record_every,
+    )  # fmt: skip
+    # The loop writes every sample of every lane, so the outputs need no fill: their pages are
+    # first touched by the loop's threads, in parallel.
     rec_x = np.empty((n_pad, n_rec, dynamics.N_STATES))
     rec_u = np.empty((n_pad, n_rec, dynamics.N_COMMANDS))
     rec_w = np.empty((n_pad, n_rec, 4))
-    if bound_ctrl.memory_size > 0:
+    if ctrl.memory_size > 0:
         rec_m = np.empty((n_pad, n_rec, MEMORY_SIZE))
     else:
-        # A law without memory leaves its initial memory as it is: the kernel skips these
-        # samples, and np.zeros maps zero pages that are never touched (a third of the output).
+        # A law without memory leaves its initial memory as it is: the loop skips these samples,
+        # and np.zeros maps zero pages that are never touched (a third of the output).
         rec_m = np.zeros((n_pad, n_rec, MEMORY_SIZE))
         if np.any(m0):
-            rec_m[:] = padded(m0, 1).T[:, None, :]
-    status = np.zeros(n_pad, dtype=np.int64)
-    t_end = np.zeros(n_pad)
-    x_end = np.zeros((n_pad, dynamics.N_STATES))
-    events = np.zeros(n_pad, dtype=np.int64)
-    event_t = np.full((n_pad, kernel.N_EVENTS), np.nan)
-    event_x = np.full((n_pad, kernel.N_EVENTS, dynamics.N_STATES), np.nan)
-    args = (
-        bound_ctrl.law, padded(x0.T, 1), padded(m0, 1), padded(coef, 1),
-        tuple(float(g) for g in bound_ctrl.gains), ref_table, ref_counts,
-        dist_terms, padded(dist_lanes, 1), noise_arr if noise is None else padded(noise_arr, 0),
-        n_steps, dt, hold, tableau.a, tableau.b, tableau.c, bound, runaway, record_every,
-        rec_x, rec_u, rec_w, rec_m, status, t_end, x_end, events, event_t, event_x,
-        bound_ctrl.memory_size,
+            rec_m[:] = _padded(m0, 1, pad).T[:, None, :]
+    out = (
+        rec_x, rec_u, rec_w, rec_m,
+        np.zeros(n_pad, dtype=np.int64),  # status
+        np.zeros(n_pad),  # t_end
+        np.zeros((n_pad, dynamics.N_STATES)),  # final state
+        np.zeros(n_pad, dtype=np.int64),  # event bits
+        np.full((n_pad, codes.N_EVENTS), np.nan),  # event times
+        np.full((n_pad, codes.N_EVENTS, dynamics.N_STATES), np.nan),  # event states
     )  # fmt: skip
-    _run_blocks(run, args, n_pad // block, threads if bound_ctrl.compiled else 1)
-    rec_x, rec_u, rec_w, rec_m = rec_x[:n_runs], rec_u[:n_runs], rec_w[:n_runs], rec_m[:n_runs]
-    status, t_end, x_end = status[:n_runs], t_end[:n_runs], x_end[:n_runs]
-    events, event_t, event_x = events[:n_runs], event_t[:n_runs], event_x[:n_runs]
+    return _Layout(n_pad, data, out, own_vehicles)
 
-    t = np.arange(n_rec) * (record_every * dt)
+
+def _loop_functions(job: _Job, layout: _Layout) -> tuple[Callable[..., Any], tuple[Any, ...]]:
+    """The compiled entry point and the functions it is specialised for."""
+    from quadtrack.engine import kernel
+    from quadtrack.kernels.model import PLANTS
+
+    ctrl = job.controller
+    switch = {True: kernel.on, False: kernel.off}
+    functions = (
+        ctrl.law,
+        PLANTS[job.variant, job.vehicles[0].has_rotor_limits],
+        kernel.INTEGRATORS[job.tableau.name],
+        *kernel.CONTROL_MODES["sampled" if job.hold > 0 else "continuous"],
+        switch[ctrl.memory_size > 0],
+        switch[job.noise is not None],
+        switch[layout.own_vehicles],
+    )
+    entry = kernel.run_single if job.block == 1 else kernel.run_batch
+    if not ctrl.compiled:
+        twin = kernel.python_twin
+        return twin(entry), (ctrl.law, *(twin(f) for f in functions[1:]))
+    return entry, functions
+
+
+def _run(job: _Job, layout: _Layout) -> None:
+    """Run the compiled loop over all blocks, in chunks across ``job.threads`` threads."""
+    entry, functions = _loop_functions(job, layout)
+    n_blocks = layout.n_pad // job.block
+
+    def run(first: int, last: int) -> None:
+        entry(*functions, layout.data, layout.out, first, last)
+
+    _compile_first(entry, functions, job, layout)
+    if job.threads <= 1 or n_blocks == 1:
+        run(0, n_blocks)
+        return
+    # Several chunks per thread even out blocks that finish early (diverged runs).
+    n_chunks = min(n_blocks, 4 * job.threads)
+    edges = np.linspace(0, n_blocks, n_chunks + 1).astype(int)
+    with ThreadPoolExecutor(max_workers=job.threads) as pool:
+        futures = [pool.submit(run, int(a), int(b)) for a, b in itertools.pairwise(edges)]
+        for future in futures:
+            future.result()
+
+
+def _compile_first(entry: Any, functions: tuple[Any, ...], job: _Job, layout: _Layout) -> None:
+    """Compile (or load from numba's cache) the loop for these functions before the threads
+    start, saying so on stderr when it is compiled for the first time on this machine."""
+    if not hasattr(entry, "compile"):
+        return  # the Python twin
+    from quadtrack.engine import compile_cache
+
+    compile_cache.ensure(entry, (*functions, layout.data, layout.out, 0, 0), job.controller.name)
+
+
+def _wrap(job: _Job, layout: _Layout) -> SimResult:
+    """The recorded arrays as a :class:`SimResult`, padding dropped and samples after a run
+    ended blanked."""
+    n = job.n_runs
+    rec_x, rec_u, rec_w, rec_m, status, t_end, x_end, events, event_t, event_x = (
+        a[:n] for a in layout.out
+    )
+    t = np.arange(job.n_samples) * (job.record_every * job.dt)
     # Samples after a run ended are the frozen last good state: blank them.
-    first_after = np.searchsorted(t, t_end + 0.5 * dt, side="right")
-    for ended in np.flatnonzero(first_after < n_rec):
+    first_after = np.searchsorted(t, t_end + 0.5 * job.dt, side="right")
+    for ended in np.flatnonzero(first_after < job.n_samples):
         for arr in (rec_x, rec_u, rec_w, rec_m):
             arr[ended, first_after[ended] :] = np.nan
+    ctrl = job.controller
+    n_cmd = dynamics.N_COMMANDS if job.variant == "paper-literal" else dynamics.N_INPUTS
     metadata = {
-        "controller": bound_ctrl.name,
-        "variant": variant,
-        "integrator": tableau.name,
-        "dt": dt,
-        "duration": duration,
-        "control_period": control_period,
-        "record_every": record_every,
-        "seed": seed,
-        "first_run": first_run,
-        "compiled": bound_ctrl.compiled,
-        "gains": bound_ctrl.gains.tolist(),
-        **bound_ctrl.description,
+        "controller": ctrl.name,
+        "variant": job.variant,
+        "integrator": job.tableau.name,
+        "dt": job.dt,
+        "duration": job.duration,
+        "control_period": job.control_period,
+        "record_every": job.record_every,
+        "seed": job.seed,
+        "first_run": job.first_run,
+        "compiled": ctrl.compiled,
+        "gains": ctrl.gains.tolist(),
+        **ctrl.description,
     }
-    result = SimResult(
+    return SimResult(
         t=t,
         state=rec_x,
         inputs=rec_u[..., :n_cmd],
         rotor_speeds=rec_w,
         memory=rec_m,
-        reference=(reference or Reference()).evaluate(t),
+        reference=job.reference.evaluate(t),
         status=status,
         t_end=t_end,
         final_state=x_end,
-        envelope=bound,
+        envelope=job.envelope,
         events=events,
         event_time=event_t,
         event_state=event_x,
-        runaway=runaway,
+        runaway=job.runaway,
         metadata=metadata,
     )
-    return result if batch else result.run(0)

@@ -13,7 +13,8 @@ import math
 from decimal import Decimal
 
 import numpy as np
-from numba import njit
+
+from quadtrack.kernels import inline
 
 # Taylor coefficients 1/n! of the reduced-argument series; |r| <= pi/4 makes the first omitted
 # terms (r^17/17!, r^18/18!) smaller than 1e-16.
@@ -71,7 +72,7 @@ _ASIN = _asin_series()
 _N_ASIN = len(_ASIN)
 
 
-@njit(forceinline=True, error_model="numpy", cache=True)
+@inline
 def sincos(x: float) -> tuple[float, float]:  # pragma: no cover - compiled
     """Return ``(sin x, cos x)`` without branches or libm calls."""
     k = np.floor(x * _TWO_OVER_PI + 0.5)
@@ -96,7 +97,7 @@ def sincos(x: float) -> tuple[float, float]:  # pragma: no cover - compiled
     return sin_x, cos_x
 
 
-@njit(forceinline=True, error_model="numpy", cache=True)
+@inline
 def asin(x: float) -> float:  # pragma: no cover - compiled
     """Arcsine of ``x`` in [-1, 1] without branches or libm calls (NaN outside, like libm)."""
     a = abs(x)

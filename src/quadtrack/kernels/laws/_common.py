@@ -4,13 +4,12 @@ from __future__ import annotations
 
 import math
 
-from numba import njit
-
 from quadtrack import dynamics
-from quadtrack.trig import asin, sincos
+from quadtrack.kernels import inline
+from quadtrack.kernels.trig import asin, sincos
 
 
-@njit(forceinline=True, error_model="numpy", cache=True)
+@inline
 def switch(s, width, use_sign):  # type: ignore[no-untyped-def]  # pragma: no cover
     """``sign(s)`` if ``use_sign`` else ``sat(s / width)`` (the boundary-layer saturation)."""
     # Multiply by the reciprocal: it is loop-invariant, so the compiled loop divides once.
@@ -20,7 +19,7 @@ def switch(s, width, use_sign):  # type: ignore[no-untyped-def]  # pragma: no co
     return sgn if use_sign else sat
 
 
-@njit(forceinline=True, error_model="numpy", cache=True)
+@inline
 def tilt_from_direction(u_x, u_y, psi, sin_max_tilt, min_cos):  # type: ignore[no-untyped-def]  # pragma: no cover
     """Roll and pitch that point the thrust along ``(u_x, u_y)`` at yaw ``psi``.
 
@@ -37,7 +36,7 @@ def tilt_from_direction(u_x, u_y, psi, sin_max_tilt, min_cos):  # type: ignore[n
     return phi_d, asin(b)
 
 
-@njit(forceinline=True, error_model="numpy", cache=True)
+@inline
 def attitude_reference(u_x, u_y, psi, ref, from_position, sin_max_tilt, min_cos):  # type: ignore[no-untyped-def]  # pragma: no cover
     """Desired roll and pitch with their rates and accelerations.
 
@@ -50,7 +49,7 @@ def attitude_reference(u_x, u_y, psi, ref, from_position, sin_max_tilt, min_cos)
     return ref[0], ref[1], ref[2], ref[3], ref[4], ref[5]
 
 
-@njit(forceinline=True, error_model="numpy", cache=True)
+@inline
 def residual_rotor_speed(u1, u2, u3, u4, inv_b, inv_d):  # type: ignore[no-untyped-def]  # pragma: no cover
     """``Ω_r = −Ω1 + Ω2 − Ω3 + Ω4`` [rad/s] of a command, through the nominal mixer."""
     front_rear = 0.5 * (u1 * inv_b + u4 * inv_d)
@@ -62,7 +61,7 @@ def residual_rotor_speed(u1, u2, u3, u4, inv_b, inv_d):  # type: ignore[no-untyp
     return -math.sqrt(w1) + math.sqrt(w2) - math.sqrt(w3) + math.sqrt(w4)
 
 
-@njit(forceinline=True, error_model="numpy", cache=True)
+@inline
 def roll_pitch_inputs(v_phi, v_theta, u1, u4, dphi, dtheta, g, c):  # type: ignore[no-untyped-def]  # pragma: no cover
     """U2, U3 from the desired roll and pitch accelerations, with gyroscopic compensation.
 

@@ -1,0 +1,11 @@
+"""Numeric codes shared by the compiled loop and the results: statuses, events, block size."""
+
+# Termination codes (a run ends on the first one) and event bits (recorded, the run goes on).
+RUNNING, COMPLETED, DIVERGED, LEFT_ENVELOPE, UNSTABLE = 0, 1, 2, 3, 4
+THRUST_SINGULAR, TILT_DOMAIN, ROTOR_LIMIT = 1, 2, 4
+N_EVENTS = 3
+# cos(phi) cos(theta) below this makes U1 = m (g + ...) / (cos phi cos theta) ten times the
+# thrust the same vertical acceleration needs level; the controllers floor the divisor here.
+THRUST_COS_FLOOR = 0.1
+# Vehicles per compiled block of a batch: the work buffer (~20 KB) stays in L1.
+BLOCK = 16

@@ -1,0 +1,115 @@
+"""Compiled loops are cached on disk, reused by the next process, and never depend on order.
+
+Each test runs fresh Python processes with their own ``NUMBA_CACHE_DIR``, so what one process
+compiled is what the next one finds.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+HEAVY = ("control", "matplotlib", "scipy.signal", "optuna", "dask", "pyarrow")
+
+# Simulates the named controllers in order (a 0.2 s single run from a tilt), saves the last
+# one's states and prints the entry point's cache statistics.
+RUN = textwrap.dedent(
+    """
+    import json, sys
+    import numpy as np
+    import quadtrack as qt
+    from quadtrack.controllers import make
+    from quadtrack.engine import kernel
+    x0 = np.zeros(12)
+    x0[[0, 2, 6]] = 0.3, -0.2, 1.0
+    for name in sys.argv[2:]:
+        r = qt.simulate(make(name), initial_state=x0, duration=0.2)
+    np.save(sys.argv[1], r.state)
+    stats = kernel.run_single.stats
+    print(json.dumps({"hits": sum(stats.cache_hits.values()),
+                      "misses": sum(stats.cache_misses.values())}))
+    """
+)
+
+
+def _run(cache: Path, out: Path, *controllers: str) -> tuple[dict[str, int], str]:
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(cache)}
+    done = subprocess.run(
+        [sys.executable, "-c", RUN, str(out), *controllers],
+        env=env, capture_output=True, text=True, check=True, timeout=600,
+    )  # fmt: skip
+    return json.loads(done.stdout.strip().splitlines()[-1]), done.stderr
+
+
+@pytest.mark.slow
+def test_second_process_loads_what_the_first_compiled_and_a_damaged_cache_recompiles(
+    tmp_path: Path,
+) -> None:
+    cache = tmp_path / "cache"
+    first, said = _run(cache, tmp_path / "a.npy", "pd")
+    assert first["misses"] == 1 and first["hits"] == 0
+    assert "compiling the pd kernel, once per machine" in said
+    second, said = _run(cache, tmp_path / "b.npy", "pd")
+    assert second == {"hits": 1, "misses": 0}
+    assert "compiling" not in said
+    assert np.array_equal(np.load(tmp_path / "a.npy"), np.load(tmp_path / "b.npy"))
+    # Truncate every cached object file of the loop: the run recompiles, with the same bits.
+    damaged = [p for p in cache.rglob("*.nbc") if "kernel.run_single" in p.name]
+    assert damaged
+    for path in damaged:
+        path.write_bytes(path.read_bytes()[:100])
+    third, said = _run(cache, tmp_path / "c.npy", "pd")
+    assert third["misses"] == 1
+    assert "compiling the pd kernel" in said
+    assert np.array_equal(np.load(tmp_path / "a.npy"), np.load(tmp_path / "c.npy"))
+
+
+@pytest.mark.slow
+def test_results_do_not_depend_on_compile_order(tmp_path: Path) -> None:
+    _run(tmp_path / "one", tmp_path / "pd_first.npy", "pd", "smc-bs")
+    _run(tmp_path / "two", tmp_path / "smc_first.npy", "smc-bs")
+    _run(tmp_path / "two", tmp_path / "smc_again.npy", "pd", "smc-bs")
+    a = np.load(tmp_path / "pd_first.npy")
+    assert np.array_equal(a, np.load(tmp_path / "smc_first.npy"))
+    assert np.array_equal(a, np.load(tmp_path / "smc_again.npy"))
+
+
+@pytest.mark.parametrize(
+    "code",
+    [
+        "import quadtrack",
+        "import quadtrack.cli as c\ntry:\n    c.main(['--version'])\nexcept SystemExit:\n    pass",
+        "import quadtrack.cli as c\ntry:\n    c.main(['list'])\nexcept SystemExit:\n    pass",
+        "import quadtrack.cli as c\ntry:\n    c.main(['show', 'I'])\nexcept SystemExit:\n    pass",
+    ],
+    ids=["import", "--version", "list", "show"],
+)
+def test_nothing_heavy_is_imported_at_start(code: str) -> None:
+    probe = f"{code}\nimport sys, json\nprint(json.dumps(sorted(sys.modules)))"
+    done = subprocess.run(
+        [sys.executable, "-c", probe], capture_output=True, text=True, check=True, timeout=120
+    )
+    loaded = set(json.loads(done.stdout.strip().splitlines()[-1]))
+    # numba too: these commands must start in the time numpy takes to import.
+    assert not loaded & {*HEAVY, "numba"}
+
+
+def test_cache_folder_is_named_after_version_and_compiled_sources(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    from quadtrack.engine import compile_cache
+
+    monkeypatch.delenv("NUMBA_CACHE_DIR", raising=False)
+    monkeypatch.setenv("XDG_CACHE_HOME", "/cache-root")
+    folder = compile_cache.cache_dir()
+    assert folder.parent == Path("/cache-root") / "quadtrack"
+    assert folder.name.endswith(compile_cache.source_fingerprint())
+    monkeypatch.setenv("NUMBA_CACHE_DIR", "/elsewhere")
+    assert compile_cache.cache_dir() == Path("/elsewhere")
