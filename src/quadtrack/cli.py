@@ -38,6 +38,16 @@ def _reproduce(args: argparse.Namespace) -> int:
     return 0
 
 
+def _warmup(args: argparse.Namespace) -> int:
+    from quadtrack import warmup
+
+    done = warmup.warm(everything=args.all)
+    for label, seconds in done:
+        print(f"{seconds:6.1f} s  {label}")
+    print(f"{len(done)} kernels ready in {warmup.cache_folder()}")
+    return 0
+
+
 def _list(args: argparse.Namespace) -> int:
     from quadtrack import scenarios
 
@@ -241,6 +251,13 @@ def build_parser() -> argparse.ArgumentParser:
     )
     rep.add_argument("--out", default="quadtrack-out", help="output folder (default: %(default)s)")
     rep.set_defaults(handler=_reproduce)
+    warm = commands.add_parser(
+        "warmup",
+        help="compile the built-in kernels once per machine (later commands start at once)",
+    )
+    warm.add_argument("--all", action="store_true",
+                      help="also every law with every integrator and control mode")  # fmt: skip
+    warm.set_defaults(handler=_warmup)
     lst = commands.add_parser("list", help="list the built-in scenarios")
     lst.set_defaults(handler=_list)
     show = commands.add_parser("show", help="print a built-in scenario file (a template to copy)")
