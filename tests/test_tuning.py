@@ -2,17 +2,20 @@
 
 from __future__ import annotations
 
+import dataclasses
 import os
 import signal
 import subprocess
 import sys
 import time
+import tomllib
 from pathlib import Path
 
 import optuna
 import pytest
 
-from quadtrack import scenarios, tuning
+from quadtrack import controllers, scenarios, tuning
+from quadtrack.controllers import LQRGains
 from quadtrack.errors import ConfigurationError
 
 
@@ -26,11 +29,34 @@ def test_tpe_finds_smc_bs_gains_better_than_the_defaults_on_scenario_i(tmp_path:
 
 
 def test_objective_counts_an_unsettled_signal_as_the_whole_duration() -> None:
-    scenario = scenarios.load("I")
-    result = scenario.run("smc-bs")
+    # Cut to 1 s, LQR has settled z only: five signals must count 1 s each.
+    scenario = dataclasses.replace(scenarios.load("I"), duration=1.0)
+    result = scenario.run("lqr")
     value, metrics = tuning.objective_value(result, scenario, "settling", ())
-    assert value == pytest.approx(sum(m["settling_time_s"] for m in metrics.values()))
+    unsettled = [s for s, m in metrics.items() if m["settling_time_s"] is None]
+    settled = [m["settling_time_s"] for m in metrics.values() if m["settling_time_s"] is not None]
+    assert unsettled and settled, "the cut must leave both settled and unsettled signals"
+    assert value == pytest.approx(scenario.duration * len(unsettled) + sum(settled))
     assert set(metrics) == {"roll", "pitch", "yaw", "x", "y", "z"}
+
+
+def test_lqr_is_tuned_by_its_diagonal_weights_on_a_log_scale(tmp_path: Path) -> None:
+    scenario = scenarios.load("I")
+    space = tuning.search_space(scenario, "lqr")
+    defaults = LQRGains()
+    assert set(space) == {f"q[{i}]" for i in range(12)} | {f"r[{i}]" for i in range(4)}
+    for i, weight in enumerate(defaults.q):
+        assert space[f"q[{i}]"] == pytest.approx((weight / 16.0, weight * 16.0))
+    values = tuning.trial_values(defaults, space)
+    values["q[8]"] = 7.0
+    rebuilt = tuning.gains_from_trial(scenario, "lqr", values)
+    assert rebuilt["q"] == (*defaults.q[:8], 7.0, *defaults.q[9:]) and rebuilt["r"] == defaults.r
+    literal = dataclasses.replace(scenario, variant="paper-literal")
+    assert "r_literal[1]" in tuning.search_space(literal, "lqr")
+    found = tuning.tune(scenario, "lqr", tmp_path, trials=4, seed=0)
+    assert found.best_value <= found.default_value
+    snippet = tomllib.loads((tmp_path / "best_gains.toml").read_text())["gains"]["lqr"]
+    assert controllers.make("lqr", snippet).gains == LQRGains(**found.best_gains)
 
 
 def test_bad_tuning_arguments_are_refused(tmp_path: Path) -> None:

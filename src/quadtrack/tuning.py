@@ -3,9 +3,13 @@
 The search space is every numeric gain of the controller's gains dataclass that shapes the
 response (guards such as tilt limits and thrust floors are left alone), log-uniform within
 ``[default / 4, default * 4]`` unless the scenario's ``[tune.<controller>]`` table gives
-``gain = [low, high]``. The defaults are enqueued as the first trial, so the study starts from
-the known-good point and its best is never worse than the defaults; the report says at which
-trial the search first beat them.
+``gain = [low, high]``. A gain that is a tuple of weights (LQR's diagonal ``q`` and ``r``) is
+tuned entry by entry, as ``q[0]`` … ``q[11]``, log-uniform within ``[default / 16, default *
+16]``: the LQR gain grows about as the square root of a weight ratio, so a factor 16 on a weight
+moves the closed loop about as far as a factor 4 on a scalar gain. A weight that only the other
+model variant reads (``r_literal`` in the coupled model) is left alone. The defaults are
+enqueued as the first trial, so the study starts from the known-good point and its best is never
+worse than the defaults; the report says at which trial the search first beat them.
 
 An objective value is computed from the metrics of a simulation of the scenario's first case:
 ``settling`` is the sum of the settling times of the signals that move (a signal that never
@@ -51,10 +55,18 @@ SAMPLERS = ("tpe", "cmaes")
 GUARDS = frozenset({"switching", "max_tilt_deg", "min_tilt_cos", "min_thrust", "filter_hz"})
 PENALTY = 100.0
 ZERO_OVERSHOOT_PCT = 0.05
+GAIN_FACTOR = 4.0  # a scalar gain is searched within [default / 4, default * 4]
+WEIGHT_FACTOR = 16.0  # a weight (an entry of a tuple gain) within [default / 16, default * 16]
+# Weights read only in one model variant (the LQR's u_x, u_y weights: paper-literal model).
+VARIANT_ONLY = {"r_literal": "paper-literal"}
+
+
+def _number(value: object) -> bool:
+    return isinstance(value, int | float) and not isinstance(value, bool)
 
 
 def search_space(scenario: Scenario, controller: str) -> dict[str, tuple[float, float]]:
-    """Bounds of every tuned gain of ``controller`` [gain -> (low, high)]."""
+    """Bounds of every tuned gain of ``controller`` [gain or ``weight[i]`` -> (low, high)]."""
     if controller not in controllers.REGISTRY:
         raise ConfigurationError(
             f"unknown controller {controller!r}; allowed: {', '.join(controllers.REGISTRY)}"
@@ -64,14 +76,50 @@ def search_space(scenario: Scenario, controller: str) -> dict[str, tuple[float, 
     space = {}
     for f in dataclasses.fields(gains_cls):
         value = getattr(defaults, f.name)
-        if f.name in GUARDS or isinstance(value, bool) or not isinstance(value, int | float):
+        if f.name in GUARDS or VARIANT_ONLY.get(f.name, scenario.variant) != scenario.variant:
             continue
-        if value > 0:
-            space[f.name] = (value / 4.0, value * 4.0)
+        if _number(value) and value > 0:
+            space[f.name] = (value / GAIN_FACTOR, value * GAIN_FACTOR)
+        elif isinstance(value, tuple) and all(_number(v) and v > 0 for v in value):
+            for i, v in enumerate(value):
+                space[f"{f.name}[{i}]"] = (v / WEIGHT_FACTOR, v * WEIGHT_FACTOR)
     space.update(scenario.bounds.get(controller, {}))
     if not space:
         raise ConfigurationError(f"{controller} has no scalar gains to tune")
     return space
+
+
+def gains_from_trial(
+    scenario: Scenario, controller: str, values: dict[str, float]
+) -> dict[str, Any]:
+    """Gain overrides of ``controller`` from a trial's values (``q[3]`` entries into ``q``).
+
+    Entries of a tuple gain that the trial does not set keep the scenario's (or the default)
+    value.
+    """
+    defaults = controllers.REGISTRY[controller][1](**scenario.gains.get(controller, {}))
+    out: dict[str, Any] = {}
+    vectors: dict[str, list[float]] = {}
+    for key, value in values.items():
+        name, _, index = key.partition("[")
+        if not index:
+            out[key] = value
+            continue
+        entries = vectors.setdefault(name, [float(v) for v in getattr(defaults, name)])
+        entries[int(index.rstrip("]"))] = value
+    out.update({name: tuple(entries) for name, entries in vectors.items()})
+    return out
+
+
+def trial_values(gains: object, space: dict[str, tuple[float, float]]) -> dict[str, float]:
+    """The values of the searched keys in a gains dataclass (the inverse of
+    :func:`gains_from_trial`)."""
+    out = {}
+    for key in space:
+        name, _, index = key.partition("[")
+        value = getattr(gains, name)
+        out[key] = float(value[int(index.rstrip("]"))] if index else value)
+    return out
 
 
 def objective_value(
@@ -109,7 +157,7 @@ class Tuning:
     """What ``tune`` found and wrote."""
 
     directory: Path
-    best_gains: dict[str, float]
+    best_gains: dict[str, Any]  # gain -> value (a tuple for weight vectors such as LQR's q)
     best_value: float
     default_value: float
     first_better_trial: int | None  # trial number that first beat the defaults
@@ -121,7 +169,7 @@ def _evaluate(
     scenario: Scenario, controller: str, gains: dict[str, float], objective: str,
     constraints: tuple[str, ...],
 ) -> tuple[float, dict[str, Any]]:  # fmt: skip
-    merged = {**scenario.gains.get(controller, {}), **gains}
+    merged = {**scenario.gains.get(controller, {}), **gains_from_trial(scenario, controller, gains)}
     candidate = dataclasses.replace(scenario, gains={**scenario.gains, controller: merged})
     try:
         result = candidate.run(controller)
@@ -177,7 +225,7 @@ def tune(
     complete = optuna.trial.TrialState.COMPLETE
     if not study.get_trials(deepcopy=False):
         defaults = controllers.REGISTRY[controller][1](**scenario.gains.get(controller, {}))
-        study.enqueue_trial({k: float(getattr(defaults, k)) for k in space})
+        study.enqueue_trial(trial_values(defaults, space))
     distributions = {
         k: optuna.distributions.FloatDistribution(lo, hi, log=True) for k, (lo, hi) in space.items()
     }
@@ -210,7 +258,10 @@ def _report(
     first = finished[0]  # the enqueued defaults
     best = min(finished, key=lambda t: (t.value, t.number))
     better = next((t.number for t in finished if t.value < first.value), None)
-    lines = [f"[gains.{controller}]"] + [f"{k} = {v:.6g}" for k, v in sorted(best.params.items())]
+    best_gains = gains_from_trial(scenario, controller, best.params)
+    lines = [f"[gains.{controller}]"] + [
+        f"{k} = {_toml_value(v)}" for k, v in sorted(best_gains.items())
+    ]
     snippet = "\n".join(lines) + "\n"
     files = [write_text(out / "best_gains.toml", snippet)]
     values = np.array([t.value for t in finished])
@@ -226,11 +277,18 @@ def _report(
         "best": {
             "trial": best.number,
             "value": best.value,
-            "gains": best.params,
+            "gains": best_gains,
             "metrics": best.user_attrs.get("metrics"),
         },
         "first_trial_better_than_defaults": better,
     }
     files.append(write_json(out / "comparison.json", comparison))
-    return Tuning(out, dict(best.params), float(best.value), float(first.value), better,
+    return Tuning(out, best_gains, float(best.value), float(first.value), better,
                   len(finished), files)  # fmt: skip
+
+
+def _toml_value(value: float | tuple[float, ...]) -> str:
+    """A gain as TOML: a number, or an array of numbers, six significant figures."""
+    if isinstance(value, tuple):
+        return "[" + ", ".join(f"{v:.6g}" for v in value) + "]"
+    return f"{value:.6g}"
