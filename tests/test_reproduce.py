@@ -1,43 +1,233 @@
-"""``quadtrack reproduce`` writes every promised file and computes (not types) its verdicts."""
+"""``quadtrack reproduce``: every verdict rule goes either way, and the report follows the rules."""
 
 from __future__ import annotations
 
+import copy
 import csv
+import dataclasses
 import json
 from pathlib import Path
+from typing import Any
 
+import numpy as np
 import pytest
 
+from quadtrack import scenarios
 from quadtrack.cli import main
-from quadtrack.report.reproduce import PAPER_TABLE2, VERDICTS, ZERO_OVERSHOOT_PCT
+from quadtrack.disturbances import Disturbance, Sinusoid
+from quadtrack.report import reproduce as rp
+
+SIGNALS = ("roll", "pitch", "yaw", "x", "y", "z")
 
 
-def test_reproduce_writes_the_report(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+def _regulation(ts: float | None, overshoot: float = 0.0) -> dict[str, dict[str, Any]]:
+    return {s: {"settling_time_s": ts, "overshoot_pct": overshoot} for s in SIGNALS}
+
+
+def test_faster_than_lqr_needs_every_one_of_the_six_signals() -> None:
+    smc, lqr = _regulation(2.0), _regulation(3.0)
+    assert rp.faster_than_lqr(smc, lqr).holds
+    smc["z"]["settling_time_s"] = 3.0  # a tie is not faster
+    judged = rp.faster_than_lqr(smc, lqr)
+    assert not judged.holds and "5 of 6" in judged.evidence and "z 3 vs 3 s" in judged.evidence
+    smc["z"]["settling_time_s"] = None  # never settles: slower than anything
+    assert not rp.faster_than_lqr(smc, lqr).holds
+    lqr = _regulation(None)
+    smc["z"]["settling_time_s"] = 9.0
+    assert rp.faster_than_lqr(smc, lqr).holds
+
+
+def test_zero_overshoot_is_judged_at_the_papers_printed_precision() -> None:
+    smc = _regulation(2.0, overshoot=0.049)  # prints as 0.0 %
+    assert rp.zero_overshoot(smc).holds
+    smc["pitch"]["overshoot_pct"] = 0.05  # prints as 0.1 %
+    judged = rp.zero_overshoot(smc)
+    assert not judged.holds and "(pitch)" in judged.evidence
+
+
+def test_zero_overshoot_within_table2_also_needs_every_settling_time() -> None:
+    smc = _regulation(2.9)
+    assert rp.zero_overshoot(smc, table2_settling=True).holds
+    smc["y"]["settling_time_s"] = 3.01  # Table 2: y settles in 3.0 s
+    judged = rp.zero_overshoot(smc, table2_settling=True)
+    assert not judged.holds and "y 3.01 > 3.0 s" in judged.evidence
+    assert rp.zero_overshoot(smc).holds
+
+
+def _tracking(rms: float) -> dict[str, Any]:
+    return {s: {"tracking": {"rms": rms}} for s in ("x", "y", "z")}
+
+
+def test_tracks_better_compares_the_sum_of_the_rms_errors() -> None:
+    assert rp.tracks_better(_tracking(0.5), _tracking(0.6)).holds
+    assert not rp.tracks_better(_tracking(0.6), _tracking(0.5)).holds
+    assert not rp.tracks_better(_tracking(0.5), _tracking(0.5)).holds
+
+
+def test_half_time_of_pid_needs_the_ratio_and_zero_overshoot() -> None:
+    smc = {"settling_time_s": 1.0, "overshoot_pct": 0.0}
+    pid = {"settling_time_s": 2.0, "overshoot_pct": 5.0}
+    assert rp.half_time_of_pid(smc, pid).holds
+    assert not rp.half_time_of_pid({**smc, "settling_time_s": 1.01}, pid).holds
+    assert not rp.half_time_of_pid({**smc, "overshoot_pct": 0.05}, pid).holds
+    assert not rp.half_time_of_pid({**smc, "settling_time_s": None}, pid).holds
+    assert rp.half_time_of_pid(smc, {**pid, "settling_time_s": None}).holds
+
+
+def test_disturbance_rule_uses_each_signals_own_band_and_unit() -> None:
+    effect = {
+        "roll": {"after_s": 0.5, "max_difference": 0.009, "band": 0.0105, "unit": "rad"},
+        "z": {"after_s": 1.2, "max_difference": 0.035, "band": 0.04, "unit": "m"},
+    }
+    judged = rp.disturbance_invisible(effect)
+    assert judged.holds and "0.035 m against 0.04 m" in judged.evidence
+    # 0.035 is visible against a 0.0105 rad band, though not against z's 0.04 m.
+    louder = copy.deepcopy(effect)
+    louder["roll"]["max_difference"] = 0.035
+    judged = rp.disturbance_invisible(louder)
+    assert not judged.holds and "visible (not below the band): roll." in judged.evidence
+    unsettled = copy.deepcopy(effect)
+    unsettled["z"]["max_difference"] = None
+    assert not rp.disturbance_invisible(unsettled).holds
+
+
+def test_disturbance_effect_is_measured_after_the_undisturbed_transient() -> None:
+    four = scenarios.load("IV")
+    clean = four.run("smc-bs", four.cases[0])
+    shifted = dataclasses.replace(clean, state=clean.state.copy())
+    late = clean.t >= 5.0
+    shifted.state[late, 6] += 0.03  # z: 0.03 m, inside 2 % of the 2 m step
+    shifted.state[:, 0] += np.where(clean.t < 0.1, 0.2, 0.0)  # roll: only in the transient
+    effect = rp.disturbance_effect(clean, shifted, four.initial_state)
+    assert set(effect) == {"roll", "pitch", "yaw", "z"}
+    assert effect["z"]["band"] == pytest.approx(0.04) and effect["z"]["unit"] == "m"
+    assert effect["z"]["max_difference"] == pytest.approx(0.03)
+    assert effect["roll"]["band"] == pytest.approx(0.02 * 0.524)
+    assert effect["roll"]["max_difference"] == 0.0
+    assert rp.disturbance_invisible(effect).holds
+    shifted.state[late, 6] += 0.02
+    assert not rp.disturbance_invisible(
+        rp.disturbance_effect(clean, shifted, four.initial_state)
+    ).holds
+
+
+@pytest.mark.parametrize(
+    ("default", "tuned", "expected", "way"),
+    [
+        (True, True, "reproduced", "holds with the default and"),
+        (False, False, "refuted", "fails with the default and"),
+        (True, False, "depends on tuning", "holds with the default gains, fails with the tuned"),
+        (False, True, "depends on tuning", "fails with the default gains, holds with the tuned"),
+    ],
+)
+def test_verdict_combines_the_two_gain_sets(
+    default: bool, tuned: bool, expected: str, way: str
+) -> None:
+    v, how = rp.verdict(rp.Judgement(default, ""), rp.Judgement(tuned, ""))
+    assert v == expected and v in rp.VERDICTS and how.startswith(way)
+
+
+def test_the_impossibility_check_can_fail() -> None:
+    one = scenarios.load("I")
+    target = np.zeros(12)
+    assert rp.blocked_positions(one.initial_state, target, "coupled") == ["y"]
+    assert rp.blocked_positions(one.initial_state, target, "paper-literal") == []
+    mirrored = one.initial_state.copy()
+    mirrored[10] = -1.0  # y starts on the side u_y >= 0 moves it towards: nothing blocks it
+    assert rp.blocked_positions(mirrored, target, "coupled") == []
+    moving = one.initial_state.copy()
+    moving[11] = -0.5  # already moving towards the target: the sign argument does not hold
+    assert rp.blocked_positions(moving, target, "coupled") == []
+    crossing = one.initial_state.copy()
+    crossing[0] = 0.5  # roll starts on the other side: u_y's terms no longer share a sign
+    assert rp.blocked_positions(crossing, target, "coupled") == []
+    assert "impossible" in rp._proof(["y"], one.initial_state)
+    assert "not ruled out" in rp._proof([], mirrored)
+
+
+def test_scenario_iv_noise_and_disturbance_are_read_from_the_scenario() -> None:
+    four = scenarios.load("IV")
+    _, disturbed = rp._iv_cases(four)
+    text = rp.noise_and_disturbance(disturbed)
+    assert "φ 0.0079 rad²" in text and "ψ 0.00899 rad²" in text and "1 ms (1000 Hz)" in text
+    assert "1 sin(2 t) m/s² on the z acceleration" in text
+    other = dataclasses.replace(
+        disturbed, disturbance=Disturbance(sinusoids=(Sinusoid("z", 3.0, 5.0),))
+    )
+    assert "3 sin(5 t) m/s²" in rp.noise_and_disturbance(other)
+
+
+def test_numbers_print_to_three_significant_figures_and_tiny_ones_as_a_bound() -> None:
+    assert rp._fmt(7.169e-42) == "< 1e-06" and rp._fmt(7.6e-08) == "< 1e-06"
+    assert rp._fmt(2.1634) == "2.16" and rp._fmt(0.0) == "0" and rp._fmt(None) == "not settled"
+    assert rp._signed(-3.7366) == "-3.74" and rp._signed(7e-42) == "+< 1e-06"
+
+
+def test_events_are_timed_and_commands_recomputed_from_the_recording() -> None:
+    one = scenarios.load("I")
+    result = one.run("lqr")
+    command = rp.commands(one, "lqr", result, "coupled")
+    np.testing.assert_array_equal(command[:, :4], result.inputs)  # the engine's own commands
+    masks = rp.event_masks(one, "lqr", result, "coupled", command, None)
+    rows = {r["event"]: r for r in rp.event_rows(result, masks)}
+    assert command[0, 0] < 0.0 and rows["negative_thrust_demanded"]["first_s"] == 0.0
+    assert rows["rotor_limit"]["first_s"] == 0.0 and 0.0 < rows["rotor_limit"]["duration_s"] < 1.0
+    sentence = rp.event_sentence("lqr", list(rows.values()), 2.4)
+    assert sentence.startswith("LQR: rotor saturation for") and "before its last" in sentence
+    assert "after its last" in rp.event_sentence("lqr", list(rows.values()), 0.01)
+    assert (
+        rp.event_sentence("lqr", [], 2.4) == "LQR meets no limit: its response is its law's alone."
+    )
+    smc = one.run("smc-bs")
+    smc_command = rp.commands(one, "smc-bs", smc, "coupled")
+    attitude = rp.commanded_attitude(one, "smc-bs", smc_command, smc, "coupled")
+    assert attitude is not None and attitude["clamped"][0]
+    assert np.abs(attitude["phi"]).max() <= np.radians(60.0) + 1e-12
+    assert rp.commanded_attitude(one, "lqr", command, result, "coupled") is None
+
+
+def test_tuned_gains_are_shipped_for_every_paper_controller() -> None:
+    shipped = rp.tuned_gains()
+    assert set(shipped["gains"]) == set(rp.PAPER_CONTROLLERS)
+    for name in rp.PAPER_CONTROLLERS:
+        assert shipped["objective"][name]["tuned"] <= shipped["objective"][name]["default"]
+        rp.with_gains(scenarios.load("I"), {name: shipped["gains"][name]}).controller(name)
+
+
+@pytest.mark.slow
+def test_reproduce_writes_the_report_and_follows_its_rules(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     assert main(["reproduce", "--out", str(tmp_path)]) == 0
     out = capsys.readouterr().out
     assert str((tmp_path / "report.html").resolve()) in out
-    for stem in ("fig2_coupled", "fig2_literal", "fig3_positions", "fig4_angles", "fig5_altitude",
-                 "fig6_angles", "fig7_altitude", "sliding_IV", "inputs_IV"):  # fmt: skip
+    for stem in ("fig2_coupled", "fig2_literal", "fig2_coupled_tuned", "fig3_positions",
+                 "fig4_angles", "fig5_altitude", "fig6_angles", "fig7_altitude", "sliding_IV",
+                 "inputs_IV"):  # fmt: skip
         assert (tmp_path / f"{stem}.png").stat().st_size > 10_000
-        assert (tmp_path / f"{stem}.svg").stat().st_size > 10_000
     results = json.loads((tmp_path / "results.json").read_text())
-    smc = results["scenarios"]["I"]["smc-bs"]
-    for signal in ("roll", "pitch", "yaw", "x", "y", "z"):
-        assert smc[signal]["settling_time_s"] <= PAPER_TABLE2[signal]["smc-bs"][0]
-    # Zero at the paper's printed precision (one decimal); the raw value here is about 1e-7 %.
-    for signal in ("x", "y", "z"):
-        assert smc[signal]["overshoot_pct"] < ZERO_OVERSHOOT_PCT
-    literal = results["scenarios"]["I-paper-literal"]["smc-bs"]
-    assert all(literal[s]["overshoot_pct"] < ZERO_OVERSHOOT_PCT for s in literal)
-    assert set(results["versions"]) >= {"quadtrack", "numpy", "numba"}
-    verdicts = {c["where"]: c["verdict"] for c in results["claims"]}
-    assert set(verdicts.values()) <= set(VERDICTS)
-    assert verdicts["Scenario I, coupled model"] == "refuted"
-    assert verdicts["Scenario I, paper-literal eq. (6) reading"] == "reproduced"
+    sets = results["gain_sets"]
+    # Each verdict is what the rules give on the metrics written beside it.
+    judged = {
+        "Scenario II": lambda g: rp.tracks_better(g["II"]["smc-bs"], g["II"]["backstepping"]),
+        "Scenario III": lambda g: rp.half_time_of_pid(
+            g["III"]["smc-bs"]["z"], g["III"]["pid"]["z"]
+        ),
+    }
+    for claim in results["claims"]:
+        assert claim["verdict"] in rp.VERDICTS
+        if claim["where"] in judged:
+            rule = judged[claim["where"]]
+            d, t = (rule(sets[k]["scenarios"]) for k in rp.GAIN_SETS)
+            assert (claim["verdict"], claim["how"]) == rp.verdict(d, t)
+            assert claim["default"] == d.evidence and claim["tuned"] == t.evidence
+    four = results["gain_sets"]["default"]["scenario_IV_disturbance_effect"]
+    assert {e["unit"] for e in four.values()} == {"rad", "m"}
     with (tmp_path / "table2_coupled.csv").open() as fh:
-        rows = list(csv.DictReader(fh))
-    assert len(rows) == 6 * 2 * 3
+        assert len(list(csv.DictReader(fh))) == 6 * 2 * 3
+    md = (tmp_path / "report.md").read_text()
+    assert "paper → ours (ours − paper)" in md and "e-0" not in md.split("## Scenario II")[0]
+    assert "rotor saturation" in md and "from t = 0 s" in md
     html = (tmp_path / "report.html").read_text()
-    assert html.count("data:image/png;base64,") >= 8 and "refuted" in html
-    assert "impossible" in (tmp_path / "report.md").read_text()
+    assert html.count("data:image/png;base64,") >= 10
     assert not list(tmp_path.glob(".*.tmp"))

@@ -1,13 +1,29 @@
-"""``quadtrack reproduce``: the paper's scenarios, Table 2, Figures 2-7 and a verdict per claim."""
+"""``quadtrack reproduce``: the paper's scenarios, Table 2, Figures 2-7 and a verdict per claim.
+
+Every claim is judged twice, by a rule that can go either way: with each controller's default
+gains, and with each controller tuned by the same search on the same objective and budget (the
+gains in ``tuned_gains.toml``, written by ``scripts/tune_paper_gains.py``; this module never
+tunes). Holds both times: *reproduced*; fails both times: *refuted*; otherwise *depends on
+tuning*, saying which way. The rule, the numbers and the verdict are written side by side.
+
+The events a run met (rotor saturation, the tilt clamp, the thrust floor, a negative thrust
+demand, the tilt-inversion domain, the thrust singularity) are timed from the recording: the
+commands are recomputed by calling the bound control law on the recorded state, reference and
+memory (for a noise-free run these are the commands the engine applied).
+"""
 
 from __future__ import annotations
 
 import base64
 import csv
+import dataclasses
 import itertools
+import math
 import platform
-from collections.abc import Callable
+import tomllib
+from collections.abc import Callable, Mapping
 from dataclasses import asdict, dataclass, field
+from importlib import resources
 from pathlib import Path
 from typing import Any
 
@@ -17,7 +33,8 @@ import numpy as np
 import quadtrack
 from quadtrack import scenarios
 from quadtrack.controllers import SMCBSGains
-from quadtrack.engine.result import SimResult
+from quadtrack.engine.kernel import THRUST_COS_FLOOR
+from quadtrack.engine.result import Event, SimResult
 from quadtrack.io import atomic_path, write_json, write_text
 from quadtrack.metrics import (
     SIGNAL_CHANNEL,
@@ -26,7 +43,9 @@ from quadtrack.metrics import (
     regulation_metrics,
     step_info,
 )
+from quadtrack.params import QuadrotorParams
 from quadtrack.report import figures
+from quadtrack.scenarios import Case, Scenario
 
 # The paper's Table 2: signal -> controller -> (settling time s, overshoot %, steady-state error %).
 PAPER_TABLE2 = {
@@ -39,19 +58,35 @@ PAPER_TABLE2 = {
 }
 VERDICTS = ("reproduced", "refuted", "depends on tuning")
 PAPER_CONTROLLERS = ("smc-bs", "lqr", "backstepping", "pid")
+GAIN_SETS = ("default", "tuned")
 # The paper prints overshoot to one decimal: its "0.0 %" means below 0.05 %. Our raw values are
 # reported as measured (a 1e-8 % crossing shows as such); verdicts compare at the paper's precision.
 ZERO_OVERSHOOT_PCT = 0.05
+SETTLING_BAND = 0.02  # metrics.step_info's default band, a fraction of the step
+TINY = 1e-6  # magnitudes below this print as "< 1e-6"
+UNITS = {"roll": "rad", "pitch": "rad", "yaw": "rad", "x": "m", "y": "m", "z": "m"}
+LABELS = {"smc-bs": "SMC-BS", "lqr": "LQR", "backstepping": "backstepping", "pid": "PID"}
+
+
+@dataclass(frozen=True)
+class Judgement:
+    """Whether a claim's rule holds for one set of metrics, and the numbers that decide it."""
+
+    holds: bool
+    evidence: str
 
 
 @dataclass
 class Claim:
-    """One claim of the paper and what our numbers say about it."""
+    """One claim of the paper, its rule, and what our numbers say about it."""
 
     claim: str
     where: str
-    verdict: str
-    evidence: str
+    rule: str
+    verdict: str  # one of VERDICTS
+    how: str  # which way a "depends on tuning" goes, or "holds/fails with both gain sets"
+    default: str  # evidence with the default gains
+    tuned: str  # evidence with the tuned gains
 
 
 @dataclass
@@ -62,6 +97,218 @@ class Reproduction:
     results: dict[str, Any] = field(default_factory=dict)
     claims: list[Claim] = field(default_factory=list)
     files: list[Path] = field(default_factory=list)
+
+
+# ---------------------------------------------------------------------------------------------
+# Formatting
+
+
+def _fmt(value: Any) -> str:
+    """A number to three significant figures (magnitudes below 1e-6 as "< 1e-6")."""
+    if value is None:
+        return "not settled"
+    if isinstance(value, float):
+        if value == 0.0 or not math.isfinite(value):
+            return f"{value:g}"
+        if abs(value) < TINY:
+            return f"< {TINY:g}"
+        return f"{value:.3g}"
+    return str(value)
+
+
+def _signed(value: float) -> str:
+    if value != 0.0 and abs(value) < TINY:
+        return f"{'+' if value > 0 else '−'}< {TINY:g}"
+    return f"{value:+.3g}"
+
+
+def _label(name: str) -> str:
+    return LABELS.get(name, name)
+
+
+def _list(items: list[str]) -> str:
+    return ", ".join(items) if items else "none"
+
+
+# ---------------------------------------------------------------------------------------------
+# The rules: each takes metrics and returns a Judgement that can go either way.
+
+
+def _settling(m: Mapping[str, Any]) -> float:
+    """Settling time [s]; a signal that never settles counts as infinitely slow."""
+    value = m.get("settling_time_s")
+    return math.inf if value is None else float(value)
+
+
+def faster_than_lqr(smc: Mapping[str, Any], lqr: Mapping[str, Any]) -> Judgement:
+    """Every one of the six settling times of SMC-BS shorter than LQR's."""
+    faster: list[str] = []
+    slower: list[str] = []
+    for s in SIGNAL_INDEX:
+        a, b = _settling(smc[s]), _settling(lqr[s])
+        (faster if a < b else slower).append(f"{s} {_fmt_time(a)} vs {_fmt_time(b)} s")
+    return Judgement(
+        not slower,
+        f"SMC-BS shorter in {len(faster)} of 6 ({_list(faster)}); not shorter: {_list(slower)}.",
+    )
+
+
+def _fmt_time(value: float) -> str:
+    return "not settled" if math.isinf(value) else _fmt(value)
+
+
+def zero_overshoot(smc: Mapping[str, Any], table2_settling: bool = False) -> Judgement:
+    """Every overshoot of SMC-BS 0.0 % at the paper's printed precision (below 0.05 %).
+
+    With ``table2_settling`` every settling time must also be within Table 2's SMC-BS value.
+    """
+    worst = max(SIGNAL_INDEX, key=lambda s: float(smc[s]["overshoot_pct"]))
+    over = [s for s in SIGNAL_INDEX if float(smc[s]["overshoot_pct"]) >= ZERO_OVERSHOOT_PCT]
+    text = (
+        f"largest overshoot {_fmt(float(smc[worst]['overshoot_pct']))} % ({worst}); "
+        f"0.0 % at one decimal fails in: {_list(over)}"
+    )
+    holds = not over
+    if table2_settling:
+        late = [
+            f"{s} {_fmt_time(_settling(smc[s]))} > {PAPER_TABLE2[s]['smc-bs'][0]} s"
+            for s in SIGNAL_INDEX
+            if _settling(smc[s]) > PAPER_TABLE2[s]["smc-bs"][0]
+        ]
+        text += f"; slower than Table 2: {_list(late)}"
+        holds = holds and not late
+    return Judgement(holds, text + ".")
+
+
+def tracks_better(smc: Mapping[str, Any], other: Mapping[str, Any]) -> Judgement:
+    """Sum of the x, y, z RMS tracking errors of SMC-BS below backstepping's."""
+    a = sum(float(smc[s]["tracking"]["rms"]) for s in ("x", "y", "z"))
+    b = sum(float(other[s]["tracking"]["rms"]) for s in ("x", "y", "z"))
+    return Judgement(
+        a < b,
+        f"sum of x, y, z RMS errors: SMC-BS {_fmt(a)} m, backstepping {_fmt(b)} m "
+        f"(ratio {_fmt(a / b)}).",
+    )
+
+
+def half_time_of_pid(smc: Mapping[str, Any], pid: Mapping[str, Any]) -> Judgement:
+    """SMC-BS's altitude settling time at most half PID's, with zero overshoot."""
+    a, b = _settling(smc), _settling(pid)
+    ratio = a / b if math.isfinite(b) else (0.0 if math.isfinite(a) else math.inf)
+    overshoot = float(smc["overshoot_pct"])
+    return Judgement(
+        ratio <= 0.5 and overshoot < ZERO_OVERSHOOT_PCT,
+        f"settling SMC-BS {_fmt_time(a)} s, PID {_fmt_time(b)} s: ratio {_fmt_time(ratio)} "
+        f"(needs ≤ 0.5); SMC-BS overshoot {_fmt(overshoot)} % (needs < {ZERO_OVERSHOOT_PCT} %), "
+        f"PID {_fmt(float(pid['overshoot_pct']))} %.",
+    )
+
+
+def disturbance_effect(
+    clean: SimResult, disturbed: SimResult, initial: np.ndarray
+) -> dict[str, dict[str, Any]]:
+    """Per moving signal: the largest |with − without| after the undisturbed transient.
+
+    The transient ends at the undisturbed run's settling time of that signal; the band is the
+    signal's settling band, 2 % of its step. Units are the signal's (rad or m).
+    """
+    out: dict[str, dict[str, Any]] = {}
+    clean_metrics = regulation_metrics(clean, initial)
+    for signal, m in clean_metrics.items():
+        if m.get("moved", True) is False:
+            continue
+        i = SIGNAL_INDEX[signal]
+        step = abs(float(clean.reference[-1, SIGNAL_CHANNEL[signal], 0]) - float(initial[i]))
+        after = m["settling_time_s"]
+        late = clean.t >= (math.inf if after is None else after)
+        gap = np.abs(disturbed.state[late, i] - clean.state[late, i])
+        out[signal] = {
+            "after_s": after,
+            "max_difference": float(gap.max()) if gap.size else None,
+            "band": SETTLING_BAND * step,
+            "unit": UNITS[signal],
+        }
+    return out
+
+
+def disturbance_invisible(effect: Mapping[str, Mapping[str, Any]]) -> Judgement:
+    """After the transient, every signal's largest with/without difference inside its band."""
+    parts, visible = [], []
+    for signal, e in effect.items():
+        gap, band, unit = e["max_difference"], float(e["band"]), e["unit"]
+        if gap is None:
+            parts.append(f"{signal} never settles without disturbance")
+            visible.append(signal)
+            continue
+        parts.append(
+            f"{signal} {_fmt(float(gap))} {unit} against {_fmt(band)} {unit} after "
+            f"{_fmt(float(e['after_s']))} s"
+        )
+        if gap >= band:
+            visible.append(signal)
+    return Judgement(
+        not visible,
+        f"largest difference with − without disturbance: {'; '.join(parts)}; "
+        f"visible (not below the band): {_list(visible)}.",
+    )
+
+
+def verdict(default: Judgement, tuned: Judgement) -> tuple[str, str]:
+    """The verdict of a claim judged with the default and the tuned gains, and which way."""
+    if default.holds and tuned.holds:
+        return "reproduced", "holds with the default and with the tuned gains"
+    if not default.holds and not tuned.holds:
+        return "refuted", "fails with the default and with the tuned gains"
+    if default.holds:
+        return "depends on tuning", "holds with the default gains, fails with the tuned gains"
+    return "depends on tuning", "fails with the default gains, holds with the tuned gains"
+
+
+def blocked_positions(initial: np.ndarray, target: np.ndarray, variant: str) -> list[str]:
+    """Position axes that cannot reach their target unless some angle overshoots.
+
+    In the coupled model ``ẍ = u_x U1/m − c ẋ`` and ``ÿ = u_y U1/m − c ẏ`` with
+    ``u_x = cφ sθ cψ + sφ sψ`` and ``u_y = cφ sθ sψ − sφ cψ``. Without overshoot each angle
+    stays between its start and its target; if that interval lies within ``[−π/2, 0]`` or
+    ``[0, π/2]`` the sign of its sine is fixed, and if both terms of ``u_x`` (or ``u_y``) then
+    share one sign σ, ``σ u ≥ 0`` throughout. With ``U1 ≥ 0`` (rotors cannot pull) and a start
+    with ``σ v ≥ 0`` the axis can only move towards σ: a target on the other side is out of
+    reach. In the paper-literal model ``u_x, u_y`` are inputs and nothing is blocked.
+
+    Parameters
+    ----------
+    initial, target : ndarray, shape (12,)
+        Initial state and the regulation target (eq. 5 order).
+    variant : str
+        Model variant.
+
+    Returns
+    -------
+    list of str
+        ``"x"`` and/or ``"y"``.
+    """
+    if variant != "coupled":
+        return []
+    signs = []
+    for i in (0, 2, 4):
+        lo, hi = sorted((float(initial[i]), float(target[i])))
+        if lo >= -math.pi / 2 and hi <= 0.0:
+            signs.append(-1)
+        elif lo >= 0.0 and hi <= math.pi / 2:
+            signs.append(1)
+        else:
+            return []
+    s_phi, s_theta, s_psi = signs
+    terms = {"x": ((8, 9), (s_theta, s_phi * s_psi)), "y": ((10, 11), (s_theta * s_psi, -s_phi))}
+    blocked = []
+    for axis, ((p, v), (a, b)) in terms.items():
+        if a == b and a * float(initial[v]) >= 0.0 and a * (target[p] - initial[p]) < 0.0:
+            blocked.append(axis)
+    return blocked
+
+
+# ---------------------------------------------------------------------------------------------
+# Metrics of the scenarios
 
 
 def segment_metrics(result: SimResult) -> dict[str, Any]:
@@ -108,13 +355,194 @@ def sliding_variables(result: SimResult, gains: SMCBSGains) -> dict[str, np.ndar
     return out
 
 
-def _gains(controller: Any) -> dict[str, Any]:
-    """The gains dataclass of a built-in controller, as a dictionary."""
-    return asdict(controller.gains)
+# ---------------------------------------------------------------------------------------------
+# Events and commanded attitude, from the recording
 
 
-def _settling(m: dict[str, Any]) -> float | None:
-    return m.get("settling_time_s")
+def commands(scenario: Scenario, name: str, result: SimResult, variant: str) -> np.ndarray:
+    """The commands ``(U1, U2, U3, U4, u_x, u_y)`` of ``name`` at every recorded sample.
+
+    The bound law is called on the recorded true state, reference and memory; for a run
+    without measurement noise these are the inputs the engine gave it.
+
+    Returns
+    -------
+    ndarray, shape (n_samples, 6)
+    """
+    bound = scenario.controller(name).bind(scenario.params, variant)
+    gains = tuple(float(v) for v in bound.gains)
+    rows = [
+        bound.law(
+            float(t),
+            tuple(float(v) for v in x),
+            tuple(float(v) for v in r.ravel()),
+            gains,
+            tuple(float(v) for v in m),
+        )[0]
+        for t, x, r, m in zip(result.t, result.state, result.reference, result.memory, strict=True)
+    ]
+    return np.asarray(rows, dtype=float).reshape(len(rows), 6)
+
+
+def commanded_attitude(
+    scenario: Scenario, name: str, command: np.ndarray, result: SimResult, variant: str
+) -> dict[str, np.ndarray] | None:
+    """φ_d, θ_d [rad] a position loop commands through its thrust direction ``u_x, u_y``.
+
+    The tilt inversion of the laws that send ``u_x, u_y`` (``controllers._common``, documented in
+    :mod:`quadtrack.controllers.smc_bs`), with the controller's tilt limit and divisor floor,
+    and the clamp flag: where either argument was cut to ``sin(max tilt)``. ``None`` for a law
+    whose command does not carry the direction (LQR, PID) or without position control.
+    """
+    controller = scenario.controller(name)
+    gains = getattr(controller, "gains", None)
+    if (
+        variant != "coupled"
+        or not getattr(controller, "position_control", False)
+        or not hasattr(gains, "max_tilt_deg")
+        or not np.any(command[:, 4:6] != 0.0)
+    ):
+        return None
+    limit = math.sin(math.radians(float(gains.max_tilt_deg)))  # type: ignore[union-attr]
+    floor = float(gains.min_tilt_cos)  # type: ignore[union-attr]
+    psi = result.state[:, 4]
+    u_x, u_y = command[:, 4], command[:, 5]
+    a_raw = u_x * np.sin(psi) - u_y * np.cos(psi)
+    a = np.clip(a_raw, -limit, limit)
+    cos_phi = np.maximum(np.sqrt(1.0 - a * a), floor)
+    b_raw = (u_x * np.cos(psi) + u_y * np.sin(psi)) / cos_phi
+    b = np.clip(b_raw, -limit, limit)
+    return {
+        "phi": np.arcsin(a),
+        "theta": np.arcsin(b),
+        "clamped": (np.abs(a_raw) >= limit) | (np.abs(b_raw) >= limit),
+    }
+
+
+def _rotor_limited(result: SimResult, params: QuadrotorParams) -> np.ndarray:
+    """Samples at which some rotor sits at a speed limit (0, or omega_min / omega_max)."""
+    w = result.rotor_speeds
+    low = params.omega_min or 0.0
+    at_limit = w <= low * (1.0 + 1e-9)
+    if params.omega_max is not None:
+        at_limit |= w >= params.omega_max * (1.0 - 1e-9)
+    return np.asarray(at_limit.any(axis=1))
+
+
+def event_masks(
+    scenario: Scenario,
+    name: str,
+    result: SimResult,
+    variant: str,
+    command: np.ndarray,
+    attitude: dict[str, np.ndarray] | None,
+) -> dict[str, np.ndarray]:
+    """Per event, the recorded samples at which it is active (boolean, shape (n_samples,))."""
+    c = np.cos(result.state[:, 0]) * np.cos(result.state[:, 2])
+    masks = {
+        Event.ROTOR_LIMIT.label: _rotor_limited(result, scenario.params),
+        Event.TILT_DOMAIN.label: command[:, 4] ** 2 + command[:, 5] ** 2 > 1.0,
+        Event.THRUST_SINGULAR.label: c < THRUST_COS_FLOOR,
+        "negative_thrust_demanded": command[:, 0] < 0.0,
+    }
+    gains = getattr(scenario.controller(name), "gains", None)
+    if hasattr(gains, "min_thrust"):
+        floor = float(gains.min_thrust) * scenario.params.m * scenario.params.g  # type: ignore[union-attr]
+        masks["thrust_floor"] = command[:, 0] <= floor * (1.0 + 1e-9)
+    if attitude is not None:
+        masks["tilt_clamp"] = attitude["clamped"]
+    return masks
+
+
+EVENT_WORDS = {
+    "rotor_limit": "rotor saturation",
+    "tilt_domain": "thrust direction outside the tilt inversion",
+    "thrust_singular": "thrust singularity",
+    "negative_thrust_demanded": "negative thrust demanded",
+    "thrust_floor": "thrust floor",
+    "tilt_clamp": "tilt clamp",
+}
+
+
+def event_rows(result: SimResult, masks: Mapping[str, np.ndarray]) -> list[dict[str, Any]]:
+    """Each event met: its first time, how long it was active and when it last was [s].
+
+    Engine events take their first time from the run's own record (integration-step
+    resolution); durations count recorded samples (``record_every`` steps each).
+    """
+    step = float(result.t[1] - result.t[0]) if result.t.size > 1 else 0.0
+    engine = {e.label: t for e, t in result.run_events()}
+    rows = []
+    for label, mask in masks.items():
+        if not mask.any() and label not in engine:
+            continue
+        active = result.t[mask]
+        rows.append(
+            {
+                "event": label,
+                "first_s": engine.get(label, float(active[0]) if active.size else None),
+                "duration_s": float(mask.sum()) * step,
+                "last_s": float(active[-1]) if active.size else None,
+                "share": float(mask.mean()),
+            }
+        )
+    return rows
+
+
+def event_sentence(name: str, rows: list[dict[str, Any]], settled_by: float | None) -> str:
+    """One sentence on what a controller's events mean for the comparison."""
+    who = _label(name)
+    if not rows:
+        return f"{who} meets no limit: its response is its law's alone."
+    parts = [
+        f"{EVENT_WORDS.get(r['event'], r['event'])} for {_fmt(r['duration_s'])} s"
+        + ("" if r["first_s"] is None else f" from t = {_fmt(float(r['first_s']))} s")
+        for r in rows
+    ]
+    ends = [r["last_s"] for r in rows if r["last_s"] is not None]
+    last = max(ends) if ends else 0.0
+    if settled_by is None:
+        tail = "it never settles in every signal, so its metrics are those of a limited response"
+    elif last <= settled_by:
+        tail = (
+            f"all of it ends by t = {_fmt(last)} s, before its last signal settles at "
+            f"{_fmt(settled_by)} s: its transient, and the settling times compared, are partly "
+            "flown at the limits rather than by its law"
+        )
+    else:
+        tail = (
+            f"active until t = {_fmt(last)} s, after its last signal settles at "
+            f"{_fmt(settled_by)} s: its settled response is held by a limit, not by its law alone"
+        )
+    return f"{who}: {'; '.join(parts)}; {tail}."
+
+
+def _last_settling(metrics: Mapping[str, Any]) -> float | None:
+    times = [m.get("settling_time_s") for m in metrics.values() if m.get("moved", True)]
+    if any(t is None for t in times):
+        return None
+    return max((float(t) for t in times if t is not None), default=0.0)
+
+
+# ---------------------------------------------------------------------------------------------
+# Tuned gains
+
+
+def tuned_gains() -> dict[str, Any]:
+    """The shipped tuned gains: ``search`` (how), ``objective`` and ``gains`` per controller."""
+    text = resources.files("quadtrack.report").joinpath("tuned_gains.toml").read_text("utf-8")
+    data: dict[str, Any] = tomllib.loads(text)
+    return data
+
+
+def with_gains(scenario: Scenario, gains: Mapping[str, Mapping[str, Any]]) -> Scenario:
+    """``scenario`` with the gains of the controllers in ``gains`` replaced."""
+    merged = {**scenario.gains, **{c: dict(g) for c, g in gains.items()}}
+    return dataclasses.replace(scenario, gains=merged)
+
+
+# ---------------------------------------------------------------------------------------------
+# Tables and HTML
 
 
 def _table2_rows(metrics: dict[str, dict[str, dict[str, Any]]]) -> list[dict[str, Any]]:
@@ -148,17 +576,17 @@ def _table2_wide(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
     for r in rows:
         key = (r["quantity"], r["controller"])
         row = wide.setdefault(key, {"quantity": r["quantity"], "controller": r["controller"]})
-        diff = "" if r["difference"] is None else f" ({r['difference']:+.3g})"
+        diff = "" if r["difference"] is None else f" ({_signed(r['difference'])})"
         row[r["signal"]] = f"{_fmt(r['paper'])} → {_fmt(r['ours'])}{diff}"
     return list(wide.values())
 
 
-def _fmt(value: Any) -> str:
-    if value is None:
-        return "not settled"
-    if isinstance(value, float):
-        return f"{value:.4g}"
-    return str(value)
+TABLE2_NOTE = (
+    "Each cell reads *paper → ours (ours − paper)*. Settling time: first time after which the "
+    f"signal stays within {SETTLING_BAND:.0%} of its step from the target [s]; overshoot and "
+    "steady-state error in % of the step. Three significant figures; magnitudes below "
+    f"{TINY:g} print as “< {TINY:g}”; “not settled”: the signal never stays in the band."
+)
 
 
 def _markdown_table(rows: list[dict[str, Any]], columns: list[str]) -> str:
@@ -167,115 +595,14 @@ def _markdown_table(rows: list[dict[str, Any]], columns: list[str]) -> str:
     return "\n".join(lines)
 
 
-def _claims(res: dict[str, Any]) -> list[Claim]:
-    claims = []
-    coupled, literal = res["I"]["coupled"]["metrics"], res["I"]["paper-literal"]["metrics"]
-    faster = [
-        s
-        for s in SIGNAL_INDEX
-        if (_settling(coupled["smc-bs"][s]) or 1e9) <= (_settling(coupled["lqr"][s]) or 1e9)
-    ]
-    claims.append(
-        Claim(
-            "SMC-BS settles faster than LQR in every angle and position",
-            "Scenario I, Table 2",
-            "reproduced" if len(faster) == 6 else "depends on tuning",
-            f"SMC-BS is faster in {len(faster)} of 6 signals ({', '.join(faster) or 'none'}) "
-            "against an LQR with Bryson-rule weights; the paper gives no LQR weights, and a "
-            "better-tuned LQR narrows the gap.",
-        )
-    )
-    worst = max(coupled["smc-bs"][s]["overshoot_pct"] for s in SIGNAL_INDEX)
-    claims.append(
-        Claim(
-            "SMC-BS has 0 % overshoot in all six signals",
-            "Scenario I, coupled model",
-            "refuted" if worst >= ZERO_OVERSHOOT_PCT else "reproduced",
-            f"largest overshoot {worst:.1f} % (roll/pitch); zero overshoot in every signal is "
-            "impossible in "
-            "the coupled model from this initial state (proof in the report).",
-        )
-    )
-    worst_lit = max(literal["smc-bs"][s]["overshoot_pct"] for s in SIGNAL_INDEX)
-    slower = [
-        s
-        for s in SIGNAL_INDEX
-        if (_settling(literal["smc-bs"][s]) or 1e9) > PAPER_TABLE2[s]["smc-bs"][0]
-    ]
-    claims.append(
-        Claim(
-            "SMC-BS has 0 % overshoot in all six signals, within Table 2's settling times",
-            "Scenario I, paper-literal eq. (6) reading",
-            "reproduced" if worst_lit < ZERO_OVERSHOOT_PCT and not slower else "refuted",
-            f"largest overshoot {worst_lit:.3g} %; signals slower than Table 2: "
-            f"{', '.join(slower) or 'none'}.",
-        )
-    )
-    two = res["II"]["metrics"]
-    rms = {
-        c: sum(two[c][s]["tracking"]["rms"] for s in ("x", "y", "z"))
-        for c in ("smc-bs", "backstepping")
-    }
-    claims.append(
-        Claim(
-            "SMC-BS tracks better than classical backstepping",
-            "Scenario II",
-            "reproduced" if rms["smc-bs"] < rms["backstepping"] else "depends on tuning",
-            f"sum of x, y, z RMS tracking errors: SMC-BS {rms['smc-bs']:.3f} m, backstepping "
-            f"{rms['backstepping']:.3f} m; both tuned by the same search on Scenario I.",
-        )
-    )
-    three = res["III"]["metrics"]
-    ts_s, ts_p = _settling(three["smc-bs"]["z"]), _settling(three["pid"]["z"])
-    ratio = None if ts_s is None or ts_p is None else ts_s / ts_p
-    os_s = three["smc-bs"]["z"]["overshoot_pct"]
-    verdict = (
-        "reproduced"
-        if ratio is not None and ratio <= 0.5 and os_s < ZERO_OVERSHOOT_PCT
-        else "depends on tuning"
-    )
-    claims.append(
-        Claim(
-            "SMC-BS reaches the altitude in half the time of PID, with zero overshoot",
-            "Scenario III",
-            verdict,
-            f"settling SMC-BS {_fmt(ts_s)} s, PID {_fmt(ts_p)} s (ratio {_fmt(ratio)}); "
-            "SMC-BS overshoot "
-            f"{os_s:.3g} %, PID {three['pid']['z']['overshoot_pct']:.3g} %.",
-        )
-    )
-    gap = res["IV"]["disturbance_effect"]
-    visible = {k: v for k, v in gap.items() if v > 0.02}
-    claims.append(
-        Claim(
-            "noise and disturbance are invisible in the states",
-            "Scenario IV",
-            "refuted" if visible else "reproduced",
-            "largest difference between the runs with and without disturbance after 3 s: "
-            + ", ".join(f"{k} {v:.3g}" for k, v in gap.items())
-            + " (rad or m); over 0.02 counts as visible.",
-        )
-    )
-    return claims
-
-
-def _proof() -> str:
-    return (
-        "**Why zero overshoot in every signal is impossible in the coupled model (Scenario I).** "
-        "No overshoot means φ, θ, ψ each stay in [−1, 0] rad on their way from −1 to 0. There "
-        "sin θ ≤ 0, sin ψ ≤ 0, sin φ ≤ 0 and cos ψ > 0, so the y thrust direction "
-        "u_y = cos φ sin θ sin ψ − sin φ cos ψ is a sum of two non-negative terms: u_y ≥ 0. With "
-        "U1 ≥ 0, ÿ = u_y U1/m − (K6 l/m) ẏ ≥ −(K6 l/m) ẏ, and from rest (ẏ(0) = 0) this gives "
-        "ẏ(t) ≥ 0 for all t: y never falls below its initial 1 m and cannot be regulated to 0. "
-        "So some angle must cross zero — overshoot — for y to return; the figures show roll and "
-        "pitch doing exactly that. In the paper-literal reading u_y is an input and the argument "
-        "does not apply."
-    )
-
-
 def _image_html(path: Path) -> str:
     data = base64.b64encode(path.read_bytes()).decode("ascii")
     return f'<img alt="{path.stem}" src="data:image/png;base64,{data}" style="max-width:100%">'
+
+
+def _inline_html(text: str) -> str:
+    parts = text.split("**")
+    return "".join(f"<b>{p}</b>" if k % 2 else p for k, p in enumerate(parts)).replace("*", "")
 
 
 def _html(markdown_blocks: list[tuple[str, str]], title: str) -> str:
@@ -284,7 +611,7 @@ def _html(markdown_blocks: list[tuple[str, str]], title: str) -> str:
         if kind == "h":
             body.append(f"<h2>{text}</h2>")
         elif kind == "p":
-            body.append(f"<p>{text.replace('**', '')}</p>")
+            body.append(f"<p>{_inline_html(text)}</p>")
         elif kind == "img":
             body.append(_image_html(Path(text)))
         elif kind == "table":
@@ -292,13 +619,14 @@ def _html(markdown_blocks: list[tuple[str, str]], title: str) -> str:
             cells = [[c.strip() for c in ln.strip("|").split("|")] for ln in lines]
             head = "".join(f"<th>{c}</th>" for c in cells[0])
             rows = "".join(
-                "<tr>" + "".join(f"<td>{c}</td>" for c in r) + "</tr>" for r in cells[1:]
+                "<tr>" + "".join(f"<td>{_inline_html(c)}</td>" for c in r) + "</tr>"
+                for r in cells[1:]
             )
             body.append(f"<table><tr>{head}</tr>{rows}</table>")
     style = (
         "body{font-family:sans-serif;max-width:1100px;margin:2em auto;line-height:1.45}"
-        "table{border-collapse:collapse;margin:1em 0}td,th{border:1px solid #bbb;padding:3px 8px}"
-        "th{background:#eee}"
+        "table{border-collapse:collapse;margin:1em 0}td,th{border:1px solid #bbb;padding:3px 8px;"
+        "vertical-align:top}th{background:#eee}"
     )
     return (
         f"<!doctype html><html><head><meta charset='utf-8'><title>{title}</title>"
@@ -306,109 +634,392 @@ def _html(markdown_blocks: list[tuple[str, str]], title: str) -> str:
     )
 
 
+# ---------------------------------------------------------------------------------------------
+# The job
+
+
+def _claims(res: Mapping[str, Any], blocked: list[str]) -> list[Claim]:
+    """Judge every claim with both gain sets."""
+    specs: list[tuple[str, str, str, Callable[[Mapping[str, Any]], Judgement]]] = [
+        (
+            "SMC-BS settles faster than LQR in every angle and position",
+            "Scenario I, coupled model",
+            "every one of the six 2 % settling times of SMC-BS shorter than LQR's",
+            lambda g: faster_than_lqr(g["I"]["coupled"]["smc-bs"], g["I"]["coupled"]["lqr"]),
+        ),
+        (
+            "SMC-BS has 0 % overshoot in all six signals",
+            "Scenario I, coupled model",
+            f"every overshoot below {ZERO_OVERSHOOT_PCT} % (0.0 % at the paper's one decimal)",
+            lambda g: zero_overshoot(g["I"]["coupled"]["smc-bs"]),
+        ),
+        (
+            "SMC-BS has 0 % overshoot in all six signals, within Table 2's settling times",
+            "Scenario I, paper-literal eq. (6) reading",
+            f"every overshoot below {ZERO_OVERSHOOT_PCT} % and every settling time at most "
+            "Table 2's SMC-BS value",
+            lambda g: zero_overshoot(g["I"]["paper-literal"]["smc-bs"], table2_settling=True),
+        ),
+        (
+            "SMC-BS tracks better than classical backstepping",
+            "Scenario II",
+            "sum of the x, y, z RMS tracking errors of SMC-BS lower than backstepping's",
+            lambda g: tracks_better(g["II"]["smc-bs"], g["II"]["backstepping"]),
+        ),
+        (
+            "SMC-BS reaches the altitude in half the time of PID, with zero overshoot",
+            "Scenario III",
+            "z settling-time ratio SMC-BS / PID ≤ 0.5 and SMC-BS overshoot below "
+            f"{ZERO_OVERSHOOT_PCT} %",
+            lambda g: half_time_of_pid(g["III"]["smc-bs"]["z"], g["III"]["pid"]["z"]),
+        ),
+        (
+            "noise and disturbance are invisible in the states",
+            "Scenario IV",
+            "after each signal's undisturbed settling time, the largest |with − without| "
+            f"difference below that signal's settling band ({SETTLING_BAND:.0%} of its step, in "
+            "its unit)",
+            lambda g: disturbance_invisible(g["IV"]["disturbance_effect"]),
+        ),
+    ]
+    claims = []
+    for claim, where, rule, judge in specs:
+        d, t = judge(res["default"]), judge(res["tuned"])
+        v, how = verdict(d, t)
+        evidence_d = d.evidence
+        if claim == "SMC-BS has 0 % overshoot in all six signals" and blocked:
+            evidence_d += (
+                f" From this initial state {' and '.join(blocked)} cannot reach its target "
+                "unless an angle overshoots (proof below), so the rule must fail here."
+            )
+        claims.append(Claim(claim, where, rule, v, how, evidence_d, t.evidence))
+    return claims
+
+
+def _proof(blocked: list[str], initial: np.ndarray) -> str:
+    """The impossibility argument, stated for the axes :func:`blocked_positions` found."""
+    if not blocked:
+        return (
+            "**Zero overshoot in every signal is not ruled out** from this initial state: the "
+            "sign argument of the coupled model (each angle's sine keeps its sign without "
+            "overshoot, which fixes the sign of a thrust direction) blocks no position axis."
+        )
+    angles = ", ".join(
+        f"{n} = {_fmt(float(initial[i]))}" for n, i in (("φ", 0), ("θ", 2), ("ψ", 4))
+    )
+    axes = " and ".join(blocked)
+    return (
+        f"**Why zero overshoot in every signal is impossible in the coupled model "
+        f"(Scenario I).** From {angles} rad, no overshoot keeps each angle between its start and "
+        "0, so each sine keeps the sign it starts with and every cosine stays positive. Then "
+        "in u_x = cφ sθ cψ + sφ sψ and u_y = cφ sθ sψ − sφ cψ a direction whose two terms share "
+        "one sign σ keeps it: σ u ≥ 0. With U1 ≥ 0 (rotors cannot pull), ÿ = u_y U1/m − "
+        "(K6 l/m) ẏ from rest gives σ ẏ ≥ 0: the axis can only move towards σ. This blocks "
+        f"{axes}, whose target lies the other way, so some angle must overshoot for it to "
+        "return. In the paper-literal reading u_x, u_y are inputs and the argument does not "
+        "apply."
+    )
+
+
+def _run_set(
+    gains: Mapping[str, Mapping[str, Any]], progress: Callable[[str], None], tag: str
+) -> tuple[dict[str, Any], dict[str, Any]]:
+    """Every scenario with one gain set: (metrics, runs and the scenarios they came from)."""
+    met: dict[str, Any] = {"I": {}}
+    runs: dict[str, Any] = {"I": {}}
+    one = with_gains(scenarios.load("I"), gains)
+    for variant in ("coupled", "paper-literal"):
+        progress(f"Scenario I ({variant}, {tag} gains)")
+        r = {c: one.run(c, variant=variant) for c in one.controllers}
+        runs["I"][variant] = r
+        met["I"][variant] = {c: regulation_metrics(x, one.initial_state) for c, x in r.items()}
+    progress(f"Scenario II ({tag} gains)")
+    two = with_gains(scenarios.load("II"), gains)
+    runs["II"] = {c: two.run(c) for c in two.controllers}
+    met["II"] = {c: segment_metrics(x) for c, x in runs["II"].items()}
+    progress(f"Scenario III ({tag} gains)")
+    three = with_gains(scenarios.load("III"), gains)
+    runs["III"] = {c: three.run(c) for c in three.controllers}
+    met["III"] = {
+        c: {
+            "z": step_info(
+                x.t,
+                x.state[:, 6],
+                y_initial=float(three.initial_state[6]),
+                y_final=float(x.reference[-1, SIGNAL_CHANNEL["z"], 0]),
+            ).as_dict()
+        }
+        for c, x in runs["III"].items()
+    }
+    progress(f"Scenario IV ({tag} gains)")
+    four = with_gains(scenarios.load("IV"), gains)
+    runs["IV"] = {case.name: four.run("smc-bs", case) for case in four.cases}
+    clean_case, disturbed_case = _iv_cases(four)
+    clean, disturbed = runs["IV"][clean_case.name], runs["IV"][disturbed_case.name]
+    met["IV"] = {
+        "metrics": {n: regulation_metrics(x, four.initial_state) for n, x in runs["IV"].items()},
+        "disturbance_effect": disturbance_effect(clean, disturbed, four.initial_state),
+    }
+    runs["scenarios"] = {"I": one, "II": two, "III": three, "IV": four}
+    return met, runs
+
+
+def _final_reference(result: SimResult) -> np.ndarray:
+    """The state a run's reference ends at (positions and angles; rates 0), shape (12,)."""
+    r = result.reference[-1, :, 0]
+    target = np.zeros(12)
+    for signal, i in SIGNAL_INDEX.items():
+        target[i] = r[SIGNAL_CHANNEL[signal]]
+    return target
+
+
+def _iv_cases(four: Scenario) -> tuple[Case, Case]:
+    """Scenario IV's case without noise and disturbance, and the first one with them."""
+    clean = next(c for c in four.cases if c.noise is None and c.disturbance is None)
+    disturbed = next(c for c in four.cases if c is not clean)
+    return clean, disturbed
+
+
+CHANNEL_UNITS = {"phi": "rad/s²", "theta": "rad/s²", "psi": "rad/s²", "z": "m/s²", "x": "m/s²",
+                 "y": "m/s²"}  # fmt: skip
+SYMBOLS = {"phi": "φ", "theta": "θ", "psi": "ψ", "z": "z", "x": "x", "y": "y"}
+
+
+def noise_and_disturbance(case: Case) -> str:
+    """Scenario IV's noise and disturbance in words, read from the scenario's case."""
+    parts = []
+    if case.noise is not None:
+        variances = ", ".join(
+            f"{SYMBOLS.get(k, k)} {v:.3g} rad²" for k, v in case.noise.variance.items()
+        )
+        period = case.noise.sample_period
+        parts.append(
+            f"Noise ({case.name!r}): variances {variances} per sample, a new sample every "
+            f"{period * 1e3:g} ms ({1.0 / period:g} Hz) on the measured angles (the paper's "
+            "'mW' read as variances); its effect scales with the sample rate (power spectral "
+            "density = variance × sample period)."
+        )
+    if case.disturbance is not None:
+        terms = [
+            f"{w.amplitude:g} sin({w.omega:g} t{f' + {w.phase:g}' if w.phase else ''}) "
+            f"{CHANNEL_UNITS.get(w.channel, '')} on the {SYMBOLS.get(w.channel, w.channel)} "
+            "acceleration"
+            for w in case.disturbance.sinusoids
+        ]
+        terms += [
+            f"a bias of {v:g} {CHANNEL_UNITS.get(k, '')} on the {SYMBOLS.get(k, k)} acceleration"
+            for k, v in case.disturbance.bias.items()
+        ]
+        parts.append(f"Disturbance: {'; '.join(terms) or 'none'}.")
+    return " ".join(parts) or f"Case {case.name!r} has neither noise nor disturbance."
+
+
+def _events(
+    scenario: Scenario, runs: Mapping[str, SimResult], variant: str, controller: str | None
+) -> dict[str, dict[str, Any]]:
+    """Per run (controller or case): commands, commanded attitude, event masks and rows."""
+    out = {}
+    for key, result in runs.items():
+        name = controller or key
+        command = commands(scenario, name, result, variant)
+        attitude = commanded_attitude(scenario, name, command, result, variant)
+        masks = event_masks(scenario, name, result, variant, command, attitude)
+        out[key] = {"attitude": attitude, "masks": masks, "rows": event_rows(result, masks)}
+    return out
+
+
+def _figure_options(events: Mapping[str, Mapping[str, Any]]) -> dict[str, Any]:
+    """Commanded roll/pitch and the shaded intervals of each run, for the figures."""
+    commanded = {
+        k: {0: e["attitude"]["phi"], 2: e["attitude"]["theta"]}
+        for k, e in events.items()
+        if e["attitude"] is not None
+    }
+    shading = {
+        k: {
+            label: e["masks"][key]
+            for key, label in (("rotor_limit", "rotor saturated"), ("tilt_clamp", "tilt clamp"))
+            if key in e["masks"] and e["masks"][key].any()
+        }
+        for k, e in events.items()
+    }
+    return {"commanded": commanded, "shading": shading}
+
+
+def _event_blocks(
+    title: str,
+    events: Mapping[str, Mapping[str, Any]],
+    metrics: Mapping[str, Mapping[str, Any]],
+    noisy: Mapping[str, bool],
+) -> list[tuple[str, str]]:
+    rows = [
+        {
+            "run": _label(k),
+            "event": EVENT_WORDS.get(r["event"], r["event"]),
+            "first (s)": r["first_s"],
+            "active (s)": r["duration_s"],
+            "last (s)": r["last_s"],
+            "share of run": f"{r['share']:.1%}",
+        }
+        for k, e in events.items()
+        for r in e["rows"]
+    ]
+    sentences = []
+    for k, e in events.items():
+        text = event_sentence(k, e["rows"], _last_settling(metrics[k]))
+        if noisy.get(k):
+            text += (
+                " (Its commands are recomputed from the true state; the law saw noisy "
+                "measurements.)"
+            )
+        sentences.append(text)
+    blocks: list[tuple[str, str]] = [("p", f"**Events, {title}.** " + " ".join(sentences))]
+    if rows:
+        columns = ["run", "event", "first (s)", "active (s)", "last (s)", "share of run"]
+        blocks.append(("table", _markdown_table(rows, columns)))
+    return blocks
+
+
 def reproduce(
     directory: Path, progress: Callable[[str], None] = lambda message: None
 ) -> Reproduction:
-    """Run the four scenarios, compute the metrics and write figures, tables and the report."""
+    """Run the four scenarios with both gain sets; write figures, tables and the report."""
     out = Reproduction(Path(directory))
     d = out.directory
-    res: dict[str, Any] = {}
+    shipped = tuned_gains()
+    tuned = {c: shipped["gains"][c] for c in PAPER_CONTROLLERS}
+    met, runs = {}, {}
+    for tag, gains in (("default", {}), ("tuned", tuned)):
+        met[tag], runs[tag] = _run_set(gains, progress, tag)
+    sc = runs["default"]["scenarios"]
+    one, four = sc["I"], sc["IV"]
+    blocked = blocked_positions(
+        one.initial_state, _final_reference(runs["default"]["I"]["coupled"]["smc-bs"]), "coupled"
+    )
+    out.claims = _claims(met, blocked)
 
-    one = scenarios.load("I")
-    res["I"] = {}
-    for variant in ("coupled", "paper-literal"):
-        progress(f"Scenario I ({variant})")
-        runs = {c: one.run(c, variant=variant) for c in one.controllers}
-        res["I"][variant] = {
-            "metrics": {c: regulation_metrics(r, one.initial_state) for c, r in runs.items()},
-            "status": {c: r.message() for c, r in runs.items()},
-        }
-        tag = "coupled" if variant == "coupled" else "literal"
+    progress("figures and events")
+    blocks_events: list[tuple[str, str]] = []
+    tables: list[tuple[str, str]] = []
+    figs: dict[str, Path] = {}
+    for variant, tag in (("coupled", "coupled"), ("paper-literal", "literal")):
+        r = runs["default"]["I"][variant]
+        ev = _events(one, r, variant, None)
+        opts = _figure_options(ev)
+        untracked = (0, 2) if variant == "coupled" else ()
         out.files += figures.plot_responses(
-            runs, d / f"fig2_{tag}", title=f"Fig. 2 — Scenario I, {variant} model"
-        )
+            r, d / f"fig2_{tag}", title=f"Fig. 2 — Scenario I, {variant} model, default gains",
+            untracked=untracked, **opts,
+        )  # fmt: skip
         out.files += figures.plot_inputs(
-            runs, d / f"inputs_I_{tag}", title=f"Scenario I inputs, {variant} model"
+            r, d / f"inputs_I_{tag}", title=f"Scenario I inputs, {variant} model",
+            shading=opts["shading"],
+        )  # fmt: skip
+        figs[f"fig2_{tag}"] = d / f"fig2_{tag}.png"
+        figs[f"inputs_I_{tag}"] = d / f"inputs_I_{tag}.png"
+        blocks_events += _event_blocks(
+            f"Scenario I, {variant} model", ev, met["default"]["I"][variant], {}
         )
+    rt = runs["tuned"]["I"]["coupled"]
+    ev_t = _events(runs["tuned"]["scenarios"]["I"], rt, "coupled", None)
+    out.files += figures.plot_responses(
+        rt, d / "fig2_coupled_tuned", title="Scenario I, coupled model, tuned gains",
+        untracked=(0, 2), **_figure_options(ev_t),
+    )  # fmt: skip
+    figs["fig2_coupled_tuned"] = d / "fig2_coupled_tuned.png"
 
-    progress("Scenario II")
-    two = scenarios.load("II")
-    runs = {c: two.run(c) for c in two.controllers}
-    res["II"] = {
-        "metrics": {c: segment_metrics(r) for c, r in runs.items()},
-        "status": {c: r.message() for c, r in runs.items()},
+    two = sc["II"]
+    r2 = runs["default"]["II"]
+    ev2 = _events(two, r2, "coupled", None)
+    opts2 = _figure_options(ev2)
+    out.files += figures.plot_responses(
+        r2, d / "fig3_positions", title="Fig. 3 — Scenario II positions",
+        signals=[figures.SIGNALS[i] for i in (5, 3, 4)], shading=opts2["shading"],
+    )  # fmt: skip
+    out.files += figures.plot_responses(
+        r2, d / "fig4_angles", title="Fig. 4 — Scenario II angles", signals=figures.SIGNALS[:3],
+        untracked=(0, 2), **opts2,
+    )  # fmt: skip
+    figs["fig3_positions"], figs["fig4_angles"] = d / "fig3_positions.png", d / "fig4_angles.png"
+    seg_settle = {
+        c: {s: {"settling_time_s": _segments_settled(m[s])} for s in ("x", "y", "z", "yaw")}
+        for c, m in met["default"]["II"].items()
     }
-    out.files += figures.plot_responses(
-        runs,
-        d / "fig3_positions",
-        title="Fig. 3 — Scenario II positions",
-        signals=[figures.SIGNALS[i] for i in (5, 3, 4)],
-    )
-    out.files += figures.plot_responses(
-        runs, d / "fig4_angles", title="Fig. 4 — Scenario II angles", signals=figures.SIGNALS[:3]
-    )
+    blocks_events += _event_blocks("Scenario II", ev2, seg_settle, {})
 
-    progress("Scenario III")
-    three = scenarios.load("III")
-    runs = {c: three.run(c) for c in three.controllers}
-    res["III"] = {
-        "metrics": {
-            c: {"z": step_info(r.t, r.state[:, 6], y_initial=0.0, y_final=2.0).as_dict()}
-            for c, r in runs.items()
-        }
-    }
+    three = sc["III"]
+    r3 = runs["default"]["III"]
+    ev3 = _events(three, r3, "coupled", None)
     out.files += figures.plot_responses(
-        runs,
-        d / "fig5_altitude",
-        title="Fig. 5 — Scenario III altitude",
-        signals=[figures.SIGNALS[5]],
-    )
+        r3, d / "fig5_altitude", title="Fig. 5 — Scenario III altitude",
+        signals=[figures.SIGNALS[5]], shading=_figure_options(ev3)["shading"],
+    )  # fmt: skip
+    figs["fig5_altitude"] = d / "fig5_altitude.png"
+    blocks_events += _event_blocks("Scenario III", ev3, met["default"]["III"], {})
 
-    progress("Scenario IV")
-    four = scenarios.load("IV")
-    runs = {case.name: four.run("smc-bs", case) for case in four.cases}
-    clean, noisy = runs["without disturbance"], runs["with disturbance"]
-    late = clean.t >= 3.0
-    gap = {
-        s: float(
-            np.abs(noisy.state[late, SIGNAL_INDEX[s]] - clean.state[late, SIGNAL_INDEX[s]]).max()
-        )
-        for s in ("roll", "pitch", "yaw", "z")
-    }
-    res["IV"] = {
-        "metrics": {name: regulation_metrics(r, four.initial_state) for name, r in runs.items()},
-        "disturbance_effect": gap,
-        "noise": {"variance_rad2": [7.90e-3, 8.80e-3, 8.99e-3], "sample_period_s": 1e-3},
-    }
-    out.files += figures.plot_responses(
-        runs, d / "fig6_angles", title="Fig. 6 — Scenario IV angles", signals=figures.SIGNALS[:3]
-    )
-    out.files += figures.plot_responses(
-        runs,
-        d / "fig7_altitude",
-        title="Fig. 7 — Scenario IV altitude",
-        signals=[figures.SIGNALS[5]],
-    )
-    sliding = {name: sliding_variables(r, SMCBSGains()) for name, r in runs.items()}
+    r4 = runs["default"]["IV"]
+    clean_case, disturbed_case = _iv_cases(four)
+    ev4 = _events(four, r4, four.variant, "smc-bs")
+    effect = met["default"]["IV"]["disturbance_effect"]
+    bands = {SIGNAL_INDEX[s]: e["band"] for s, e in effect.items()}
+    after = {SIGNAL_INDEX[s]: e["after_s"] for s, e in effect.items()}
+    for stem, title, signals in (
+        ("fig6_angles", "Fig. 6 — Scenario IV angles", figures.SIGNALS[:3]),
+        ("fig7_altitude", "Fig. 7 — Scenario IV altitude", [figures.SIGNALS[5]]),
+    ):
+        out.files += figures.plot_difference(
+            r4, d / stem, baseline=clean_case.name, title=title, signals=signals,
+            bands=bands, after=after,
+        )  # fmt: skip
+        figs[stem] = d / f"{stem}.png"
+    sliding = {name: sliding_variables(x, SMCBSGains()) for name, x in r4.items()}
     out.files += figures.plot_series(
-        clean.t, sliding, d / "sliding_IV", title="Scenario IV sliding variables"
+        r4[clean_case.name].t, sliding, d / "sliding_IV", title="Scenario IV sliding variables"
     )
-    out.files += figures.plot_inputs(runs, d / "inputs_IV", title="Scenario IV inputs")
+    out.files += figures.plot_inputs(
+        r4, d / "inputs_IV", title="Scenario IV inputs", shading=_figure_options(ev4)["shading"]
+    )
+    figs["sliding_IV"], figs["inputs_IV"] = d / "sliding_IV.png", d / "inputs_IV.png"
+    noisy = {c.name: c.noise is not None for c in four.cases}
+    blocks_events += _event_blocks("Scenario IV (SMC-BS)", ev4, met["default"]["IV"]["metrics"],
+                                   noisy)  # fmt: skip
 
-    out.claims = _claims(res)
     res_json = {
-        "scenarios": {
-            "I": res["I"]["coupled"]["metrics"],
-            "I-paper-literal": res["I"]["paper-literal"]["metrics"],
-            "II": res["II"]["metrics"],
-            "III": res["III"]["metrics"],
-            "IV": res["IV"]["metrics"],
+        "gain_sets": {
+            tag: {
+                "scenarios": {
+                    "I": met[tag]["I"]["coupled"],
+                    "I-paper-literal": met[tag]["I"]["paper-literal"],
+                    "II": met[tag]["II"],
+                    "III": met[tag]["III"],
+                    "IV": met[tag]["IV"]["metrics"],
+                },
+                "scenario_IV_disturbance_effect": met[tag]["IV"]["disturbance_effect"],
+            }
+            for tag in GAIN_SETS
         },
-        "scenario_IV_disturbance_effect": gap,
+        "scenarios": {
+            "I": met["default"]["I"]["coupled"],
+            "I-paper-literal": met["default"]["I"]["paper-literal"],
+            "II": met["default"]["II"],
+            "III": met["default"]["III"],
+            "IV": met["default"]["IV"]["metrics"],
+        },
+        "scenario_IV_disturbance_effect": effect,
         "claims": [asdict(c) for c in out.claims],
+        "events": {
+            "I": {
+                v: {k: e["rows"] for k, e in _events(one, runs["default"]["I"][v], v, None).items()}
+                for v in ("coupled", "paper-literal")
+            },
+            "II": {k: e["rows"] for k, e in ev2.items()},
+            "III": {k: e["rows"] for k, e in ev3.items()},
+            "IV": {k: e["rows"] for k, e in ev4.items()},
+        },
         "model_variants": ["coupled", "paper-literal"],
         "parameters": asdict(one.params),
         "gains": {c: _gains(one.controller(c)) for c in PAPER_CONTROLLERS},
+        "tuned": shipped,
         "seeds": {"IV": four.seed},
         "versions": {
             "quadtrack": quadtrack.__version__,
@@ -420,9 +1031,8 @@ def reproduce(
     out.results = res_json
     out.files.append(write_json(d / "results.json", res_json))
 
-    blocks: list[tuple[str, str]] = []
     for variant, tag in (("coupled", "coupled"), ("paper-literal", "literal")):
-        rows = _table2_rows(res["I"][variant]["metrics"])
+        rows = _table2_rows(met["default"]["I"][variant])
         with atomic_path(d / f"table2_{tag}.csv") as tmp, tmp.open("w", newline="") as fh:
             writer = csv.DictWriter(fh, fieldnames=list(rows[0]))
             writer.writeheader()
@@ -430,37 +1040,69 @@ def reproduce(
         out.files.append(d / f"table2_{tag}.csv")
         table = _markdown_table(_table2_wide(rows), ["quantity", "controller", *SIGNAL_INDEX])
         out.files.append(
-            write_text(d / f"table2_{tag}.md", f"# Table 2, {variant} model\n\n{table}\n")
+            write_text(
+                d / f"table2_{tag}.md",
+                f"# Table 2, {variant} model\n\n{table}\n\n{TABLE2_NOTE}\n",
+            )
         )
-        blocks += [
-            ("h", f"Table 2 — Scenario I, {variant} model"),
+        tables += [
+            ("h", f"Table 2 — Scenario I, {variant} model, default gains"),
             ("table", table),
-            ("img", str(d / f"fig2_{tag}.png")),
+            ("p", TABLE2_NOTE),
+            ("img", str(figs[f"fig2_{tag}"])),
+            ("img", str(figs[f"inputs_I_{tag}"])),
         ]
-    claim_rows = [asdict(c) for c in out.claims]
-    blocks = [
-        ("h", "The paper's claims"),
-        ("table", _markdown_table(claim_rows, ["claim", "where", "verdict", "evidence"])),
-        ("p", _proof()),
-        *blocks,
-    ]
-    blocks += [
-        ("h", "Scenario II — tracking"),
-        ("img", str(d / "fig3_positions.png")),
-        ("img", str(d / "fig4_angles.png")),
-        ("h", "Scenario III — altitude"),
-        ("img", str(d / "fig5_altitude.png")),
-        ("h", "Scenario IV — noise and disturbance"),
+    tuned_rows = _table2_rows(met["tuned"]["I"]["coupled"])
+    tables += [
+        ("h", "Table 2 — Scenario I, coupled model, tuned gains"),
         (
-            "p",
-            "Noise: variances 7.90e-3, 8.80e-3, 8.99e-3 rad² per sample at 1 kHz on the measured "
-            "φ, θ, ψ (the paper's 'mW'); its effect scales with the sample rate "
-            "(power spectral density = variance × sample period). Disturbance: sin(2t) m/s² on z̈.",
+            "table",
+            _markdown_table(_table2_wide(tuned_rows), ["quantity", "controller", *SIGNAL_INDEX]),
         ),
-        ("img", str(d / "fig6_angles.png")),
-        ("img", str(d / "fig7_altitude.png")),
-        ("img", str(d / "sliding_IV.png")),
-        ("img", str(d / "inputs_IV.png")),
+        ("p", TABLE2_NOTE),
+        ("img", str(figs["fig2_coupled_tuned"])),
+    ]
+    claim_rows = [
+        {
+            "claim": f"{c.claim} ({c.where})",
+            "rule": c.rule,
+            "verdict": f"**{c.verdict}**: {c.how}",
+            "default gains": c.default,
+            "tuned gains": c.tuned,
+        }
+        for c in out.claims
+    ]
+    blocks: list[tuple[str, str]] = [
+        ("h", "The paper's claims"),
+        ("p", _gain_sets_text(shipped)),
+        (
+            "table",
+            _markdown_table(
+                claim_rows, ["claim", "rule", "verdict", "default gains", "tuned gains"]
+            ),
+        ),
+        ("p", _proof(blocked, one.initial_state)),
+        (
+            "table",
+            _markdown_table(
+                _objective_rows(shipped), ["controller", "objective, default", "objective, tuned"]
+            ),
+        ),
+        *tables,
+        ("h", "Scenario II — tracking"),
+        ("img", str(figs["fig3_positions"])),
+        ("img", str(figs["fig4_angles"])),
+        ("h", "Scenario III — altitude"),
+        ("img", str(figs["fig5_altitude"])),
+        ("h", "Scenario IV — noise and disturbance"),
+        ("p", noise_and_disturbance(disturbed_case)),
+        ("img", str(figs["fig6_angles"])),
+        ("img", str(figs["fig7_altitude"])),
+        ("img", str(figs["sliding_IV"])),
+        ("img", str(figs["inputs_IV"])),
+        ("h", "Events: what the runs ran into"),
+        ("p", _EVENTS_NOTE),
+        *blocks_events,
     ]
     md = ["# quadtrack reproduction of 'Tracking Control Design for Quadrotor UAV'", ""]
     for kind, text in blocks:
@@ -478,9 +1120,73 @@ def reproduce(
     return out
 
 
+_EVENTS_NOTE = (
+    "Each run's events with the time they first occurred (the engine's record, to the "
+    "integration step), how long they were active and when last (counted on the recorded "
+    "samples). Rotor saturation: a rotor at a speed limit (0 when it would have to pull); "
+    "thrust floor: the law's U1 at its floor; negative thrust demanded: the law's U1 below 0; "
+    "tilt clamp: the roll or pitch the position loop asks for cut to its tilt limit; thrust "
+    "direction outside the tilt inversion: u_x² + u_y² > 1; thrust singularity: "
+    f"cos φ cos θ < {THRUST_COS_FLOOR:g}."
+)
+
+
+def _segments_settled(m: Mapping[str, Any]) -> float | None:
+    """When the last reference segment of a tracked signal settled [s from t = 0]."""
+    last = 0.0
+    for seg in m["segments"]:
+        if seg["settling_time_s"] is None:
+            return None
+        last = max(last, float(seg["from_s"]) + float(seg["settling_time_s"]))
+    return last
+
+
+def _gain_sets_text(shipped: Mapping[str, Any]) -> str:
+    s = shipped["search"]
+    return (
+        "Each claim is judged by its rule twice: with every controller's default gains, and "
+        f"with every controller tuned by the same search ({s['sampler'].upper()}, seed "
+        f"{s['seed']}, {s['trials']} trials from its defaults, objective {s['objective']!r} on "
+        f"Scenario {s['scenario']}; gains shipped in tuned_gains.toml, regenerated by "
+        "scripts/tune_paper_gains.py). Holds both times: reproduced; fails both times: refuted; "
+        "otherwise: depends on tuning, which way said."
+    )
+
+
+def _objective_rows(shipped: Mapping[str, Any]) -> list[dict[str, Any]]:
+    return [
+        {
+            "controller": _label(c),
+            "objective, default": float(shipped["objective"][c]["default"]),
+            "objective, tuned": float(shipped["objective"][c]["tuned"]),
+        }
+        for c in PAPER_CONTROLLERS
+    ]
+
+
+def _gains(controller: Any) -> dict[str, Any]:
+    """The gains dataclass of a built-in controller, as a dictionary."""
+    return asdict(controller.gains)
+
+
 def summary_lines(rep: Reproduction) -> list[str]:
     """A short terminal summary: one line per claim."""
-    return [f"{c.verdict:<18} {c.claim} ({c.where})" for c in rep.claims]
+    return [f"{c.verdict:<18} {c.claim} ({c.where}): {c.how}" for c in rep.claims]
 
 
-__all__ = ["VERDICTS", "Claim", "Reproduction", "reproduce", "summary_lines"]
+__all__ = [
+    "VERDICTS",
+    "Claim",
+    "Judgement",
+    "Reproduction",
+    "blocked_positions",
+    "disturbance_effect",
+    "disturbance_invisible",
+    "faster_than_lqr",
+    "half_time_of_pid",
+    "reproduce",
+    "summary_lines",
+    "tracks_better",
+    "verdict",
+    "zero_overshoot",
+]
