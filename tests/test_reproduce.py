@@ -6,6 +6,7 @@ import copy
 import csv
 import dataclasses
 import json
+import re
 from pathlib import Path
 from typing import Any
 
@@ -226,7 +227,8 @@ def test_reproduce_writes_the_report_and_follows_its_rules(
     with (tmp_path / "table2_coupled.csv").open() as fh:
         assert len(list(csv.DictReader(fh))) == 6 * 2 * 3
     md = (tmp_path / "report.md").read_text()
-    assert "paper → ours (ours − paper)" in md and "e-0" not in md.split("## Scenario II")[0]
+    assert "paper → ours (ours − paper)" in md
+    assert not re.search(r"\d\.\d{3,}e|\de-(0[7-9]|[1-9]\d)", md)  # 3 figures; tiny as "< 1e-06"
     assert "rotor saturation" in md and "from t = 0 s" in md
     html = (tmp_path / "report.html").read_text()
     assert html.count("data:image/png;base64,") >= 10
