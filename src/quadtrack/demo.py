@@ -34,7 +34,7 @@ class DemoOutput:
 
 
 def run_demo(directory: Path) -> DemoOutput:
-    """Fly PD from a 0.1 rad tilt through a 1 m climb and a 0.5 rad yaw step; write figures, JSON."""
+    """Fly PD from a 0.1 rad tilt through a 1 m climb and a 0.5 rad yaw step; write files."""
     params = qt.QuadrotorParams.preset("paper")
     reference = qt.Reference(
         segments={
