@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import re
 import subprocess
 import sys
+import tomllib
 from pathlib import Path
 
 import numpy as np
@@ -42,11 +44,16 @@ BAD = [
     ('variant = "exact"', "allowed: coupled, paper-literal"),
     ('controllers = ["mpc"]', "unknown controller 'mpc'"),
     ("[vehicle]\nmass = 1.0", "vehicle.mass: unknown key; allowed: Ix, Iy"),
-    ("[vehicle]\nm = -1.0", "QuadrotorParams.m must be > 0"),
+    ("[vehicle]\nm = -1.0", "bad.toml: vehicle.m: must be > 0, got -1.0"),
     ('[vehicle]\npreset = "crazyflie"', "allowed: os4, paper"),
     ("[initial]\nroll = 1.0", "initial.roll: unknown key"),
     ("[gains.smc-bs]\nk13 = 1.0", "gains.smc-bs.k13: unknown key"),
-    ("[gains.smc-bs]\nk2 = -3.0", "SMCBSGains.k2 must be > 0"),
+    ("[gains.smc-bs]\nk2 = -3.0", "bad.toml: gains.smc-bs.k2: must be > 0, got -3.0"),
+    ("[options]\nsmc-bs = 3", "bad.toml: options.smc-bs: expected a table of option = value"),
+    (
+        '[[cases]]\nname = "c"\nnoise = { sample_period = 0.0015, variance = {} }',
+        "bad.toml: cases[0].noise.sample_period: must be a whole multiple of dt = 0.001 s",
+    ),
     ('[[reference]]\nchannel = "yaw"', "allowed: phi, theta, psi, z, x, y"),
     (
         '[[reference]]\nchannel = "z"\nsegments = [{ start = 2.0, target = 1.0, duration = 3.0, '
@@ -75,9 +82,7 @@ def test_bad_files_are_refused_naming_the_key(tmp_path: Path, line: str, message
         else []
     )
     path.write_text(base + ("\n".join(top) if top else line) + "\n")
-    with pytest.raises(
-        ScenarioError, match=message.replace("(", r"\(").replace(")", r"\)").replace("?", r"\?")
-    ):
+    with pytest.raises(ScenarioError, match=re.escape(message)):
         scenarios.load(path)
     done = subprocess.run([sys.executable, "-m", "quadtrack.cli", "run", str(path)],
                           capture_output=True, text=True, check=False)  # fmt: skip
@@ -102,6 +107,27 @@ def test_list_show_and_run(capsys: pytest.CaptureFixture[str], tmp_path: Path) -
     copy = tmp_path / "mine.toml"
     copy.write_text(text.replace("duration = 10.0", "duration = 3.0"))
     assert main(["run", str(copy), "--json"]) == 0
-    assert '"smc-bs"' in capsys.readouterr().out
-    assert main(["show", "V"]) == 2
-    assert "unknown built-in scenario 'V'" in capsys.readouterr().err
+    assert '"smc-bs | nominal"' in capsys.readouterr().out
+    for command in ("show", "run"):  # one message for a name that is no built-in and no file
+        assert main([command, "V"]) == 2
+        assert capsys.readouterr().err == (
+            "quadtrack: error: unknown built-in scenario 'V'; allowed: I, II, III, IV\n"
+        )
+
+
+def test_a_file_without_suffix_is_still_a_file(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.chdir(tmp_path)
+    Path("hover").write_text('name = "hover"\nduration = 0.1\n', encoding="utf-8")
+    assert scenarios.load("hover").name == "hover"
+
+
+def test_run_label_is_controller_and_case() -> None:
+    assert scenarios.run_label("smc-bs", "nominal") == "smc-bs | nominal"
+
+
+def test_options_reach_the_controller() -> None:
+    text = 'name = "t"\nduration = 0.1\n[options.smc-bs]\nlaw = "paper"\nposition_control = false\n'
+    controller = scenarios.parse(tomllib.loads(text), "t").controller("smc-bs")
+    assert controller.law == "paper" and controller.position_control is False  # type: ignore[attr-defined]

@@ -196,17 +196,45 @@ class _Reader:
             raise self.fail(f"{where}{key}", f"got {value!r}; allowed: {', '.join(choices)}")
         return value
 
-    def table(self, table: dict[str, Any], key: str, where: str) -> dict[str, Any]:
+    def flag(self, table: dict[str, Any], key: str, where: str, *, default: bool) -> bool:
+        value = table.get(key, default)
+        if not isinstance(value, bool):
+            raise self.fail(
+                f"{where}{key}", f"expected true or false, got {type(value).__name__} {value!r}"
+            )
+        return value
+
+    def table(
+        self, table: dict[str, Any], key: str, where: str, *, what: str = "a table"
+    ) -> dict[str, Any]:
         value = table.get(key, {})
         if not isinstance(value, dict):
-            raise self.fail(f"{where}{key}", f"expected a table, got {type(value).__name__}")
+            raise self.fail(
+                f"{where}{key}", f"expected {what}, got {type(value).__name__} {value!r}"
+            )
         return value
 
     def tables(self, table: dict[str, Any], key: str, where: str) -> list[dict[str, Any]]:
         value = table.get(key, [])
         if not isinstance(value, list) or not all(isinstance(v, dict) for v in value):
-            raise self.fail(f"{where}{key}", "expected an array of tables")
+            raise self.fail(
+                f"{where}{key}",
+                f"expected an array of tables, got {type(value).__name__} {value!r}",
+            )
         return value
+
+    def rekeyed(self, where: str, owner: type[Any], error: Exception) -> ScenarioError:
+        """A dataclass's own check, ``Owner.field must …``, as ``where.field: must …``.
+
+        The dataclasses (vehicle, gains, controllers) validate their fields and name them as
+        ``Owner.field``; in a scenario file the same field is the key ``where.field``.
+        """
+        text = str(error)
+        head, _, rest = text.partition(" ")
+        prefix, _, name = head.partition(".")
+        if prefix == owner.__name__ and name.split("[")[0] in owner.__dataclass_fields__:
+            return self.fail(f"{where}.{name}", rest)
+        return self.fail(where, text)
 
 
 TOP_KEYS = (
@@ -244,7 +272,7 @@ def _vehicle(r: _Reader, table: dict[str, Any]) -> QuadrotorParams:
     try:
         return QuadrotorParams.preset(preset, **overrides)
     except QuadtrackError as error:
-        raise r.fail("vehicle", str(error)) from None
+        raise r.rekeyed("vehicle", QuadrotorParams, error) from None
 
 
 def _reference(r: _Reader, entries: list[dict[str, Any]]) -> Reference:
@@ -303,7 +331,7 @@ def _disturbance(r: _Reader, table: dict[str, Any], where: str) -> Disturbance |
     return Disturbance(bias=bias, sinusoids=tuple(terms))
 
 
-def _noise(r: _Reader, table: dict[str, Any], where: str) -> MeasurementNoise | None:
+def _noise(r: _Reader, table: dict[str, Any], where: str, dt: float) -> MeasurementNoise | None:
     if not table:
         return None
     r.keys(table, ("sample_period", "variance"), where)
@@ -312,7 +340,38 @@ def _noise(r: _Reader, table: dict[str, Any], where: str) -> MeasurementNoise | 
     variance = {
         k: r.number(variance_table, k, f"{where}variance.", minimum=0.0) for k in variance_table
     }
-    return MeasurementNoise(variance, r.number(table, "sample_period", where, positive=True))
+    period = r.number(table, "sample_period", where, positive=True)
+    if whole_multiple(period, dt) is None:
+        raise r.fail(
+            f"{where}sample_period", f"must be a whole multiple of dt = {dt:g} s, got {period:g} s"
+        )
+    return MeasurementNoise(variance, period)
+
+
+def _options(r: _Reader, name: str, table: object) -> dict[str, Any]:
+    """``[options.NAME]``: the controller's own settings (not its gains), by type and value."""
+    where = f"options.{name}"
+    if not isinstance(table, dict):
+        raise r.fail(
+            where, f"expected a table of option = value, got {type(table).__name__} {table!r}"
+        )
+    cls = controllers.REGISTRY[name][0]
+    defaults = {
+        f.name: f.default for f in dataclasses.fields(cls) if f.name not in ("gains", "name")
+    }
+    if not defaults and table:
+        raise r.fail(f"{where}.{next(iter(table))}", f"unknown key; {name} takes no options")
+    r.keys(table, tuple(defaults), f"{where}.")
+    for key in table:
+        if isinstance(defaults[key], bool):
+            r.flag(table, key, f"{where}.", default=bool(defaults[key]))
+        else:
+            r.text(table, key, f"{where}.")
+        try:
+            cls(**{key: table[key]})
+        except QuadtrackError as error:
+            raise r.rekeyed(where, cls, error) from None
+    return dict(table)
 
 
 def _spread_value(r: _Reader, table: dict[str, Any], key: str, where: str) -> FieldSpread:
@@ -418,9 +477,7 @@ def parse(data: dict[str, Any], source: str) -> Scenario:
                 "controllers",
                 f"unknown controller {name!r}; allowed: {', '.join(controllers.REGISTRY)}",
             )
-    position = data.get("position_control", True)
-    if not isinstance(position, bool):
-        raise r.fail("position_control", f"expected true or false, got {position!r}")
+    position = r.flag(data, "position_control", "", default=True)
     initial_table = r.table(data, "initial", "")
     r.keys(initial_table, dynamics.STATE_NAMES, "initial.")
     x0 = np.zeros(dynamics.N_STATES)
@@ -429,16 +486,20 @@ def parse(data: dict[str, Any], source: str) -> Scenario:
     gains_table = r.table(data, "gains", "")
     r.keys(gains_table, tuple(controllers.REGISTRY), "gains.")
     gains: dict[str, dict[str, Any]] = {}
-    for name, table in gains_table.items():
-        if not isinstance(table, dict):
-            raise r.fail(f"gains.{name}", "expected a table of gain = value")
-        r.keys(table, tuple(controllers.REGISTRY[name][1].__dataclass_fields__), f"gains.{name}.")
+    for name in gains_table:
+        table = r.table(gains_table, name, "gains.", what="a table of gain = value")
+        gains_cls = controllers.REGISTRY[name][1]
+        r.keys(table, tuple(gains_cls.__dataclass_fields__), f"gains.{name}.")
+        try:
+            gains_cls(**table)
+        except QuadtrackError as error:
+            raise r.rekeyed(f"gains.{name}", gains_cls, error) from None
         gains[name] = dict(table)
     options_table = r.table(data, "options", "")
     r.keys(options_table, tuple(controllers.REGISTRY), "options.")
-    options = {name: dict(table) for name, table in options_table.items()}
+    options = {name: _options(r, name, table) for name, table in options_table.items()}
     base_disturbance = _disturbance(r, r.table(data, "disturbance", ""), "disturbance.")
-    base_noise = _noise(r, r.table(data, "noise", ""), "noise.")
+    base_noise = _noise(r, r.table(data, "noise", ""), "noise.", dt)
     cases = []
     for k, case in enumerate(r.tables(data, "cases", "")):
         where = f"cases[{k}]."
@@ -448,16 +509,9 @@ def parse(data: dict[str, Any], source: str) -> Scenario:
                 r.text(case, "name", where),
                 _disturbance(r, r.table(case, "disturbance", where), f"{where}disturbance.")
                 or base_disturbance,
-                _noise(r, r.table(case, "noise", where), f"{where}noise.") or base_noise,
+                _noise(r, r.table(case, "noise", where), f"{where}noise.", dt) or base_noise,
             )
         )
-    for variation in cases or [Case(noise=base_noise)]:
-        held = variation.noise
-        if held is not None and whole_multiple(held.sample_period, dt) is None:
-            raise r.fail(
-                "noise.sample_period",
-                f"must be a whole multiple of dt = {dt:g} s, got {held.sample_period:g} s",
-            )
     spread, mc_runs, mc_chunk = _montecarlo(r, r.table(data, "montecarlo", ""))
     scenario = Scenario(
         name=names,
@@ -483,14 +537,6 @@ def parse(data: dict[str, Any], source: str) -> Scenario:
         bounds=_bounds(r, r.table(data, "tune", "")),
         source=source,
     )
-    # Build each controller once (those run, and those given gains) so bad gains fail here.
-    for name in dict.fromkeys([*scenario.controllers, *gains, *options]):
-        try:
-            scenario.controller(name)
-        except QuadtrackError as error:
-            raise r.fail(f"gains.{name}", str(error)) from None
-        except TypeError as error:
-            raise r.fail(f"options.{name}", str(error)) from None
     return scenario
 
 
@@ -505,12 +551,27 @@ def builtin_text(name: str) -> str:
     )
 
 
+def run_label(controller: str, case: str) -> str:
+    """The name of one run of a scenario, ``"CONTROLLER | CASE"`` (``"smc-bs | nominal"``).
+
+    One form for every place a run is named: ``quadtrack run`` (text and ``--json``),
+    ``run --mc-run``, the runs of a results file (``--save``, :func:`quadtrack.load`) and the
+    entries of a Monte Carlo summary.
+    """
+    return f"{controller} | {case}"
+
+
 def load(name_or_path: str | Path) -> Scenario:
-    """Load a built-in scenario by name (``"I"`` … ``"IV"``) or a scenario file by path."""
-    if str(name_or_path) in BUILTIN:
+    """Load a built-in scenario by name (``"I"`` … ``"IV"``) or a scenario file by path.
+
+    A name that is no file and looks like a name, not a path (no folder, no suffix), is taken
+    for a built-in name: ``quadtrack run V`` says which built-in names there are.
+    """
+    path = Path(name_or_path)
+    looks_like_a_name = path.name == str(name_or_path) and not path.suffix
+    if str(name_or_path) in BUILTIN or (looks_like_a_name and not path.is_file()):
         text, source = builtin_text(str(name_or_path)), f"builtin:{name_or_path}"
     else:
-        path = Path(name_or_path)
         if not path.is_file():
             raise ScenarioError(
                 f"{path}: no such scenario file (built-in names: {', '.join(BUILTIN)})"
