@@ -590,8 +590,9 @@ TABLE2_NOTE = (
 
 
 def _markdown_table(rows: list[dict[str, Any]], columns: list[str]) -> str:
+    # A "|" inside a cell would split it: cells use "‖" for absolute values instead.
     lines = ["| " + " | ".join(columns) + " |", "|" + "---|" * len(columns)]
-    lines += ["| " + " | ".join(_fmt(r[c]) for c in columns) + " |" for r in rows]
+    lines += ["| " + " | ".join(_fmt(r[c]).replace("|", "‖") for c in columns) + " |" for r in rows]
     return "\n".join(lines)
 
 
@@ -676,7 +677,7 @@ def _claims(res: Mapping[str, Any], blocked: list[str]) -> list[Claim]:
         (
             "noise and disturbance are invisible in the states",
             "Scenario IV",
-            "after each signal's undisturbed settling time, the largest |with − without| "
+            "after each signal's undisturbed settling time, the largest absolute with − without "
             f"difference below that signal's settling band ({SETTLING_BAND:.0%} of its step, in "
             "its unit)",
             lambda g: disturbance_invisible(g["IV"]["disturbance_effect"]),
