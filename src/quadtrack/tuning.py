@@ -260,7 +260,7 @@ def _report(
     better = next((t.number for t in finished if t.value < first.value), None)
     best_gains = gains_from_trial(scenario, controller, best.params)
     lines = [f"[gains.{controller}]"] + [
-        f"{k} = {_toml_value(v)}" for k, v in sorted(best_gains.items())
+        f"{k} = {toml_value(v)}" for k, v in sorted(best_gains.items())
     ]
     snippet = "\n".join(lines) + "\n"
     files = [write_text(out / "best_gains.toml", snippet)]
@@ -287,7 +287,7 @@ def _report(
                   len(finished), files)  # fmt: skip
 
 
-def _toml_value(value: float | tuple[float, ...]) -> str:
+def toml_value(value: float | tuple[float, ...]) -> str:
     """A gain as TOML: a number, or an array of numbers, six significant figures."""
     if isinstance(value, tuple):
         return "[" + ", ".join(f"{v:.6g}" for v in value) + "]"
