@@ -10,6 +10,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+import pyarrow as pa
 import pyarrow.parquet as pq
 import pytest
 
@@ -22,7 +23,7 @@ from quadtrack.metrics import (
     integral_errors,
     step_info,
 )
-from quadtrack.randomize import DEFAULT_SPREAD, FieldSpread, Spread, perturb
+from quadtrack.randomize import DEFAULT_SPREAD, VEHICLE_FIELDS, FieldSpread, Spread, perturb
 
 # Scenario I shortened to 2 s, with a disturbance and noise so that every draw is exercised.
 SHORT = """
@@ -218,6 +219,8 @@ def test_summary_counts_statuses_and_never_holds_nan(short_file: Path, tmp_path:
     text = (tmp_path / "s" / "summary.json").read_text()
     assert "NaN" not in text and "Infinity" not in text
     assert (tmp_path / "s" / "settling.png").is_file()
+    md = (tmp_path / "s" / "summary.md").read_text()
+    assert all(f"- {w['text']}" in md for w in entry["worst"]) and "None" not in md
     table = pq.read_table(next((tmp_path / "s" / "chunks").glob("*.parquet")))
     assert table.num_rows == 40
 
@@ -237,3 +240,84 @@ def test_ctrl_c_keeps_finished_chunks_and_says_how_to_resume(
     assert 2 <= len(kept) < 15
     for path in kept:  # every kept chunk is whole and readable
         assert pq.read_table(path).num_rows == 40
+
+
+def _rows_table(
+    controller: str, z_final: np.ndarray, masses: np.ndarray, diverged: int | None = None
+) -> pa.Table:
+    """Campaign rows where every signal settles but z, whose final error is ``z_final``: it
+    misses its 2 cm band where ``|z_final| > 0.02``; run ``diverged`` ended at t = 1.25 s."""
+    n = z_final.size
+    done = np.ones(n, bool)
+    if diverged is not None:
+        done[diverged] = False
+    nan = np.full(n, np.nan)
+    columns: dict[str, pa.Array] = {
+        "run": pa.array(np.arange(n)),
+        "controller": pa.array([controller] * n),
+        "case": pa.array(["nominal"] * n),
+        "status": pa.array(["completed" if d else "diverged" for d in done]),
+        "t_end": pa.array(np.where(done, 10.0, 1.25)),
+        "events": pa.array(np.zeros(n, np.int64)),
+    }
+    for name in VEHICLE_FIELDS:
+        columns[name] = pa.array(masses if name == "m" else np.ones(n))
+    for name in qt.dynamics.STATE_NAMES:
+        columns[f"x0_{name}"] = pa.array(np.zeros(n))
+    for quantity in ("roll", "pitch", "yaw", "x", "y", "z"):
+        final = np.where(done, z_final if quantity == "z" else 0.0, nan)
+        settled = done & ((np.abs(final) <= 0.02) if quantity == "z" else True)
+        values = {
+            "settling_time_s": np.where(settled, 2.0, nan),
+            "overshoot_pct": np.where(done, 0.0, nan),
+            "iae": np.where(done, 0.1, nan),
+            "max_abs_error": np.where(done, 1.0, nan),
+            "final_error": final,
+        }
+        for metric, v in values.items():
+            columns[f"{quantity}_{metric}"] = pa.array(v, mask=~np.isfinite(v))
+    return pa.table(columns)
+
+
+def test_summary_names_a_steady_offset_under_mass_error_from_the_numbers() -> None:
+    masses = np.random.default_rng(3).uniform(0.207, 0.253, 200)
+    offset = -2.0 * (masses - 0.23)  # heavier vehicles settle lower, up to 4.6 cm
+    scattered = np.random.default_rng(4).normal(0.0, 0.03, 200)  # no cause among the draws
+    table = pa.concat_tables([
+        _rows_table("smc-bs", offset, masses, diverged=7),
+        _rows_table("lqr", scattered, masses),
+    ])  # fmt: skip
+    summary = montecarlo.summarize(table)
+    smc, lqr = summary["smc-bs | nominal"], summary["lqr | nominal"]
+    [finding] = smc["systematic"]
+    missed = np.abs(np.delete(offset, 7)) > 0.02
+    assert finding["signal"] == "z" and finding["driver"]["quantity"] == "m"
+    assert finding["driver"]["correlation"] == pytest.approx(-1.0)
+    assert finding["unsettled_share"] == pytest.approx(missed.mean())
+    assert finding["text"].startswith(
+        f"z misses its settling band in {100 * missed.mean():.0f} % of the completed runs, "
+        f"ending {np.delete(offset, 7)[missed].min():+.3g} to"
+    )
+    assert (
+        "falls as the drawn m grows (correlation -1.00): an offset caused by the m error"
+        in (finding["text"])
+    )
+    [other] = lqr["systematic"]
+    assert other["driver"] is None and "no drawn quantity explains" in other["text"]
+    # The worst runs say what failed: the diverged run first, then the runs z missed.
+    assert smc["worst"][0]["text"] == "run 7: diverged at t = 1.25 s"
+    worst = smc["worst"][1]
+    assert worst["unsettled"] == {"z": offset[worst["run"]]}
+    assert worst["text"] == (
+        f"run {worst['run']}: completed; not settled: z (final error {offset[worst['run']]:+.3g} m)"
+    )
+    assert "None" not in str([w["text"] for w in smc["worst"]])
+
+
+def test_summary_finds_nothing_systematic_in_a_few_misses() -> None:
+    masses = np.random.default_rng(5).uniform(0.207, 0.253, 200)
+    final = np.where(np.arange(200) % 25 == 0, 0.03, 0.0)  # 4 % of runs miss z
+    entry = montecarlo.summarize(_rows_table("pid", final, masses))["pid | nominal"]
+    assert entry["systematic"] == [] and entry["success_rate"] == pytest.approx(0.96)
+    assert [w["run"] for w in entry["worst"]] == [0, 25, 50, 75, 100]  # the misses first
+    assert entry["worst"][0]["text"] == "run 0: completed; not settled: z (final error +0.03 m)"

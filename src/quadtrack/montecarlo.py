@@ -43,15 +43,25 @@ from quadtrack.metrics import (
     moves,
 )
 from quadtrack.randomize import VEHICLE_FIELDS, perturb
+from quadtrack.scenarios import run_label
 
 if TYPE_CHECKING:
     import pyarrow as pa
 
     from quadtrack.scenarios import Scenario
 
-FORMAT = "quadtrack-montecarlo-1"
+FORMAT = "quadtrack-montecarlo-2"
 METRICS = ("settling_time_s", "overshoot_pct", "iae", "max_abs_error")
 MAX_RUNS = 10**8
+SIGNAL_UNITS = {"roll": "rad", "pitch": "rad", "yaw": "rad", "x": "m", "y": "m", "z": "m"}
+# A signal is named a systematic failure of a controller when it misses its settling band in
+# at least SYSTEMATIC_SHARE of the completed runs. Its final errors are said to have one sign
+# when at least SAME_SIGN_SHARE of them do, and the drawn quantity whose values correlate best
+# with the final error over the completed runs (|r| >= MIN_CORRELATION) is named as its cause:
+# an offset that follows a parameter error (a heavier vehicle settling lower) shows up there.
+SYSTEMATIC_SHARE = 0.1
+SAME_SIGN_SHARE = 0.9
+MIN_CORRELATION = 0.5
 
 
 @dataclass(frozen=True)
@@ -137,6 +147,7 @@ def metric_columns(
         # A run with no step to measure still has its error: how far it strayed.
         columns[f"{signal}_iae"] = np.where(done, got["iae"], missing)
         columns[f"{signal}_max_abs_error"] = np.where(done, got["max_abs_error"], missing)
+        columns[f"{signal}_final_error"] = np.where(done, result.state[:, -1, i] - target, missing)
     effort = np.where(done[:, None], batch_effort(result.t, result.inputs[:, :, :4]), np.nan)
     peak = np.where(done, result.rotor_speeds.max(axis=(1, 2)), np.nan)
     for k in range(4):
@@ -355,35 +366,144 @@ def _finite(values: np.ndarray) -> np.ndarray:
     return np.asarray(values[np.isfinite(values)])
 
 
+def _unsettled(data: dict[str, np.ndarray], rows: np.ndarray) -> dict[str, np.ndarray]:
+    """Per signal that moves (it has an overshoot in some run): which completed runs of
+    ``rows`` never settled in its band."""
+    completed = data["status"][rows] == "completed"
+    out = {}
+    for signal in SIGNAL_INDEX:
+        if np.isfinite(data[f"{signal}_overshoot_pct"][rows].astype(float)).any():
+            times = data[f"{signal}_settling_time_s"][rows].astype(float)
+            out[signal] = completed & ~np.isfinite(times)
+    return out
+
+
+def _run_text(entry: dict[str, Any]) -> str:
+    """One line on one run of the summary's ``worst`` list."""
+    head = f"run {entry['run']}: {entry['status']}"
+    if entry["status"] != "completed":
+        return f"{head} at t = {entry['t_end_s']:g} s"
+    if not entry["unsettled"]:
+        return (
+            f"{head}, every signal settled (settling times sum to {entry['settling_sum_s']:.3g} s)"
+        )
+    missed = ", ".join(
+        f"{signal} (final error {error:+.3g} {SIGNAL_UNITS[signal]})"
+        for signal, error in entry["unsettled"].items()
+    )
+    return f"{head}; not settled: {missed}"
+
+
+def _drivers(data: dict[str, np.ndarray], rows: np.ndarray) -> dict[str, np.ndarray]:
+    """The drawn quantities of ``rows`` that vary from run to run, by name."""
+    out = {}
+    for name in VEHICLE_FIELDS:
+        out[name] = data[name][rows].astype(float)
+    for name in quadtrack.dynamics.STATE_NAMES:
+        out[f"initial {name}"] = data[f"x0_{name}"][rows].astype(float)
+    return {name: values for name, values in out.items() if np.ptp(values) > 0}
+
+
+def _systematic(
+    data: dict[str, np.ndarray], rows: np.ndarray, unsettled: dict[str, np.ndarray]
+) -> list[dict[str, Any]]:
+    """The signals a controller misses in a large share of runs, and what the numbers say
+    about why (see :data:`SYSTEMATIC_SHARE`)."""
+    completed = data["status"][rows] == "completed"
+    drivers = _drivers(data, rows)
+    found = []
+    for signal, missed in unsettled.items():
+        share = float(missed.sum() / max(completed.sum(), 1))
+        if share < SYSTEMATIC_SHARE:
+            continue
+        final = data[f"{signal}_final_error"][rows].astype(float)
+        errors = final[missed]
+        positive = float(np.mean(errors > 0))
+        finding: dict[str, Any] = {
+            "signal": signal,
+            "unsettled_share": share,
+            "final_error_range": [float(errors.min()), float(errors.max())],
+            "final_error_median_abs": float(np.median(np.abs(errors))),
+            "same_sign_share": max(positive, 1.0 - positive),
+            "driver": None,
+        }
+        best = 0.0
+        for name, values in drivers.items():
+            r = _correlation(values[completed], final[completed])
+            if abs(r) >= max(best, MIN_CORRELATION):
+                best, finding["driver"] = abs(r), {"quantity": name, "correlation": r}
+        finding["text"] = _finding_text(finding)
+        found.append(finding)
+    return found
+
+
+def _correlation(a: np.ndarray, b: np.ndarray) -> float:
+    """Pearson's correlation of ``a`` and ``b``; 0 where either does not vary."""
+    if a.size < 3 or np.ptp(a) == 0 or np.ptp(b) == 0:
+        return 0.0
+    return float(np.corrcoef(a, b)[0, 1])
+
+
+def _finding_text(finding: dict[str, Any]) -> str:
+    """The sentence of a systematic finding, from its numbers."""
+    signal, unit = finding["signal"], SIGNAL_UNITS[finding["signal"]]
+    low, high = finding["final_error_range"]
+    text = (
+        f"{signal} misses its settling band in {100 * finding['unsettled_share']:.0f} % of the "
+        f"completed runs, ending {low:+.3g} to {high:+.3g} {unit} off its target (median "
+        f"|error| {finding['final_error_median_abs']:.3g} {unit})"
+    )
+    share = finding["same_sign_share"]
+    if share >= SAME_SIGN_SHARE:
+        side = "above" if high > 0 else "below"
+        text += f", {'always' if share == 1.0 else f'in {100 * share:.0f} % of them'} {side} it"
+    driver = finding["driver"]
+    if driver is None:
+        return text + "; no drawn quantity explains the final error."
+    trend = "rises" if driver["correlation"] > 0 else "falls"
+    return (
+        f"{text}; the final error {trend} as the drawn {driver['quantity']} grows (correlation "
+        f"{driver['correlation']:+.2f}): an offset caused by the {driver['quantity']} error."
+    )
+
+
 def summarize(table: pa.Table) -> dict[str, Any]:
     """Per controller and case of a campaign's rows (:func:`read_rows`): status and event
-    counts, success rate, metric percentiles, worst cases (JSON-ready: no NaN)."""
+    counts, success rate, metric percentiles, the worst runs with the signals they failed and
+    their final errors, and the systematic failures (JSON-ready: no NaN)."""
     data = {name: table.column(name).to_numpy(zero_copy_only=False) for name in table.column_names}
     out: dict[str, Any] = {}
     for controller in dict.fromkeys(data["controller"]):
         for case in dict.fromkeys(data["case"][data["controller"] == controller]):
             rows = (data["controller"] == controller) & (data["case"] == case)
             status = data["status"][rows]
-            settled_all = np.ones(rows.sum(), bool)
-            cost = np.zeros(rows.sum())  # sum of settling times; inf if one never settles
-            for signal in SIGNAL_INDEX:
-                times = data[f"{signal}_settling_time_s"][rows].astype(float)
-                over = data[f"{signal}_overshoot_pct"][rows].astype(float)
-                if np.isfinite(over).any():  # the signal moves: it has to settle
-                    settled_all &= np.isfinite(times)
-                    cost += np.where(np.isfinite(times), times, np.inf)
             completed = status == "completed"
-            success = completed & settled_all
-            cost = np.where(completed, cost, np.inf)
-            order = np.lexsort((data["run"][rows], -np.where(np.isfinite(cost), cost, 1e300)))
-            worst = [
-                {
+            unsettled = _unsettled(data, rows)
+            missed = np.zeros(rows.sum(), int)
+            for flags in unsettled.values():
+                missed += flags
+            cost = np.zeros(rows.sum())  # sum of settling times of the signals that move
+            for signal in unsettled:
+                times = data[f"{signal}_settling_time_s"][rows].astype(float)
+                cost += np.where(np.isfinite(times), times, 0.0)
+            success = completed & (missed == 0)
+            # Worst first: ended early, then most signals unsettled, then slowest to settle.
+            order = np.lexsort((data["run"][rows], -cost, -missed, completed))
+            worst = []
+            for k in order[:5]:
+                entry = {
                     "run": int(data["run"][rows][k]),
                     "status": str(status[k]),
-                    "settling_sum_s": float(cost[k]) if np.isfinite(cost[k]) else None,
+                    "t_end_s": float(data["t_end"][rows][k]),
+                    "settling_sum_s": float(cost[k]) if success[k] else None,
+                    "unsettled": {
+                        signal: float(data[f"{signal}_final_error"][rows][k])
+                        for signal, flags in unsettled.items()
+                        if flags[k]
+                    },
                 }
-                for k in order[:5]
-            ]
+                entry["text"] = _run_text(entry)
+                worst.append(entry)
             metrics: dict[str, Any] = {}
             for signal in SIGNAL_INDEX:
                 for m in METRICS:
@@ -398,7 +518,7 @@ def summarize(table: pa.Table) -> dict[str, Any]:
                             "max": float(values.max()),
                         }
             events = data["events"][rows].astype(np.int64)
-            out[f"{controller} | {case}"] = {
+            out[run_label(str(controller), str(case))] = {
                 "controller": str(controller),
                 "case": str(case),
                 "runs": int(rows.sum()),
@@ -407,6 +527,7 @@ def summarize(table: pa.Table) -> dict[str, Any]:
                 "success_rate": float(success.mean()),
                 "success": "completed, and every signal that moves settled in its band",
                 "metrics": metrics,
+                "systematic": _systematic(data, rows, unsettled),
                 "worst": worst,
             }
     return out
@@ -437,9 +558,10 @@ def write_summary(directory: Path, summary: dict[str, Any], table: pa.Table) -> 
                 f"| {name} | {m['n']} | {m['p5']:.4g} | {m['median']:.4g} | {m['p95']:.4g} "
                 f"| {m['max']:.4g} |"
             )
+        lines += ["", "Systematic failures:", ""]
+        lines += [f"- {f['text']}" for f in entry["systematic"]] or ["- none"]
         lines += ["", "Worst runs (replay one with `quadtrack run SCENARIO --mc-run K`):", ""]
-        for w in entry["worst"]:
-            lines.append(f"- run {w['run']}: {w['status']}, settling sum {w['settling_sum_s']}")
+        lines += [f"- {w['text']}" for w in entry["worst"]]
         lines.append("")
     files.append(write_text(directory / "summary.md", "\n".join(lines)))
     files += plot_distributions(table, directory / "settling")
