@@ -13,7 +13,10 @@ from pathlib import Path
 import pytest
 
 from quadtrack import cli
+from quadtrack.controllers import PD
+from quadtrack.engine.simulate import simulate
 from quadtrack.params import QuadrotorParams
+from quadtrack.storage import save
 
 BASE = """\
 name = "base"
@@ -63,8 +66,8 @@ for value in ('"literal"', '"Coupled"'):
 _top("name", "3", "name")
 _top("duration", "1.0005", "whole multiple")
 _top("duration", "1e7", "duration")
-_top("record_every", "1", "")  # placeholder: valid; replaced below
-FILE_CASES.pop()
+_top("record_every", "[10]", "record_every: expected an integer, got list [10]")
+_top("position_control", "[true]", "position_control: expected true or false, got list [True]")
 for typo, expect in (("durration", "did you mean 'duration'"), ("dtt", "did you mean 'dt'"),
                      ("controller", "did you mean 'controllers'"), ("sead", "did you mean 'seed'"),
                      ("refrence", "refrence")):  # fmt: skip
@@ -74,11 +77,18 @@ for name in QuadrotorParams.__dataclass_fields__:
     if name in ("omega_min", "omega_max"):
         continue
     for value in ("-1.0", "0.0", '"heavy"', "nan"):
-        FILE_CASES.append((f"vehicle-{name}={value}", f"[vehicle]{name} = {value}", name))
+        FILE_CASES.append(
+            (f"vehicle-{name}={value}", f"[vehicle]{name} = {value}", f"vehicle.{name}")
+        )
 FILE_CASES += [
     ("vehicle-preset", '[vehicle]preset = "dji"', "preset"),
     ("vehicle-typo", "[vehicle]Izz = 1.0", "did you mean 'Iz'"),
-    ("vehicle-omega-order", "[vehicle]omega_min = 500.0\nomega_max = 100.0", "omega_min"),
+    (
+        "vehicle-omega-order",
+        "[vehicle]omega_min = 500.0\nomega_max = 100.0",
+        "vehicle.omega_min: must be < omega_max",
+    ),
+    ("vehicle-mass", "[vehicle]m = -1.0", ": vehicle.m: must be > 0, got -1.0"),
 ]
 for state in ("phi", "dz", "x", "psi"):
     for value in ('"a"', "nan", "inf", "true"):
@@ -122,19 +132,36 @@ FILE_CASES += [
     ("cases-missing-name", "+[[cases]]\nnoise = { sample_period = 0.001, variance = {} }",
      "cases[0].name"),
     ("cases-typo", '+[[cases]]\nname = "a"\nnoize = {}', "did you mean 'noise'"),
+    ("cases-noise-period", '+[[cases]]\nname = "a"\nnoise = { sample_period = 0.0015, '
+     "variance = { phi = 1.0 } }", "cases[0].noise.sample_period: must be a whole multiple"),
+    ("cases-not-tables", "@cases = 3", "cases: expected an array of tables, got int 3"),
 ]  # fmt: skip
 
 FILE_CASES += [
     ("gains-controller", "+[gains.mpc]\nk = 1.0", "gains.mpc"),
     ("gains-unknown", "+[gains.pd]\nkp = 1.0", "gains.pd.kp"),
-    ("gains-negative", "+[gains.pd]\nkp_att = -1.0", "kp_att"),
-    ("gains-zero", "+[gains.pd]\nkd_z = 0.0", "kd_z"),
-    ("gains-text", '+[gains.pd]\nkp_z = "high"', "kp_z"),
-    ("gains-smc-switching", '+[gains.smc-bs]\nswitching = "tanh"', "switching"),
-    ("gains-smc-tilt", "+[gains.smc-bs]\nmax_tilt_deg = 95.0", "max_tilt_deg"),
+    ("gains-negative", "+[gains.pd]\nkp_att = -1.0", "gains.pd.kp_att: must be > 0"),
+    ("gains-zero", "+[gains.pd]\nkd_z = 0.0", "gains.pd.kd_z: must be > 0"),
+    ("gains-text", '+[gains.pd]\nkp_z = "high"', "gains.pd.kp_z: must be a real number"),
+    ("gains-smc-switching", '+[gains.smc-bs]\nswitching = "tanh"',
+     "gains.smc-bs.switching: must be one of sat, sign, got 'tanh'"),
+    ("gains-smc-tilt", "+[gains.smc-bs]\nmax_tilt_deg = 95.0", "gains.smc-bs.max_tilt_deg"),
+    ("gains-lqr-entry", "+[gains.lqr]\nr = [1.0, 1.0, -1.0, 1.0]", "gains.lqr.r[2]: must be > 0"),
     ("gains-not-table", "@gains = 3", "gains"),
+    ("gains-controller-not-table", "+[gains]\npd = 3",
+     "gains.pd: expected a table of gain = value, got int 3"),
     ("options-controller", "+[options.mpc]\nx = 1", "options.mpc"),
-    ("options-unknown", "+[options.pd]\nhorizon = 3", "options.pd"),
+    ("options-unknown", "+[options.pd]\nhorizon = 3", "options.pd.horizon: unknown key"),
+    ("options-unknown-smc", "+[options.smc-bs]\nhorizon = 3",
+     "options.smc-bs.horizon: unknown key; allowed: law, position_control"),
+    ("options-not-table", "+[options]\nsmc-bs = 3",
+     "options.smc-bs: expected a table of option = value, got int 3"),
+    ("options-flag-type", "+[options.lqr]\nposition_control = 3",
+     "options.lqr.position_control: expected true or false, got int 3"),
+    ("options-law-type", "+[options.smc-bs]\nlaw = 1",
+     "options.smc-bs.law: expected a string, got int 1"),
+    ("options-law", '+[options.smc-bs]\nlaw = "exact"',
+     "options.smc-bs.law: must be one of derived, paper, got 'exact'"),
     ("mc-runs", "+[montecarlo]\nruns = 0", "montecarlo.runs"),
     ("mc-chunk", "+[montecarlo]\nchunk = -1", "montecarlo.chunk"),
     ("mc-typo", "+[montecarlo]\nrun = 10", "did you mean 'runs'"),
@@ -185,7 +212,8 @@ def _mutate(mutation: str) -> str:
 
 ARG_CASES: list[tuple[str, list[str], str]] = [
     ("no-such-file", ["run", "missing.toml"], "missing.toml"),
-    ("no-such-builtin", ["show", "V"], "V"),
+    ("no-such-builtin", ["show", "V"], "unknown built-in scenario 'V'; allowed: I, II, III, IV"),
+    ("run-no-such-builtin", ["run", "V"], "unknown built-in scenario 'V'; allowed: I, II, III, IV"),
     ("unknown-command", ["fly"], "fly"),
     ("run-mc-negative", ["run", "I", "--mc-run", "-1"], "--mc-run"),
     ("run-mc-text", ["run", "I", "--mc-run", "first"], "--mc-run"),
@@ -210,7 +238,18 @@ ARG_CASES: list[tuple[str, list[str], str]] = [
         "--scheduler",
     ),
     ("plot-missing", ["plot", "missing.npz"], "missing.npz"),
+    ("plot-not-results", ["plot", "notes.toml"], "notes.toml: not a quadtrack results file"),
+    ("plot-out", ["plot", "runs.npz", "--out", "notes.toml/x"], "--out notes.toml/x: cannot write"),
+    ("export-missing", ["export", "missing.npz", "--csv", "csv"], "missing.npz: no such results"),
+    ("export-not-results", ["export", "notes.toml", "--csv", "csv"], "not a quadtrack results"),
+    ("export-no-csv", ["export", "runs.npz"], "--csv"),
+    ("export-csv-out", ["export", "runs.npz", "--csv", "notes.toml"], "--csv notes.toml: cannot"),
     ("run-flag", ["run", "I", "--jsn"], "--jsn"),
+    ("demo-out", ["demo", "--out", "notes.toml/x"], "--out notes.toml/x: cannot write there"),
+    ("reproduce-out", ["reproduce", "--out", "notes.toml"], "--out notes.toml: cannot write"),
+    ("mc-out", ["montecarlo", "I", "--out", "notes.toml/x"], "--out notes.toml/x: cannot"),
+    ("tune-out", ["tune", "I", "--controller", "pd", "--out", "notes.toml/x"], "--out notes"),
+    ("run-save", ["run", "I", "--save", "notes.toml/runs.npz"], "--save notes.toml/runs.npz"),
 ]
 
 
@@ -239,6 +278,9 @@ def test_bad_command_line(  # type: ignore[no-untyped-def]
     argv: list[str], expect: str, tmp_path: Path, capsys, monkeypatch
 ) -> None:
     monkeypatch.chdir(tmp_path)
+    Path("notes.toml").write_text("not results\n", encoding="utf-8")  # a file, not a folder
+    if "runs.npz" in argv:
+        save("runs.npz", {"pd | nominal": simulate(PD(), duration=0.01)})
     try:
         code = cli.main(argv)
     except SystemExit as exit_:  # argparse's own refusals

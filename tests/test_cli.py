@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import json
+import os
+import stat
 import subprocess
 import sys
 from pathlib import Path
@@ -13,6 +15,7 @@ import pytest
 import quadtrack
 from quadtrack import scenarios
 from quadtrack.cli import main
+from quadtrack.controllers import PD
 
 
 def test_version(capsys: pytest.CaptureFixture[str]) -> None:
@@ -64,9 +67,9 @@ def test_run_save_load_and_plot(tmp_path: Path, capsys: pytest.CaptureFixture[st
     saved = tmp_path / "runs.npz"
     assert main(["run", str(scenario), "--save", str(saved)]) == 0
     results = quadtrack.load(saved)
-    assert set(results) == {"smc-bs", "pid"}
+    assert set(results) == {"smc-bs | nominal", "pid | nominal"}
     fresh = scenarios.load(scenario).run("smc-bs")
-    np.testing.assert_array_equal(results["smc-bs"].state, fresh.state)
+    np.testing.assert_array_equal(results["smc-bs | nominal"].state, fresh.state)
     copy = quadtrack.save(tmp_path / "copy.npz", results)
     for name, result in quadtrack.load(copy).items():
         np.testing.assert_array_equal(result.state, results[name].state)
@@ -79,6 +82,97 @@ def test_run_save_load_and_plot(tmp_path: Path, capsys: pytest.CaptureFixture[st
     assert (tmp_path / "runs_responses.png").stat().st_size > 10_000
     assert main(["plot", str(tmp_path / "missing.npz")]) == 2
     assert "no such results file" in capsys.readouterr().err
+    assert main(["plot", str(scenario)]) == 2  # a scenario file, not results: no numpy text
+    assert capsys.readouterr().err == (
+        f"quadtrack: error: {scenario}: not a quadtrack results file (not an .npz archive; "
+        "'quadtrack run --save FILE' writes one)\n"
+    )
+    np.savez(tmp_path / "other.npz", a=np.zeros(3))
+    assert main(["plot", str(tmp_path / "other.npz")]) == 2
+    assert "without quadtrack's metadata" in capsys.readouterr().err
+
+
+SHORT_MC = (
+    'name = "short"\nduration = 0.5\nrecord_every = 10\ncontrollers = ["pd"]\n'
+    'position_control = false\n[[cases]]\nname = "calm"\n[[cases]]\nname = "gusty"\n'
+    "disturbance = { bias = { z = 0.5 } }\n"
+)
+
+
+def test_one_run_label_in_json_mc_run_and_load(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    scenario = tmp_path / "short.toml"
+    scenario.write_text(SHORT_MC, encoding="utf-8")
+    labels = {"pd | calm", "pd | gusty"}
+    assert main(["run", str(scenario), "--json", "--save", str(tmp_path / "a.npz")]) == 0
+    assert set(json.loads(capsys.readouterr().out)) == labels
+    assert set(quadtrack.load(tmp_path / "a.npz")) == labels
+    replay = ["run", str(scenario), "--mc-run", "2", "--save", str(tmp_path / "b.npz")]
+    assert main([*replay, "--json"]) == 0
+    assert set(json.loads(capsys.readouterr().out)) == labels
+    assert set(quadtrack.load(tmp_path / "b.npz")) == labels
+    assert main(replay) == 0
+    printed = capsys.readouterr().out
+    assert all(f"{label}, run 2 (seed 0): completed" in printed for label in labels)
+
+
+@pytest.mark.parametrize("umask", [0o022, 0o002, 0o077])
+def test_output_files_honour_the_umask(
+    umask: int, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    scenario = tmp_path / "short.toml"
+    scenario.write_text(SHORT_MC, encoding="utf-8")
+    previous = os.umask(umask)
+    try:
+        assert main(["run", str(scenario), "--save", str(tmp_path / "runs.npz")]) == 0
+        assert main(["export", str(tmp_path / "runs.npz"), "--csv", str(tmp_path / "csv")]) == 0
+    finally:
+        os.umask(previous)
+    for path in [tmp_path / "runs.npz", *(tmp_path / "csv").iterdir()]:
+        assert stat.S_IMODE(path.stat().st_mode) == 0o666 & ~umask, path
+
+
+def _no_work(*args: object, **kwargs: object) -> None:
+    raise AssertionError("the command started its work before checking its output folder")
+
+
+NOT_A_DIRECTORY = "Not a directory"
+A_FILE = "FILE is a file, not a folder"
+
+
+@pytest.mark.parametrize(
+    ("argv", "work", "argument", "reason"),
+    [
+        (["demo", "--out", "FILE/out"], "quadtrack.demo.run_demo", "--out FILE/out",
+         NOT_A_DIRECTORY),
+        (["reproduce", "--out", "FILE/out"], "quadtrack.report.reproduce.reproduce",
+         "--out FILE/out", NOT_A_DIRECTORY),
+        (["montecarlo", "I", "--out", "FILE"], "quadtrack.montecarlo.run_campaign", "--out FILE",
+         A_FILE),
+        (["tune", "I", "--controller", "pd", "--out", "FILE/t"], "quadtrack.tuning.tune",
+         "--out FILE/t", NOT_A_DIRECTORY),
+        (["run", "I", "--save", "FILE/runs.npz"], "quadtrack.scenarios.Scenario.run",
+         "--save FILE/runs.npz", A_FILE),
+        (["run", "I", "--mc-run", "0", "--save", "FILE/r.npz"], "quadtrack.montecarlo.replay",
+         "--save FILE/r.npz", A_FILE),
+        (["plot", "RUNS", "--out", "FILE/p"], "quadtrack.report.figures.plot_responses",
+         "--out FILE/p", A_FILE),
+        (["export", "RUNS", "--csv", "FILE/csv"], "quadtrack.storage.export_csv",
+         "--csv FILE/csv", NOT_A_DIRECTORY),
+    ],
+)  # fmt: skip
+def test_every_command_that_writes_checks_its_output_first(  # type: ignore[no-untyped-def]
+    argv: list[str], work: str, argument: str, reason: str, tmp_path: Path, capsys, monkeypatch
+) -> None:
+    # A regular file where a folder should be: no user, root included, can write below it.
+    blocker = tmp_path / "blocker"
+    blocker.write_text("a file\n", encoding="utf-8")
+    runs = quadtrack.save(tmp_path / "runs.npz", {"pd | nominal": quadtrack.simulate(PD())})
+    monkeypatch.setattr(work, _no_work)
+    assert main([a.replace("FILE", str(blocker)).replace("RUNS", str(runs)) for a in argv]) == 2
+    expected = f"{argument}: cannot write there ({reason})".replace("FILE", str(blocker))
+    assert capsys.readouterr().err == f"quadtrack: error: {expected}\n"
 
 
 def test_a_noisy_scenario_reruns_bit_identically(tmp_path: Path) -> None:

@@ -12,9 +12,16 @@ from typing import Any, NoReturn
 
 import quadtrack
 from quadtrack.errors import QuadtrackError
+from quadtrack.io import check_writable
+
+
+def _writable_file(path: str, argument: str) -> None:
+    """Refuse an output file whose folder cannot be written, before any work is done."""
+    check_writable(Path(path).parent, f"{argument} {path}")
 
 
 def _demo(args: argparse.Namespace) -> int:
+    check_writable(args.out, f"--out {args.out}")
     from quadtrack.demo import run_demo
 
     out = run_demo(Path(args.out))
@@ -25,6 +32,7 @@ def _demo(args: argparse.Namespace) -> int:
 
 
 def _reproduce(args: argparse.Namespace) -> int:
+    check_writable(args.out, f"--out {args.out}")
     from quadtrack.report.reproduce import reproduce, summary_lines
 
     def progress(message: str) -> None:
@@ -79,6 +87,7 @@ def _montecarlo(args: argparse.Namespace) -> int:
 
     scenario = scenarios.load(args.scenario)
     out = Path(args.out or f"quadtrack-mc-{scenario.name}")
+    check_writable(out, f"--out {out}")
     chosen = tuple(args.controllers.split(",")) if args.controllers else None
     try:
         campaign = montecarlo.run_campaign(
@@ -98,6 +107,8 @@ def _montecarlo(args: argparse.Namespace) -> int:
     for key, entry in campaign.summary.items():
         counts = ", ".join(f"{k} {v}" for k, v in entry["status"].items() if v)
         print(f"{key}: success {100 * entry['success_rate']:.2f} % of {entry['runs']} ({counts})")
+        for finding in entry["systematic"]:
+            print(f"  systematic: {finding['text']}")
     print(f"chunks: {campaign.chunks_run} run, {campaign.chunks_reused} reused")
     print(f"wrote {out.resolve()}")
     return 0
@@ -108,6 +119,7 @@ def _tune(args: argparse.Namespace) -> int:
 
     scenario = scenarios.load(args.scenario)
     out = Path(args.out or f"quadtrack-tune-{scenario.name}-{args.controller}")
+    check_writable(out, f"--out {out}")
     constraints = tuple(args.constraint or ())
     try:
         found = tuning.tune(
@@ -139,6 +151,8 @@ def _run(args: argparse.Namespace) -> int:
     from quadtrack.metrics import regulation_metrics
 
     scenario = scenarios.load(args.scenario)
+    if args.save:
+        _writable_file(args.save, "--save")
     if args.mc_run is not None:
         return _replay(args, scenario)
     report: dict[str, dict[str, object]] = {}
@@ -146,7 +160,7 @@ def _run(args: argparse.Namespace) -> int:
     for case in scenario.cases:
         for name in scenario.controllers:
             result = scenario.run(name, case)
-            key = name if len(scenario.cases) == 1 else f"{name} - {case.name}"
+            key = scenarios.run_label(name, case.name)
             results[key] = result
             entry: dict[str, object] = {"status": result.message()}
             if result.statuses()[0].name == "COMPLETED":
@@ -173,24 +187,27 @@ def _run(args: argparse.Namespace) -> int:
 
 def _replay(args: argparse.Namespace, scenario: Any) -> int:
     from quadtrack import montecarlo
+    from quadtrack.scenarios import run_label
 
     names = tuple(args.controllers.split(",")) if args.controllers else scenario.controllers
     seed = scenario.seed if args.seed is None else args.seed
-    replays = {  # (controller, case name) -> (result, campaign row)
-        (name, chosen.name): montecarlo.replay(scenario, name, args.mc_run, seed=seed, case=k)
+    replays = {  # label -> (result, campaign row)
+        run_label(name, chosen.name): montecarlo.replay(
+            scenario, name, args.mc_run, seed=seed, case=k
+        )
         for name in names
         for k, chosen in enumerate(scenario.cases)
     }
     if args.save:
         from quadtrack.storage import save
 
-        save(args.save, {f"{n} - {c}": result for (n, c), (result, _) in replays.items()})
+        save(args.save, {label: result for label, (result, _) in replays.items()})
     if args.json:
-        rows = {f"{n} | {c}": row for (n, c), (_, row) in replays.items()}
+        rows = {label: row for label, (_, row) in replays.items()}
         print(json.dumps(rows, indent=2, allow_nan=False))
         return 0
-    for (name, case), (result, row) in replays.items():
-        print(f"{name} | {case}, run {args.mc_run} (seed {seed}): {result.message()}")
+    for label, (result, row) in replays.items():
+        print(f"{label}, run {args.mc_run} (seed {seed}): {result.message()}")
         for signal in ("roll", "pitch", "yaw", "x", "y", "z"):
             ts = row[f"{signal}_settling_time_s"]
             over = row[f"{signal}_overshoot_pct"]
@@ -206,6 +223,7 @@ def _plot(args: argparse.Namespace) -> int:
 
     results = load(args.file)
     stem = Path(args.out) if args.out else Path(args.file).with_suffix("")
+    check_writable(stem.parent, f"--out {args.out}" if args.out else f"the folder of {args.file}")
     written = plot_responses(
         results, stem.with_name(stem.name + "_responses"), title=Path(args.file).name
     )
@@ -213,6 +231,16 @@ def _plot(args: argparse.Namespace) -> int:
         results, stem.with_name(stem.name + "_inputs"), title=Path(args.file).name
     )
     for path in written:
+        print(path.resolve())
+    return 0
+
+
+def _export(args: argparse.Namespace) -> int:
+    from quadtrack.storage import export_csv, load
+
+    results = load(args.file)
+    check_writable(args.csv, f"--csv {args.csv}")
+    for path in export_csv(results, args.csv):
         print(path.resolve())
     return 0
 
@@ -290,6 +318,14 @@ def build_parser() -> argparse.ArgumentParser:
     plot.add_argument("file", help="a .npz file written by 'quadtrack run --save'")
     plot.add_argument("--out", help="output path stem (default: beside the file)")
     plot.set_defaults(handler=_plot)
+    export = commands.add_parser(
+        "export", help="write the time series of a file saved by 'run --save' as CSV"
+    )
+    export.add_argument("file", help="a .npz file written by 'quadtrack run --save'")
+    export.add_argument(
+        "--csv", required=True, metavar="DIR", help="folder for one CSV file per run (SI units)"
+    )
+    export.set_defaults(handler=_export)
     return parser
 
 

@@ -2,20 +2,26 @@
 
 Each run ``name`` stores its arrays as ``name/t``, ``name/state``, … and its metadata, status
 and envelope as JSON. Files are written atomically; :func:`load` gives back the same
-:class:`~quadtrack.engine.result.SimResult` objects.
+:class:`~quadtrack.engine.result.SimResult` objects, and :func:`export_csv` writes each run's
+time series as a CSV file with SI units in its header.
 """
 
 from __future__ import annotations
 
+import io
 import json
+import re
+import zipfile
 from collections.abc import Mapping
 from pathlib import Path
 
 import numpy as np
 
+from quadtrack.dynamics import STATE_NAMES
 from quadtrack.engine.result import SimResult
 from quadtrack.errors import QuadtrackError
-from quadtrack.io import atomic_path
+from quadtrack.io import atomic_path, write_text
+from quadtrack.references import CHANNELS
 
 ARRAYS = (
     "t",
@@ -32,6 +38,9 @@ ARRAYS = (
     "event_state",
 )
 FORMAT = "quadtrack-results-2"
+STATE_UNITS = ("rad", "rad/s", "rad", "rad/s", "rad", "rad/s", "m", "m/s", "m", "m/s", "m", "m/s")
+INPUT_COLUMNS = ("U1 [N]", "U2 [N]", "U3 [N]", "U4 [N m]", "u_x [-]", "u_y [-]")
+CHANNEL_UNITS = {"phi": "rad", "theta": "rad", "psi": "rad", "z": "m", "x": "m", "y": "m"}
 
 
 class StorageError(QuadtrackError, ValueError):
@@ -67,8 +76,18 @@ def load(path: str | Path) -> dict[str, SimResult]:
     source = Path(path)
     if not source.is_file():
         raise StorageError(f"{source}: no such results file")
+    if not zipfile.is_zipfile(source):
+        raise StorageError(
+            f"{source}: not a quadtrack results file (not an .npz archive; "
+            "'quadtrack run --save FILE' writes one)"
+        )
     try:
         with np.load(source, allow_pickle=False) as data:
+            if "__meta__" not in data.files:
+                raise StorageError(
+                    f"{source}: not a quadtrack results file (an .npz archive without "
+                    "quadtrack's metadata)"
+                )
             meta = json.loads(bytes(data["__meta__"]).decode())
             if meta.get("format") != FORMAT:
                 raise StorageError(
@@ -88,3 +107,65 @@ def load(path: str | Path) -> dict[str, SimResult]:
             raise
         raise StorageError(f"{source}: not a readable quadtrack results file ({error})") from None
     return out
+
+
+def _columns(result: SimResult) -> tuple[list[str], np.ndarray]:
+    """Header and ``(n_samples, n_columns)`` table of one single-run result."""
+    n_inputs = result.inputs.shape[-1]
+    header = [
+        "t [s]",
+        *(f"{n} [{u}]" for n, u in zip(STATE_NAMES, STATE_UNITS, strict=True)),
+        *INPUT_COLUMNS[:n_inputs],
+        *(f"Omega{k} [rad/s]" for k in range(1, 5)),
+        *(f"{c}_ref [{CHANNEL_UNITS[c]}]" for c in CHANNELS),
+    ]
+    table = np.column_stack(
+        [result.t, result.state, result.inputs, result.rotor_speeds, result.reference[:, :, 0]]
+    )
+    return header, table
+
+
+def _file_stem(name: str, taken: set[str]) -> str:
+    """A file name for run ``name`` (``"smc-bs | nominal"`` -> ``"smc-bs_nominal"``), unique."""
+    stem = re.sub(r"[^\w.+-]+", "_", name).strip("_.") or "run"
+    unique, n = stem, 1
+    while unique in taken:
+        n += 1
+        unique = f"{stem}_{n}"
+    taken.add(unique)
+    return unique
+
+
+def export_csv(results: Mapping[str, SimResult], directory: str | Path) -> list[Path]:
+    """Write every run's time series to ``directory`` as one CSV file per run, atomically.
+
+    Parameters
+    ----------
+    results : mapping of str to SimResult
+        Runs by name, as :func:`load` returns them; each run of a batch gets its own file
+        (``NAME.runK.csv``).
+    directory : path
+        Output folder (created if missing).
+
+    Returns
+    -------
+    list of Path
+        The files written. Each has a header row of column names with SI units (``t [s]``,
+        ``phi [rad]``, ``dz [m/s]``, ``U1 [N]``, ``U4 [N m]``, ``Omega1 [rad/s]``,
+        ``z_ref [m]`` …) and one row per recorded sample, values in full precision.
+    """
+    folder = Path(directory)
+    written: list[Path] = []
+    taken: set[str] = set()
+    for name, result in results.items():
+        runs: list[int | None] = list(range(result.n_runs)) if result.is_batch else [None]
+        for k in runs:
+            single = result if k is None else result.run(k)
+            stem = _file_stem(name if k is None else f"{name}.run{k}", taken)
+            header, table = _columns(single)
+            buffer = io.StringIO()
+            np.savetxt(
+                buffer, table, fmt="%.17g", delimiter=",", header=",".join(header), comments=""
+            )
+            written.append(write_text(folder / f"{stem}.csv", buffer.getvalue()))
+    return written
