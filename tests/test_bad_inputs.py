@@ -167,13 +167,19 @@ FILE_CASES += [
     ("mc-typo", "+[montecarlo]\nrun = 10", "did you mean 'runs'"),
     ("mc-vehicle-field", "+[montecarlo.vehicle]\nJr = 10", "montecarlo.vehicle.Jr"),
     ("mc-vehicle-negative", "+[montecarlo.vehicle]\nm = -5", "montecarlo.vehicle.m"),
-    ("mc-vehicle-100", "+[montecarlo.vehicle]\nm = 100", "m"),
-    ("mc-normal-wide", "+[montecarlo.vehicle]\nIx = { normal = 40 }", "Ix"),
+    ("mc-vehicle-100", "+[montecarlo.vehicle]\nm = 100",
+     "montecarlo.vehicle.m: the spread of m reaches 100 %"),
+    ("mc-normal-wide", "+[montecarlo.vehicle]\nIx = { normal = 40 }",
+     "montecarlo.vehicle.Ix: the spread of Ix reaches 120 %"),
     ("mc-distribution", "+[montecarlo.vehicle]\nIx = { gamma = 4 }", "gamma"),
-    ("mc-two-distributions", "+[montecarlo.vehicle]\nIx = { normal = 4, uniform = 2 }", "Ix"),
+    ("mc-two-distributions", "+[montecarlo.vehicle]\nIx = { normal = 4, uniform = 2 }",
+     "montecarlo.vehicle.Ix: give one of"),
     ("mc-initial-state", "+[montecarlo.initial]\nroll = 0.1", "montecarlo.initial.roll"),
     ("mc-dist-key", "+[montecarlo.disturbance]\namplitude = 10", "montecarlo.disturbance"),
-    ("mc-amplitude-100", "+[montecarlo.disturbance]\namplitude_pct = 150", "amplitude"),
+    ("mc-amplitude-100", "+[montecarlo.disturbance]\namplitude_pct = 150",
+     "montecarlo.disturbance.amplitude_pct: the amplitude spread reaches 150 %"),
+    ("ref-ramp-without-duration", "~duration = 0.1~duration = 0.0",
+     "reference[0].segments[0].duration: must be > 0 for a ramp, got 0.0"),
     ("tune-controller", "+[tune.mpc]\nk = [1, 2]", "tune.mpc"),
     ("tune-gain", "+[tune.pd]\nkp = [1, 2]", "tune.pd.kp"),
     ("tune-order", "+[tune.pd]\nkp_att = [5.0, 1.0]", "tune.pd.kp_att"),
@@ -186,7 +192,7 @@ FILE_CASES += [
 ]  # fmt: skip
 
 
-def _mutate(mutation: str) -> str:
+def mutate(mutation: str) -> str:
     """``@key = v``: replace a top-level key; ``+text``: append; ``[table]k = v``: set in a
     table; ``~old~new``: replace text."""
     if mutation.startswith("@"):
@@ -265,7 +271,7 @@ def _check(code: int, err: str, expect: str) -> None:
                          ids=[c[0] for c in FILE_CASES])  # fmt: skip
 def test_bad_scenario_file(mutation: str, expect: str, tmp_path: Path, capsys) -> None:  # type: ignore[no-untyped-def]
     path = tmp_path / "bad.toml"
-    path.write_text(_mutate(mutation), encoding="utf-8")
+    path.write_text(mutate(mutation), encoding="utf-8")
     code = cli.main(["run", str(path)])
     err = capsys.readouterr().err
     _check(code, err, expect)
@@ -296,7 +302,7 @@ def test_the_base_file_is_valid(tmp_path: Path, capsys) -> None:  # type: ignore
 
 def test_every_table_edit_changes_the_file() -> None:
     for _, mutation, _ in FILE_CASES:
-        assert _mutate(mutation) != BASE, mutation
+        assert mutate(mutation) != BASE, mutation
 
 
 N_BAD_INPUTS = len(FILE_CASES) + len(ARG_CASES)

@@ -301,7 +301,7 @@ def _reference(r: _Reader, entries: list[dict[str, Any]]) -> Reference:
                     )
                 )
             except QuadtrackError as error:
-                raise r.fail(sw.rstrip("."), str(error)) from None
+                raise r.rekeyed(sw.rstrip("."), Segment, error) from None
         segments[channel] = segs
     try:
         return Reference(initial=initial, segments=segments)
@@ -399,25 +399,30 @@ def _montecarlo(r: _Reader, table: dict[str, Any]) -> tuple[Spread, int, int]:
     dist_table = r.table(table, "disturbance", where)
     r.keys(dist_table, ("amplitude_pct", "phase"), f"{where}disturbance.")
     zero = FieldSpread(0.0)
-    try:
-        spread = Spread(
-            vehicle={
-                k: _spread_value(r, vehicle_table, k, f"{where}vehicle.") for k in vehicle_table
-            },
-            initial={
-                k: _spread_value(r, initial_table, k, f"{where}initial.") for k in initial_table
-            },
-            amplitude_pct=_spread_value(r, dist_table, "amplitude_pct", f"{where}disturbance.")
-            if "amplitude_pct" in dist_table
-            else zero,
-            phase=_spread_value(r, dist_table, "phase", f"{where}disturbance.")
-            if "phase" in dist_table
-            else zero,
-        )
-    except QuadtrackError as error:
-        if isinstance(error, ScenarioError):
-            raise
-        raise r.fail("montecarlo", str(error)) from None
+    vehicle = {k: _spread_value(r, vehicle_table, k, f"{where}vehicle.") for k in vehicle_table}
+    amplitude = (
+        _spread_value(r, dist_table, "amplitude_pct", f"{where}disturbance.")
+        if "amplitude_pct" in dist_table
+        else zero
+    )
+    # Spread checks how far a spread may reach; one spread at a time names the key refused.
+    parts: dict[str, dict[str, Any]] = {
+        f"{where}vehicle.{k}": {"vehicle": {k: v}} for k, v in vehicle.items()
+    }
+    parts[f"{where}disturbance.amplitude_pct"] = {"amplitude_pct": amplitude}
+    for key, part in parts.items():
+        try:
+            Spread(**part)
+        except QuadtrackError as error:
+            raise r.fail(key, str(error)) from None
+    spread = Spread(
+        vehicle=vehicle,
+        initial={k: _spread_value(r, initial_table, k, f"{where}initial.") for k in initial_table},
+        amplitude_pct=amplitude,
+        phase=_spread_value(r, dist_table, "phase", f"{where}disturbance.")
+        if "phase" in dist_table
+        else zero,
+    )
     return spread, runs, chunk
 
 
@@ -426,7 +431,10 @@ def _bounds(r: _Reader, table: dict[str, Any]) -> dict[str, dict[str, tuple[floa
     out: dict[str, dict[str, tuple[float, float]]] = {}
     for name, gains in table.items():
         if not isinstance(gains, dict):
-            raise r.fail(f"tune.{name}", "expected a table of gain = [low, high]")
+            raise r.fail(
+                f"tune.{name}",
+                f"expected a table of gain = [low, high], got {type(gains).__name__} {gains!r}",
+            )
         fields = controllers.REGISTRY[name][1].__dataclass_fields__
         r.keys(gains, tuple(fields), f"tune.{name}.")
         out[name] = {}
@@ -470,7 +478,11 @@ def parse(data: dict[str, Any], source: str) -> Scenario:
         )
     chosen = data.get("controllers", ["smc-bs"])
     if not isinstance(chosen, list) or not chosen or not all(isinstance(c, str) for c in chosen):
-        raise r.fail("controllers", "expected a non-empty array of controller names")
+        raise r.fail(
+            "controllers",
+            f"expected a non-empty array of controller names, got {type(chosen).__name__} "
+            f"{chosen!r}",
+        )
     for name in chosen:
         if name not in controllers.REGISTRY:
             raise r.fail(

@@ -1,0 +1,224 @@
+"""Every message listed in docs/errors.md is the message quadtrack prints.
+
+The doc's tables list messages as templates: capitals stand for what the message fills in
+(``KEY``, ``X``, ``N``, ``TYPE VALUE`` …) and ``…`` for the rest of a list or explanation.
+Each template here has a trigger (a scenario file, a command line or a Python call); the test
+checks that the doc lists exactly the templates that have a trigger and that each trigger's
+message matches its template in full.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+
+import quadtrack as qt
+from quadtrack import _extras, cli
+from quadtrack.controllers import PD
+from quadtrack.disturbances import Disturbance, Sinusoid
+from quadtrack.errors import QuadtrackError
+from test_bad_inputs import mutate
+
+DOC = Path(__file__).resolve().parents[1] / "docs" / "errors.md"
+PLACEHOLDERS = ("FILE", "KEY", "X", "N", "TYPE", "VALUE", "DIR", "NAME", "GAIN", "FIELD",
+                "MODULE", "URL", "CMD", "ADDRESS")  # fmt: skip
+SECTIONS = ("Scenario files", "Command-line arguments", "Python API")
+
+# Scenario files: a mutation of test_bad_inputs.BASE (see its ``mutate``).
+FILE_TRIGGERS = {
+    "TOML syntax error: … (at line N, column N)": "+duration = = 3",
+    "KEY: unknown key (did you mean 'X'?); allowed: …": "@durration = 1",
+    "KEY: unknown key; allowed: …": "@colour = 1",
+    "options.NAME.X: unknown key; NAME takes no options": "+[options.pd]\nhorizon = 3",
+    "KEY: missing (a number is required)": "~target = 1.0, ~",
+    "KEY: missing (a string is required)": "+[[cases]]\nnoise = {}",
+    "KEY: expected a number, got TYPE VALUE": '@duration = "1"',
+    "KEY: expected an integer, got TYPE VALUE": "@record_every = 1.5",
+    "KEY: expected a string, got TYPE VALUE": "@name = 3",
+    "KEY: expected true or false, got TYPE VALUE": '@position_control = "yes"',
+    "KEY: expected a table, got TYPE VALUE": "@gains = 3",
+    "KEY: expected an array of tables, got TYPE VALUE": "@cases = 3",
+    "KEY: expected a finite number, got VALUE": "@dt = nan",
+    "KEY: must be > 0, got VALUE": "@duration = -1.0",
+    "KEY: must be >= N, got VALUE": "+[noise]\nsample_period = 0.001\nvariance = { phi = -1.0 }",
+    "KEY: must be a whole multiple of dt = … s, got … s": "@duration = 1.0005",
+    "duration: N steps of dt=… s is more than 5e7; raise dt": "@duration = 1e7",
+    "duration: one run would record N GiB (N samples); raise record_every or dt (limit N GiB)":
+        "~duration = 0.2\ndt = 0.001\nrecord_every = 10~duration = 40000.0\ndt = 0.001",
+    "controllers: expected a non-empty array of controller names, got TYPE VALUE":
+        "@controllers = []",
+    "controllers: unknown controller 'X'; allowed: smc-bs, lqr, backstepping, pid, pd":
+        '@controllers = ["mpc"]',
+    "KEY: got 'X'; allowed: …": '@integrator = "rk5"',
+    "reference[N].channel: 'X' is given twice": '+[[reference]]\nchannel = "z"\ninitial = 1.0',
+    "reference: Reference.segments['X'][N] starts at … s, before the previous transition ends "
+    "at … s": '~segments = [{ start = 0.0, target = 1.0, duration = 0.1, shape = "ramp" }]'
+              "~segments = [{ start = 1.0, target = 1.0 }, { start = 0.5, target = 2.0 }]",
+    "KEY: must be > 0 for a X, got 0.0": "~duration = 0.1~duration = 0.0",
+    "vehicle.omega_min: must be < omega_max, got … >= …":
+        "[vehicle]omega_min = 500.0\nomega_max = 100.0",
+    "gains.NAME: expected a table of gain = value, got TYPE VALUE": "+[gains]\npd = 3",
+    "gains.NAME.GAIN: must …": "+[gains.pd]\nkp_att = -1.0",
+    "options.NAME: expected a table of option = value, got TYPE VALUE": "+[options]\nsmc-bs = 3",
+    "options.NAME.KEY: must be one of …, got 'X'": '+[options.smc-bs]\nlaw = "exact"',
+    "montecarlo.vehicle.FIELD: the spread of FIELD reaches N %, which can make it <= 0; keep "
+    "it below 100 % (below 33.3 % for a normal spread)": "+[montecarlo.vehicle]\nm = 100",
+    "montecarlo.vehicle.FIELD: give one of uniform = SIZE or normal = SD":
+        "+[montecarlo.vehicle]\nIx = { normal = 4, uniform = 2 }",
+    "montecarlo.disturbance.amplitude_pct: the amplitude spread reaches N %; keep it below "
+    "100 %": "+[montecarlo.disturbance]\namplitude_pct = 150",
+    "tune.NAME: expected a table of gain = [low, high], got TYPE VALUE": "+[tune]\npd = 3",
+    "tune.NAME.GAIN: expected [low, high], got VALUE": "+[tune.pd]\nkp_att = 5.0",
+    "tune.NAME.GAIN: low must be < high, got [N, N]": "+[tune.pd]\nkp_att = [5.0, 1.0]",
+}  # fmt: skip
+
+# Command lines, run in a folder holding notes.toml (text), runs.npz (results), broken.npz
+# (damaged results) and camp/ (another campaign's folder).
+ARG_TRIGGERS = {
+    "quadtrack: error: argument COMMAND: invalid choice: … (see quadtrack --help)": ["fly"],
+    "quadtrack: error: unrecognized arguments: X (see quadtrack --help)": ["run", "I", "--jsn"],
+    "quadtrack CMD: error: argument -n: invalid int value: 'X' (see quadtrack CMD --help)":
+        ["montecarlo", "I", "-n", "many"],
+    "quadtrack CMD: error: argument --objective: invalid choice: 'X' (choose from …) (see "
+    "quadtrack CMD --help)": ["tune", "I", "--controller", "pd", "--objective", "fast"],
+    "quadtrack CMD: error: the following arguments are required: … (see quadtrack CMD --help)":
+        ["export", "runs.npz"],
+    "FILE: no such scenario file (built-in names: I, II, III, IV)": ["run", "missing.toml"],
+    "unknown built-in scenario 'X'; allowed: I, II, III, IV": ["run", "V"],
+    "NAME must be an integer >= N, got VALUE": ["montecarlo", "I", "-n", "0"],
+    "runs must be <= 1e+08, got N": ["montecarlo", "I", "-n", "1000000000"],
+    "unknown controller 'X'; allowed: smc-bs, lqr, backstepping, pid, pd":
+        ["montecarlo", "I", "--controllers", "mpc"],
+    "a chunk of N runs would record N GiB; use a smaller --chunk (limit 4 GiB)":
+        ["montecarlo", "I", "-n", "100000", "--chunk", "100000"],
+    "DIR holds a different campaign (… differ); choose another --out, or delete the folder to "
+    "start over": ["montecarlo", "I", "-n", "16", "--out", "camp", "--json"],
+    "--storage URL: cannot open the study (…)":
+        ["tune", "I", "--controller", "pd", "--storage", "nosuch://x"],
+    "--scheduler ADDRESS: cannot connect (…)":
+        ["montecarlo", "I", "-n", "16", "--scheduler", "tcp://127.0.0.1:9", "--json"],
+    "MODULE is needed for this command: pip install 'quadtrack[NAME]'":
+        ["montecarlo", "I", "-n", "16", "--json"],
+    "--out DIR: cannot write there (…)": ["demo", "--out", "notes.toml/out"],
+    "FILE: no such results file": ["plot", "missing.npz"],
+    "FILE: not a quadtrack results file (…)": ["plot", "notes.toml"],
+    "FILE: not a readable quadtrack results file (…)": ["export", "broken.npz", "--csv", "csv"],
+}  # fmt: skip
+
+
+def _two_structures() -> None:
+    calm, gusty = Disturbance(), Disturbance(sinusoids=(Sinusoid("z", 1.0, 2.0),))
+    qt.simulate(PD(), duration=0.01, disturbance=[calm, gusty])
+
+
+PYTHON_TRIGGERS: dict[str, Callable[[], object]] = {
+    "simulate.dt must be > 0, got VALUE": lambda: qt.simulate(PD(), dt=0.0),
+    "duration must be a whole multiple of dt=… s, got … s":
+        lambda: qt.simulate(PD(), duration=1.0005),
+    "n_runs must be an integer >= 1, got VALUE": lambda: qt.simulate(PD(), n_runs=0),
+    "this job would record N GiB (N runs x N samples); raise record_every or split the batch "
+    "(limit N GiB)": lambda: qt.simulate(PD(), duration=1000.0, n_runs=1000),
+    "unknown model variant 'X'; allowed: coupled, paper-literal":
+        lambda: qt.simulate(PD(), variant="literal"),
+    "initial_state must have shape (12,) or (n_runs, 12), got shape …":
+        lambda: qt.simulate(PD(), initial_state=np.zeros(3)),
+    "disturbance[N] must have sinusoids on the same channels and frequencies as "
+    "disturbance[0]; only amplitudes, phases and biases may differ between runs": _two_structures,
+    "QuadrotorParams.FIELD must be > 0, got VALUE":
+        lambda: qt.QuadrotorParams.preset("paper", m=-1.0),
+}  # fmt: skip
+
+
+def documented(section: str) -> list[str]:
+    """The message column of a section's table in docs/errors.md."""
+    text = DOC.read_text(encoding="utf-8").split(f"## {section}\n", 1)[1].split("\n## ", 1)[0]
+    return re.findall(r"^\| `(.+?)` \|", text, flags=re.M)
+
+
+def pattern(template: str) -> re.Pattern[str]:
+    """The regular expression of a template: placeholders and ``…`` match any text."""
+    escaped = re.escape(template).replace("…", ".+?")
+    for name in PLACEHOLDERS:
+        escaped = re.sub(rf"\b{name}\b", ".+?", escaped)
+    return re.compile(escaped)
+
+
+@pytest.mark.parametrize(
+    ("section", "triggers"),
+    [("Scenario files", FILE_TRIGGERS), ("Command-line arguments", ARG_TRIGGERS),
+     ("Python API", PYTHON_TRIGGERS)],
+)  # fmt: skip
+def test_the_doc_lists_exactly_the_triggered_messages(
+    section: str, triggers: dict[str, Any]
+) -> None:
+    listed = documented(section)
+    assert len(listed) == len(set(listed)), "a message is listed twice"
+    assert set(listed) == set(triggers)
+
+
+def _error_line(argv: list[str], capsys: pytest.CaptureFixture[str]) -> str:
+    try:
+        code = cli.main(argv)
+    except SystemExit as exit_:  # argparse's own refusals
+        code = int(exit_.code or 0)
+    err = capsys.readouterr().err
+    assert code == 2 and err.count("\n") == 1, err
+    return err.rstrip("\n")
+
+
+@pytest.mark.parametrize("template", list(FILE_TRIGGERS))
+def test_scenario_file_messages_are_printed_as_documented(
+    template: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    path = tmp_path / "bad.toml"
+    path.write_text(mutate(FILE_TRIGGERS[template]), encoding="utf-8")
+    line = _error_line(["run", str(path)], capsys)
+    assert pattern(f"quadtrack: error: {path}: {template}").fullmatch(line), line
+
+
+@pytest.mark.parametrize("template", list(ARG_TRIGGERS))
+def test_command_line_messages_are_printed_as_documented(
+    template: str, tmp_path: Path, capsys: pytest.CaptureFixture[str],
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:  # fmt: skip
+    monkeypatch.chdir(tmp_path)
+    Path("notes.toml").write_text("not results\n", encoding="utf-8")
+    qt.save("runs.npz", {"pd | nominal": qt.simulate(PD(), duration=0.01)})
+    np.savez("broken.npz", __meta__=np.frombuffer(b"{broken", dtype=np.uint8))
+    Path("camp").mkdir()
+    Path("camp/campaign.json").write_text(json.dumps({"format": "other"}), encoding="utf-8")
+    if template.startswith("MODULE"):  # as if the mc extra were not installed
+        real = _extras.importlib.import_module
+
+        def without_pyarrow(name: str) -> Any:
+            if name.startswith("pyarrow"):
+                raise ImportError(name)
+            return real(name)
+
+        monkeypatch.setattr(_extras.importlib, "import_module", without_pyarrow)
+    line = _error_line(ARG_TRIGGERS[template], capsys)
+    full = template if template.startswith("quadtrack") else f"quadtrack: error: {template}"
+    assert pattern(full).fullmatch(line), line
+
+
+@pytest.mark.parametrize("template", list(PYTHON_TRIGGERS))
+def test_python_messages_are_raised_as_documented(template: str) -> None:
+    with pytest.raises(QuadtrackError) as raised:
+        PYTHON_TRIGGERS[template]()
+    assert pattern(template).fullmatch(str(raised.value)), str(raised.value)
+
+
+def test_the_example_of_the_scenario_section(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    example = "my.toml: vehicle.m: must be > 0, got -1.0"
+    assert f"`{example}`" in DOC.read_text(encoding="utf-8")
+    monkeypatch.chdir(tmp_path)
+    Path("my.toml").write_text('name = "my"\nduration = 1.0\n[vehicle]\nm = -1.0\n')
+    assert _error_line(["run", "my.toml"], capsys) == f"quadtrack: error: {example}"
