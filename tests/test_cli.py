@@ -66,12 +66,12 @@ def test_run_save_load_and_plot(tmp_path: Path, capsys: pytest.CaptureFixture[st
     )
     saved = tmp_path / "runs.npz"
     assert main(["run", str(scenario), "--save", str(saved)]) == 0
-    results = quadtrack.load(saved)
+    results = quadtrack.load_results(saved)
     assert set(results) == {"smc-bs | nominal", "pid | nominal"}
     fresh = scenarios.load(scenario).run("smc-bs")
     np.testing.assert_array_equal(results["smc-bs | nominal"].state, fresh.state)
-    copy = quadtrack.save(tmp_path / "copy.npz", results)
-    for name, result in quadtrack.load(copy).items():
+    copy = quadtrack.save_results(tmp_path / "copy.npz", results)
+    for name, result in quadtrack.load_results(copy).items():
         np.testing.assert_array_equal(result.state, results[name].state)
         assert (
             result.metadata == results[name].metadata
@@ -107,11 +107,11 @@ def test_one_run_label_in_json_mc_run_and_load(
     labels = {"pd | calm", "pd | gusty"}
     assert main(["run", str(scenario), "--json", "--save", str(tmp_path / "a.npz")]) == 0
     assert set(json.loads(capsys.readouterr().out)) == labels
-    assert set(quadtrack.load(tmp_path / "a.npz")) == labels
+    assert set(quadtrack.load_results(tmp_path / "a.npz")) == labels
     replay = ["run", str(scenario), "--mc-run", "2", "--save", str(tmp_path / "b.npz")]
     assert main([*replay, "--json"]) == 0
     assert set(json.loads(capsys.readouterr().out)) == labels
-    assert set(quadtrack.load(tmp_path / "b.npz")) == labels
+    assert set(quadtrack.load_results(tmp_path / "b.npz")) == labels
     assert main(replay) == 0
     printed = capsys.readouterr().out
     assert all(f"{label}, run 2 (seed 0): completed" in printed for label in labels)
@@ -168,7 +168,7 @@ def test_every_command_that_writes_checks_its_output_first(  # type: ignore[no-u
     # A regular file where a folder should be: no user, root included, can write below it.
     blocker = tmp_path / "blocker"
     blocker.write_text("a file\n", encoding="utf-8")
-    runs = quadtrack.save(tmp_path / "runs.npz", {"pd | nominal": quadtrack.simulate(PD())})
+    runs = quadtrack.save_results(tmp_path / "runs.npz", {"pd | nominal": quadtrack.simulate(PD())})
     monkeypatch.setattr(work, _no_work)
     assert main([a.replace("FILE", str(blocker)).replace("RUNS", str(runs)) for a in argv]) == 2
     expected = f"{argument}: cannot write there ({reason})".replace("FILE", str(blocker))
@@ -179,7 +179,7 @@ def test_a_noisy_scenario_reruns_bit_identically(tmp_path: Path) -> None:
     # Scenario IV has measurement noise and a disturbance: two runs, same seed, same bits.
     for name in ("a", "b"):
         assert main(["run", "IV", "--json", "--save", str(tmp_path / f"{name}.npz")]) == 0
-    a, b = quadtrack.load(tmp_path / "a.npz"), quadtrack.load(tmp_path / "b.npz")
+    a, b = quadtrack.load_results(tmp_path / "a.npz"), quadtrack.load_results(tmp_path / "b.npz")
     assert a.keys() == b.keys()
     for key in a:
         np.testing.assert_array_equal(a[key].state, b[key].state)

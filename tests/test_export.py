@@ -48,7 +48,7 @@ def test_export_writes_one_csv_per_case_with_units(
     names = ["smc-bs_calm.csv", "pid_calm.csv", "smc-bs_gusty.csv", "pid_gusty.csv"]
     assert printed[-4:] == [str((out / n).resolve()) for n in names]
     assert sorted(p.name for p in out.iterdir()) == sorted(names)  # no temporaries left
-    saved = qt.load(tmp_path / "runs.npz")
+    saved = qt.load_results(tmp_path / "runs.npz")
     for name, label in zip(names, saved, strict=True):
         text = (out / name).read_text(encoding="utf-8")
         assert text.splitlines()[0] == HEADER

@@ -189,7 +189,7 @@ def test_command_line_messages_are_printed_as_documented(
 ) -> None:  # fmt: skip
     monkeypatch.chdir(tmp_path)
     Path("notes.toml").write_text("not results\n", encoding="utf-8")
-    qt.save("runs.npz", {"pd | nominal": qt.simulate(PD(), duration=0.01)})
+    qt.save_results("runs.npz", {"pd | nominal": qt.simulate(PD(), duration=0.01)})
     np.savez("broken.npz", __meta__=np.frombuffer(b"{broken", dtype=np.uint8))
     Path("camp").mkdir()
     Path("camp/campaign.json").write_text(json.dumps({"format": "other"}), encoding="utf-8")

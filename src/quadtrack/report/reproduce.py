@@ -33,7 +33,7 @@ import numpy as np
 import quadtrack
 from quadtrack import scenarios
 from quadtrack.controllers import SMCBSGains
-from quadtrack.engine.kernel import THRUST_COS_FLOOR
+from quadtrack.engine.codes import THRUST_COS_FLOOR
 from quadtrack.engine.result import Event, SimResult
 from quadtrack.io import atomic_path, write_json, write_text
 from quadtrack.metrics import (
@@ -389,7 +389,7 @@ def commanded_attitude(
 ) -> dict[str, np.ndarray] | None:
     """φ_d, θ_d [rad] a position loop commands through its thrust direction ``u_x, u_y``.
 
-    The tilt inversion of the laws that send ``u_x, u_y`` (``controllers._common``, documented in
+    The tilt inversion of the laws that send ``u_x, u_y`` (``kernels.laws._common``, documented in
     :mod:`quadtrack.controllers.smc_bs`), with the controller's tilt limit and divisor floor,
     and the clamp flag: where either argument was cut to ``sin(max tilt)``. ``None`` for a law
     whose command does not carry the direction (LQR, PID) or without position control.

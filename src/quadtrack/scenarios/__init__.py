@@ -567,8 +567,8 @@ def run_label(controller: str, case: str) -> str:
     """The name of one run of a scenario, ``"CONTROLLER | CASE"`` (``"smc-bs | nominal"``).
 
     One form for every place a run is named: ``quadtrack run`` (text and ``--json``),
-    ``run --mc-run``, the runs of a results file (``--save``, :func:`quadtrack.load`) and the
-    entries of a Monte Carlo summary.
+    ``run --mc-run``, the runs of a results file (``--save``, :func:`quadtrack.load_results`)
+    and the entries of a Monte Carlo summary.
     """
     return f"{controller} | {case}"
 
