@@ -9,3 +9,5 @@ N_EVENTS = 3
 THRUST_COS_FLOOR = 0.1
 # Vehicles per compiled block of a batch: the work buffer (~20 KB) stays in L1.
 BLOCK = 16
+# Stages of the largest integrator (RK4); the loop holds per-stage values in this many slots.
+MAX_STAGES = 4

@@ -38,7 +38,6 @@ Per integration step ``n`` (time ``t_n = n dt``):
 
 from __future__ import annotations
 
-import math
 import types
 from typing import Any
 
@@ -49,6 +48,7 @@ from quadtrack.engine.codes import (
     COMPLETED,
     DIVERGED,
     LEFT_ENVELOPE,
+    MAX_STAGES,
     N_EVENTS,
     ROTOR_LIMIT,
     RUNNING,
@@ -59,7 +59,6 @@ from quadtrack.engine.codes import (
 )
 from quadtrack.kernels import entry, internal
 from quadtrack.kernels.model import rotor_limit_exceeded
-from quadtrack.kernels.references import reference_at
 from quadtrack.kernels.trig import sincos
 
 NX = 12  # plant states
@@ -67,9 +66,9 @@ NM = 12  # controller memory slots (continuous states integrated with the plant)
 NU = 6  # command width: U1..U4, u_x, u_y
 NA = 8  # what the rotors realise: applied U1..U4 and the rotor speeds
 NC = 22  # vehicle coefficients (quadtrack.dynamics.coefficients)
-MAX_STAGES = 4
 ZERO_COMMAND = (0.0,) * NU
 ZERO_RATE = (0.0,) * NM
+ZERO_DISTURBANCE = (0.0,) * 6
 
 # Rows of the work buffer, all at offsets fixed at compile time.
 X_ROW = 0  # state at t_n, then memory
@@ -293,37 +292,25 @@ def _health(y, bound, runaway):  # type: ignore[no-untyped-def]  # pragma: no co
 
 
 @internal
-def _disturbance_rows(w, t, terms, d_row, B):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
-    """Rows ``[d_row, d_row + 6)`` = each lane's disturbance accelerations at ``t``.
+def _disturbance_rows(w, trig, terms, d_row, B):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+    """Rows ``[d_row, d_row + 6)`` = each lane's disturbance accelerations at a stage time.
 
     Lane coefficients at ``DL_ROW``: 6 bias rows, then per sinusoid ``i`` the rows ``P_i`` and
     ``Q_i`` of ``A sin(w t + phi) = P sin(w t) + Q cos(w t)`` (``P = A cos phi``,
-    ``Q = A sin phi``; :func:`quadtrack.disturbances.lane_table`): the sines are computed once
-    per block and a lane's own amplitude and phase cost two multiply-adds.
+    ``Q = A sin phi``; :func:`quadtrack.disturbances.lane_table`); ``trig[i]`` holds
+    ``(sin(w_i t), cos(w_i t))``, computed once per simulation, so a lane's own amplitude and
+    phase cost two multiply-adds.
     """
     for i in range(6 * B):
         w[_at(d_row, i, B)] = w[_at(DL_ROW, i, B)]
     for i in range(terms.shape[0]):
-        arg = terms[i, 2] * t + terms[i, 3]
-        s_i = math.sin(arg)
-        c_i = math.cos(arg)
+        s_i = trig[i, 0]
+        c_i = trig[i, 1]
         dst = _at(d_row + np.int64(terms[i, 0]), 0, B)
         p = _at(DL_ROW + 6 + 2 * i, 0, B)
         q = _at(DL_ROW + 7 + 2 * i, 0, B)
         for j in range(B):
             w[dst + j] += w[p + j] * s_i + w[q + j] * c_i
-
-
-@internal
-def _reference(t, table, counts, buf, cached_t, cached):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
-    """The reference tuple at ``t`` and the new cache ``(time, tuple)``: a stage time equal to
-    the last one evaluated (RK4's two midpoints, a step's end and the next one's start) reuses
-    it."""
-    if t == cached_t:
-        return cached, cached_t, cached
-    reference_at(t, table, counts, buf)
-    r = _tuple18(buf)
-    return r, t, r
 
 
 @internal
@@ -347,7 +334,10 @@ def sampled_command(law, plant, noisy, own_vehicles, w, B, t, ref, gains, shared
 
 
 @internal
-def _stage_disturbances(w, j, B):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+def _stage_disturbances(disturbed, w, j, B):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+    """The lane's disturbance accelerations at each stage (zero when there are none)."""
+    if not disturbed():
+        return (ZERO_DISTURBANCE, ZERO_DISTURBANCE, ZERO_DISTURBANCE, ZERO_DISTURBANCE)
     return (
         _lane6(w, D_ROW, j, B), _lane6(w, D_ROW + 6, j, B),
         _lane6(w, D_ROW + 12, j, B), _lane6(w, D_ROW + 18, j, B),
@@ -362,6 +352,7 @@ def continuous_step(  # type: ignore[no-untyped-def]  # pragma: no cover - compi
     memory,
     noisy,
     own_vehicles,
+    disturbed,
     w,
     B,
     ts,
@@ -381,7 +372,7 @@ def continuous_step(  # type: ignore[no-untyped-def]  # pragma: no cover - compi
         nz = _lane12(w, NZ_ROW, j, B) if noisy() else y
         lane = (gains, c, nz, ZERO_COMMAND, ZERO_RATE)
         y_next, m_next, u, a = integrator(
-            law, plant, noisy, memory, True, ts, dt, y, m, refs, _stage_disturbances(w, j, B),
+            law, plant, noisy, memory, True, ts, dt, y, m, refs, _stage_disturbances(disturbed, w, j, B),
             lane,
         )  # fmt: skip
         _store(w, XN_ROW, j, B, y_next)
@@ -401,6 +392,7 @@ def held_step(  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
     memory,
     noisy,
     own_vehicles,
+    disturbed,
     w,
     B,
     ts,
@@ -418,7 +410,7 @@ def held_step(  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
         c = _lane22(w, C_ROW, j, B) if own_vehicles() else shared
         lane = (gains, c, y, _lane6(w, HU_ROW, j, B), _lane12(w, HM_ROW, j, B))
         y_next, m_next, _, _ = integrator(
-            law, plant, noisy, memory, False, ts, dt, y, m, refs, _stage_disturbances(w, j, B),
+            law, plant, noisy, memory, False, ts, dt, y, m, refs, _stage_disturbances(disturbed, w, j, B),
             lane,
         )  # fmt: skip
         _store(w, XN_ROW, j, B, y_next)
@@ -446,6 +438,7 @@ def _simulate(  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
     memory,
     noisy,
     own_vehicles,
+    disturbed,
     data,
     out,
     first_block,
@@ -454,16 +447,13 @@ def _simulate(  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
 ):
     """Simulate blocks ``[first_block, last_block)`` of ``B`` lanes (module docstring)."""
     (
-        x0, m0, coef, gains, ref_table, ref_counts, dist_terms, dist_lanes, noise,
-        n_steps, dt, hold, nodes, bound, runaway, every,
+        x0, m0, coef, gains, ref_stages, dist_terms, dist_trig, dist_lanes, noise,
+        n_steps, dt, hold, stage_times, bound, runaway, every,
     ) = data  # fmt: skip
     rec_x, rec_u, rec_w, rec_m, status, t_end, x_end, events, event_t, event_x = out
-    stages = nodes.size
+    stages = stage_times.shape[1]
     shared = _tuple22(coef[:, 0])  # the vehicle when runs share one
     rows = DL_ROW + dist_lanes.shape[0]
-    ref_buf = np.zeros(18)
-    ts_buf = np.zeros(MAX_STAGES)
-    zero = _tuple18(ref_buf)
     for blk in range(first_block, last_block):
         base = blk * B
         w = np.zeros(rows * B)
@@ -481,8 +471,6 @@ def _simulate(  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
         stat = np.zeros(B, dtype=np.int64)
         seen = np.zeros(B, dtype=np.int64)  # event bits met so far
         next_rec = 0  # the next step to record: a compare, not n % every (a division)
-        ref_time = -1.0  # time of the reference now in `ref_last`
-        ref_last = zero
         for n in range(n_steps + 1):
             t = n * dt
             last = n == n_steps
@@ -491,33 +479,20 @@ def _simulate(  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
                 for i in range(NX):
                     for j in range(B):
                         w[_at(NZ_ROW + i, j, B)] = noise[base + j, step, i]
-            # Stage times (n + c) dt, not t + c dt: the last stage's time then equals the next
-            # step's t exactly, and repeated stage times reuse the reference just computed.
-            for s in range(MAX_STAGES):
-                ts_buf[s] = (n + nodes[min(s, stages - 1)]) * dt
-            r0, ref_time, ref_last = _reference(
-                ts_buf[0], ref_table, ref_counts, ref_buf, ref_time, ref_last
-            )
+            ts = (stage_times[n, 0], stage_times[n, 1], stage_times[n, 2], stage_times[n, 3])
+            r = ref_stages[n]
+            refs = (_tuple18(r[0]), _tuple18(r[1]), _tuple18(r[2]), _tuple18(r[3]))
             commanded = hold > 0 and n % hold == 0
             if commanded or last:
-                command_pass(law, plant, noisy, own_vehicles, w, B, t, r0, gains, shared)
-            r1, ref_time, ref_last = _reference(
-                ts_buf[1], ref_table, ref_counts, ref_buf, ref_time, ref_last
-            )
-            r2, ref_time, ref_last = _reference(
-                ts_buf[2], ref_table, ref_counts, ref_buf, ref_time, ref_last
-            )
-            r3, ref_time, ref_last = _reference(
-                ts_buf[3], ref_table, ref_counts, ref_buf, ref_time, ref_last
-            )
-            for s in range(stages):
-                _disturbance_rows(w, ts_buf[s], dist_terms, D_ROW + 6 * s, B)
+                command_pass(law, plant, noisy, own_vehicles, w, B, t, refs[0], gains, shared)
+            if disturbed():
+                for k in range(stages):
+                    _disturbance_rows(w, dist_trig[n, k], dist_terms, D_ROW + 6 * k, B)
             # Also at the last step: in continuous mode its stage 0 is the command recorded at
             # the end; the state it integrates to is never used.
             step_pass(
-                law, plant, integrator, memory, noisy, own_vehicles, w, B,
-                (ts_buf[0], ts_buf[1], ts_buf[2], ts_buf[3]), (r0, r1, r2, r3), gains, shared,
-                dt, bound, runaway,
+                law, plant, integrator, memory, noisy, own_vehicles, disturbed, w, B, ts, refs,
+                gains, shared, dt, bound, runaway,
             )  # fmt: skip
             if hold == 0 or commanded or last:
                 for j in range(B):  # rarely taken: the first time of each event
@@ -588,13 +563,14 @@ def run_single(  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
     memory,
     noisy,
     own_vehicles,
+    disturbed,
     data,
     out,
     first_block,
     last_block,
 ):
     """Simulate blocks of one lane (single runs): see :func:`_simulate`."""
-    _simulate(law, plant, integrator, command_pass, step_pass, memory, noisy, own_vehicles, data, out, first_block, last_block, 1)  # fmt: skip
+    _simulate(law, plant, integrator, command_pass, step_pass, memory, noisy, own_vehicles, disturbed, data, out, first_block, last_block, 1)  # fmt: skip
 
 
 @entry
@@ -607,13 +583,14 @@ def run_batch(  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
     memory,
     noisy,
     own_vehicles,
+    disturbed,
     data,
     out,
     first_block,
     last_block,
 ):
     """Simulate blocks of :data:`~quadtrack.engine.codes.BLOCK` lanes: see :func:`_simulate`."""
-    _simulate(law, plant, integrator, command_pass, step_pass, memory, noisy, own_vehicles, data, out, first_block, last_block, BLOCK)  # fmt: skip
+    _simulate(law, plant, integrator, command_pass, step_pass, memory, noisy, own_vehicles, disturbed, data, out, first_block, last_block, BLOCK)  # fmt: skip
 
 
 def python_twin(func: Any) -> Any:

@@ -285,6 +285,7 @@ def _check(controller: Controller | Callable[..., Any], **kw: Any) -> _Job:
 
     n_rec = n_steps // record_every + 1
     out_bytes = n_runs * n_rec * (12 + 6 + 4 + MEMORY_SIZE) * 8
+    out_bytes += (n_steps + 1) * codes.MAX_STAGES * 18 * 8  # the reference at every stage
     noise_bytes = n_runs * n_steps * 12 * 8 if kw["noise"] is not None else 0
     if out_bytes + noise_bytes > MAX_OUTPUT_BYTES:
         raise ParameterError(
@@ -318,6 +319,7 @@ class _Layout:
     data: tuple[Any, ...]
     out: tuple[np.ndarray, ...]
     own_vehicles: bool
+    disturbed: bool
 
 
 def _padded(array: np.ndarray, axis: int, pad: int) -> np.ndarray:
@@ -340,8 +342,18 @@ def _prepare(job: _Job) -> _Layout:
         coef = dynamics.coefficients(job.vehicles[0])[:, None]
     x0 = job.initial_state
     m0 = np.stack([np.asarray(ctrl.initial_memory(x0[k]), float) for k in range(n_runs)], 1)
-    ref_table, ref_counts = job.reference.table()
+    # Stage times (n + c) dt, not t + c dt: the last stage's time then equals the next step's t
+    # exactly. The reference and the disturbances' sines at every stage time are the same for
+    # every run, so they are computed once here, not per block in the loop.
+    nodes = np.full(codes.MAX_STAGES, job.tableau.c[-1])
+    nodes[: job.tableau.stages] = job.tableau.c
+    stage_times = (np.arange(job.n_steps + 1)[:, None] + nodes[None, :]) * job.dt
+    ref_stages = job.reference.evaluate(stage_times.ravel()).reshape(-1, codes.MAX_STAGES, 18)
     dist_terms, dist_lanes = lane_table(job.disturbances)
+    angle = stage_times[:, :, None] * dist_terms[None, None, :, 2]
+    dist_trig = np.ascontiguousarray(np.stack([np.sin(angle), np.cos(angle)], axis=-1))
+    if not any(d.sinusoids or d.bias for d in job.disturbances):
+        dist_lanes = dist_lanes[:0]  # no disturbance: the loop skips it
     if job.noise is None:
         noise = np.zeros((0, 1, dynamics.N_STATES))
     else:
@@ -350,8 +362,8 @@ def _prepare(job: _Job) -> _Layout:
         noise = _padded(np.stack(draws), 0, pad)
     data = (
         _padded(x0.T, 1, pad), _padded(m0, 1, pad), coef,
-        tuple(float(g) for g in ctrl.gains), ref_table, ref_counts, dist_terms,
-        _padded(dist_lanes, 1, pad), noise, job.n_steps, job.dt, job.hold, job.tableau.c,
+        tuple(float(g) for g in ctrl.gains), ref_stages, dist_terms, dist_trig,
+        _padded(dist_lanes, 1, pad), noise, job.n_steps, job.dt, job.hold, stage_times,
         job.envelope, job.runaway, job.record_every,
     )  # fmt: skip
     # The loop writes every sample of every lane, so the outputs need no fill: their pages are
@@ -376,7 +388,7 @@ def _prepare(job: _Job) -> _Layout:
         np.full((n_pad, codes.N_EVENTS), np.nan),  # event times
         np.full((n_pad, codes.N_EVENTS, dynamics.N_STATES), np.nan),  # event states
     )  # fmt: skip
-    return _Layout(n_pad, data, out, own_vehicles)
+    return _Layout(n_pad, data, out, own_vehicles, dist_lanes.shape[0] > 0)
 
 
 def _loop_functions(job: _Job, layout: _Layout) -> tuple[Callable[..., Any], tuple[Any, ...]]:
@@ -394,6 +406,7 @@ def _loop_functions(job: _Job, layout: _Layout) -> tuple[Callable[..., Any], tup
         switch[ctrl.memory_size > 0],
         switch[job.noise is not None],
         switch[layout.own_vehicles],
+        switch[layout.disturbed],
     )
     entry = kernel.run_single if job.block == 1 else kernel.run_batch
     if not ctrl.compiled:
