@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import os
 import signal
 import subprocess
@@ -23,7 +24,14 @@ from quadtrack.metrics import (
     integral_errors,
     step_info,
 )
-from quadtrack.randomize import DEFAULT_SPREAD, VEHICLE_FIELDS, FieldSpread, Spread, perturb
+from quadtrack.randomize import (
+    DEFAULT_SPREAD,
+    VEHICLE_FIELDS,
+    FieldSpread,
+    Spread,
+    perturb,
+    perturb_runs,
+)
 
 # Scenario I shortened to 2 s, with a disturbance and noise so that every draw is exercised.
 SHORT = """
@@ -90,11 +98,32 @@ def test_draws_depend_only_on_seed_and_run() -> None:
     assert np.all(np.abs(masses / p.m - 1.0) <= 0.1) and masses.std() / p.m > 0.05
 
 
-def test_normal_spread_is_truncated_at_three_sd() -> None:
+def test_normal_spread_is_a_truncated_normal() -> None:
     spread = FieldSpread(10.0, "normal")
-    assert spread.sample(0.5, 10.0) == 30.0 and spread.sample(0.5, -0.5) == -5.0
+    x = spread.sample(np.random.default_rng(1).random(200_000)) / 10.0
+    # Inside the bounds, none on them (clipping put 0.27 % of the draws exactly at +-3 s.d.).
+    assert np.all(np.abs(x) < 3.0) and np.count_nonzero(np.abs(x) > 2.999) < 20
+    # The truncated normal's mass within 1 s.d.: erf(1/sqrt 2) / erf(3/sqrt 2) = 0.68453.
+    within = math.erf(1 / math.sqrt(2)) / math.erf(3 / math.sqrt(2))
+    assert abs(np.mean(np.abs(x) < 1.0) - within) < 0.004
+    # Its variance: 1 - 2 * 3 phi(3) / (2 Phi(3) - 1) = 0.97333.
+    phi3 = math.exp(-4.5) / math.sqrt(2 * math.pi)
+    assert abs(x.var() - (1 - 6 * phi3 / math.erf(3 / math.sqrt(2)))) < 0.01
+    assert spread.sample(np.array([0.5]))[0] == 0.0
     with pytest.raises(qt.errors.ParameterError, match="below 100"):
         Spread(vehicle={"m": FieldSpread(40.0, "normal")})
+
+
+def test_a_chunk_draws_what_its_runs_draw_alone() -> None:
+    p = qt.QuadrotorParams.preset("paper")
+    x0 = np.zeros(12)
+    spread = Spread(vehicle={"m": FieldSpread(10.0), "Ix": FieldSpread(5.0, "normal")},
+                    initial={"phi": FieldSpread(0.1)})  # fmt: skip
+    chunk = perturb_runs(spread, 7, range(40, 72), p, x0, None)
+    for k in (40, 41, 55, 71):
+        alone = perturb(spread, 7, k, p, x0, None)
+        assert chunk[k - 40][0] == alone[0]
+        assert np.array_equal(chunk[k - 40][1], alone[1])
 
 
 def test_batch_metrics_equal_step_info_run_by_run() -> None:

@@ -42,7 +42,7 @@ from quadtrack.metrics import (
     batch_step_metrics,
     moves,
 )
-from quadtrack.randomize import VEHICLE_FIELDS, perturb
+from quadtrack.randomize import VEHICLE_FIELDS, Draw, perturb_runs
 from quadtrack.scenarios import run_label
 
 if TYPE_CHECKING:
@@ -50,7 +50,7 @@ if TYPE_CHECKING:
 
     from quadtrack.scenarios import Scenario
 
-FORMAT = "quadtrack-montecarlo-2"
+FORMAT = "quadtrack-montecarlo-3"  # 3: draws of a chunk in one call, truncated normals
 METRICS = ("settling_time_s", "overshoot_pct", "iae", "max_abs_error")
 MAX_RUNS = 10**8
 SIGNAL_UNITS = {"roll": "rad", "pitch": "rad", "yaw": "rad", "x": "m", "y": "m", "z": "m"}
@@ -81,7 +81,6 @@ class ChunkTask:
         return f"{self.controller}.case{self.case}.{self.start:09d}-{self.stop:09d}"
 
 
-Draw = tuple[Any, np.ndarray, Any]  # (QuadrotorParams, initial state, Disturbance | None)
 
 
 def simulate_runs(
@@ -89,12 +88,9 @@ def simulate_runs(
 ) -> tuple[SimResult, list[Draw]]:
     """Simulate campaign runs ``runs`` as one batch (vector code: bit-identical per run)."""
     chosen = scenario.cases[case]
-    drawn = [
-        perturb(
-            scenario.spread, seed, k, scenario.params, scenario.initial_state, chosen.disturbance
-        )
-        for k in runs
-    ]
+    drawn = perturb_runs(
+        scenario.spread, seed, runs, scenario.params, scenario.initial_state, chosen.disturbance
+    )
     disturbances = None if chosen.disturbance is None else [d for _, _, d in drawn]
     result = simulate(
         scenario.controller(controller),

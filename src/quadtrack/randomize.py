@@ -1,10 +1,10 @@
 """Monte Carlo draws: perturbed vehicles, initial states and disturbances, per run index.
 
-Run ``k`` of a campaign with seed ``s`` draws everything from one counter-based generator,
-``Philox`` keyed by the seed with its counter set by ``k`` (:func:`draws`), and reads its
-numbers from fixed slots (a fixed number of uniforms and normals per run, each quantity at its
-own slot). A run's draws therefore depend on ``(s, k)`` only: not on the batch size, the
-chunking, the thread or the worker that runs it, nor on which other quantities are randomised.
+Run ``k`` of a campaign with seed ``s`` reads its numbers from a counter-based generator,
+``Philox`` keyed by the seed: :data:`N_SLOTS` uniforms at counter blocks that belong to run ``k``
+alone (:func:`draws`), each quantity at its own slot. A run's draws therefore depend on
+``(s, k)`` only: not on the batch size, the chunking, the thread or the worker that runs it,
+nor on which other quantities are randomised; and a chunk of runs is drawn in one call.
 The measurement-noise stream of run ``k`` is the engine's, from ``SeedSequence(s,
 spawn_key=(k,))`` (:mod:`quadtrack.disturbances`), independent of these draws.
 """
@@ -29,6 +29,7 @@ VEHICLE_FIELDS = ("m", "Ix", "Iy", "Iz", "b", "d", "K1", "K2", "K3", "K4", "K5",
 DISTRIBUTIONS = ("uniform", "normal")
 STREAM = 0x4D43  # spawn-key word of the campaign draws, apart from the noise streams
 MAX_SINUSOIDS = 16
+TRUNCATION = 3.0  # normal spreads are truncated at this many standard deviations
 # Slots of the per-run draw vectors: vehicle fields, initial states, then per sinusoid.
 _VEHICLE_SLOT = 0
 _INITIAL_SLOT = len(VEHICLE_FIELDS)
@@ -40,8 +41,9 @@ N_SLOTS = _SINUSOID_SLOT + 2 * MAX_SINUSOIDS
 class FieldSpread:
     """One quantity's spread: ``uniform`` in ``±size`` or ``normal`` with s.d. ``size``.
 
-    Normal draws are truncated at 3 s.d. so that a relative spread below 33 % can never make a
-    mass or an inertia zero or negative.
+    Normal draws follow the normal distribution truncated at 3 s.d. (drawn by inverting its
+    distribution function, so no draw sits on the bounds), so that a relative spread below 33 %
+    can never make a mass or an inertia zero or negative.
     """
 
     size: float
@@ -60,11 +62,14 @@ class FieldSpread:
         """Largest deviation a draw can give (in the spread's unit)."""
         return self.size if self.distribution == "uniform" else 3.0 * self.size
 
-    def sample(self, uniform: float, normal: float) -> float:
-        """The deviation for a run, from its uniform in [0, 1) and its standard normal."""
+    def sample(self, uniform: np.ndarray) -> np.ndarray:
+        """The deviations for runs, from one uniform in [0, 1) each."""
         if self.distribution == "uniform":
             return self.size * (2.0 * uniform - 1.0)
-        return self.size * min(max(normal, -3.0), 3.0)
+        from scipy.special import ndtr, ndtri
+
+        low = ndtr(-TRUNCATION)
+        return np.asarray(self.size * ndtri(low + uniform * (1.0 - 2.0 * low)))
 
 
 @dataclass(frozen=True)
@@ -119,15 +124,62 @@ def _key(seed: int) -> np.ndarray:
     return np.random.SeedSequence(seed).generate_state(2, np.uint64)
 
 
-def draws(seed: int, run: int) -> tuple[np.ndarray, np.ndarray]:
-    """The uniforms and standard normals of run ``run``: two arrays of :data:`N_SLOTS`.
+def draws(seed: int, runs: range) -> np.ndarray:
+    """The uniforms of runs ``runs``: shape ``(len(runs), N_SLOTS)``, in [0, 1).
 
-    Philox is counter-based: the key comes from the seed, and run ``k`` starts its counter at
-    ``(0, 0, k, STREAM)``, 2**128 blocks away from any other run's, so runs never share draws.
+    Philox is counter-based: the key comes from the seed, and run ``k`` owns the counter blocks
+    ``k N_SLOTS / 4`` onwards (four numbers a block) in the stream ``STREAM``, so any range of
+    runs is one call that gives each run the numbers it would get alone.
     """
-    counter = np.array([0, 0, run, STREAM], dtype=np.uint64)
-    rng = np.random.Generator(np.random.Philox(key=_key(seed), counter=counter))
-    return rng.random(N_SLOTS), rng.standard_normal(N_SLOTS)
+    start = np.array([runs.start * (N_SLOTS // 4), 0, 0, STREAM], dtype=np.uint64)
+    rng = np.random.Generator(np.random.Philox(key=_key(seed), counter=start))
+    return rng.random((len(runs), N_SLOTS))
+
+
+Draw = tuple[QuadrotorParams, np.ndarray, Disturbance | None]
+
+
+def perturb_runs(
+    spread: Spread,
+    seed: int,
+    runs: range,
+    params: QuadrotorParams,
+    initial_state: np.ndarray,
+    disturbance: Disturbance | None,
+) -> list[Draw]:
+    """Vehicle, initial state and disturbance of each run of ``runs`` of the campaign ``seed``."""
+    if runs.step != 1:
+        raise ConfigurationError(f"runs must be consecutive, got {runs}")
+    uniform = draws(seed, runs)
+    scales = {
+        name: 1.0 + 0.01 * s.sample(uniform[:, _VEHICLE_SLOT + VEHICLE_FIELDS.index(name)])
+        for name, s in spread.vehicle.items()
+    }
+    x0 = np.tile(np.asarray(initial_state, dtype=float), (len(runs), 1))
+    for name, s in spread.initial.items():
+        x0[:, STATE_NAMES.index(name)] += s.sample(
+            uniform[:, _INITIAL_SLOT + STATE_NAMES.index(name)]
+        )
+    terms = () if disturbance is None else tuple(disturbance.sinusoids)
+    if len(terms) > MAX_SINUSOIDS:
+        raise ConfigurationError(
+            f"a randomised disturbance may have at most {MAX_SINUSOIDS} sinusoids, got {len(terms)}"
+        )
+    amplitude = [1.0 + 0.01 * spread.amplitude_pct.sample(uniform[:, _SINUSOID_SLOT + 2 * i])
+                 for i in range(len(terms))]  # fmt: skip
+    shift = [spread.phase.sample(uniform[:, _SINUSOID_SLOT + 2 * i + 1]) for i in range(len(terms))]
+    drawn: list[Draw] = []
+    for k in range(len(runs)):
+        changes = {name: getattr(params, name) * float(scale[k]) for name, scale in scales.items()}
+        vehicle = dataclasses.replace(params, **changes) if changes else params
+        own = disturbance
+        if disturbance is not None and terms:
+            own = Disturbance(bias=disturbance.bias, sinusoids=tuple(
+                Sinusoid(t.channel, t.amplitude * float(amplitude[i][k]), t.omega,
+                         t.phase + float(shift[i][k]))
+                for i, t in enumerate(terms)))  # fmt: skip
+        drawn.append((vehicle, x0[k], own))
+    return drawn
 
 
 def perturb(
@@ -137,30 +189,6 @@ def perturb(
     params: QuadrotorParams,
     initial_state: np.ndarray,
     disturbance: Disturbance | None,
-) -> tuple[QuadrotorParams, np.ndarray, Disturbance | None]:
-    """Vehicle, initial state and disturbance of run ``run`` of the campaign ``seed``."""
-    uniform, normal = draws(seed, run)
-    changes = {}
-    for name, s in spread.vehicle.items():
-        slot = _VEHICLE_SLOT + VEHICLE_FIELDS.index(name)
-        deviation = s.sample(float(uniform[slot]), float(normal[slot]))
-        changes[name] = getattr(params, name) * (1.0 + 0.01 * deviation)
-    vehicle = dataclasses.replace(params, **changes) if changes else params
-    x0 = np.array(initial_state, dtype=float)
-    for name, s in spread.initial.items():
-        slot = _INITIAL_SLOT + STATE_NAMES.index(name)
-        x0[STATE_NAMES.index(name)] += s.sample(uniform[slot], normal[slot])
-    if disturbance is None or not disturbance.sinusoids:
-        return vehicle, x0, disturbance
-    if len(disturbance.sinusoids) > MAX_SINUSOIDS:
-        raise ConfigurationError(
-            f"a randomised disturbance may have at most {MAX_SINUSOIDS} sinusoids, "
-            f"got {len(disturbance.sinusoids)}"
-        )
-    terms = []
-    for i, term in enumerate(disturbance.sinusoids):
-        a, p = _SINUSOID_SLOT + 2 * i, _SINUSOID_SLOT + 2 * i + 1
-        scale = 1.0 + 0.01 * spread.amplitude_pct.sample(uniform[a], normal[a])
-        shift = spread.phase.sample(uniform[p], normal[p])
-        terms.append(Sinusoid(term.channel, term.amplitude * scale, term.omega, term.phase + shift))
-    return vehicle, x0, Disturbance(bias=disturbance.bias, sinusoids=tuple(terms))
+) -> Draw:
+    """Vehicle, initial state and disturbance of run ``run`` (:func:`perturb_runs`)."""
+    return perturb_runs(spread, seed, range(run, run + 1), params, initial_state, disturbance)[0]
