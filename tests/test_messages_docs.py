@@ -132,6 +132,9 @@ PYTHON_TRIGGERS: dict[str, Callable[[], object]] = {
     "disturbance[0]; only amplitudes, phases and biases may differ between runs": _two_structures,
     "QuadrotorParams.FIELD must be > 0, got VALUE":
         lambda: qt.QuadrotorParams.preset("paper", m=-1.0),
+    "params: either every vehicle of a batch has rotor limits or none has (omega_min/omega_max)":
+        lambda: qt.simulate(PD(), params=[qt.QuadrotorParams.preset("paper"),
+                                          qt.QuadrotorParams.preset("paper", omega_max=900.0)]),
 }  # fmt: skip
 
 

@@ -25,7 +25,6 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from quadtrack.errors import ParameterError
-from quadtrack.kernels import entry
 
 if TYPE_CHECKING:
     from quadtrack.engine.result import SimResult
@@ -227,7 +226,9 @@ def batch_step_metrics(
         order, so to rounding).
     """
     out = np.empty((y.shape[0], 5))
-    _step_rows(
+    from quadtrack.kernels.metrics import step_rows
+
+    step_rows(
         np.asarray(t, float), y, np.asarray(y_initial, float), np.asarray(y_final, float),
         float(settling_band), out,
     )  # fmt: skip
@@ -256,48 +257,7 @@ def batch_effort(t: np.ndarray, inputs: np.ndarray) -> np.ndarray:
         Trapezoidal integrals, summed in time order [unit² s].
     """
     out = np.empty((inputs.shape[0], inputs.shape[2]))
-    _effort_rows(np.asarray(t, float), inputs, out)
+    from quadtrack.kernels.metrics import effort_rows
+
+    effort_rows(np.asarray(t, float), inputs, out)
     return out
-
-
-@entry
-def _effort_rows(t, u, out):  # type: ignore[no-untyped-def]  # pragma: no cover
-    for k in range(u.shape[0]):
-        for c in range(u.shape[2]):
-            total = 0.0
-            for i in range(1, t.size):
-                total += (t[i] - t[i - 1]) * (u[k, i, c] ** 2 + u[k, i - 1, c] ** 2) / 2.0
-            out[k, c] = total
-
-
-# One pass per response: a Monte Carlo chunk reduces its whole recording here. With the NumPy
-# forms (a gathered copy per signal, a temporary per quantity) a campaign's metrics took 0.47 s
-# for 2,000 runs of 1,001 samples, a ninth of their simulation; with these passes, 0.10 s.
-@entry
-def _step_rows(t, y, y_initial, y_final, band, out):  # type: ignore[no-untyped-def]  # pragma: no cover
-    n = t.size
-    for k in range(y.shape[0]):
-        change = y_final[k] - y_initial[k]
-        size = abs(change)
-        direction = np.sign(change)
-        limit = band * size
-        last_outside = -1
-        furthest = -np.inf
-        worst = 0.0
-        iae = 0.0
-        previous = 0.0
-        for i in range(n):
-            error = abs(y[k, i] - y_final[k])
-            if error >= limit:
-                last_outside = i
-            furthest = max(furthest, direction * (y[k, i] - y_initial[k]))
-            worst = max(worst, error)
-            if i > 0:
-                iae += (t[i] - t[i - 1]) * (error + previous) / 2.0
-            previous = error
-        settled_index = last_outside + 1
-        out[k, 0] = 1.0 if settled_index < n else 0.0
-        out[k, 1] = t[min(settled_index, n - 1)]
-        out[k, 2] = max(0.0, (furthest - size) / size * 100.0)
-        out[k, 3] = iae
-        out[k, 4] = worst
