@@ -32,9 +32,7 @@ RUN = textwrap.dedent(
     for name in sys.argv[2:]:
         r = qt.simulate(make(name), initial_state=x0, duration=0.2)
     np.save(sys.argv[1], r.state)
-    stats = kernel.run_single.stats
-    print(json.dumps({"hits": sum(stats.cache_hits.values()),
-                      "misses": sum(stats.cache_misses.values())}))
+    print(json.dumps(kernel.cache_statistics()))
     """
 )
 
@@ -54,14 +52,14 @@ def test_second_process_loads_what_the_first_compiled_and_a_damaged_cache_recomp
 ) -> None:
     cache = tmp_path / "cache"
     first, said = _run(cache, tmp_path / "a.npy", "pd")
-    assert first["misses"] == 1 and first["hits"] == 0
+    assert first == {"hits": 0, "misses": 1}
     assert "compiling the pd kernel, once per machine" in said
     second, said = _run(cache, tmp_path / "b.npy", "pd")
     assert second == {"hits": 1, "misses": 0}
     assert "compiling" not in said
     assert np.array_equal(np.load(tmp_path / "a.npy"), np.load(tmp_path / "b.npy"))
     # Truncate every cached object file of the loop: the run recompiles, with the same bits.
-    damaged = [p for p in cache.rglob("*.nbc") if "kernel.run_single" in p.name]
+    damaged = [p for p in cache.rglob("*.nbc") if "kernel.loop__" in p.name]
     assert damaged
     for path in damaged:
         path.write_bytes(path.read_bytes()[:100])

@@ -38,13 +38,15 @@ Per integration step ``n`` (time ``t_n = n dt``):
 
 from __future__ import annotations
 
+import hashlib
+import marshal
+import re
 import types
 from typing import Any
 
 import numpy as np
 
 from quadtrack.engine.codes import (
-    BLOCK,
     COMPLETED,
     DIVERGED,
     LEFT_ENVELOPE,
@@ -57,7 +59,7 @@ from quadtrack.engine.codes import (
     TILT_DOMAIN,
     UNSTABLE,
 )
-from quadtrack.kernels import entry, internal
+from quadtrack.kernels import entry, internal, passing
 from quadtrack.kernels.model import rotor_limit_exceeded
 from quadtrack.kernels.trig import sincos
 
@@ -205,7 +207,7 @@ def _add_disturbance(f, d):  # type: ignore[no-untyped-def]  # pragma: no cover 
 # ---- one stage, one step ------------------------------------------------------------------
 
 
-@internal
+@passing
 def _stage(law, plant, noisy, continuous, t, y, m, ref, d, lane):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
     """Derivative of one stage: plant rates, memory rates, command and what the rotors realise.
 
@@ -222,14 +224,14 @@ def _stage(law, plant, noisy, continuous, t, y, m, ref, d, lane):  # type: ignor
     return _add_disturbance(f, d), mr, u, a
 
 
-@internal
+@passing
 def euler(law, plant, noisy, memory, continuous, ts, h, y, m, refs, ds, lane):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
     """One explicit Euler step: ``(y_next, m_next, stage-0 command, stage-0 actuation)``."""
     k1, q1, u, a = _stage(law, plant, noisy, continuous, ts[0], y, m, refs[0], ds[0], lane)
     return _axpy(y, h, k1), (_axpy(m, h, q1) if memory() else m), u, a
 
 
-@internal
+@passing
 def rk2(law, plant, noisy, memory, continuous, ts, h, y, m, refs, ds, lane):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
     """One explicit midpoint step (:data:`quadtrack.engine.tableau.RK2`)."""
     h2 = 0.5 * h
@@ -241,7 +243,7 @@ def rk2(law, plant, noisy, memory, continuous, ts, h, y, m, refs, ds, lane):  # 
     return _axpy(y, h, k2), (_axpy(m, h, q2) if memory() else m), u, a
 
 
-@internal
+@passing
 def rk4(law, plant, noisy, memory, continuous, ts, h, y, m, refs, ds, lane):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
     """One classical Runge-Kutta step (:data:`quadtrack.engine.tableau.RK4`)."""
     h2 = 0.5 * h
@@ -313,12 +315,12 @@ def _disturbance_rows(w, trig, terms, d_row, B):  # type: ignore[no-untyped-def]
             w[dst + j] += w[p + j] * s_i + w[q + j] * c_i
 
 
-@internal
+@passing
 def no_command(law, plant, noisy, own_vehicles, w, B, t, ref, gains, shared):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
     """Continuous control: the law runs inside the step (:func:`continuous_step`)."""
 
 
-@internal
+@passing
 def sampled_command(law, plant, noisy, own_vehicles, w, B, t, ref, gains, shared):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
     """The law at ``(t_n, x_n)``: the command and memory rate held over the period."""
     for j in range(B):
@@ -333,7 +335,7 @@ def sampled_command(law, plant, noisy, own_vehicles, w, B, t, ref, gains, shared
         w[_at(EV_ROW, j, B)] = _command_events(ym, u, c)
 
 
-@internal
+@passing
 def _stage_disturbances(disturbed, w, j, B):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
     """The lane's disturbance accelerations at each stage (zero when there are none)."""
     if not disturbed():
@@ -344,7 +346,7 @@ def _stage_disturbances(disturbed, w, j, B):  # type: ignore[no-untyped-def]  # 
     )  # fmt: skip
 
 
-@internal
+@passing
 def continuous_step(  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
     law,
     plant,
@@ -384,7 +386,7 @@ def continuous_step(  # type: ignore[no-untyped-def]  # pragma: no cover - compi
         w[_at(FLAG_ROW, j, B)] = _health(y_next, bound, runaway)
 
 
-@internal
+@passing
 def held_step(  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
     law,
     plant,
@@ -428,7 +430,7 @@ CONTROL_MODES = {
 # ---- the loop -----------------------------------------------------------------------------
 
 
-@internal
+@passing
 def _simulate(  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
     law,
     plant,
@@ -550,47 +552,86 @@ def _simulate(  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
             events[g] = seen[j]
 
 
-# One entry point per block size; everything else is chosen by the functions they receive.
-# nogil, not parallel=True: numba's parallel lowering stopped LLVM from vectorising the lanes
-# (measured: 4x slower), so threads run disjoint block ranges instead.
-@entry
-def run_single(  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
-    law,
-    plant,
-    integrator,
-    command_pass,
-    step_pass,
-    memory,
-    noisy,
-    own_vehicles,
-    disturbed,
-    data,
-    out,
-    first_block,
-    last_block,
-):
-    """Simulate blocks of one lane (single runs): see :func:`_simulate`."""
-    _simulate(law, plant, integrator, command_pass, step_pass, memory, noisy, own_vehicles, disturbed, data, out, first_block, last_block, 1)  # fmt: skip
+# ---- entry points -------------------------------------------------------------------------
+# The functions a loop runs are globals of its entry point, not arguments: numba can reuse a
+# cached function across processes only when its signature holds no function (it keys such an
+# argument by the object, which is new in every process). :func:`loop` makes one entry point
+# per combination, each compiled under a name of its own, hence its own cache index.
+LAW = PLANT = INTEGRATOR = COMMAND_PASS = STEP_PASS = None  # filled in by `loop`
+MEMORY = NOISY = OWN_VEHICLES = DISTURBED = LANES = None
 
 
-@entry
-def run_batch(  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
-    law,
-    plant,
-    integrator,
-    command_pass,
-    step_pass,
-    memory,
-    noisy,
-    own_vehicles,
-    disturbed,
-    data,
-    out,
-    first_block,
-    last_block,
-):
-    """Simulate blocks of :data:`~quadtrack.engine.codes.BLOCK` lanes: see :func:`_simulate`."""
-    _simulate(law, plant, integrator, command_pass, step_pass, memory, noisy, own_vehicles, disturbed, data, out, first_block, last_block, BLOCK)  # fmt: skip
+def _loop(data, out, first_block, last_block):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+    """Simulate blocks ``[first_block, last_block)`` (:func:`_simulate`) with the functions
+    :func:`loop` put in this function's globals."""
+    _simulate(
+        LAW, PLANT, INTEGRATOR, COMMAND_PASS, STEP_PASS, MEMORY, NOISY, OWN_VEHICLES, DISTURBED,
+        data, out, first_block, last_block, LANES,
+    )  # fmt: skip
+
+
+def _identifier(func: Any) -> str:
+    """A name for ``func`` that changes when its code does (its module, name and a hash of its
+    bytecode and constants), usable in a Python identifier."""
+    source = getattr(func, "py_func", func)
+    code = marshal.dumps(source.__code__)
+    digest = hashlib.sha256(code).hexdigest()[:10]
+    name = f"{source.__module__}.{source.__qualname__}"
+    return re.sub(r"\W", "_", name) + "_" + digest
+
+
+_LOOPS: dict[tuple[Any, ...], Any] = {}
+
+
+def loop(
+    law: Any, plant: Any, integrator: Any, mode: str, *, memory: bool, noisy: bool,
+    own_vehicles: bool, disturbed: bool, lanes: int,
+) -> Any:  # fmt: skip
+    """The entry point ``(data, out, first_block, last_block)`` of the loop for these choices.
+
+    Compiled (on first call) with ``cache=True`` under a name made of every choice, so each
+    combination has its own on-disk cache entry; a plain-Python ``law`` gets the loop's Python
+    twin (:func:`python_twin`) instead.
+    """
+    key = (law, plant, integrator, mode, memory, noisy, own_vehicles, disturbed, lanes)
+    if key in _LOOPS:
+        return _LOOPS[key]
+    command_pass, step_pass = CONTROL_MODES[mode]
+    switch = {True: on, False: off}
+    compiled = hasattr(law, "py_func")
+    chosen = {
+        "LAW": law, "PLANT": plant, "INTEGRATOR": integrator, "COMMAND_PASS": command_pass,
+        "STEP_PASS": step_pass, "MEMORY": switch[memory], "NOISY": switch[noisy],
+        "OWN_VEHICLES": switch[own_vehicles], "DISTURBED": switch[disturbed], "LANES": lanes,
+    }  # fmt: skip
+    flags = "".join(k[0] if v else "_" for k, v in (("memory", memory), ("noisy", noisy),
+                    ("vehicles", own_vehicles), ("disturbed", disturbed)))  # fmt: skip
+    name = (
+        f"loop__{_identifier(law) if compiled else 'python'}__{plant.__name__}__"
+        f"{integrator.__name__}__{mode}__{flags}__{lanes}"
+    )
+    source = _loop
+    if compiled:
+        scope = {**source.__globals__, **chosen}
+        function = types.FunctionType(source.__code__, scope, name)
+        function.__qualname__ = name
+        _LOOPS[key] = entry(function)
+    else:
+        scope = {k: python_twin(v) for k, v in source.__globals__.items()}
+        scope.update({k: python_twin(v) for k, v in chosen.items()})
+        scope["LAW"] = law
+        _LOOPS[key] = types.FunctionType(source.__code__, scope, name)
+    return _LOOPS[key]
+
+
+def cache_statistics() -> dict[str, int]:
+    """Loops this process loaded from numba's on-disk cache (``hits``) and compiled
+    (``misses``)."""
+    compiled = [f for f in _LOOPS.values() if hasattr(f, "stats")]
+    return {
+        "hits": sum(sum(f.stats.cache_hits.values()) for f in compiled),
+        "misses": sum(sum(f.stats.cache_misses.values()) for f in compiled),
+    }
 
 
 def python_twin(func: Any) -> Any:

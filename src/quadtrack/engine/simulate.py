@@ -324,7 +324,9 @@ class _Layout:
 
 def _padded(array: np.ndarray, axis: int, pad: int) -> np.ndarray:
     if pad == 0:
-        return np.ascontiguousarray(array)
+        # Writeable as well as contiguous: numba compiles a loop per array type, and a
+        # read-only view (a broadcast initial state) would cost a second compile.
+        return np.require(array, requirements=["C", "W"])
     last = np.take(array, [-1], axis=axis)
     return np.ascontiguousarray(np.concatenate([array, np.repeat(last, pad, axis)], axis))
 
@@ -391,59 +393,46 @@ def _prepare(job: _Job) -> _Layout:
     return _Layout(n_pad, data, out, own_vehicles, dist_lanes.shape[0] > 0)
 
 
-def _loop_functions(job: _Job, layout: _Layout) -> tuple[Callable[..., Any], tuple[Any, ...]]:
-    """The compiled entry point and the functions it is specialised for."""
-    from quadtrack.engine import kernel
+def _entry(job: _Job, layout: _Layout) -> Callable[..., Any]:
+    """The compiled loop for this job (:func:`quadtrack.engine.kernel.loop`), compiled or
+    loaded from the cache now, before the threads start."""
+    from quadtrack.engine import compile_cache, kernel
     from quadtrack.kernels.model import PLANTS
 
     ctrl = job.controller
-    switch = {True: kernel.on, False: kernel.off}
-    functions = (
+    entry = kernel.loop(
         ctrl.law,
         PLANTS[job.variant, job.vehicles[0].has_rotor_limits],
         kernel.INTEGRATORS[job.tableau.name],
-        *kernel.CONTROL_MODES["sampled" if job.hold > 0 else "continuous"],
-        switch[ctrl.memory_size > 0],
-        switch[job.noise is not None],
-        switch[layout.own_vehicles],
-        switch[layout.disturbed],
+        "sampled" if job.hold > 0 else "continuous",
+        memory=ctrl.memory_size > 0,
+        noisy=job.noise is not None,
+        own_vehicles=layout.own_vehicles,
+        disturbed=layout.disturbed,
+        lanes=job.block,
     )
-    entry = kernel.run_single if job.block == 1 else kernel.run_batch
-    if not ctrl.compiled:
-        twin = kernel.python_twin
-        return twin(entry), (ctrl.law, *(twin(f) for f in functions[1:]))
-    return entry, functions
+    if ctrl.compiled:
+        compile_cache.ensure(entry, (layout.data, layout.out, 0, 0), ctrl.name)
+    return entry  # type: ignore[no-any-return]
 
 
 def _run(job: _Job, layout: _Layout) -> None:
     """Run the compiled loop over all blocks, in chunks across ``job.threads`` threads."""
-    entry, functions = _loop_functions(job, layout)
+    entry = _entry(job, layout)
     n_blocks = layout.n_pad // job.block
-
-    def run(first: int, last: int) -> None:
-        entry(*functions, layout.data, layout.out, first, last)
-
-    _compile_first(entry, functions, job, layout)
     if job.threads <= 1 or n_blocks == 1:
-        run(0, n_blocks)
+        entry(layout.data, layout.out, 0, n_blocks)
         return
     # Several chunks per thread even out blocks that finish early (diverged runs).
     n_chunks = min(n_blocks, 4 * job.threads)
     edges = np.linspace(0, n_blocks, n_chunks + 1).astype(int)
     with ThreadPoolExecutor(max_workers=job.threads) as pool:
-        futures = [pool.submit(run, int(a), int(b)) for a, b in itertools.pairwise(edges)]
+        futures = [
+            pool.submit(entry, layout.data, layout.out, int(a), int(b))
+            for a, b in itertools.pairwise(edges)
+        ]
         for future in futures:
             future.result()
-
-
-def _compile_first(entry: Any, functions: tuple[Any, ...], job: _Job, layout: _Layout) -> None:
-    """Compile (or load from numba's cache) the loop for these functions before the threads
-    start, saying so on stderr when it is compiled for the first time on this machine."""
-    if not hasattr(entry, "compile"):
-        return  # the Python twin
-    from quadtrack.engine import compile_cache
-
-    compile_cache.ensure(entry, (*functions, layout.data, layout.out, 0, 0), job.controller.name)
 
 
 def _wrap(job: _Job, layout: _Layout) -> SimResult:

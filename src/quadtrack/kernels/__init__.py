@@ -38,6 +38,16 @@ def internal(func: Callable[..., Any]) -> Any:
     )(func)
 
 
+def passing(func: Callable[..., Any]) -> Any:
+    """Like :func:`internal`, for a layer that receives functions (the law, the plant ...) as
+    arguments: not cached on its own. numba keys a function that receives a function by that
+    function object, which differs in every process, so such a cache entry is never found
+    again (and a new one is written each time); these layers are compiled, and cached, inside
+    the entry point that uses them."""
+    options: dict[str, Any] = {"no_cpython_wrapper": True, "no_cfunc_wrapper": True}
+    return njit(error_model="numpy", fastmath=set(FASTMATH), forceinline=True, **options)(func)
+
+
 def entry(func: Callable[..., Any]) -> Any:
     """Compile ``func`` as an entry point called from Python (releases the GIL), cached."""
     return njit(cache=True, error_model="numpy", fastmath=set(FASTMATH), nogil=True)(func)
