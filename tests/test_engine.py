@@ -14,7 +14,7 @@ from conftest import open_loop_law, zero_law
 from quadtrack import dynamics
 from quadtrack.controllers import PD, ZERO_MEMORY, BoundController
 from quadtrack.disturbances import Disturbance, MeasurementNoise, Sinusoid
-from quadtrack.engine import kernel
+from quadtrack.engine import codes
 from quadtrack.engine.tableau import SCHEMES, ButcherTableau
 from quadtrack.errors import ConfigurationError, ParameterError
 
@@ -361,7 +361,7 @@ def test_batch_block_replays_a_batch_member_bit_for_bit(params: qt.QuadrotorPara
                         seed=3)  # fmt: skip
     for k in (0, 41, 69):
         alone = qt.simulate(PD(), params=params, initial_state=x0[k], noise=noise, duration=0.5,
-                            seed=3, first_run=k, block=kernel.BLOCK)  # fmt: skip
+                            seed=3, first_run=k, block=codes.BLOCK)  # fmt: skip
         np.testing.assert_array_equal(alone.state, batch.state[k])
     with pytest.raises(ParameterError, match="block"):
         qt.simulate(PD(), params=params, duration=0.1, block=8)

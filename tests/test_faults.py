@@ -16,7 +16,7 @@ from numba import njit
 
 import quadtrack as qt
 from quadtrack.controllers import SMCBS, ZERO_MEMORY, make
-from quadtrack.engine import kernel
+from quadtrack.engine import codes
 from quadtrack.errors import ParameterError
 
 
@@ -101,7 +101,7 @@ def test_thrust_singularity_event(params: qt.QuadrotorParams) -> None:
     assert events[qt.Event.THRUST_SINGULAR] == 0.0
     np.testing.assert_array_equal(r.event_state[qt.Event.THRUST_SINGULAR.index], x0)
     # Just outside the threshold: cos(phi) = 0.1 exactly is not below it.
-    x0[0] = math.acos(kernel.THRUST_COS_FLOOR) - 1e-9
+    x0[0] = math.acos(codes.THRUST_COS_FLOOR) - 1e-9
     calm = qt.simulate(_hover, gains=hover, params=params, initial_state=x0, duration=0.001)
     assert qt.Event.THRUST_SINGULAR not in dict(calm.run_events())
     assert "thrust_singular from t = 0 s" in r.message()
