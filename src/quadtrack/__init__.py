@@ -7,18 +7,14 @@ line start without loading numba, SciPy or Matplotlib.
 from __future__ import annotations
 
 import importlib
-from importlib.metadata import PackageNotFoundError, version
 from typing import TYPE_CHECKING, Any
 
+from quadtrack._version import __version__
 from quadtrack.engine import compile_cache
 
 # Before anything imports numba, which reads NUMBA_CACHE_DIR once.
 compile_cache.configure()
 
-try:
-    __version__ = version("quadtrack")
-except PackageNotFoundError:  # pragma: no cover - running from a source tree
-    __version__ = "0.0.0+unknown"
 
 # name -> (module, its name there)
 _EXPORTS = {

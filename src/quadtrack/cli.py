@@ -316,7 +316,7 @@ def build_parser() -> argparse.ArgumentParser:
     mc.add_argument("--scheduler", metavar="ADDRESS", help="Dask scheduler, e.g. tcp://host:8786")
     mc.add_argument("--json", action="store_true", help="print the summary as JSON, no progress")
     mc.set_defaults(handler=_montecarlo)
-    from quadtrack.tuning import CONSTRAINTS, OBJECTIVES, SAMPLERS
+    from quadtrack.objectives import CONSTRAINTS, OBJECTIVES, SAMPLERS
 
     tn = commands.add_parser("tune", help="search a controller's gains with Optuna")
     tn.add_argument("scenario", help="path to a scenario TOML file, or I, II, III, IV")

@@ -44,13 +44,11 @@ from quadtrack.engine.result import Event, SimResult, Status
 from quadtrack.errors import ConfigurationError, ParameterError
 from quadtrack.io import write_json, write_text
 from quadtrack.metrics import SIGNAL_INDEX, regulation_metrics
+from quadtrack.objectives import CONSTRAINTS, OBJECTIVES, SAMPLERS
 
 if TYPE_CHECKING:
     from quadtrack.scenarios import Scenario
 
-OBJECTIVES = ("settling", "settling+overshoot", "settling+effort")
-CONSTRAINTS = ("zero-overshoot", "rotor-limits")
-SAMPLERS = ("tpe", "cmaes")
 # Gains that are guards or modes, not tuning knobs.
 GUARDS = frozenset({"switching", "max_tilt_deg", "min_tilt_cos", "min_thrust", "filter_hz"})
 PENALTY = 100.0

@@ -15,7 +15,6 @@ import hashlib
 import os
 import sys
 import time
-from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 from typing import Any
 
@@ -55,11 +54,9 @@ def cache_dir() -> Path:
     """Where this quadtrack's compiled loops live (``NUMBA_CACHE_DIR`` if the user set it)."""
     if os.environ.get("NUMBA_CACHE_DIR"):
         return Path(os.environ["NUMBA_CACHE_DIR"])
-    try:
-        release = version("quadtrack")
-    except PackageNotFoundError:  # pragma: no cover - running from a source tree
-        release = "0+unknown"
-    return _user_cache_root() / "quadtrack" / f"{release}-{source_fingerprint()}"
+    from quadtrack._version import __version__
+
+    return _user_cache_root() / "quadtrack" / f"{__version__}-{source_fingerprint()}"
 
 
 def configure() -> None:
