@@ -10,11 +10,6 @@ import importlib
 from typing import TYPE_CHECKING, Any
 
 from quadtrack._version import __version__
-from quadtrack.engine import compile_cache
-
-# Before anything imports numba, which reads NUMBA_CACHE_DIR once.
-compile_cache.configure()
-
 
 # name -> (module, its name there)
 _EXPORTS = {

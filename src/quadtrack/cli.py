@@ -60,7 +60,7 @@ def _list(args: argparse.Namespace) -> int:
     from quadtrack import scenarios
 
     for name in scenarios.BUILTIN:
-        print(f"{name:<4} {scenarios.load(name).title}")
+        print(f"{name:<4} {scenarios.builtin_title(name)}")
     return 0
 
 

@@ -21,3 +21,7 @@ class ConfigurationError(QuadtrackError, TypeError):
 
 class MissingExtraError(QuadtrackError, ImportError):
     """An optional dependency is not installed; the message names the extra to install."""
+
+
+class ScenarioError(QuadtrackError, ValueError):
+    """A scenario file is malformed; the message names the file and the key."""

@@ -81,8 +81,6 @@ class ChunkTask:
         return f"{self.controller}.case{self.case}.{self.start:09d}-{self.stop:09d}"
 
 
-
-
 def simulate_runs(
     scenario: Scenario, controller: str, case: int, seed: int, runs: range, threads: int | None
 ) -> tuple[SimResult, list[Draw]]:

@@ -16,7 +16,11 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import Any
 
-from numba import get_num_threads, njit
+from quadtrack.engine import compile_cache
+
+compile_cache.configure()  # before numba is imported: it reads NUMBA_CACHE_DIR then
+
+from numba import get_num_threads, njit  # noqa: E402
 
 # FMA contraction only: no reassociation (results stay reproducible) and NaN/inf semantics kept
 # (the engine detects divergence by NaN propagation).

@@ -24,10 +24,10 @@ import tomllib
 from collections.abc import Callable, Mapping
 from dataclasses import asdict, dataclass, field
 from importlib import resources
+from importlib.metadata import version
 from pathlib import Path
 from typing import Any
 
-import numba
 import numpy as np
 
 import quadtrack
@@ -1025,7 +1025,7 @@ def reproduce(
         "versions": {
             "quadtrack": quadtrack.__version__,
             "numpy": np.__version__,
-            "numba": numba.__version__,
+            "numba": version("numba"),
             "python": platform.python_version(),
         },
     }

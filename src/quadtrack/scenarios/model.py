@@ -1,0 +1,98 @@
+"""A scenario: the validated contents of a scenario file, and how one of its runs is simulated."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from quadtrack import controllers
+from quadtrack.controllers import Controller
+from quadtrack.disturbances import Disturbance, MeasurementNoise
+from quadtrack.engine.result import SimResult
+from quadtrack.engine.simulate import simulate
+from quadtrack.params import QuadrotorParams
+from quadtrack.randomize import DEFAULT_SPREAD, Spread
+from quadtrack.references import Reference
+
+
+@dataclass(frozen=True)
+class Case:
+    """One variation of a scenario (e.g. without and with disturbance)."""
+
+    name: str = "nominal"
+    disturbance: Disturbance | None = None
+    noise: MeasurementNoise | None = None
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A validated scenario; :meth:`run` simulates one controller in one case."""
+
+    name: str
+    title: str
+    params: QuadrotorParams
+    initial_state: np.ndarray
+    reference: Reference
+    duration: float
+    dt: float
+    integrator: str
+    record_every: int
+    control_period: float | None
+    variant: str
+    seed: int
+    controllers: tuple[str, ...]
+    gains: dict[str, dict[str, Any]]
+    options: dict[str, dict[str, Any]]
+    position_control: bool
+    cases: tuple[Case, ...]
+    spread: Spread = DEFAULT_SPREAD  # what a Monte Carlo campaign randomises
+    mc_runs: int = 1000  # default campaign size
+    mc_chunk: int = 500  # runs per chunk (one task, one file)
+    bounds: dict[str, dict[str, tuple[float, float]]] = field(default_factory=dict)
+    source: str = field(repr=False, default="")
+    text: str = field(repr=False, default="")  # the file's text (identifies a campaign)
+
+    def controller(self, name: str) -> Controller:
+        """The named controller with this scenario's gains and options."""
+        opts = {"position_control": self.position_control, **self.options.get(name, {})}
+        if name == "pd":
+            opts.pop("position_control")
+        return controllers.make(name, self.gains.get(name), **opts)
+
+    def run(self, name: str, case: Case | None = None, *, variant: str | None = None) -> SimResult:
+        """Simulate controller ``name`` in ``case`` (default: the first case)."""
+        chosen = case or self.cases[0]
+        options = {**self.timing(), "variant": variant or self.variant}
+        return simulate(
+            self.controller(name),
+            params=self.params,
+            initial_state=self.initial_state,
+            reference=self.reference,
+            disturbance=chosen.disturbance,
+            noise=chosen.noise,
+            seed=self.seed,
+            **options,
+        )
+
+    def timing(self) -> dict[str, Any]:
+        """The ``simulate`` arguments of how this scenario is integrated and recorded."""
+        return {
+            "duration": self.duration,
+            "dt": self.dt,
+            "integrator": self.integrator,
+            "control_period": self.control_period,
+            "variant": self.variant,
+            "record_every": self.record_every,
+        }
+
+
+def run_label(controller: str, case: str) -> str:
+    """The name of one run of a scenario, ``"CONTROLLER | CASE"`` (``"smc-bs | nominal"``).
+
+    One form for every place a run is named: ``quadtrack run`` (text and ``--json``),
+    ``run --mc-run``, the runs of a results file (``--save``, :func:`quadtrack.load_results`)
+    and the entries of a Monte Carlo summary.
+    """
+    return f"{controller} | {case}"

@@ -1,0 +1,489 @@
+"""The scenario file format: a TOML file read into a :class:`~quadtrack.scenarios.model.Scenario`,
+every key checked."""
+
+from __future__ import annotations
+
+import dataclasses
+import difflib
+import tomllib
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from quadtrack import controllers, dynamics
+from quadtrack._validate import whole_multiple
+from quadtrack.disturbances import Disturbance, MeasurementNoise, Sinusoid
+from quadtrack.engine.simulate import MAX_OUTPUT_BYTES
+from quadtrack.engine.tableau import SCHEMES
+from quadtrack.errors import QuadtrackError, ScenarioError
+from quadtrack.params import QuadrotorParams
+from quadtrack.randomize import (
+    DEFAULT_SPREAD,
+    DISTRIBUTIONS,
+    VEHICLE_FIELDS,
+    FieldSpread,
+    Spread,
+)
+from quadtrack.references import CHANNELS, SHAPES, Reference, Segment
+from quadtrack.scenarios.builtins import BUILTIN, builtin_text
+from quadtrack.scenarios.model import Case, Scenario
+
+
+class _Reader:
+    """Typed access to a TOML table, with messages that name the file and the key path."""
+
+    def __init__(self, source: str) -> None:
+        self.source = source
+
+    def fail(self, key: str, message: str) -> ScenarioError:
+        return ScenarioError(f"{self.source}: {key}: {message}")
+
+    def keys(self, table: dict[str, Any], allowed: set[str] | tuple[str, ...], where: str) -> None:
+        for key in table:
+            if key not in allowed:
+                close = difflib.get_close_matches(key, list(allowed), n=1)
+                hint = f" (did you mean {close[0]!r}?)" if close else ""
+                raise self.fail(
+                    f"{where}{key}", f"unknown key{hint}; allowed: {', '.join(sorted(allowed))}"
+                )
+
+    def number(
+        self,
+        table: dict[str, Any],
+        key: str,
+        where: str,
+        *,
+        default: float | None = None,
+        positive: bool = False,
+        minimum: float | None = None,
+    ) -> float:
+        if key not in table:
+            if default is None:
+                raise self.fail(f"{where}{key}", "missing (a number is required)")
+            return default
+        value = table[key]
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            raise self.fail(
+                f"{where}{key}", f"expected a number, got {type(value).__name__} {value!r}"
+            )
+        number = float(value)
+        if not np.isfinite(number):
+            raise self.fail(f"{where}{key}", f"expected a finite number, got {number!r}")
+        if positive and number <= 0:
+            raise self.fail(f"{where}{key}", f"must be > 0, got {number!r}")
+        if minimum is not None and number < minimum:
+            raise self.fail(f"{where}{key}", f"must be >= {minimum:g}, got {number!r}")
+        return number
+
+    def integer(
+        self, table: dict[str, Any], key: str, where: str, default: int, minimum: int
+    ) -> int:
+        value = table.get(key, default)
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise self.fail(
+                f"{where}{key}", f"expected an integer, got {type(value).__name__} {value!r}"
+            )
+        if value < minimum:
+            raise self.fail(f"{where}{key}", f"must be >= {minimum}, got {value}")
+        return value
+
+    def text(
+        self,
+        table: dict[str, Any],
+        key: str,
+        where: str,
+        *,
+        default: str | None = None,
+        choices: tuple[str, ...] | None = None,
+    ) -> str:
+        if key not in table:
+            if default is None:
+                raise self.fail(f"{where}{key}", "missing (a string is required)")
+            return default
+        value = table[key]
+        if not isinstance(value, str):
+            raise self.fail(
+                f"{where}{key}", f"expected a string, got {type(value).__name__} {value!r}"
+            )
+        if choices is not None and value not in choices:
+            raise self.fail(f"{where}{key}", f"got {value!r}; allowed: {', '.join(choices)}")
+        return value
+
+    def flag(self, table: dict[str, Any], key: str, where: str, *, default: bool) -> bool:
+        value = table.get(key, default)
+        if not isinstance(value, bool):
+            raise self.fail(
+                f"{where}{key}", f"expected true or false, got {type(value).__name__} {value!r}"
+            )
+        return value
+
+    def table(
+        self, table: dict[str, Any], key: str, where: str, *, what: str = "a table"
+    ) -> dict[str, Any]:
+        value = table.get(key, {})
+        if not isinstance(value, dict):
+            raise self.fail(
+                f"{where}{key}", f"expected {what}, got {type(value).__name__} {value!r}"
+            )
+        return value
+
+    def tables(self, table: dict[str, Any], key: str, where: str) -> list[dict[str, Any]]:
+        value = table.get(key, [])
+        if not isinstance(value, list) or not all(isinstance(v, dict) for v in value):
+            raise self.fail(
+                f"{where}{key}",
+                f"expected an array of tables, got {type(value).__name__} {value!r}",
+            )
+        return value
+
+    def rekeyed(self, where: str, owner: type[Any], error: Exception) -> ScenarioError:
+        """A dataclass's own check, ``Owner.field must …``, as ``where.field: must …``.
+
+        The dataclasses (vehicle, gains, controllers) validate their fields and name them as
+        ``Owner.field``; in a scenario file the same field is the key ``where.field``.
+        """
+        text = str(error)
+        head, _, rest = text.partition(" ")
+        prefix, _, name = head.partition(".")
+        if prefix == owner.__name__ and name.split("[")[0] in owner.__dataclass_fields__:
+            return self.fail(f"{where}.{name}", rest)
+        return self.fail(where, text)
+
+
+TOP_KEYS = (
+    "name",
+    "title",
+    "duration",
+    "dt",
+    "integrator",
+    "record_every",
+    "control_period",
+    "variant",
+    "seed",
+    "controllers",
+    "position_control",
+    "vehicle",
+    "initial",
+    "reference",
+    "disturbance",
+    "noise",
+    "cases",
+    "gains",
+    "options",
+    "montecarlo",
+    "tune",
+)
+PARAM_FIELDS = tuple(QuadrotorParams.__dataclass_fields__)
+
+
+def _vehicle(r: _Reader, table: dict[str, Any]) -> QuadrotorParams:
+    r.keys(table, ("preset", *PARAM_FIELDS), "vehicle.")
+    preset = r.text(
+        table, "preset", "vehicle.", default="paper", choices=QuadrotorParams.preset_names()
+    )
+    overrides = {k: r.number(table, k, "vehicle.") for k in table if k != "preset"}
+    try:
+        return QuadrotorParams.preset(preset, **overrides)
+    except QuadtrackError as error:
+        raise r.rekeyed("vehicle", QuadrotorParams, error) from None
+
+
+def _reference(r: _Reader, entries: list[dict[str, Any]]) -> Reference:
+    initial: dict[str, float] = {}
+    segments: dict[str, list[Segment]] = {}
+    for n, entry in enumerate(entries):
+        where = f"reference[{n}]."
+        r.keys(entry, ("channel", "initial", "segments"), where)
+        channel = r.text(entry, "channel", where, choices=CHANNELS)
+        if channel in segments or channel in initial:
+            raise r.fail(f"{where}channel", f"{channel!r} is given twice")
+        if "initial" in entry:
+            initial[channel] = r.number(entry, "initial", where)
+        segs = []
+        for k, seg in enumerate(r.tables(entry, "segments", where)):
+            sw = f"{where}segments[{k}]."
+            r.keys(seg, ("start", "target", "duration", "shape"), sw)
+            shape = r.text(seg, "shape", sw, default="step", choices=SHAPES)
+            try:
+                segs.append(
+                    Segment(
+                        r.number(seg, "start", sw, minimum=0.0),
+                        r.number(seg, "target", sw),
+                        r.number(seg, "duration", sw, default=0.0, minimum=0.0),
+                        shape,
+                    )
+                )
+            except QuadtrackError as error:
+                raise r.rekeyed(sw.rstrip("."), Segment, error) from None
+        segments[channel] = segs
+    try:
+        return Reference(initial=initial, segments=segments)
+    except QuadtrackError as error:
+        raise r.fail("reference", str(error)) from None
+
+
+def _disturbance(r: _Reader, table: dict[str, Any], where: str) -> Disturbance | None:
+    if not table:
+        return None
+    r.keys(table, ("bias", "sinusoids"), where)
+    bias_table = r.table(table, "bias", where)
+    r.keys(bias_table, CHANNELS, f"{where}bias.")
+    bias = {k: r.number(bias_table, k, f"{where}bias.") for k in bias_table}
+    terms = []
+    for k, term in enumerate(r.tables(table, "sinusoids", where)):
+        sw = f"{where}sinusoids[{k}]."
+        r.keys(term, ("channel", "amplitude", "omega", "phase"), sw)
+        terms.append(
+            Sinusoid(
+                r.text(term, "channel", sw, choices=CHANNELS),
+                r.number(term, "amplitude", sw),
+                r.number(term, "omega", sw),
+                r.number(term, "phase", sw, default=0.0),
+            )
+        )
+    return Disturbance(bias=bias, sinusoids=tuple(terms))
+
+
+def _noise(r: _Reader, table: dict[str, Any], where: str, dt: float) -> MeasurementNoise | None:
+    if not table:
+        return None
+    r.keys(table, ("sample_period", "variance"), where)
+    variance_table = r.table(table, "variance", where)
+    r.keys(variance_table, dynamics.STATE_NAMES, f"{where}variance.")
+    variance = {
+        k: r.number(variance_table, k, f"{where}variance.", minimum=0.0) for k in variance_table
+    }
+    period = r.number(table, "sample_period", where, positive=True)
+    if whole_multiple(period, dt) is None:
+        raise r.fail(
+            f"{where}sample_period", f"must be a whole multiple of dt = {dt:g} s, got {period:g} s"
+        )
+    return MeasurementNoise(variance, period)
+
+
+def _options(r: _Reader, name: str, table: object) -> dict[str, Any]:
+    """``[options.NAME]``: the controller's own settings (not its gains), by type and value."""
+    where = f"options.{name}"
+    if not isinstance(table, dict):
+        raise r.fail(
+            where, f"expected a table of option = value, got {type(table).__name__} {table!r}"
+        )
+    cls = controllers.REGISTRY[name][0]
+    defaults = {
+        f.name: f.default for f in dataclasses.fields(cls) if f.name not in ("gains", "name")
+    }
+    if not defaults and table:
+        raise r.fail(f"{where}.{next(iter(table))}", f"unknown key; {name} takes no options")
+    r.keys(table, tuple(defaults), f"{where}.")
+    for key in table:
+        if isinstance(defaults[key], bool):
+            r.flag(table, key, f"{where}.", default=bool(defaults[key]))
+        else:
+            r.text(table, key, f"{where}.")
+        try:
+            cls(**{key: table[key]})
+        except QuadtrackError as error:
+            raise r.rekeyed(where, cls, error) from None
+    return dict(table)
+
+
+def _spread_value(r: _Reader, table: dict[str, Any], key: str, where: str) -> FieldSpread:
+    value = table[key]
+    if isinstance(value, dict):
+        r.keys(value, DISTRIBUTIONS, f"{where}{key}.")
+        if len(value) != 1:
+            raise r.fail(f"{where}{key}", "give one of uniform = SIZE or normal = SD")
+        kind = next(iter(value))
+        return FieldSpread(r.number(value, kind, f"{where}{key}.", minimum=0.0), kind)
+    return FieldSpread(r.number(table, key, where, minimum=0.0))
+
+
+def _montecarlo(r: _Reader, table: dict[str, Any]) -> tuple[Spread, int, int]:
+    where = "montecarlo."
+    r.keys(table, ("runs", "chunk", "vehicle", "initial", "disturbance"), where)
+    runs = r.integer(table, "runs", where, default=1000, minimum=1)
+    chunk = r.integer(table, "chunk", where, default=500, minimum=1)
+    if not table.keys() - {"runs", "chunk"}:
+        return DEFAULT_SPREAD, runs, chunk
+    vehicle_table = r.table(table, "vehicle", where)
+    r.keys(vehicle_table, VEHICLE_FIELDS, f"{where}vehicle.")
+    initial_table = r.table(table, "initial", where)
+    r.keys(initial_table, dynamics.STATE_NAMES, f"{where}initial.")
+    dist_table = r.table(table, "disturbance", where)
+    r.keys(dist_table, ("amplitude_pct", "phase"), f"{where}disturbance.")
+    zero = FieldSpread(0.0)
+    vehicle = {k: _spread_value(r, vehicle_table, k, f"{where}vehicle.") for k in vehicle_table}
+    amplitude = (
+        _spread_value(r, dist_table, "amplitude_pct", f"{where}disturbance.")
+        if "amplitude_pct" in dist_table
+        else zero
+    )
+    # Spread checks how far a spread may reach; one spread at a time names the key refused.
+    parts: dict[str, dict[str, Any]] = {
+        f"{where}vehicle.{k}": {"vehicle": {k: v}} for k, v in vehicle.items()
+    }
+    parts[f"{where}disturbance.amplitude_pct"] = {"amplitude_pct": amplitude}
+    for key, part in parts.items():
+        try:
+            Spread(**part)
+        except QuadtrackError as error:
+            raise r.fail(key, str(error)) from None
+    spread = Spread(
+        vehicle=vehicle,
+        initial={k: _spread_value(r, initial_table, k, f"{where}initial.") for k in initial_table},
+        amplitude_pct=amplitude,
+        phase=_spread_value(r, dist_table, "phase", f"{where}disturbance.")
+        if "phase" in dist_table
+        else zero,
+    )
+    return spread, runs, chunk
+
+
+def _bounds(r: _Reader, table: dict[str, Any]) -> dict[str, dict[str, tuple[float, float]]]:
+    r.keys(table, tuple(controllers.REGISTRY), "tune.")
+    out: dict[str, dict[str, tuple[float, float]]] = {}
+    for name, gains in table.items():
+        if not isinstance(gains, dict):
+            raise r.fail(
+                f"tune.{name}",
+                f"expected a table of gain = [low, high], got {type(gains).__name__} {gains!r}",
+            )
+        fields = controllers.REGISTRY[name][1].__dataclass_fields__
+        r.keys(gains, tuple(fields), f"tune.{name}.")
+        out[name] = {}
+        for gain, pair in gains.items():
+            key = f"tune.{name}.{gain}"
+            if not (isinstance(pair, list) and len(pair) == 2):
+                raise r.fail(key, f"expected [low, high], got {pair!r}")
+            low = r.number({"low": pair[0]}, "low", f"{key}.", positive=True)
+            high = r.number({"high": pair[1]}, "high", f"{key}.", positive=True)
+            if not low < high:
+                raise r.fail(key, f"low must be < high, got [{low:g}, {high:g}]")
+            out[name][gain] = (low, high)
+    return out
+
+
+def parse(data: dict[str, Any], source: str) -> Scenario:
+    """Validate a parsed TOML document and build the :class:`Scenario`."""
+    r = _Reader(source)
+    r.keys(data, TOP_KEYS, "")
+    names = r.text(data, "name", "")
+    duration = r.number(data, "duration", "", positive=True)
+    dt = r.number(data, "dt", "", default=1e-3, positive=True)
+    if duration / dt > 5e7:
+        raise r.fail(
+            "duration", f"{duration / dt:.3g} steps of dt={dt:g} s is more than 5e7; raise dt"
+        )
+    control_period = (
+        r.number(data, "control_period", "", positive=True) if "control_period" in data else None
+    )
+    for key, value in (("duration", duration), ("control_period", control_period)):
+        if value is not None and whole_multiple(value, dt) is None:
+            raise r.fail(key, f"must be a whole multiple of dt = {dt:g} s, got {value:g} s")
+    record_every = r.integer(data, "record_every", "", default=1, minimum=1)
+    n_rec = round(duration / dt) // record_every + 1
+    per_run = n_rec * (12 + 6 + 4 + 12) * 8
+    if per_run > MAX_OUTPUT_BYTES:
+        raise r.fail(
+            "duration",
+            f"one run would record {per_run / 2**30:.1f} GiB ({n_rec} samples); raise "
+            f"record_every or dt (limit {MAX_OUTPUT_BYTES / 2**30:.0f} GiB)",
+        )
+    chosen = data.get("controllers", ["smc-bs"])
+    if not isinstance(chosen, list) or not chosen or not all(isinstance(c, str) for c in chosen):
+        raise r.fail(
+            "controllers",
+            f"expected a non-empty array of controller names, got {type(chosen).__name__} "
+            f"{chosen!r}",
+        )
+    for name in chosen:
+        if name not in controllers.REGISTRY:
+            raise r.fail(
+                "controllers",
+                f"unknown controller {name!r}; allowed: {', '.join(controllers.REGISTRY)}",
+            )
+    position = r.flag(data, "position_control", "", default=True)
+    initial_table = r.table(data, "initial", "")
+    r.keys(initial_table, dynamics.STATE_NAMES, "initial.")
+    x0 = np.zeros(dynamics.N_STATES)
+    for key in initial_table:
+        x0[dynamics.STATE_NAMES.index(key)] = r.number(initial_table, key, "initial.")
+    gains_table = r.table(data, "gains", "")
+    r.keys(gains_table, tuple(controllers.REGISTRY), "gains.")
+    gains: dict[str, dict[str, Any]] = {}
+    for name in gains_table:
+        table = r.table(gains_table, name, "gains.", what="a table of gain = value")
+        gains_cls = controllers.REGISTRY[name][1]
+        r.keys(table, tuple(gains_cls.__dataclass_fields__), f"gains.{name}.")
+        try:
+            gains_cls(**table)
+        except QuadtrackError as error:
+            raise r.rekeyed(f"gains.{name}", gains_cls, error) from None
+        gains[name] = dict(table)
+    options_table = r.table(data, "options", "")
+    r.keys(options_table, tuple(controllers.REGISTRY), "options.")
+    options = {name: _options(r, name, table) for name, table in options_table.items()}
+    base_disturbance = _disturbance(r, r.table(data, "disturbance", ""), "disturbance.")
+    base_noise = _noise(r, r.table(data, "noise", ""), "noise.", dt)
+    cases = []
+    for k, case in enumerate(r.tables(data, "cases", "")):
+        where = f"cases[{k}]."
+        r.keys(case, ("name", "disturbance", "noise"), where)
+        cases.append(
+            Case(
+                r.text(case, "name", where),
+                _disturbance(r, r.table(case, "disturbance", where), f"{where}disturbance.")
+                or base_disturbance,
+                _noise(r, r.table(case, "noise", where), f"{where}noise.", dt) or base_noise,
+            )
+        )
+    spread, mc_runs, mc_chunk = _montecarlo(r, r.table(data, "montecarlo", ""))
+    scenario = Scenario(
+        name=names,
+        title=r.text(data, "title", "", default=names),
+        params=_vehicle(r, r.table(data, "vehicle", "")),
+        initial_state=x0,
+        reference=_reference(r, r.tables(data, "reference", "")),
+        duration=duration,
+        dt=dt,
+        integrator=r.text(data, "integrator", "", default="rk4", choices=tuple(SCHEMES)),
+        record_every=record_every,
+        control_period=control_period,
+        variant=r.text(data, "variant", "", default="coupled", choices=dynamics.VARIANTS),
+        seed=r.integer(data, "seed", "", default=0, minimum=0),
+        controllers=tuple(chosen),
+        gains=gains,
+        options=options,
+        position_control=position,
+        cases=tuple(cases) or (Case(disturbance=base_disturbance, noise=base_noise),),
+        spread=spread,
+        mc_runs=mc_runs,
+        mc_chunk=mc_chunk,
+        bounds=_bounds(r, r.table(data, "tune", "")),
+        source=source,
+    )
+    return scenario
+
+
+def load(name_or_path: str | Path) -> Scenario:
+    """Load a built-in scenario by name (``"I"`` … ``"IV"``) or a scenario file by path.
+
+    A name that is no file and looks like a name, not a path (no folder, no suffix), is taken
+    for a built-in name: ``quadtrack run V`` says which built-in names there are.
+    """
+    path = Path(name_or_path)
+    looks_like_a_name = path.name == str(name_or_path) and not path.suffix
+    if str(name_or_path) in BUILTIN or (looks_like_a_name and not path.is_file()):
+        text, source = builtin_text(str(name_or_path)), f"builtin:{name_or_path}"
+    else:
+        if not path.is_file():
+            raise ScenarioError(
+                f"{path}: no such scenario file (built-in names: {', '.join(BUILTIN)})"
+            )
+        text, source = path.read_text(encoding="utf-8"), str(path)
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as error:
+        raise ScenarioError(f"{source}: TOML syntax error: {error}") from None
+    return dataclasses.replace(parse(data, source), text=text)
