@@ -158,9 +158,10 @@ def _tune(args: argparse.Namespace) -> int:
 
 def _run(args: argparse.Namespace) -> int:
     from quadtrack import scenarios
+
+    scenario = scenarios.load(args.scenario)  # first: a bad file is refused at once
     from quadtrack.metrics import regulation_metrics
 
-    scenario = scenarios.load(args.scenario)
     if args.save:
         _writable_file(args.save, "--save")
     if args.mc_run is not None:

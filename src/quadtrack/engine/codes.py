@@ -11,3 +11,5 @@ THRUST_COS_FLOOR = 0.1
 BLOCK = 16
 # Stages of the largest integrator (RK4); the loop holds per-stage values in this many slots.
 MAX_STAGES = 4
+# Refuse jobs whose recorded output would not fit comfortably in memory [bytes].
+MAX_OUTPUT_BYTES = 8 * 2**30

@@ -29,9 +29,6 @@ from quadtrack.errors import ConfigurationError, ParameterError
 from quadtrack.params import QuadrotorParams
 from quadtrack.references import Reference
 
-# Refuse jobs whose recorded output would not fit comfortably in memory.
-MAX_OUTPUT_BYTES = 8 * 2**30
-
 
 def _whole_multiple(name: str, value: float, dt: float) -> int:
     count = whole_multiple(value, dt)
@@ -287,11 +284,11 @@ def _check(controller: Controller | Callable[..., Any], **kw: Any) -> _Job:
     out_bytes = n_runs * n_rec * (12 + 6 + 4 + MEMORY_SIZE) * 8
     out_bytes += (n_steps + 1) * codes.MAX_STAGES * 18 * 8  # the reference at every stage
     noise_bytes = n_runs * n_steps * 12 * 8 if kw["noise"] is not None else 0
-    if out_bytes + noise_bytes > MAX_OUTPUT_BYTES:
+    if out_bytes + noise_bytes > codes.MAX_OUTPUT_BYTES:
         raise ParameterError(
             f"this job would record {(out_bytes + noise_bytes) / 2**30:.1f} GiB "
             f"({n_runs} runs x {n_rec} samples); raise record_every or split the batch "
-            f"(limit {MAX_OUTPUT_BYTES / 2**30:.0f} GiB)"
+            f"(limit {codes.MAX_OUTPUT_BYTES / 2**30:.0f} GiB)"
         )
     block = kw["block"]
     if block not in (None, 1, codes.BLOCK):

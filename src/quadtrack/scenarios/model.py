@@ -11,7 +11,6 @@ from quadtrack import controllers
 from quadtrack.controllers import Controller
 from quadtrack.disturbances import Disturbance, MeasurementNoise
 from quadtrack.engine.result import SimResult
-from quadtrack.engine.simulate import simulate
 from quadtrack.params import QuadrotorParams
 from quadtrack.randomize import DEFAULT_SPREAD, Spread
 from quadtrack.references import Reference
@@ -65,6 +64,8 @@ class Scenario:
         """Simulate controller ``name`` in ``case`` (default: the first case)."""
         chosen = case or self.cases[0]
         options = {**self.timing(), "variant": variant or self.variant}
+        from quadtrack.engine.simulate import simulate
+
         return simulate(
             self.controller(name),
             params=self.params,

@@ -14,7 +14,7 @@ import numpy as np
 from quadtrack import controllers, dynamics
 from quadtrack._validate import whole_multiple
 from quadtrack.disturbances import Disturbance, MeasurementNoise, Sinusoid
-from quadtrack.engine.simulate import MAX_OUTPUT_BYTES
+from quadtrack.engine.codes import MAX_OUTPUT_BYTES
 from quadtrack.engine.tableau import SCHEMES
 from quadtrack.errors import QuadtrackError, ScenarioError
 from quadtrack.params import QuadrotorParams
