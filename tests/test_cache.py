@@ -111,3 +111,31 @@ def test_cache_folder_is_named_after_version_and_compiled_sources(
     assert folder.name.endswith(compile_cache.source_fingerprint())
     monkeypatch.setenv("NUMBA_CACHE_DIR", "/elsewhere")
     assert compile_cache.cache_dir() == Path("/elsewhere")
+
+
+def test_a_law_is_named_by_its_code_the_same_in_every_process() -> None:
+    # The name keys the loop's cache entry: it must not change between processes (a name that
+    # did was why reproduce compiled again every time), and must change with the code.
+    probe = (
+        "from quadtrack.engine import kernel\n"
+        "from quadtrack.kernels.laws import smc_bs\n"
+        "refs = [smc_bs.smc_bs_law] * 7\n"  # reference counts differ from the other process
+        "print(kernel._identifier(smc_bs.smc_bs_law))"
+    )
+    names = {
+        subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True,
+                       check=True, timeout=120).stdout.strip()
+        for _ in range(2)
+    }  # fmt: skip
+    assert len(names) == 1
+
+    from quadtrack.engine import kernel
+
+    def law_a(t, x):  # type: ignore[no-untyped-def]
+        return 1.0 * x
+
+    def law_b(t, x):  # type: ignore[no-untyped-def]
+        return 2.0 * x
+
+    law_b.__qualname__ = law_a.__qualname__
+    assert kernel._identifier(law_a) != kernel._identifier(law_b)

@@ -39,7 +39,6 @@ Per integration step ``n`` (time ``t_n = n dt``):
 from __future__ import annotations
 
 import hashlib
-import marshal
 import re
 import types
 from typing import Any
@@ -570,14 +569,29 @@ def _loop(data, out, first_block, last_block):  # type: ignore[no-untyped-def]  
     )  # fmt: skip
 
 
+def _digest(code: types.CodeType, into: Any) -> None:
+    """Feed what defines ``code`` (bytecode, names, constants, nested code) into a hash.
+
+    Not ``marshal.dumps(code)``: its output depends on reference counts, so the same function
+    hashed differently from one process to the next and its cached loop was never found.
+    """
+    into.update(code.co_code)
+    into.update(repr(code.co_names).encode())
+    for constant in code.co_consts:
+        if isinstance(constant, types.CodeType):
+            _digest(constant, into)
+        else:
+            into.update(repr(constant).encode())
+
+
 def _identifier(func: Any) -> str:
     """A name for ``func`` that changes when its code does (its module, name and a hash of its
     bytecode and constants), usable in a Python identifier."""
     source = getattr(func, "py_func", func)
-    code = marshal.dumps(source.__code__)
-    digest = hashlib.sha256(code).hexdigest()[:10]
+    digest = hashlib.sha256()
+    _digest(source.__code__, digest)
     name = f"{source.__module__}.{source.__qualname__}"
-    return re.sub(r"\W", "_", name) + "_" + digest
+    return re.sub(r"\W", "_", name) + "_" + digest.hexdigest()[:10]
 
 
 _LOOPS: dict[tuple[Any, ...], Any] = {}
