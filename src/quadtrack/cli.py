@@ -65,9 +65,10 @@ def _list(args: argparse.Namespace) -> int:
 
 
 def _show(args: argparse.Namespace) -> int:
-    from quadtrack import scenarios
+    from quadtrack.scenarios import builtins
 
-    print(scenarios.builtin_text(args.name), end="")
+    text = builtins.template_text() if args.template else builtins.builtin_text(args.name)
+    print(text, end="")
     return 0
 
 
@@ -289,8 +290,13 @@ def build_parser() -> argparse.ArgumentParser:
     warm.set_defaults(handler=_warmup)
     lst = commands.add_parser("list", help="list the built-in scenarios")
     lst.set_defaults(handler=_list)
-    show = commands.add_parser("show", help="print a built-in scenario file (a template to copy)")
-    show.add_argument("name", help="built-in scenario name (I, II, III, IV)")
+    show = commands.add_parser(
+        "show", help="print a built-in scenario file, or the commented template (to copy)"
+    )
+    shown = show.add_mutually_exclusive_group(required=True)  # exactly one of the two
+    shown.add_argument("name", nargs="?", help="built-in scenario name (I, II, III, IV)")
+    shown.add_argument("--template", action="store_true",
+                       help="a template listing every key with its default, commented")  # fmt: skip
     show.set_defaults(handler=_show)
     run = commands.add_parser("run", help="run a scenario file (or a built-in name)")
     run.add_argument("scenario", help="path to a scenario TOML file, or I, II, III, IV")

@@ -1,4 +1,5 @@
-"""The built-in scenario files (the paper's four), read without parsing them."""
+"""The built-in scenario files (the paper's four) and the commented template, read without
+parsing them (no NumPy, no controllers: ``quadtrack list`` and ``show`` answer at once)."""
 
 from __future__ import annotations
 
@@ -11,7 +12,23 @@ BUILTIN = ("I", "II", "III", "IV")
 
 
 def builtin_text(name: str) -> str:
-    """The text of a built-in scenario file."""
+    """The text of a built-in scenario file.
+
+    Parameters
+    ----------
+    name : {"I", "II", "III", "IV"}
+        A name of :data:`BUILTIN`.
+
+    Returns
+    -------
+    str
+        The file's text, comments included.
+
+    Raises
+    ------
+    ScenarioError
+        If ``name`` is not a built-in name.
+    """
     if name not in BUILTIN:
         raise ScenarioError(f"unknown built-in scenario {name!r}; allowed: {', '.join(BUILTIN)}")
     return (
@@ -23,5 +40,37 @@ def builtin_text(name: str) -> str:
 
 
 def builtin_title(name: str) -> str:
-    """The ``title`` of a built-in scenario (what ``quadtrack list`` prints)."""
+    """The ``title`` of a built-in scenario (what ``quadtrack list`` prints).
+
+    Parameters
+    ----------
+    name : {"I", "II", "III", "IV"}
+        A name of :data:`BUILTIN`.
+
+    Returns
+    -------
+    str
+        The file's ``title``, or ``""`` if it has none.
+    """
     return str(tomllib.loads(builtin_text(name)).get("title", ""))
+
+
+def template_text() -> str:
+    """The commented template scenario file (what ``quadtrack show --template`` prints).
+
+    Every key a scenario file accepts is listed with its default commented in (``# key =
+    value``), and the keys without a default as commented examples (``#: key = value``); as it
+    is, the file holds only the two required keys. ``docs/scenario-format.md`` describes the
+    same keys.
+
+    Returns
+    -------
+    str
+        The text of ``scenarios/template.toml``.
+    """
+    return (
+        resources.files("quadtrack")
+        .joinpath("scenarios")
+        .joinpath("template.toml")
+        .read_text("utf-8")
+    )
