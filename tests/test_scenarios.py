@@ -49,6 +49,7 @@ BAD = [
     ("[initial]\nroll = 1.0", "initial.roll: unknown key"),
     ("[gains.smc-bs]\nk13 = 1.0", "gains.smc-bs.k13: unknown key"),
     ("[gains.smc-bs]\nk2 = -3.0", "bad.toml: gains.smc-bs.k2: must be > 0, got -3.0"),
+    ("[gains.lqr]\nq = 5", "bad.toml: gains.lqr.q: must be a list of 12 numbers, got int 5"),
     ("[options]\nsmc-bs = 3", "bad.toml: options.smc-bs: expected a table of option = value"),
     (
         '[[cases]]\nname = "c"\nnoise = { sample_period = 0.0015, variance = {} }',

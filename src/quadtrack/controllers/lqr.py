@@ -33,6 +33,11 @@ DEFAULT_R_LITERAL = (400.0, 400.0)  # u_x, u_y [-]: 0.05
 
 
 def _weights(owner: str, values: Sequence[float], size: int) -> tuple[float, ...]:
+    if not isinstance(values, Sequence) or isinstance(values, str):
+        raise ConfigurationError(
+            f"LQRGains.{owner} must be a list of {size} numbers, got {type(values).__name__} "
+            f"{values!r}"
+        )
     if len(values) != size:
         raise ConfigurationError(f"LQRGains.{owner} must have {size} entries, got {len(values)}")
     return tuple(positive("LQRGains", f"{owner}[{i}]", v) for i, v in enumerate(values))
