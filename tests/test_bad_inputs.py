@@ -287,6 +287,7 @@ def test_bad_command_line(  # type: ignore[no-untyped-def]
     Path("notes.toml").write_text("not results\n", encoding="utf-8")  # a file, not a folder
     if "runs.npz" in argv:
         save("runs.npz", {"pd | nominal": simulate(PD(), duration=0.01)})
+        capsys.readouterr()  # the setup's own output (a first compile says so on stderr)
     try:
         code = cli.main(argv)
     except SystemExit as exit_:  # argparse's own refusals

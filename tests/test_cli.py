@@ -169,6 +169,7 @@ def test_every_command_that_writes_checks_its_output_first(  # type: ignore[no-u
     blocker = tmp_path / "blocker"
     blocker.write_text("a file\n", encoding="utf-8")
     runs = quadtrack.save_results(tmp_path / "runs.npz", {"pd | nominal": quadtrack.simulate(PD())})
+    capsys.readouterr()  # the setup's own output (a first compile says so on stderr)
     monkeypatch.setattr(work, _no_work)
     assert main([a.replace("FILE", str(blocker)).replace("RUNS", str(runs)) for a in argv]) == 2
     expected = f"{argument}: cannot write there ({reason})".replace("FILE", str(blocker))

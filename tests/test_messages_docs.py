@@ -193,6 +193,7 @@ def test_command_line_messages_are_printed_as_documented(
     monkeypatch.chdir(tmp_path)
     Path("notes.toml").write_text("not results\n", encoding="utf-8")
     qt.save_results("runs.npz", {"pd | nominal": qt.simulate(PD(), duration=0.01)})
+    capsys.readouterr()  # the setup's own output (a first compile says so on stderr)
     np.savez("broken.npz", __meta__=np.frombuffer(b"{broken", dtype=np.uint8))
     Path("camp").mkdir()
     Path("camp/campaign.json").write_text(json.dumps({"format": "other"}), encoding="utf-8")
