@@ -900,6 +900,11 @@ def reproduce(
     out.claims = _claims(met, blocked)
 
     progress("figures and events")
+    drawings: list[figures.Drawing] = []
+
+    def draw(function: Callable[..., list[Path]], *args: Any, **kwargs: Any) -> None:
+        drawings.append((function, args, kwargs))
+
     blocks_events: list[tuple[str, str]] = []
     tables: list[tuple[str, str]] = []
     figs: dict[str, Path] = {}
@@ -908,11 +913,13 @@ def reproduce(
         ev = _events(one, r, variant, None)
         opts = _figure_options(ev)
         untracked = (0, 2) if variant == "coupled" else ()
-        out.files += figures.plot_responses(
+        draw(
+            figures.plot_responses,
             r, d / f"fig2_{tag}", title=f"Fig. 2 — Scenario I, {variant} model, default gains",
             untracked=untracked, **opts,
         )  # fmt: skip
-        out.files += figures.plot_inputs(
+        draw(
+            figures.plot_inputs,
             r, d / f"inputs_I_{tag}", title=f"Scenario I inputs, {variant} model",
             shading=opts["shading"],
         )  # fmt: skip
@@ -923,7 +930,8 @@ def reproduce(
         )
     rt = runs["tuned"]["I"]["coupled"]
     ev_t = _events(runs["tuned"]["scenarios"]["I"], rt, "coupled", None)
-    out.files += figures.plot_responses(
+    draw(
+            figures.plot_responses,
         rt, d / "fig2_coupled_tuned", title="Scenario I, coupled model, tuned gains",
         untracked=(0, 2), **_figure_options(ev_t),
     )  # fmt: skip
@@ -933,11 +941,13 @@ def reproduce(
     r2 = runs["default"]["II"]
     ev2 = _events(two, r2, "coupled", None)
     opts2 = _figure_options(ev2)
-    out.files += figures.plot_responses(
+    draw(
+            figures.plot_responses,
         r2, d / "fig3_positions", title="Fig. 3 — Scenario II positions",
         signals=[figures.SIGNALS[i] for i in (5, 3, 4)], shading=opts2["shading"],
     )  # fmt: skip
-    out.files += figures.plot_responses(
+    draw(
+            figures.plot_responses,
         r2, d / "fig4_angles", title="Fig. 4 — Scenario II angles", signals=figures.SIGNALS[:3],
         untracked=(0, 2), **opts2,
     )  # fmt: skip
@@ -951,7 +961,8 @@ def reproduce(
     three = sc["III"]
     r3 = runs["default"]["III"]
     ev3 = _events(three, r3, "coupled", None)
-    out.files += figures.plot_responses(
+    draw(
+            figures.plot_responses,
         r3, d / "fig5_altitude", title="Fig. 5 — Scenario III altitude",
         signals=[figures.SIGNALS[5]], shading=_figure_options(ev3)["shading"],
     )  # fmt: skip
@@ -968,22 +979,33 @@ def reproduce(
         ("fig6_angles", "Fig. 6 — Scenario IV angles", figures.SIGNALS[:3]),
         ("fig7_altitude", "Fig. 7 — Scenario IV altitude", [figures.SIGNALS[5]]),
     ):
-        out.files += figures.plot_difference(
+        draw(
+            figures.plot_difference,
             r4, d / stem, baseline=clean_case.name, title=title, signals=signals,
             bands=bands, after=after,
         )  # fmt: skip
         figs[stem] = d / f"{stem}.png"
     sliding = {name: sliding_variables(x, SMCBSGains()) for name, x in r4.items()}
-    out.files += figures.plot_series(
-        r4[clean_case.name].t, sliding, d / "sliding_IV", title="Scenario IV sliding variables"
+    draw(
+        figures.plot_series,
+        r4[clean_case.name].t,
+        sliding,
+        d / "sliding_IV",
+        title="Scenario IV sliding variables",
     )
-    out.files += figures.plot_inputs(
-        r4, d / "inputs_IV", title="Scenario IV inputs", shading=_figure_options(ev4)["shading"]
+    draw(
+        figures.plot_inputs,
+        r4,
+        d / "inputs_IV",
+        title="Scenario IV inputs",
+        shading=_figure_options(ev4)["shading"],
     )
     figs["sliding_IV"], figs["inputs_IV"] = d / "sliding_IV.png", d / "inputs_IV.png"
     noisy = {c.name: c.noise is not None for c in four.cases}
     blocks_events += _event_blocks("Scenario IV (SMC-BS)", ev4, met["default"]["IV"]["metrics"],
                                    noisy)  # fmt: skip
+
+    out.files += figures.draw_all(drawings)
 
     res_json = {
         "gain_sets": {
