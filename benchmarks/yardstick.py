@@ -20,27 +20,15 @@ import argparse
 import json
 import subprocess
 import sys
-import time
-from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
 
 import quadtrack as qt
+from controllers import best_of  # benchmarks/controllers.py, beside this script
 from quadtrack.controllers import make
 
 ROOT = Path(__file__).resolve().parent.parent
-
-
-def best_of(fn: Callable[[], object], repeat: int) -> float:
-    """Shortest wall time of ``repeat`` calls after one warm-up call [s]."""
-    fn()
-    times = []
-    for _ in range(repeat):
-        start = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - start)
-    return min(times)
 
 
 def yardstick_states(n: int) -> np.ndarray:

@@ -11,6 +11,11 @@ from quadtrack.errors import ScenarioError
 BUILTIN = ("I", "II", "III", "IV")
 
 
+def _packaged(*parts: str) -> str:
+    """The text of a file shipped in ``quadtrack/scenarios``."""
+    return resources.files("quadtrack").joinpath("scenarios", *parts).read_text("utf-8")
+
+
 def builtin_text(name: str) -> str:
     """The text of a built-in scenario file.
 
@@ -31,12 +36,7 @@ def builtin_text(name: str) -> str:
     """
     if name not in BUILTIN:
         raise ScenarioError(f"unknown built-in scenario {name!r}; allowed: {', '.join(BUILTIN)}")
-    return (
-        resources.files("quadtrack")
-        .joinpath("scenarios")
-        .joinpath("builtin", f"{name}.toml")
-        .read_text("utf-8")
-    )
+    return _packaged("builtin", f"{name}.toml")
 
 
 def builtin_title(name: str) -> str:
@@ -68,9 +68,4 @@ def template_text() -> str:
     str
         The text of ``scenarios/template.toml``.
     """
-    return (
-        resources.files("quadtrack")
-        .joinpath("scenarios")
-        .joinpath("template.toml")
-        .read_text("utf-8")
-    )
+    return _packaged("template.toml")
