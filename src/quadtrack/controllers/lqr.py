@@ -2,7 +2,8 @@
 
 The model is linearised about hover with :func:`quadtrack.dynamics.linearize` (inputs as
 deviations ``δU1 = U1 − m g``, U2, U3, U4; plus ``u_x, u_y`` in the paper-literal model), the gain
-comes from python-control's ``lqr`` (SciPy's continuous algebraic Riccati solver), and the law is
+is ``K = R⁻¹ Bᵀ S`` with ``S`` from SciPy's continuous algebraic Riccati solver (what
+python-control's ``lqr`` computes, and is tested against), and the law is
 
     U = U_hover − K (X − X_ref),
 
@@ -60,7 +61,8 @@ class LQRGains:
 def lqr_gain(
     params: QuadrotorParams, gains: LQRGains, variant: str = "coupled"
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """``K, S, E`` of the hover LQR (python-control's ``lqr``), K shaped (inputs, 12)."""
+    """``K, S, E`` of the hover LQR (as python-control's ``lqr`` returns them), K shaped
+    (inputs, 12), E the closed-loop eigenvalues of ``A − B K``."""
     k, s, e = _solve(params, gains, variant)
     return k.copy(), s.copy(), e.copy()
 
@@ -74,11 +76,14 @@ def _solve(
     a, b = dynamics.linearize(
         np.zeros(12), dynamics.hover_inputs(params, variant), params, variant=variant
     )
-    import control  # python-control (and SciPy's signal tools) only when an LQR is designed
+    # SciPy's solver directly: python-control's lqr calls the same one, but importing
+    # python-control (and with it scipy.signal) took 3.5 s of a 4.5 s 'quadtrack run I'.
+    from scipy.linalg import solve_continuous_are
 
-    r = gains.r + (gains.r_literal if variant == "paper-literal" else ())
-    k, s, e = control.lqr(a, b, np.diag(gains.q), np.diag(r))
-    return np.asarray(k), np.asarray(s), np.asarray(e)
+    r = np.diag(gains.r + (gains.r_literal if variant == "paper-literal" else ()))
+    s = solve_continuous_are(a, b, np.diag(gains.q), r)
+    k = np.linalg.solve(r, b.T @ s)
+    return k, s, np.linalg.eigvals(a - b @ k)
 
 
 @dataclass(frozen=True)
