@@ -59,7 +59,7 @@ from quadtrack.engine.codes import (
     UNSTABLE,
 )
 from quadtrack.kernels import entry, internal, passing
-from quadtrack.kernels.model import rotor_limit_exceeded
+from quadtrack.kernels.model import as_tuple22, rotor_limit_exceeded
 from quadtrack.kernels.trig import sincos
 
 NX = 12  # plant states
@@ -153,17 +153,6 @@ def _tuple18(a):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
         a[0], a[1], a[2], a[3], a[4], a[5], a[6], a[7], a[8],
         a[9], a[10], a[11], a[12], a[13], a[14], a[15], a[16], a[17],
     )  # fmt: skip
-
-
-@internal
-def _tuple22(a):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
-    return (
-        a[0], a[1], a[2], a[3], a[4], a[5], a[6], a[7], a[8], a[9], a[10],
-        a[11], a[12], a[13], a[14], a[15], a[16], a[17], a[18], a[19], a[20], a[21],
-    )  # fmt: skip
-
-
-# ---- tuple arithmetic ---------------------------------------------------------------------
 
 
 @internal
@@ -453,7 +442,7 @@ def _simulate(  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
     ) = data  # fmt: skip
     rec_x, rec_u, rec_w, rec_m, status, t_end, x_end, events, event_t, event_x = out
     stages = stage_times.shape[1]
-    shared = _tuple22(coef[:, 0])  # the vehicle when runs share one
+    shared = as_tuple22(coef[:, 0])  # the vehicle when runs share one
     rows = DL_ROW + dist_lanes.shape[0]
     for blk in range(first_block, last_block):
         base = blk * B
