@@ -84,8 +84,14 @@ def draw_all(drawings: Sequence[Drawing], processes: int | None = None) -> list[
         return [path for paths in pool.map(_draw, drawings) for path in paths]
 
 
-def _save(fig: Any, path: Path, suffixes: tuple[str, ...] = (".png", ".svg")) -> list[Path]:
-    """Write ``fig`` as PNG and SVG (or ``suffixes``) next to ``path``, atomically; close it."""
+def _save(
+    fig: Any, path: Path, suffixes: tuple[str, ...] = (".png", ".svg"), *, title: str = ""
+) -> list[Path]:
+    """Title ``fig`` (if ``title``), lay it out, write it as PNG and SVG (or ``suffixes``) next
+    to ``path``, atomically, and close it."""
+    if title:
+        fig.suptitle(title)
+    fig.tight_layout()
     written = []
     for suffix in suffixes:
         target = path.with_suffix(suffix)
@@ -178,10 +184,7 @@ def plot_responses(
         ax.legend(loc="best", fontsize=7)
     for ax in list(axes.flat)[n:]:
         ax.set_visible(False)
-    if title:
-        fig.suptitle(title)
-    fig.tight_layout()
-    return _save(fig, path)
+    return _save(fig, path, title=title)
 
 
 def _clip_limits(values: np.ndarray) -> tuple[float, float, bool]:
@@ -234,10 +237,7 @@ def plot_inputs(
                         f"{finite.max():.3g} {labels[k][1]}", transform=ax.transAxes,
                         fontsize=7, color="#aa0000")  # fmt: skip
         ax.legend(loc="best", fontsize=7)
-    if title:
-        fig.suptitle(title)
-    fig.tight_layout()
-    return _save(fig, path)
+    return _save(fig, path, title=title)
 
 
 def plot_difference(
@@ -307,10 +307,7 @@ def plot_difference(
         bottom.set_ylabel(f"Δ{label.split()[-1]} [{unit}]")
         bottom.grid(True, alpha=0.3)
         bottom.legend(loc="best", fontsize=7)
-    if title:
-        fig.suptitle(title)
-    fig.tight_layout()
-    return _save(fig, path)
+    return _save(fig, path, title=title)
 
 
 def plot_series(
@@ -327,10 +324,7 @@ def plot_series(
         ax.grid(True, alpha=0.3)
         if k == 0:
             ax.legend(fontsize=8)
-    if title:
-        fig.suptitle(title)
-    fig.tight_layout()
-    return _save(fig, path)
+    return _save(fig, path, title=title)
 
 
 def plot_distributions(table: Any, path: Path) -> list[Path]:
@@ -376,10 +370,9 @@ def plot_distributions(table: Any, path: Path) -> list[Path]:
         else "runs per controller and case: "
         + ", ".join(f"{c} ({k}) {n}" for (c, k), n in counts.items())
     )
-    fig.suptitle(f"Monte Carlo: {per} ({len(groups)} groups, {len(data['run'])} rows)")
-    fig.tight_layout()
+    title = f"Monte Carlo: {per} ({len(groups)} groups, {len(data['run'])} rows)"
     # PNG only: with thousands of outliers an SVG is megabytes and seconds to write.
-    return _save(fig, path, (".png",))
+    return _save(fig, path, (".png",), title=title)
 
 
 def plot_history(values: np.ndarray, path: Path, *, ylabel: str, title: str) -> list[Path]:
@@ -394,5 +387,4 @@ def plot_history(values: np.ndarray, path: Path, *, ylabel: str, title: str) -> 
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=8)
     ax.set_title(title)
-    fig.tight_layout()
     return _save(fig, path)
