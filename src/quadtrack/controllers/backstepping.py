@@ -64,8 +64,8 @@ class BacksteppingGains:
 
 
 G_A = 0  # 12 alphas
-G_POSITION, G_LITERAL, G_SIN_TILT, G_MIN_COS, G_MIN_U1 = range(12, 17)
-G_MODEL = 17
+G_POSITION, G_LITERAL, G_SIN_TILT, G_MIN_COS, G_MIN_U1, G_FEEDFORWARD = range(12, 18)
+G_MODEL = 18
 
 
 @dataclass(frozen=True)
@@ -74,6 +74,7 @@ class Backstepping:
 
     gains: BacksteppingGains = BacksteppingGains()
     position_control: bool = True
+    feedforward: bool = True  # desired roll/pitch rates from the reference (SMCBS.feedforward)
     name: str = "backstepping"
 
     def bind(self, params: QuadrotorParams, variant: str) -> BoundController:
@@ -86,6 +87,7 @@ class Backstepping:
         vector[G_SIN_TILT] = math.sin(math.radians(k.max_tilt_deg))
         vector[G_MIN_COS] = k.min_tilt_cos
         vector[G_MIN_U1] = k.min_thrust
+        vector[G_FEEDFORWARD] = 1.0 if self.feedforward else 0.0
         vector[G_MODEL:] = dynamics.coefficients(params)
         from quadtrack.kernels.laws.backstepping import backstepping_law
 

@@ -5,10 +5,14 @@ deviations ``δU1 = U1 − m g``, U2, U3, U4; plus ``u_x, u_y`` in the paper-lit
 is ``K = R⁻¹ Bᵀ S`` with ``S`` from SciPy's continuous algebraic Riccati solver (what
 python-control's ``lqr`` computes, and is tested against), and the law is
 
-    U = U_hover − K (X − X_ref),
+    U = U_ref − K (X − X_ref),
 
-with ``X_ref`` the reference values and rates of the six channels. The paper's printed A and B
-are not the Jacobians of its model (errata E9); this uses the correct ones. Without position
+with ``X_ref`` the reference values and rates of the six channels. ``U_ref`` is the hover input
+``(m g, 0, 0, 0)``, or with ``feedforward`` (coupled model) the nominal input of the reference:
+``U1 = m |p̈ + D ṗ + g e3|`` and U2-U4 from the reference's angular accelerations through the
+model's attitude equations (:mod:`quadtrack.flatness`); for a step reference the two are equal.
+The paper's printed A and B are not the Jacobians of its model (errata E9); this uses the
+correct ones. Without position
 control the x, y columns of K are dropped and roll and pitch track their references.
 """
 
@@ -92,6 +96,7 @@ class LQR:
 
     gains: LQRGains = field(default_factory=LQRGains)
     position_control: bool = True
+    feedforward: bool = True  # nominal input of the reference instead of hover (docstring)
     name: str = "lqr"
 
     def bind(self, params: QuadrotorParams, variant: str) -> BoundController:
@@ -101,7 +106,11 @@ class LQR:
         full[: k.shape[0]] = k
         if not self.position_control:
             full[:, 8:12] = 0.0
-        vector = np.concatenate([[params.m * params.g], full.ravel()])
+        feedforward = self.feedforward and variant == "coupled"
+        vector = np.concatenate(
+            [[params.m * params.g], full.ravel(), [float(feedforward)],
+             dynamics.coefficients(params)]
+        )  # fmt: skip
         from quadtrack.kernels.laws.lqr import lqr_law
 
         return BoundController(

@@ -78,6 +78,7 @@ class PID:
 
     gains: PIDGains = PIDGains()
     position_control: bool = True
+    feedforward: bool = True  # roll/pitch rate and acceleration from the reference (SMCBS)
     name: str = "pid"
 
     def bind(self, params: QuadrotorParams, variant: str) -> BoundController:
@@ -91,6 +92,7 @@ class PID:
                 math.sin(math.radians(k.max_tilt_deg)), k.min_tilt_cos,
                 params.m, params.g, params.Ix / params.l, params.Iy / params.l, params.Iz,
                 1.0 if self.position_control else 0.0,
+                1.0 if self.feedforward else 0.0,
             ]
         )  # fmt: skip
         from quadtrack.kernels.laws.pid import pid_law

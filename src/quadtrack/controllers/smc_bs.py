@@ -91,7 +91,8 @@ class SMCBSGains:
 # Layout of the packed gain vector.
 G_ALPHA, G_KSAT, G_KLIN = 0, 6, 12
 G_WIDTH, G_SIGN, G_DERIVED, G_POSITION, G_LITERAL, G_SIN_TILT, G_MIN_COS, G_MIN_U1 = range(18, 26)
-G_MODEL = 26  # the nominal vehicle's coefficient vector (quadtrack.dynamics.coefficients)
+G_FEEDFORWARD = 26
+G_MODEL = 27  # the nominal vehicle's coefficient vector (quadtrack.dynamics.coefficients)
 
 
 @dataclass(frozen=True)
@@ -106,11 +107,16 @@ class SMCBS:
     position_control : bool
         Close the x/y loops (default). Off: roll and pitch track their references and x, y are
         not controlled (the paper's Scenario IV).
+    feedforward : bool
+        With position control, take the desired roll and pitch rates and accelerations from
+        the reference (a path's nominal attitude, :mod:`quadtrack.flatness`; zero for step
+        references) instead of zero (default on; off is the paper's law).
     """
 
     gains: SMCBSGains = SMCBSGains()
     law: str = "derived"
     position_control: bool = True
+    feedforward: bool = True
     name: str = "smc-bs"
 
     def __post_init__(self) -> None:
@@ -136,6 +142,7 @@ class SMCBS:
         vector[G_SIN_TILT] = math.sin(math.radians(k.max_tilt_deg))
         vector[G_MIN_COS] = k.min_tilt_cos
         vector[G_MIN_U1] = k.min_thrust
+        vector[G_FEEDFORWARD] = 1.0 if self.feedforward else 0.0
         vector[G_MODEL:] = dynamics.coefficients(params)
         from quadtrack.kernels.laws.smc_bs import smc_bs_law
 
@@ -143,5 +150,9 @@ class SMCBS:
             self.name,
             smc_bs_law,
             vector,
-            description={"law": self.law, "position_control": self.position_control},
+            description={
+                "law": self.law,
+                "position_control": self.position_control,
+                "feedforward": self.feedforward,
+            },
         )

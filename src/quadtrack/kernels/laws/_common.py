@@ -37,14 +37,20 @@ def tilt_from_direction(u_x, u_y, psi, sin_max_tilt, min_cos):  # type: ignore[n
 
 
 @inline
-def attitude_reference(u_x, u_y, psi, ref, from_position, sin_max_tilt, min_cos):  # type: ignore[no-untyped-def]  # pragma: no cover
+def attitude_reference(u_x, u_y, psi, ref, from_position, feedforward, sin_max_tilt, min_cos):  # type: ignore[no-untyped-def]  # pragma: no cover
     """Desired roll and pitch with their rates and accelerations.
 
-    From the position loop (:func:`tilt_from_direction`, rates taken as zero) when
-    ``from_position``, else the reference's roll and pitch channels.
+    From the position loop (:func:`tilt_from_direction`) when ``from_position``, else the
+    reference's roll and pitch channels. With a position loop the rates and accelerations are
+    the reference's (the nominal attitude of a path, :mod:`quadtrack.flatness`) when
+    ``feedforward``, else zero (the paper's assumption: the attitude loop is much faster).
+    The angles themselves always come from the position loop, which closes the loop on the
+    position error; only their derivatives are fed forward.
     """
     phi_c, theta_c = tilt_from_direction(u_x, u_y, psi, sin_max_tilt, min_cos)
     if from_position:
+        if feedforward:
+            return phi_c, ref[1], ref[2], theta_c, ref[4], ref[5]
         return phi_c, 0.0, 0.0, theta_c, 0.0, 0.0
     return ref[0], ref[1], ref[2], ref[3], ref[4], ref[5]
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from quadtrack import dynamics
 from quadtrack.controllers.backstepping import (
+    G_FEEDFORWARD,
     G_LITERAL,
     G_MIN_COS,
     G_MIN_U1,
@@ -51,7 +52,14 @@ def backstepping_law(t, x, ref, gains, memory):  # type: ignore[no-untyped-def] 
         + _step(ref[15] - x[10], x[11] - ref[16], ref[17], g[10], g[11])
     )
     phi_d, dphi_d, ddphi_d, theta_d, dtheta_d, ddtheta_d = attitude_reference(
-        u_x, u_y, x[4], ref, position and not literal, g[G_SIN_TILT], g[G_MIN_COS]
+        u_x,
+        u_y,
+        x[4],
+        ref,
+        position and not literal,
+        g[G_FEEDFORWARD] != 0.0,
+        g[G_SIN_TILT],
+        g[G_MIN_COS],
     )
     a1, a3, a5 = g[c + dynamics.C_A1], g[c + dynamics.C_A3], g[c + dynamics.C_A5]
     v_phi = (

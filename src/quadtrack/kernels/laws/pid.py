@@ -35,8 +35,13 @@ def pid_law(t, x, ref, gains, memory):  # type: ignore[no-untyped-def]  # pragma
     theta_c = min(max((a_x * c_psi + a_y * s_psi) / grav, -sin_tilt), sin_tilt)
     phi_d = phi_c if position else ref[0]
     theta_d = theta_c if position else ref[3]
-    dphi_d = 0.0 if position else ref[1]
-    dtheta_d = 0.0 if position else ref[4]
+    # With a position loop, a path's nominal roll and pitch rates and accelerations are fed
+    # forward (quadtrack.flatness); without one, the reference's rates as always.
+    fed = position and g[24] != 0.0
+    dphi_d = ref[1] if fed or not position else 0.0
+    dtheta_d = ref[4] if fed or not position else 0.0
+    ddphi_d = ref[2] if fed else 0.0
+    ddtheta_d = ref[5] if fed else 0.0
     # Altitude.
     a_z, r_z = _pid(ref[9] - x[6], ref[10], memory[9], memory[3], g[6], g[7], g[8], g[13])
     _, c_phi = sincos(x[0])
@@ -51,4 +56,4 @@ def pid_law(t, x, ref, gains, memory):  # type: ignore[no-untyped-def]  # pragma
         n * (x[1] - memory[6]), n * (x[3] - memory[7]), n * (x[5] - memory[8]),
         n * (x[7] - memory[9]), n * (x[9] - memory[10]), n * (x[11] - memory[11]),
     )  # fmt: skip
-    return (u1, ix_l * a_phi, iy_l * a_theta, iz * a_psi, 0.0, 0.0), rates
+    return (u1, ix_l * (a_phi + ddphi_d), iy_l * (a_theta + ddtheta_d), iz * a_psi, 0.0, 0.0), rates

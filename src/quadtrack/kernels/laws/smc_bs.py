@@ -7,6 +7,7 @@ from quadtrack.controllers.base import ZERO_MEMORY
 from quadtrack.controllers.smc_bs import (
     G_ALPHA,
     G_DERIVED,
+    G_FEEDFORWARD,
     G_KLIN,
     G_KSAT,
     G_LITERAL,
@@ -32,6 +33,7 @@ def smc_bs_law(t, x, ref, gains, memory):  # type: ignore[no-untyped-def]  # pra
     derived = g[G_DERIVED] != 0.0
     position = g[G_POSITION] != 0.0
     literal = g[G_LITERAL] != 0.0
+    feedforward = g[G_FEEDFORWARD] != 0.0
     c = G_MODEL
     m = 1.0 / g[c + dynamics.C_INV_M]
     grav = g[c + dynamics.C_G]
@@ -71,7 +73,7 @@ def smc_bs_law(t, x, ref, gains, memory):  # type: ignore[no-untyped-def]  # pra
 
     # Desired attitude: from the position loop (coupled model), else the reference.
     phi_d, dphi_d, ddphi_d, theta_d, dtheta_d, ddtheta_d = attitude_reference(
-        u_x, u_y, x[4], ref, position and not literal, g[G_SIN_TILT], g[G_MIN_COS]
+        u_x, u_y, x[4], ref, position and not literal, feedforward, g[G_SIN_TILT], g[G_MIN_COS]
     )
 
     # Attitude (eqs. 8-10), first without the gyroscopic term, which needs the rotor speeds.
