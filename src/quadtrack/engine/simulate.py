@@ -27,7 +27,7 @@ from quadtrack.engine.result import SimResult
 from quadtrack.engine.tableau import ButcherTableau, scheme
 from quadtrack.errors import ConfigurationError, ParameterError
 from quadtrack.params import QuadrotorParams
-from quadtrack.references import Reference
+from quadtrack.references import Reference, Trajectory
 
 
 def _whole_multiple(name: str, value: float, dt: float) -> int:
@@ -69,7 +69,8 @@ class _Job:
     controller: BoundController
     vehicles: list[QuadrotorParams]
     initial_state: np.ndarray  # (n_runs, 12)
-    reference: Reference
+    reference: Reference | Trajectory
+    design: QuadrotorParams  # the controller's vehicle; a trajectory's nominal attitude is its
     disturbances: list[Disturbance]
     noise: MeasurementNoise | None
     variant: str
@@ -102,7 +103,7 @@ def simulate(
     *,
     params: QuadrotorParams | Sequence[QuadrotorParams] | None = None,
     initial_state: object = None,
-    reference: Reference | None = None,
+    reference: Reference | Trajectory | None = None,
     duration: float = 10.0,
     dt: float = 1e-3,
     n_runs: int | None = None,
@@ -134,8 +135,10 @@ def simulate(
         The vehicle, or one per run. Default: ``QuadrotorParams.preset("paper")``.
     initial_state : array_like, shape (12,) or (n_runs, 12), optional
         Initial state in eq. (5) order [rad, rad/s, m, m/s]. Default: at rest at the origin.
-    reference : Reference, optional
-        Reference for (phi, theta, psi, z, x, y). Default: all zero.
+    reference : Reference or Trajectory, optional
+        Reference for (phi, theta, psi, z, x, y): segments per channel, or a path whose roll and
+        pitch channels are its nominal attitude for the controller's vehicle (``nominal`` if
+        given, else the first vehicle). Default: all zero.
     duration : float
         Simulated time [s]; a whole multiple of ``dt``.
     dt : float
@@ -261,6 +264,11 @@ def _check(controller: Controller | Callable[..., Any], **kw: Any) -> _Job:
             "params: either every vehicle of a batch has rotor limits or none has "
             "(omega_min/omega_max)"
         )
+    reference = kw["reference"] or Reference()
+    if not isinstance(reference, Reference | Trajectory):
+        raise ConfigurationError(
+            f"reference must be a Reference or a Trajectory, got {type(reference).__name__}"
+        )
     disturbances = _per_run("disturbance", disturbance or Disturbance(), n_runs)
     for k, d in enumerate(disturbances):
         if not isinstance(d, Disturbance):
@@ -299,7 +307,7 @@ def _check(controller: Controller | Callable[..., Any], **kw: Any) -> _Job:
         block, threads = 1, 1  # the Python twin of the loop, one lane at a time
     return _Job(
         controller=bound_ctrl, vehicles=vehicles, initial_state=x0,
-        reference=kw["reference"] or Reference(), disturbances=disturbances, noise=kw["noise"],
+        reference=reference, design=design, disturbances=disturbances, noise=kw["noise"],
         variant=variant, tableau=tableau, dt=dt, duration=duration, n_steps=n_steps,
         control_period=period, hold=hold, record_every=record_every,
         envelope=math.radians(envelope_deg), runaway=runaway, seed=kw["seed"],
@@ -347,7 +355,8 @@ def _prepare(job: _Job) -> _Layout:
     nodes = np.full(codes.MAX_STAGES, job.tableau.c[-1])
     nodes[: job.tableau.stages] = job.tableau.c
     stage_times = (np.arange(job.n_steps + 1)[:, None] + nodes[None, :]) * job.dt
-    ref_stages = job.reference.evaluate(stage_times.ravel()).reshape(-1, codes.MAX_STAGES, 18)
+    ref_stages = job.reference.evaluate(stage_times.ravel(), job.design)
+    ref_stages = ref_stages.reshape(-1, codes.MAX_STAGES, 18)
     dist_terms, dist_lanes = lane_table(job.disturbances)
     angle = stage_times[:, :, None] * dist_terms[None, None, :, 2]
     dist_trig = np.ascontiguousarray(np.stack([np.sin(angle), np.cos(angle)], axis=-1))
@@ -467,7 +476,7 @@ def _wrap(job: _Job, layout: _Layout) -> SimResult:
         inputs=rec_u[..., :n_cmd],
         rotor_speeds=rec_w,
         memory=rec_m,
-        reference=job.reference.evaluate(t),
+        reference=job.reference.evaluate(t, job.design),
         status=status,
         t_end=t_end,
         final_state=x_end,

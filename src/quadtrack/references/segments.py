@@ -1,9 +1,9 @@
 """Reference signals: piecewise segments per channel with analytic derivatives.
 
 A :class:`Reference` holds, for each of the six channels (phi, theta, psi, z, x, y), an initial
-value and time-ordered :class:`Segment` transitions. It compiles to a small numeric table that
-the engine evaluates inside its compiled loop (:mod:`quadtrack.kernels.references`), giving
-each channel's value, rate and acceleration.
+value and time-ordered :class:`Segment` transitions. It compiles to a small numeric table,
+evaluated in compiled code (:mod:`quadtrack.kernels.references`) to each channel's value, rate
+and acceleration.
 """
 
 from __future__ import annotations
@@ -121,13 +121,16 @@ class Reference:
             counts[i] = len(segs)
         return table, counts
 
-    def evaluate(self, t: object) -> np.ndarray:
+    def evaluate(self, t: object, params: object = None) -> np.ndarray:
         """Value, rate and acceleration of every channel at times ``t``.
 
         Parameters
         ----------
         t : array_like, shape (n,)
             Times [s].
+        params : QuadrotorParams, optional
+            Not read: segments do not depend on the vehicle (the argument is the one
+            :meth:`quadtrack.references.Trajectory.evaluate` takes).
 
         Returns
         -------

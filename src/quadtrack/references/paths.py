@@ -1,0 +1,298 @@
+"""Paths in space with analytic derivatives up to snap: helix (and circle), lemniscate, waypoints.
+
+A path is a function of time ``p(t)`` in the earth frame (x, y, z; z up) [m]. Each path
+class offers :meth:`derivatives`, ``p`` and its first four time derivatives (velocity,
+acceleration, jerk, snap), which is what the flatness map (:mod:`quadtrack.flatness`) needs
+for the nominal roll and pitch rates and accelerations. Paths start at ``t = 0``; a
+:class:`~quadtrack.references.trajectory.Trajectory` places one in time after a take-off.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Protocol
+
+import numpy as np
+from scipy import linalg
+
+from quadtrack._validate import finite, non_negative, positive
+from quadtrack.errors import ConfigurationError, ParameterError
+
+ORDERS = 5  # value, velocity, acceleration, jerk, snap
+SNAP = 4  # the derivative a minimum-snap path minimises
+
+
+class Path(Protocol):
+    """What a :class:`~quadtrack.references.trajectory.Trajectory` flies."""
+
+    @property
+    def duration(self) -> float:
+        """Time the path takes [s]; ``inf`` for a periodic path that never ends."""
+        ...
+
+    def derivatives(self, t: np.ndarray) -> np.ndarray:
+        """``(n, 5, 3)``: position and its first four derivatives at times ``t`` (n,) [s]."""
+        ...
+
+
+def _point(owner: str, name: str, value: Sequence[float]) -> tuple[float, float, float]:
+    if isinstance(value, str) or not isinstance(value, Sequence) or len(value) != 3:
+        raise ConfigurationError(
+            f"{owner}.{name} must be a list of 3 numbers [x, y, z], got {value!r}"
+        )
+    return (
+        finite(owner, f"{name}[0]", value[0]),
+        finite(owner, f"{name}[1]", value[1]),
+        finite(owner, f"{name}[2]", value[2]),
+    )
+
+
+def _harmonic(t: np.ndarray, omega: float, phase: float) -> tuple[np.ndarray, np.ndarray]:
+    """``d^k/dt^k cos(ωt + φ)`` and ``d^k/dt^k sin(ωt + φ)`` for k = 0..4, shape (n, 5).
+
+    Each derivative turns the phase a quarter turn: ``d^k cos(θ) = ω^k cos(θ + kπ/2)``.
+    """
+    k = np.arange(ORDERS)
+    angle = omega * t[:, None] + phase + k * (math.pi / 2)
+    scale = omega**k
+    return scale * np.cos(angle), scale * np.sin(angle)
+
+
+@dataclass(frozen=True)
+class Helix:
+    """``x = cx + r cos(ωt + φ0)``, ``y = cy + r sin(ωt + φ0)``, ``z = cz + v_z t``.
+
+    A circle is the helix with ``climb_rate = 0``. Periodic: it never ends.
+    """
+
+    radius: float  # r [m]
+    angular_rate: float  # ω [rad/s]; negative flies clockwise seen from above
+    climb_rate: float = 0.0  # v_z [m/s]
+    center: tuple[float, float, float] = (0.0, 0.0, 0.0)  # (cx, cy, cz) [m]
+    phase: float = 0.0  # φ0 [rad]
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "radius", non_negative("Helix", "radius", self.radius))
+        object.__setattr__(self, "angular_rate", finite("Helix", "angular_rate", self.angular_rate))
+        object.__setattr__(self, "climb_rate", finite("Helix", "climb_rate", self.climb_rate))
+        object.__setattr__(self, "center", _point("Helix", "center", self.center))
+        object.__setattr__(self, "phase", finite("Helix", "phase", self.phase))
+
+    @property
+    def duration(self) -> float:
+        return math.inf
+
+    def derivatives(self, t: np.ndarray) -> np.ndarray:
+        out = np.zeros((t.size, ORDERS, 3))
+        cos_k, sin_k = _harmonic(t, self.angular_rate, self.phase)
+        out[:, :, 0] = self.radius * cos_k
+        out[:, :, 1] = self.radius * sin_k
+        out[:, 0] += self.center
+        out[:, 0, 2] += self.climb_rate * t
+        out[:, 1, 2] = self.climb_rate
+        return out
+
+
+@dataclass(frozen=True)
+class Lemniscate:
+    """A figure-8: ``u = (L/2) sin(ωt)``, ``w = (W/2) sin(2ωt)`` with ``ω = 2π / period``.
+
+    ``u`` runs along x; ``w`` runs along y, or, with a ``tilt``, along y rotated about the x
+    axis by ``tilt`` (``y = w cos(tilt)``, ``z = w sin(tilt)``). The path passes through
+    ``center`` at ``t = 0`` with its highest speed, ``ω √(L²/4 + W²)``. Periodic.
+    """
+
+    length: float  # L, extent along x [m]
+    width: float  # W, extent across [m]
+    period: float  # time of one figure-8 [s]
+    center: tuple[float, float, float] = (0.0, 0.0, 0.0)  # [m]
+    tilt: float = 0.0  # rotation of the figure's plane about x [rad]
+
+    def __post_init__(self) -> None:
+        for name in ("length", "width"):
+            object.__setattr__(self, name, non_negative("Lemniscate", name, getattr(self, name)))
+        object.__setattr__(self, "period", positive("Lemniscate", "period", self.period))
+        object.__setattr__(self, "center", _point("Lemniscate", "center", self.center))
+        object.__setattr__(self, "tilt", finite("Lemniscate", "tilt", self.tilt))
+
+    @property
+    def duration(self) -> float:
+        return math.inf
+
+    @property
+    def peak_speed(self) -> float:
+        """Speed through the centre, the highest [m/s]."""
+        omega = 2.0 * math.pi / self.period
+        return omega * math.hypot(self.length / 2.0, self.width)
+
+    def derivatives(self, t: np.ndarray) -> np.ndarray:
+        omega = 2.0 * math.pi / self.period
+        _, sin_1 = _harmonic(t, omega, 0.0)
+        _, sin_2 = _harmonic(t, 2.0 * omega, 0.0)
+        across = 0.5 * self.width * sin_2
+        out = np.zeros((t.size, ORDERS, 3))
+        out[:, :, 0] = 0.5 * self.length * sin_1
+        out[:, :, 1] = math.cos(self.tilt) * across
+        out[:, :, 2] = math.sin(self.tilt) * across
+        out[:, 0] += self.center
+        return out
+
+
+def _snap_cost(degree: int) -> np.ndarray:
+    """``∫₀¹ (d⁴p/dτ⁴)² dτ`` as a quadratic form in the coefficients of ``p(τ) = Σ c_k τ^k``."""
+    k = np.arange(degree + 1)
+    falling = np.where(k >= SNAP, [math.perm(int(i), SNAP) for i in k], 0)
+    power = k[:, None] + k[None, :] - 2 * SNAP + 1
+    with np.errstate(divide="ignore"):
+        cost = np.outer(falling, falling) / np.where(power > 0, power, 1)
+    return np.where(power > 0, cost, 0.0)
+
+
+def _row(degree: int, order: int, tau: float) -> np.ndarray:
+    """Coefficients of ``d^order p / dτ^order`` at ``tau`` (a row of the constraint matrix)."""
+    k = np.arange(degree + 1)
+    row = np.zeros(degree + 1)
+    use = k >= order
+    row[use] = [math.perm(int(i), order) * tau ** (int(i) - order) for i in k[use]]
+    return row
+
+
+@dataclass(frozen=True)
+class Waypoints:
+    """A minimum-snap path through waypoints, at rest at the first and the last.
+
+    One polynomial of degree 7 per leg, in normalised time ``τ = (t − t_i)/T_i``. The path
+    minimises ``∫ |p⁗|² dt`` subject to: passing through every waypoint at its time, zero
+    velocity, acceleration and jerk at both ends, and continuity of velocity through snap at
+    each interior waypoint. This equality-constrained quadratic programme is solved exactly
+    from its KKT system with ``scipy.linalg.solve`` (one factorisation for the three axes).
+    Its optimum is continuous in the 5th and 6th derivatives as well (a property of the
+    optimum, checked by the tests, not imposed).
+
+    Parameters
+    ----------
+    points : sequence of (x, y, z)
+        At least two waypoints [m]; consecutive points must differ.
+    times : sequence of float, optional
+        Arrival time at each waypoint [s], increasing from 0. Exactly one of ``times`` and
+        ``max_speed`` is given.
+    max_speed : float, optional
+        Highest speed of the path [m/s]: legs get times proportional to their length, then all
+        times are scaled together (which keeps the minimum-snap shape) so that the peak speed,
+        found on a grid of 400 points per leg, equals ``max_speed``.
+    """
+
+    points: Sequence[Sequence[float]]
+    times: Sequence[float] | None = None
+    max_speed: float | None = None
+    coefficients: np.ndarray = field(init=False, repr=False, compare=False)  # (legs, 8, 3)
+    knots: np.ndarray = field(init=False, repr=False, compare=False)  # (legs + 1,) [s]
+
+    DEGREE = 7
+
+    def __post_init__(self) -> None:
+        pts = [_point("Waypoints", f"points[{i}]", p) for i, p in enumerate(self.points)]
+        if len(pts) < 2:
+            raise ConfigurationError(f"Waypoints.points needs at least 2 points, got {len(pts)}")
+        pts_arr = np.array(pts)
+        legs = np.linalg.norm(np.diff(pts_arr, axis=0), axis=1)
+        if np.any(legs == 0.0):
+            k = int(np.flatnonzero(legs == 0.0)[0])
+            raise ParameterError(f"Waypoints.points[{k + 1}] repeats points[{k}]")
+        if (self.times is None) == (self.max_speed is None):
+            raise ConfigurationError("Waypoints takes exactly one of times and max_speed")
+        if self.times is not None:
+            times = np.array(
+                [finite("Waypoints", f"times[{i}]", v) for i, v in enumerate(self.times)]
+            )
+            if times.size != len(pts):
+                raise ConfigurationError(
+                    f"Waypoints.times must have one time per point ({len(pts)}), got {times.size}"
+                )
+            if times[0] != 0.0 or np.any(np.diff(times) <= 0.0):
+                raise ParameterError("Waypoints.times must start at 0 and increase")
+            durations = np.diff(times)
+        else:
+            speed = positive("Waypoints", "max_speed", self.max_speed)
+            durations = legs / speed
+        object.__setattr__(self, "points", tuple(pts))
+        coefficients = self._solve(pts_arr, durations)
+        if self.max_speed is not None:
+            # Scaling every leg's time by s keeps the τ-coefficients (the constraints and the
+            # cost scale alike) and divides every speed by s.
+            durations = durations * self._peak_speed(coefficients, durations) / self.max_speed
+        object.__setattr__(self, "coefficients", coefficients)
+        object.__setattr__(self, "knots", np.concatenate([[0.0], np.cumsum(durations)]))
+
+    @classmethod
+    def _solve(cls, points: np.ndarray, durations: np.ndarray) -> np.ndarray:
+        n_legs, width = durations.size, cls.DEGREE + 1
+        n = n_legs * width
+        cost = np.zeros((n, n))
+        block = _snap_cost(cls.DEGREE)
+        rows: list[np.ndarray] = []
+        rhs: list[np.ndarray] = []
+
+        def constraint(entries: list[tuple[int, np.ndarray]], value: np.ndarray) -> None:
+            row = np.zeros(n)
+            for leg, coefficients in entries:
+                row[leg * width : (leg + 1) * width] += coefficients
+            rows.append(row)
+            rhs.append(value)
+
+        zero = np.zeros(3)
+        for i, T in enumerate(durations):
+            # ∫ snap² dt = T^-7 ∫ (d⁴p/dτ⁴)² dτ; scaled by T^7 of the longest leg for balance.
+            sl = slice(i * width, (i + 1) * width)
+            cost[sl, sl] = block * (durations.max() / T) ** 7
+            constraint([(i, _row(cls.DEGREE, 0, 0.0))], points[i])
+            constraint([(i, _row(cls.DEGREE, 0, 1.0))], points[i + 1])
+        for order in (1, 2, 3):  # at rest at both ends
+            constraint([(0, _row(cls.DEGREE, order, 0.0))], zero)
+            last = _row(cls.DEGREE, order, 1.0)
+            constraint([(n_legs - 1, last)], zero)
+        for i in range(n_legs - 1):
+            for order in range(1, SNAP + 1):  # d^r/dt^r = T^-r d^r/dτ^r, continuous
+                constraint(
+                    [(i, _row(cls.DEGREE, order, 1.0) / durations[i] ** order),
+                     (i + 1, -_row(cls.DEGREE, order, 0.0) / durations[i + 1] ** order)],
+                    zero,
+                )  # fmt: skip
+        a = np.array(rows)
+        m = a.shape[0]
+        kkt = np.block([[2.0 * cost, a.T], [a, np.zeros((m, m))]])
+        solution = linalg.solve(kkt, np.concatenate([np.zeros((n, 3)), np.array(rhs)]))
+        return np.asarray(solution[:n].reshape(n_legs, width, 3))
+
+    @classmethod
+    def _peak_speed(cls, coefficients: np.ndarray, durations: np.ndarray) -> float:
+        tau = np.linspace(0.0, 1.0, 400)
+        k = np.arange(1, cls.DEGREE + 1)
+        powers = tau[:, None] ** (k - 1)[None, :]
+        velocity = np.einsum("tk,lkd->ltd", powers * k, coefficients[:, 1:])
+        velocity /= durations[:, None, None]
+        return float(np.linalg.norm(velocity, axis=-1).max())
+
+    @property
+    def duration(self) -> float:
+        return float(self.knots[-1])
+
+    def derivatives(self, t: np.ndarray) -> np.ndarray:
+        """Position and four derivatives; before 0 and after the end, at rest at the ends."""
+        out = np.zeros((t.size, ORDERS, 3))
+        clamped = np.clip(t, 0.0, self.duration)
+        leg = np.searchsorted(self.knots, clamped, side="right") - 1
+        leg = np.clip(leg, 0, self.knots.size - 2)
+        durations = np.diff(self.knots)[leg]
+        tau = (clamped - self.knots[leg]) / durations
+        moving = (t >= 0.0) & (t <= self.duration)
+        k = np.arange(self.DEGREE + 1)
+        c = self.coefficients[leg]  # (n, 8, 3)
+        for order in range(ORDERS):
+            factor = np.array([math.perm(int(i), order) if i >= order else 0 for i in k])
+            powers = np.where(k >= order, tau[:, None] ** np.maximum(k - order, 0), 0.0)
+            value = np.einsum("nk,nkd->nd", powers * factor, c) / durations[:, None] ** order
+            out[:, order] = value if order == 0 else value * moving[:, None]
+        return out

@@ -1,0 +1,191 @@
+"""A trajectory: a path in space, a yaw profile and an optional take-off, as a reference.
+
+:class:`Trajectory` is a reference like :class:`~quadtrack.references.segments.Reference`: its
+:meth:`~Trajectory.evaluate` gives the six channels ``(φ, θ, ψ, z, x, y)`` as (value, rate,
+acceleration). x, y, z come from the path, ψ from the :class:`Yaw` profile, and roll and pitch
+are the path's nominal attitude by differential flatness (:func:`quadtrack.flatness.attitude`)
+for the controller's vehicle, which is what the position loops feed forward.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from quadtrack import flatness, jets
+from quadtrack._validate import finite, positive
+from quadtrack.errors import ConfigurationError
+from quadtrack.params import QuadrotorParams
+from quadtrack.references.paths import ORDERS, Path, _point, _row
+
+YAW_MODES = ("constant", "rate", "velocity")
+
+
+@dataclass(frozen=True)
+class Yaw:
+    """The heading along a trajectory.
+
+    ``"constant"``: ``ψ = value``. ``"rate"``: ``ψ = value + rate · t``. ``"velocity"``: facing
+    the horizontal velocity, ``ψ = atan2(ẏ, ẋ)`` with its rate and acceleration; where the
+    horizontal speed is below ``min_speed`` the heading is held (``value`` before the vehicle
+    first moves), and it is unwrapped to stay continuous, starting within π of ``value``.
+    Both the hold and the unwrapping follow the times in increasing order, so the velocity mode
+    is meant to be evaluated on a time grid (as the engine does), not at scattered times.
+    """
+
+    mode: str = "constant"
+    value: float = 0.0  # ψ at t = 0, or the held heading [rad]
+    rate: float = 0.0  # ψ̇ of the "rate" mode [rad/s]
+    min_speed: float = 0.1  # "velocity" mode: slowest horizontal speed with a heading [m/s]
+
+    def __post_init__(self) -> None:
+        if self.mode not in YAW_MODES:
+            raise ConfigurationError(
+                f"unknown yaw mode {self.mode!r}; allowed: {', '.join(YAW_MODES)}"
+            )
+        object.__setattr__(self, "value", finite("Yaw", "value", self.value))
+        object.__setattr__(self, "rate", finite("Yaw", "rate", self.rate))
+        object.__setattr__(self, "min_speed", positive("Yaw", "min_speed", self.min_speed))
+
+    def evaluate(self, t: np.ndarray, position: np.ndarray) -> np.ndarray:
+        """``(n, 3)``: ψ, ψ̇, ψ̈ at times ``t`` (n,), given the path's derivatives (n, 5, 3)."""
+        out = np.zeros((t.size, 3))
+        if self.mode == "constant":
+            out[:, 0] = self.value
+            return out
+        if self.mode == "rate":
+            out[:, 0] = self.value + self.rate * t
+            out[:, 1] = self.rate
+            return out
+        v_x = jets.Jet(position[:, 1, 0], position[:, 2, 0], position[:, 3, 0])
+        v_y = jets.Jet(position[:, 1, 1], position[:, 2, 1], position[:, 3, 1])
+        moving = np.hypot(v_x.value, v_y.value) >= self.min_speed
+        heading = jets.atan2(v_y, v_x).stack()
+        heading[~moving] = 0.0
+        order = np.argsort(t, kind="stable")
+        sorted_heading = heading[order]
+        sorted_moving = moving[order]
+        # Hold: each sample takes the value of the last moving sample before it (or `value`).
+        last = np.maximum.accumulate(np.where(sorted_moving, np.arange(t.size), -1))
+        held = np.where(last >= 0, sorted_heading[np.maximum(last, 0), 0], self.value)
+        angle = np.unwrap(np.concatenate([[self.value], held]))[1:]
+        sorted_heading[:, 0] = angle
+        out[order] = sorted_heading
+        return out
+
+
+@dataclass(frozen=True)
+class Takeoff:
+    """A lead-in from rest at ``start`` to the path's first point, in ``duration``.
+
+    A polynomial of degree 9 per axis: at rest at ``start`` (velocity to snap zero) and equal
+    to the path's position, velocity, acceleration, jerk and snap at its beginning, so the
+    trajectory is continuous through snap where the path takes over. With ``start`` left out
+    it begins at the path's first point: a smooth start from hover onto a moving path.
+    """
+
+    duration: float  # [s]
+    start: tuple[float, float, float] | None = None  # [m]; None: the path's first point
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "duration", positive("Takeoff", "duration", self.duration))
+        if self.start is not None:
+            object.__setattr__(self, "start", _point("Takeoff", "start", self.start))
+
+
+def _takeoff_coefficients(start: np.ndarray, end: np.ndarray, duration: float) -> np.ndarray:
+    """``(10, 3)`` coefficients in ``τ = t / duration`` of the degree-9 lead-in.
+
+    ``end`` is ``(5, 3)``: the path's position and derivatives at its beginning.
+    """
+    degree = 9
+    rows = [_row(degree, order, 0.0) for order in range(ORDERS)]
+    rows += [_row(degree, order, 1.0) / duration**order for order in range(ORDERS)]
+    rhs = np.zeros((2 * ORDERS, 3))
+    rhs[0] = start
+    rhs[ORDERS:] = end
+    return np.asarray(np.linalg.solve(np.array(rows), rhs))
+
+
+@dataclass(frozen=True)
+class Trajectory:
+    """A path flown with a yaw profile, optionally after a take-off (module docstring).
+
+    Parameters
+    ----------
+    path : Helix, Lemniscate or Waypoints (:mod:`quadtrack.references.paths`)
+        Starts once the take-off (if any) has ended.
+    yaw : Yaw, optional
+        Default: constant 0.
+    takeoff : Takeoff, optional
+        A lead-in before the path.
+    """
+
+    path: Path
+    yaw: Yaw = field(default_factory=Yaw)
+    takeoff: Takeoff | None = None
+
+    def __post_init__(self) -> None:
+        if not hasattr(self.path, "derivatives"):
+            raise ConfigurationError(
+                f"Trajectory.path must be a Helix, Lemniscate or Waypoints, got "
+                f"{type(self.path).__name__}"
+            )
+
+    @property
+    def path_start(self) -> float:
+        """Time the path begins [s] (the take-off's duration, or 0)."""
+        return 0.0 if self.takeoff is None else self.takeoff.duration
+
+    @property
+    def duration(self) -> float:
+        """Time the whole trajectory takes [s]; ``inf`` for a periodic path."""
+        return self.path_start + self.path.duration
+
+    def position(self, t: object) -> np.ndarray:
+        """``(n, 5, 3)``: position and its first four derivatives (earth frame) at times ``t``."""
+        times = np.atleast_1d(np.asarray(t, dtype=float))
+        out = self.path.derivatives(times - self.path_start)
+        if self.takeoff is None:
+            return out
+        before = times < self.path_start
+        if np.any(before):
+            begin = self.path.derivatives(np.zeros(1))[0]
+            start = begin[0] if self.takeoff.start is None else np.array(self.takeoff.start)
+            coefficients = _takeoff_coefficients(start, begin, self.takeoff.duration)
+            tau = np.clip(times[before] / self.takeoff.duration, 0.0, 1.0)
+            lead = np.zeros((tau.size, ORDERS, 3))
+            for order in range(ORDERS):
+                powers = np.array([_row(9, order, float(s)) for s in tau])
+                lead[:, order] = powers @ coefficients / self.takeoff.duration**order
+            lead[times[before] < 0.0, 1:] = 0.0
+            out[before] = lead
+        return out
+
+    def evaluate(self, t: object, params: QuadrotorParams | None = None) -> np.ndarray:
+        """Value, rate and acceleration of every channel at times ``t``.
+
+        Parameters
+        ----------
+        t : array_like, shape (n,)
+            Times [s], in increasing order for a ``"velocity"`` yaw.
+        params : QuadrotorParams, optional
+            The vehicle whose nominal attitude fills the roll and pitch channels (its drag and
+            gravity; default: the paper's vehicle).
+
+        Returns
+        -------
+        ndarray, shape (n, 6, 3)
+            Channels (φ, θ, ψ, z, x, y) × (value, rate, acceleration).
+        """
+        times = np.atleast_1d(np.asarray(t, dtype=float))
+        position = self.position(times)
+        yaw = self.yaw.evaluate(times, position)
+        out = np.empty((times.size, 6, 3))
+        out[:, 0:2] = flatness.attitude(position, yaw, params or QuadrotorParams.preset("paper"))
+        out[:, 2] = yaw
+        out[:, 3] = position[:, :3, 2].reshape(-1, 3)
+        out[:, 4] = position[:, :3, 0]
+        out[:, 5] = position[:, :3, 1]
+        return out
