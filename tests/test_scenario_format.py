@@ -27,6 +27,7 @@ DOC = ROOT / "docs" / "scenario-format.md"
 # no default. Prose lines never start with a key and " = " or with "[".
 DEFAULT_LINE = re.compile(r"^# (?=[A-Za-z_][\w-]* = |\[)")
 EXAMPLE_LINE = re.compile(r"^#: ")
+ALTERNATIVE_LINE = re.compile(r"^#~ ")  # [path]: an alternative to the [[reference]] examples
 
 
 def uncommented(text: str, *, examples: bool) -> str:
@@ -38,6 +39,15 @@ def uncommented(text: str, *, examples: bool) -> str:
             line = EXAMPLE_LINE.sub("", line)
         lines.append(line)
     return "\n".join(lines) + "\n"
+
+
+def path_example(text: str) -> dict[str, Any]:
+    """The template's required keys and its [path] alternative, uncommented and parsed."""
+    required = [ln for ln in text.splitlines() if ln and not ln.startswith("#")]
+    alternative = [
+        ALTERNATIVE_LINE.sub("", ln) for ln in text.splitlines() if ALTERNATIVE_LINE.match(ln)
+    ]
+    return tomllib.loads("\n".join(required + alternative))
 
 
 def minimal() -> scenarios.Scenario:
@@ -72,10 +82,12 @@ def test_the_template_as_it_is_holds_only_the_required_keys() -> None:
 def test_every_default_of_the_template_is_the_loaders_default() -> None:
     text = uncommented(template_text(), examples=False)
     data = tomllib.loads(text)
-    # everything but the tables without defaults (reference, disturbance, noise) is written out
+    # everything but the tables without defaults (reference, path, disturbance, noise) is
+    # written out
     assert set(schema.TOP_KEYS) - set(data) == {
         "control_period",
         "reference",
+        "path",
         "disturbance",
         "noise",
     }
@@ -85,7 +97,8 @@ def test_every_default_of_the_template_is_the_loaders_default() -> None:
 
 def test_the_template_with_its_examples_loads() -> None:
     data = tomllib.loads(uncommented(template_text(), examples=True))
-    assert set(data) == set(schema.TOP_KEYS)
+    assert set(data) | set(path_example(template_text())) == set(schema.TOP_KEYS)
+    assert scenarios.parse(path_example(template_text()), "template").is_tracking
     scenario = scenarios.parse(data, "template")
     assert scenario.control_period is not None and scenario.params.has_rotor_limits
     assert scenario.reference.segments["z"] and scenario.cases[0].disturbance is not None
@@ -124,6 +137,7 @@ def schema_keys(monkeypatch: pytest.MonkeyPatch) -> dict[str, set[str]]:
 
     monkeypatch.setattr(schema._Reader, "keys", recording)
     scenarios.parse(tomllib.loads(uncommented(template_text(), examples=True)), "template")
+    scenarios.parse(path_example(template_text()), "template")
     # [options.pd]: a controller without options (the template has no such table)
     scenarios.parse({"name": "t", "duration": 1.0, "options": {"pd": {}}}, "t")
     tree = ast.parse(inspect.getsource(schema))
@@ -148,8 +162,8 @@ def test_every_key_of_the_schema_is_in_the_template(monkeypatch: pytest.MonkeyPa
     missing = []
     for where, keys in schema_keys(monkeypatch).items():
         for key in keys:
-            as_key = re.compile(rf"(?m)(^#:? |[{{,] |^#: +){re.escape(key)} = ")
-            as_table = re.compile(rf"(?m)^#:? \[+(?:[\w-]+\.)*{re.escape(key)}(?:\.[\w-]+)*\]+")
+            as_key = re.compile(rf"(?m)(^#[:~]? |[{{,] |^#: +){re.escape(key)} = ")
+            as_table = re.compile(rf"(?m)^#[:~]? \[+(?:[\w-]+\.)*{re.escape(key)}(?:\.[\w-]+)*\]+")
             if not (as_key.search(text) or as_table.search(text)):
                 missing.append(f"{where}{key}")
     assert not missing, f"not in template.toml: {missing}"
@@ -180,6 +194,7 @@ NOT_SHOWN = {"options.pd", "tune.lqr"}
 
 def test_every_table_of_the_template_shows_all_its_keys(monkeypatch: pytest.MonkeyPatch) -> None:
     data = tomllib.loads(uncommented(template_text(), examples=True))
+    data |= path_example(template_text())
     missing = []
     for where, keys in schema_keys(monkeypatch).items():
         if PARTLY_SHOWN.match(where):

@@ -14,9 +14,10 @@ import pytest
 from quadtrack import scenarios
 from quadtrack.cli import main
 from quadtrack.scenarios import ScenarioError
+from quadtrack.scenarios.builtins import PAPER
 
 
-@pytest.mark.parametrize("name", scenarios.BUILTIN)
+@pytest.mark.parametrize("name", PAPER)
 def test_builtin_scenarios_load_and_run(name: str) -> None:
     s = scenarios.load(name)
     for case in s.cases:

@@ -59,8 +59,9 @@ def _warmup(args: argparse.Namespace) -> int:
 def _list(args: argparse.Namespace) -> int:
     from quadtrack import scenarios
 
+    width = max(len(name) for name in scenarios.BUILTIN)
     for name in scenarios.BUILTIN:
-        print(f"{name:<4} {scenarios.builtin_title(name)}")
+        print(f"{name:<{width}}  {scenarios.builtin_title(name)}")
     return 0
 
 
@@ -161,7 +162,7 @@ def _run(args: argparse.Namespace) -> int:
     from quadtrack import scenarios
 
     scenario = scenarios.load(args.scenario)  # first: a bad file is refused at once
-    from quadtrack.metrics import regulation_metrics
+    from quadtrack.metrics import regulation_metrics, tracking_metrics
 
     if args.save:
         _writable_file(args.save, "--save")
@@ -175,7 +176,13 @@ def _run(args: argparse.Namespace) -> int:
             key = scenarios.run_label(name, case.name)
             results[key] = result
             entry: dict[str, object] = {"status": result.message()}
-            if result.statuses()[0].name == "COMPLETED":
+            # A path has tracking metrics; step metrics of a moving reference would mislead.
+            if result.statuses()[0].name != "COMPLETED":
+                pass
+            elif scenario.is_tracking:
+                settings = scenario.tracking
+                entry["tracking"] = tracking_metrics(result, settings.transient, settings.tolerance)
+            else:
                 entry["metrics"] = regulation_metrics(result, scenario.initial_state)
             report[key] = entry
     if args.save:
@@ -189,6 +196,15 @@ def _run(args: argparse.Namespace) -> int:
         return 0
     for key, entry in report.items():
         print(f"{key}: {entry['status']}")
+        if "tracking" in entry:
+            m = dict(entry["tracking"])  # type: ignore[call-overload]
+            rms, worst = 1e3 * m["rms_position_error_m"], 1e3 * m["max_position_error_m"]
+            within, tolerance = 100 * m["time_within_tolerance"], 1e3 * m["tolerance_m"]
+            print(
+                f"  tracking after {m['transient_s']:g} s: RMS {rms:.3g} mm, max {worst:.3g} mm,"
+                f" {within:.3g} % within {tolerance:.3g} mm"
+            )
+            continue
         for signal, m in dict(entry.get("metrics", {})).items():  # type: ignore[call-overload]
             if "settling_time_s" in m:
                 ts = m["settling_time_s"]

@@ -83,10 +83,10 @@ def attitude(position: np.ndarray, yaw: np.ndarray, params: QuadrotorParams) -> 
     a = position[:, 2] + drag * position[:, 1] + lift
     da = position[:, 3] + drag * position[:, 2]
     dda = position[:, 4] + drag * position[:, 3]
+    if np.any(np.linalg.norm(a, axis=1) <= 1e-9 * g):
+        raise ParameterError("the path needs zero thrust (free fall) at some time; slow it down")
     ax, ay, az = (jets.Jet(a[:, i], da[:, i], dda[:, i]) for i in range(3))
     norm = jets.sqrt(ax * ax + ay * ay + az * az)
-    if np.any(norm.value <= 1e-9 * g):
-        raise ParameterError("the path needs zero thrust (free fall) at some time; slow it down")
     bx, by, bz = ax / norm, ay / norm, az / norm
     psi = jets.Jet(yaw[:, 0], yaw[:, 1], yaw[:, 2])
     s_psi, c_psi = jets.sin(psi), jets.cos(psi)
@@ -137,10 +137,18 @@ def nominal(position: np.ndarray, yaw: np.ndarray, params: QuadrotorParams) -> N
         u[:, 1] = (roll_rest + c[dynamics.C_A2] * dtheta * omega_r) / c[dynamics.C_BX]
         u[:, 2] = (pitch_rest - c[dynamics.C_A4] * dphi * omega_r) / c[dynamics.C_BY]
         updated = _residual_rotor_speed(u, params)
-        converged = np.allclose(updated, omega_r, rtol=0.0, atol=1e-13 * (1.0 + np.abs(updated)))
+        change = np.abs(updated - omega_r)
         omega_r = updated
-        if converged:
+        if np.all(change <= 1e-12 * (1.0 + np.abs(updated))):
             break
+    else:
+        # Ω_r's slope 1/(2Ω_i) is unbounded as a rotor stops: near there the gyroscopic term
+        # has no unique fixed point, and the path asks for a rotor speed of about zero.
+        k = int(np.argmax(change))
+        raise ParameterError(
+            f"the path needs a rotor to (nearly) stop at sample {k}, where its inputs are not "
+            "unique; slow it down or turn less sharply"
+        )
     u[:, 1] = (roll_rest + c[dynamics.C_A2] * dtheta * omega_r) / c[dynamics.C_BX]
     u[:, 2] = (pitch_rest - c[dynamics.C_A4] * dphi * omega_r) / c[dynamics.C_BY]
     state = np.stack(

@@ -156,6 +156,84 @@ def regulation_metrics(result: SimResult, initial: np.ndarray) -> dict[str, dict
     return out
 
 
+def _rotation(phi: np.ndarray, theta: np.ndarray, psi: np.ndarray) -> np.ndarray:
+    """``(..., 3, 3)`` body-to-earth rotation of ZYX Euler angles, ``Rz(ψ) Ry(θ) Rx(φ)``."""
+    sf, cf, st, ct, sp, cp = (np.sin(phi), np.cos(phi), np.sin(theta), np.cos(theta),
+                              np.sin(psi), np.cos(psi))  # fmt: skip
+    return np.stack(
+        [np.stack([cp * ct, cp * st * sf - sp * cf, cp * st * cf + sp * sf], -1),
+         np.stack([sp * ct, sp * st * sf + cp * cf, sp * st * cf - cp * sf], -1),
+         np.stack([-st, ct * sf, ct * cf], -1)],
+        axis=-2,
+    )  # fmt: skip
+
+
+def attitude_error(state: np.ndarray, reference: np.ndarray) -> np.ndarray:
+    """Angle of the rotation from the reference attitude to the vehicle's [rad].
+
+    ``2 asin(|R − R_ref|_F / (2√2))``, which equals ``acos((tr(R_refᵀ R) − 1)/2)`` but keeps its
+    precision for small angles. ``state`` is ``(..., 12)``, ``reference`` ``(..., 6, 3)``.
+    """
+    r = _rotation(state[..., 0], state[..., 2], state[..., 4])
+    r_ref = _rotation(reference[..., 0, 0], reference[..., 1, 0], reference[..., 2, 0])
+    chord = np.linalg.norm(r - r_ref, axis=(-2, -1)) / (2.0 * np.sqrt(2.0))
+    return np.asarray(2.0 * np.arcsin(np.minimum(chord, 1.0)))
+
+
+def tracking_metrics(
+    result: SimResult, transient_s: float = 3.0, tolerance_m: float = 0.1
+) -> dict[str, Any]:
+    """How closely one run followed its reference path, after a transient.
+
+    Over the recorded samples with ``t >= transient_s`` (uniform in time, so sample means are
+    time averages): the RMS and the largest 3-D position error ``|p − p_ref|``, the RMS error
+    per axis, the RMS attitude error (:func:`attitude_error`, against the reference's roll,
+    pitch and yaw: a path's nominal attitude), and the fraction of that time with the position
+    error within ``tolerance_m``.
+
+    Parameters
+    ----------
+    result : SimResult
+        One completed run (samples after a run ended are NaN, so a run that did not complete
+        has no tracking metrics: check its status first).
+    transient_s : float
+        Time excluded at the start [s], >= 0 and shorter than the run.
+    tolerance_m : float
+        Position error counted as on the path [m], > 0.
+
+    Returns
+    -------
+    dict
+        ``rms_position_error_m``, ``max_position_error_m``, ``rms_axis_error_m``
+        (``{"x", "y", "z"}``), ``rms_attitude_error_rad``, ``time_within_tolerance`` (0..1),
+        ``tolerance_m``, ``transient_s``.
+    """
+    if not transient_s >= 0.0 or not transient_s < result.t[-1]:
+        raise ParameterError(
+            f"transient_s must be in [0, {result.t[-1]:g}) s (the run's length), got {transient_s}"
+        )
+    if not tolerance_m > 0.0:
+        raise ParameterError(f"tolerance_m must be > 0, got {tolerance_m}")
+    keep = result.t >= transient_s
+    state, ref = result.state[keep], result.reference[keep]
+    if not np.all(np.isfinite(state)):
+        raise ParameterError("tracking metrics need a completed run; this one ended early")
+    axis_error = state[:, [8, 10, 6]] - ref[:, [4, 5, 3], 0]  # x, y, z
+    distance = np.linalg.norm(axis_error, axis=1)
+    angle = attitude_error(state, ref)
+    return {
+        "rms_position_error_m": float(np.sqrt(np.mean(distance**2))),
+        "max_position_error_m": float(distance.max()),
+        "rms_axis_error_m": {
+            axis: float(np.sqrt(np.mean(axis_error[:, k] ** 2))) for k, axis in enumerate("xyz")
+        },
+        "rms_attitude_error_rad": float(np.sqrt(np.mean(angle**2))),
+        "time_within_tolerance": float(np.mean(distance <= tolerance_m)),
+        "tolerance_m": float(tolerance_m),
+        "transient_s": float(transient_s),
+    }
+
+
 def _check(t: object, e: object) -> tuple[np.ndarray, np.ndarray]:
     times = np.asarray(t, dtype=float)
     values = np.asarray(e, dtype=float)

@@ -58,9 +58,12 @@ class Yaw:
             out[:, 0] = self.value + self.rate * t
             out[:, 1] = self.rate
             return out
-        v_x = jets.Jet(position[:, 1, 0], position[:, 2, 0], position[:, 3, 0])
-        v_y = jets.Jet(position[:, 1, 1], position[:, 2, 1], position[:, 3, 1])
-        moving = np.hypot(v_x.value, v_y.value) >= self.min_speed
+        moving = np.hypot(position[:, 1, 0], position[:, 1, 1]) >= self.min_speed
+        # Where the vehicle is (nearly) still the heading is held below; a stand-in velocity
+        # there keeps atan2 away from 0/0.
+        still = ~moving[:, None]
+        v_x = jets.Jet(*np.where(still, [1.0, 0.0, 0.0], position[:, 1:4, 0]).T)
+        v_y = jets.Jet(*np.where(still, 0.0, position[:, 1:4, 1]).T)
         heading = jets.atan2(v_y, v_x).stack()
         heading[~moving] = 0.0
         order = np.argsort(t, kind="stable")

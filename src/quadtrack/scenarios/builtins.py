@@ -1,5 +1,6 @@
-"""The built-in scenario files (the paper's four) and the commented template, read without
-parsing them (no NumPy, no controllers: ``quadtrack list`` and ``show`` answer at once)."""
+"""The built-in scenario files (the paper's four, four tracking paths) and the commented
+template, read without parsing them (no NumPy, no controllers: ``quadtrack list`` and ``show``
+answer at once)."""
 
 from __future__ import annotations
 
@@ -8,7 +9,8 @@ from importlib import resources
 
 from quadtrack.errors import ScenarioError
 
-BUILTIN = ("I", "II", "III", "IV")
+BUILTIN = ("I", "II", "III", "IV", "helix", "figure8", "figure8-fast", "waypoints")
+PAPER = ("I", "II", "III", "IV")  # the paper's regulation experiments
 
 
 def _packaged(*parts: str) -> str:
@@ -21,7 +23,7 @@ def builtin_text(name: str) -> str:
 
     Parameters
     ----------
-    name : {"I", "II", "III", "IV"}
+    name : str
         A name of :data:`BUILTIN`.
 
     Returns
@@ -44,7 +46,7 @@ def builtin_title(name: str) -> str:
 
     Parameters
     ----------
-    name : {"I", "II", "III", "IV"}
+    name : str
         A name of :data:`BUILTIN`.
 
     Returns

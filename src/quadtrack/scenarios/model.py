@@ -13,7 +13,7 @@ from quadtrack.disturbances import Disturbance, MeasurementNoise
 from quadtrack.engine.result import SimResult
 from quadtrack.params import QuadrotorParams
 from quadtrack.randomize import DEFAULT_SPREAD, Spread
-from quadtrack.references import Reference
+from quadtrack.references import Reference, Trajectory
 
 
 @dataclass(frozen=True)
@@ -26,6 +26,14 @@ class Case:
 
 
 @dataclass(frozen=True)
+class Tracking:
+    """Settings of a scenario's tracking metrics (:func:`quadtrack.metrics.tracking_metrics`)."""
+
+    transient: float = 3.0  # time excluded at the start [s]
+    tolerance: float = 0.1  # position error counted as on the path [m]
+
+
+@dataclass(frozen=True)
 class Scenario:
     """A validated scenario; :meth:`run` simulates one controller in one case."""
 
@@ -33,7 +41,7 @@ class Scenario:
     title: str
     params: QuadrotorParams
     initial_state: np.ndarray
-    reference: Reference
+    reference: Reference | Trajectory
     duration: float
     dt: float
     integrator: str
@@ -46,6 +54,8 @@ class Scenario:
     options: dict[str, dict[str, Any]]
     position_control: bool
     cases: tuple[Case, ...]
+    feedforward: bool = True  # feed the reference's nominal attitude and input forward
+    tracking: Tracking = Tracking()
     spread: Spread = DEFAULT_SPREAD  # what a Monte Carlo campaign randomises
     mc_runs: int = 1000  # default campaign size
     mc_chunk: int = 500  # runs per chunk (one task, one file)
@@ -55,10 +65,16 @@ class Scenario:
 
     def controller(self, name: str) -> Controller:
         """The named controller with this scenario's gains and options."""
-        opts = {"position_control": self.position_control, **self.options.get(name, {})}
-        if name == "pd":
-            opts.pop("position_control")
+        defaults = {"position_control": self.position_control, "feedforward": self.feedforward}
+        accepted = controllers.REGISTRY[name][0].__dataclass_fields__
+        opts = {k: v for k, v in defaults.items() if k in accepted}
+        opts.update(self.options.get(name, {}))
         return controllers.make(name, self.gains.get(name), **opts)
+
+    @property
+    def is_tracking(self) -> bool:
+        """Whether the reference is a path (tracking metrics apply), not per-channel segments."""
+        return isinstance(self.reference, Trajectory)
 
     def run(self, name: str, case: Case | None = None, *, variant: str | None = None) -> SimResult:
         """Simulate controller ``name`` in ``case`` (default: the first case)."""

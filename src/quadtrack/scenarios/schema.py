@@ -25,9 +25,21 @@ from quadtrack.randomize import (
     FieldSpread,
     Spread,
 )
-from quadtrack.references import CHANNELS, SHAPES, Reference, Segment
+from quadtrack.references import (
+    CHANNELS,
+    SHAPES,
+    YAW_MODES,
+    Helix,
+    Lemniscate,
+    Reference,
+    Segment,
+    Takeoff,
+    Trajectory,
+    Waypoints,
+    Yaw,
+)
 from quadtrack.scenarios.builtins import BUILTIN, builtin_text
-from quadtrack.scenarios.model import Case, Scenario
+from quadtrack.scenarios.model import Case, Scenario, Tracking
 
 
 class _Reader:
@@ -137,6 +149,21 @@ class _Reader:
             )
         return value
 
+    def numbers(
+        self, table: dict[str, Any], key: str, where: str, *, length: int | None = None
+    ) -> list[float]:
+        value = table.get(key)
+        ok = isinstance(value, list) and all(
+            isinstance(v, int | float) and not isinstance(v, bool) and np.isfinite(v) for v in value
+        )
+        if not ok or (length is not None and len(value) != length):  # type: ignore[arg-type]
+            size = f"{length} " if length is not None else ""
+            raise self.fail(
+                f"{where}{key}",
+                f"expected an array of {size}finite numbers, got {type(value).__name__} {value!r}",
+            )
+        return [float(v) for v in value]  # type: ignore[union-attr]
+
     def rekeyed(self, where: str, owner: type[Any], error: Exception) -> ScenarioError:
         """A dataclass's own check, ``Owner.field must …``, as ``where.field: must …``.
 
@@ -163,9 +190,12 @@ TOP_KEYS = (
     "seed",
     "controllers",
     "position_control",
+    "feedforward",
     "vehicle",
     "initial",
     "reference",
+    "path",
+    "tracking",
     "disturbance",
     "noise",
     "cases",
@@ -221,6 +251,94 @@ def _reference(r: _Reader, entries: list[dict[str, Any]]) -> Reference:
         return Reference(initial=initial, segments=segments)
     except QuadtrackError as error:
         raise r.fail("reference", str(error)) from None
+
+
+PATH_KEYS = {
+    "helix": ("radius", "angular_rate", "climb_rate", "center", "phase"),
+    "circle": ("radius", "angular_rate", "center", "phase"),
+    "lemniscate": ("length", "width", "period", "center", "tilt"),
+    "waypoints": ("points", "times", "max_speed"),
+}
+
+
+def _path(r: _Reader, table: dict[str, Any]) -> Trajectory:
+    """``[path]``: a path, its yaw profile and an optional take-off."""
+    kind = r.text(table, "type", "path.", choices=tuple(PATH_KEYS))
+    r.keys(table, ("type", "yaw", "takeoff", *PATH_KEYS[kind]), "path.")
+    shape: Helix | Lemniscate | Waypoints
+    try:
+        center = tuple(r.numbers(table, "center", "path.", length=3)) if "center" in table else None
+        if kind in ("helix", "circle"):
+            shape = Helix(
+                r.number(table, "radius", "path.", minimum=0.0),
+                r.number(table, "angular_rate", "path."),
+                r.number(table, "climb_rate", "path.", default=0.0) if kind == "helix" else 0.0,
+                center or (0.0, 0.0, 0.0),  # type: ignore[arg-type]
+                r.number(table, "phase", "path.", default=0.0),
+            )
+        elif kind == "lemniscate":
+            shape = Lemniscate(
+                r.number(table, "length", "path.", minimum=0.0),
+                r.number(table, "width", "path.", minimum=0.0),
+                r.number(table, "period", "path.", positive=True),
+                center or (0.0, 0.0, 0.0),  # type: ignore[arg-type]
+                r.number(table, "tilt", "path.", default=0.0),
+            )
+        else:
+            if not isinstance(table.get("points"), list):
+                raise r.fail("path.points", "missing (an array of [x, y, z] points is required)")
+            points = [
+                r.numbers({f"points[{k}]": p}, f"points[{k}]", "path.", length=3)
+                for k, p in enumerate(table["points"])
+            ]
+            if ("times" in table) == ("max_speed" in table):
+                raise r.fail("path", "give exactly one of times and max_speed for waypoints")
+            shape = Waypoints(
+                points,
+                times=r.numbers(table, "times", "path.") if "times" in table else None,
+                max_speed=(
+                    r.number(table, "max_speed", "path.", positive=True)
+                    if "max_speed" in table
+                    else None
+                ),
+            )
+    except QuadtrackError as error:
+        if isinstance(error, ScenarioError):
+            raise
+        raise r.fail("path", str(error)) from None
+    yaw_table = r.table(table, "yaw", "path.")
+    r.keys(yaw_table, ("mode", "value", "rate", "min_speed"), "path.yaw.")
+    yaw = Yaw(
+        r.text(yaw_table, "mode", "path.yaw.", default="constant", choices=YAW_MODES),
+        r.number(yaw_table, "value", "path.yaw.", default=0.0),
+        r.number(yaw_table, "rate", "path.yaw.", default=0.0),
+        r.number(yaw_table, "min_speed", "path.yaw.", default=0.1, positive=True),
+    )
+    takeoff = None
+    if "takeoff" in table:
+        lead = r.table(table, "takeoff", "path.")
+        r.keys(lead, ("duration", "start"), "path.takeoff.")
+        start = r.numbers(lead, "start", "path.takeoff.", length=3) if "start" in lead else None
+        takeoff = Takeoff(
+            r.number(lead, "duration", "path.takeoff.", positive=True),
+            None if start is None else (start[0], start[1], start[2]),
+        )
+    return Trajectory(shape, yaw, takeoff)
+
+
+def _tracking(r: _Reader, table: dict[str, Any], duration: float) -> Tracking:
+    """``[tracking]``: how the tracking metrics are computed."""
+    r.keys(table, ("transient", "tolerance"), "tracking.")
+    # 3 s, or half of a shorter run: a short run still has samples to measure.
+    default = min(3.0, duration / 2)
+    transient = r.number(table, "transient", "tracking.", default=default, minimum=0.0)
+    if transient >= duration:
+        raise r.fail(
+            "tracking.transient",
+            f"must be shorter than the duration ({duration:g} s), got {transient:g} s",
+        )
+    tolerance = r.number(table, "tolerance", "tracking.", default=0.1, positive=True)
+    return Tracking(transient, tolerance)
 
 
 def _disturbance(r: _Reader, table: dict[str, Any], where: str) -> Disturbance | None:
@@ -404,6 +522,14 @@ def parse(data: dict[str, Any], source: str) -> Scenario:
                 f"unknown controller {name!r}; allowed: {', '.join(controllers.REGISTRY)}",
             )
     position = r.flag(data, "position_control", "", default=True)
+    feedforward = r.flag(data, "feedforward", "", default=True)
+    if "path" in data and "reference" in data:
+        raise r.fail("path", "a scenario has either [path] or [[reference]] entries, not both")
+    reference: Reference | Trajectory = (
+        _path(r, r.table(data, "path", ""))
+        if "path" in data
+        else _reference(r, r.tables(data, "reference", ""))
+    )
     initial_table = r.table(data, "initial", "")
     r.keys(initial_table, dynamics.STATE_NAMES, "initial.")
     x0 = np.zeros(dynamics.N_STATES)
@@ -444,7 +570,7 @@ def parse(data: dict[str, Any], source: str) -> Scenario:
         title=r.text(data, "title", "", default=names),
         params=_vehicle(r, r.table(data, "vehicle", "")),
         initial_state=x0,
-        reference=_reference(r, r.tables(data, "reference", "")),
+        reference=reference,
         duration=duration,
         dt=dt,
         integrator=r.text(data, "integrator", "", default="rk4", choices=tuple(SCHEMES)),
@@ -456,6 +582,8 @@ def parse(data: dict[str, Any], source: str) -> Scenario:
         gains=gains,
         options=options,
         position_control=position,
+        feedforward=feedforward,
+        tracking=_tracking(r, r.table(data, "tracking", ""), duration),
         cases=tuple(cases) or (Case(disturbance=base_disturbance, noise=base_noise),),
         spread=spread,
         mc_runs=mc_runs,
