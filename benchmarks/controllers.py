@@ -6,7 +6,11 @@ coupled model, RK4 at 1 ms, continuous control, recording every 100th step. Best
 same engine and model under a constant hover command (``open loop``), so each controller's
 figure shows what its law costs on top of the model it drives.
 
-Run: ``python benchmarks/controllers.py [--duration 10] [--batch 10000]``.
+``--references`` runs each controller on Scenario I's step reference (``step``) and on
+tracking paths (``helix``, ``figure8``, ``waypoints``, the built-in scenarios' paths), and
+prints each path's time per step relative to ``step``'s, measured in the same run.
+
+Run: ``python benchmarks/controllers.py [--duration 10] [--batch 10000] [--references step helix]``.
 """
 
 from __future__ import annotations
@@ -19,7 +23,9 @@ import numpy as np
 from numba import njit
 
 import quadtrack as qt
+from quadtrack import scenarios
 from quadtrack.controllers import ZERO_MEMORY, Controller, FunctionController, make
+from quadtrack.references import Reference, Trajectory
 
 
 @njit(forceinline=True)
@@ -47,7 +53,17 @@ def main() -> None:
     parser.add_argument(
         "--controllers", nargs="+", default=["smc-bs", "lqr", "backstepping", "pid"]
     )
+    parser.add_argument(
+        "--references",
+        nargs="+",
+        default=["step"],
+        choices=["step", "helix", "figure8", "waypoints"],
+    )
     args = parser.parse_args()
+    references: dict[str, Reference | Trajectory] = {
+        name: Reference() if name == "step" else scenarios.load(name).reference
+        for name in args.references
+    }
     params = qt.QuadrotorParams.preset("paper")
     x0 = np.zeros(12)
     x0[[0, 2, 4]] = -1.0
@@ -59,19 +75,26 @@ def main() -> None:
     open_loop = FunctionController(hover, (params.m * params.g,), "open loop", memory_size=0)
     for name in ["open loop", *args.controllers]:
         controller = open_loop if name == "open loop" else make(name)
+        first: tuple[float, float] | None = None
+        for label, reference in references.items():
+            kwargs = {"params": params, "reference": reference, "duration": args.duration,
+                      "record_every": 100}  # fmt: skip
 
-        def single(controller: Controller = controller) -> object:
-            return qt.simulate(controller, params=params, initial_state=x0, duration=args.duration,
-                               record_every=100)  # fmt: skip
+            def single(controller: Controller = controller, kw: dict = kwargs) -> object:  # type: ignore[type-arg]
+                return qt.simulate(controller, initial_state=x0, **kw)
 
-        def batch(controller: Controller = controller) -> object:
-            return qt.simulate(controller, params=params, initial_state=x0s, duration=args.duration,
-                               record_every=100)  # fmt: skip
+            def batch(controller: Controller = controller, kw: dict = kwargs) -> object:  # type: ignore[type-arg]
+                return qt.simulate(controller, initial_state=x0s, **kw)
 
-        single_rate = n_steps / best_of(single, args.repeat)
-        batch_rate = args.batch * n_steps / best_of(batch, args.repeat)
-        print(f"{name:<13} single {single_rate:13,.0f} steps/s   "
-              f"batch N={args.batch} {batch_rate:14,.0f} vehicle-steps/s")  # fmt: skip
+            single_rate = n_steps / best_of(single, args.repeat)
+            batch_rate = args.batch * n_steps / best_of(batch, args.repeat)
+            first = first or (single_rate, batch_rate)
+            slower = (first[0] / single_rate, first[1] / batch_rate)
+            relative = ""
+            if len(references) > 1:
+                relative = f"   time/step vs {args.references[0]}: {slower[0]:.3f}, {slower[1]:.3f}"
+            print(f"{name:<13} {label:<9} single {single_rate:13,.0f} steps/s   batch "
+                  f"N={args.batch} {batch_rate:14,.0f} vehicle-steps/s{relative}")  # fmt: skip
 
 
 if __name__ == "__main__":

@@ -25,17 +25,19 @@ _EXPORTS = {
     "save_results": ("quadtrack.storage", "save"),
     "simulate": ("quadtrack.engine.simulate", "simulate"),
     "step_info": ("quadtrack.metrics", "step_info"),
+    "tracking_metrics": ("quadtrack.metrics", "tracking_metrics"),
+    "Trajectory": ("quadtrack.references", "Trajectory"),
 }
-_MODULES = ("controllers", "dynamics", "metrics", "scenarios")
+_MODULES = ("controllers", "dynamics", "metrics", "references", "scenarios")
 
 if TYPE_CHECKING:
-    from quadtrack import controllers, dynamics, metrics, scenarios
+    from quadtrack import controllers, dynamics, metrics, references, scenarios
     from quadtrack.disturbances import Disturbance, MeasurementNoise
     from quadtrack.engine.result import Event, SimResult, Status
     from quadtrack.engine.simulate import simulate
-    from quadtrack.metrics import step_info
+    from quadtrack.metrics import step_info, tracking_metrics
     from quadtrack.params import QuadrotorParams
-    from quadtrack.references import Reference, Segment
+    from quadtrack.references import Reference, Segment, Trajectory
     from quadtrack.storage import load as load_results
     from quadtrack.storage import save as save_results
 
@@ -65,13 +67,16 @@ __all__ = [
     "Segment",
     "SimResult",
     "Status",
+    "Trajectory",
     "__version__",
     "controllers",
     "dynamics",
     "load_results",
     "metrics",
+    "references",
     "save_results",
     "scenarios",
     "simulate",
     "step_info",
+    "tracking_metrics",
 ]
