@@ -14,6 +14,7 @@ import math
 from collections.abc import Callable, Sequence
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
+from functools import lru_cache
 from typing import Any
 
 import numpy as np
@@ -336,6 +337,30 @@ def _padded(array: np.ndarray, axis: int, pad: int) -> np.ndarray:
     return np.ascontiguousarray(np.concatenate([array, np.repeat(last, pad, axis)], axis))
 
 
+def _stage_reference(
+    reference: Reference | Trajectory, design: QuadrotorParams, stage_times: np.ndarray
+) -> np.ndarray:
+    """The reference at every stage time, ``(n_steps + 1, MAX_STAGES, 18)``.
+
+    Evaluated once per distinct time: RK4's two middle stages share a time, and a step's last
+    stage is the next step's first, so half the evaluations would repeat.
+    """
+    unique, inverse = np.unique(stage_times.ravel(), return_inverse=True)
+    values = reference.evaluate(unique, design).reshape(-1, 18)
+    return np.ascontiguousarray(values[inverse].reshape(-1, codes.MAX_STAGES, 18))
+
+
+# A trajectory's stage table costs about as much as a short run (the flatness map at every
+# stage time); Monte Carlo chunks, tuning trials and repeated runs reuse it. Frozen, hashable
+# trajectories and vehicles make the key; the loop only reads the table.
+@lru_cache(maxsize=8)
+def _trajectory_stages(
+    reference: Trajectory, design: QuadrotorParams, nodes: tuple[float, ...], dt: float, n: int
+) -> np.ndarray:
+    stage_times = (np.arange(n + 1)[:, None] + np.asarray(nodes)[None, :]) * dt
+    return _stage_reference(reference, design, stage_times)
+
+
 def _prepare(job: _Job) -> _Layout:
     """Lay ``job`` out as the arrays of the compiled loop (:mod:`quadtrack.engine.kernel`)."""
     n_runs, n_rec, ctrl = job.n_runs, job.n_samples, job.controller
@@ -355,8 +380,11 @@ def _prepare(job: _Job) -> _Layout:
     nodes = np.full(codes.MAX_STAGES, job.tableau.c[-1])
     nodes[: job.tableau.stages] = job.tableau.c
     stage_times = (np.arange(job.n_steps + 1)[:, None] + nodes[None, :]) * job.dt
-    ref_stages = job.reference.evaluate(stage_times.ravel(), job.design)
-    ref_stages = ref_stages.reshape(-1, codes.MAX_STAGES, 18)
+    if isinstance(job.reference, Trajectory):
+        key = (job.reference, job.design, tuple(nodes), job.dt, job.n_steps)
+        ref_stages = _trajectory_stages(*key)
+    else:
+        ref_stages = _stage_reference(job.reference, job.design, stage_times)
     dist_terms, dist_lanes = lane_table(job.disturbances)
     angle = stage_times[:, :, None] * dist_terms[None, None, :, 2]
     dist_trig = np.ascontiguousarray(np.stack([np.sin(angle), np.cos(angle)], axis=-1))

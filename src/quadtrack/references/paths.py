@@ -52,12 +52,15 @@ def _point(owner: str, name: str, value: Sequence[float]) -> tuple[float, float,
 def _harmonic(t: np.ndarray, omega: float, phase: float) -> tuple[np.ndarray, np.ndarray]:
     """``d^k/dt^k cos(ωt + φ)`` and ``d^k/dt^k sin(ωt + φ)`` for k = 0..4, shape (n, 5).
 
-    Each derivative turns the phase a quarter turn: ``d^k cos(θ) = ω^k cos(θ + kπ/2)``.
+    Each derivative turns the phase a quarter turn, ``d^k cos(θ) = ω^k cos(θ + kπ/2)``, so one
+    sine and one cosine give all five: cos(θ + kπ/2) cycles through c, −s, −c, s.
     """
-    k = np.arange(ORDERS)
-    angle = omega * t[:, None] + phase + k * (math.pi / 2)
-    scale = omega**k
-    return scale * np.cos(angle), scale * np.sin(angle)
+    angle = omega * t + phase
+    c, s = np.cos(angle), np.sin(angle)
+    scale = omega ** np.arange(ORDERS)
+    cos_k = np.stack([c, -s, -c, s, c], axis=1) * scale
+    sin_k = np.stack([s, c, -s, -c, s], axis=1) * scale
+    return cos_k, sin_k
 
 
 @dataclass(frozen=True)
@@ -159,6 +162,39 @@ def _row(degree: int, order: int, tau: float) -> np.ndarray:
     return row
 
 
+def polynomial_derivatives(
+    coefficients: np.ndarray, tau: np.ndarray, duration: np.ndarray | float
+) -> np.ndarray:
+    """Value and first four time derivatives of ``p(τ) = Σ c_k τ^k`` with ``τ = t / duration``.
+
+    Parameters
+    ----------
+    coefficients : ndarray, shape (n, degree + 1, 3) or (degree + 1, 3)
+        Per sample (or shared) coefficients of the three axes.
+    tau : ndarray, shape (n,)
+        Normalised times.
+    duration : float or ndarray, shape (n,)
+        The time one unit of ``τ`` lasts [s].
+
+    Returns
+    -------
+    ndarray, shape (n, 5, 3)
+    """
+    width = coefficients.shape[-2]
+    k = np.arange(width)
+    powers = tau[:, None] ** k[None, :]  # τ^k, shape (n, width)
+    scale = np.asarray(duration, dtype=float).reshape(-1, 1)
+    out = np.empty((tau.size, ORDERS, 3))
+    for order in range(ORDERS):
+        # d^r/dτ^r τ^k = k!/(k-r)! τ^(k-r); the column shifts by r.
+        factor = np.array([math.perm(int(i), order) for i in k[order:]], dtype=float)
+        basis = powers[:, : width - order] * factor
+        c = coefficients[..., order:, :]
+        value = np.einsum("nk,nkd->nd", basis, c) if c.ndim == 3 else basis @ c
+        out[:, order] = value / scale**order
+    return out
+
+
 @dataclass(frozen=True)
 class Waypoints:
     """A minimum-snap path through waypoints, at rest at the first and the last.
@@ -214,6 +250,7 @@ class Waypoints:
             if times[0] != 0.0 or np.any(np.diff(times) <= 0.0):
                 raise ParameterError("Waypoints.times must start at 0 and increase")
             durations = np.diff(times)
+            object.__setattr__(self, "times", tuple(float(v) for v in times))
         else:
             speed = positive("Waypoints", "max_speed", self.max_speed)
             durations = legs / speed
@@ -281,18 +318,11 @@ class Waypoints:
 
     def derivatives(self, t: np.ndarray) -> np.ndarray:
         """Position and four derivatives; before 0 and after the end, at rest at the ends."""
-        out = np.zeros((t.size, ORDERS, 3))
         clamped = np.clip(t, 0.0, self.duration)
         leg = np.searchsorted(self.knots, clamped, side="right") - 1
         leg = np.clip(leg, 0, self.knots.size - 2)
         durations = np.diff(self.knots)[leg]
         tau = (clamped - self.knots[leg]) / durations
-        moving = (t >= 0.0) & (t <= self.duration)
-        k = np.arange(self.DEGREE + 1)
-        c = self.coefficients[leg]  # (n, 8, 3)
-        for order in range(ORDERS):
-            factor = np.array([math.perm(int(i), order) if i >= order else 0 for i in k])
-            powers = np.where(k >= order, tau[:, None] ** np.maximum(k - order, 0), 0.0)
-            value = np.einsum("nk,nkd->nd", powers * factor, c) / durations[:, None] ** order
-            out[:, order] = value if order == 0 else value * moving[:, None]
+        out = polynomial_derivatives(self.coefficients[leg], tau, durations)
+        out[(t < 0.0) | (t > self.duration), 1:] = 0.0
         return out

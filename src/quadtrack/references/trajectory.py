@@ -17,7 +17,7 @@ from quadtrack import flatness, jets
 from quadtrack._validate import finite, positive
 from quadtrack.errors import ConfigurationError
 from quadtrack.params import QuadrotorParams
-from quadtrack.references.paths import ORDERS, Path, _point, _row
+from quadtrack.references.paths import ORDERS, Path, _point, _row, polynomial_derivatives
 
 YAW_MODES = ("constant", "rate", "velocity")
 
@@ -158,10 +158,7 @@ class Trajectory:
             start = begin[0] if self.takeoff.start is None else np.array(self.takeoff.start)
             coefficients = _takeoff_coefficients(start, begin, self.takeoff.duration)
             tau = np.clip(times[before] / self.takeoff.duration, 0.0, 1.0)
-            lead = np.zeros((tau.size, ORDERS, 3))
-            for order in range(ORDERS):
-                powers = np.array([_row(9, order, float(s)) for s in tau])
-                lead[:, order] = powers @ coefficients / self.takeoff.duration**order
+            lead = polynomial_derivatives(coefficients, tau, self.takeoff.duration)
             lead[times[before] < 0.0, 1:] = 0.0
             out[before] = lead
         return out
