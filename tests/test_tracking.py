@@ -6,6 +6,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -202,3 +203,28 @@ def test_feedforward_false_reaches_every_controller_that_has_it() -> None:
     for name in ("smc-bs", "lqr", "backstepping", "pid"):
         assert s.controller(name).feedforward is False  # type: ignore[attr-defined]
     assert not hasattr(s.controller("pd"), "feedforward")
+
+
+def test_a_campaign_on_a_path_reports_tracking_per_run(tmp_path: Path) -> None:
+    from quadtrack import montecarlo
+
+    helix = dataclasses.replace(scenarios.load("helix"), duration=6.0, controllers=("smc-bs",))
+    campaign = montecarlo.run_campaign(helix, tmp_path / "mc", n=12, chunk=6)
+    rows = montecarlo.read_rows(tmp_path / "mc").to_pydict()
+    summary = campaign.summary["smc-bs | nominal"]
+    worst = np.array(rows["tracking_max_position_error_m"], dtype=float)
+    rms = np.array(rows["tracking_rms_position_error_m"], dtype=float)
+    assert np.all((rms > 0) & (rms <= worst))
+    # Success on a path: completed and never further off it than the tolerance.
+    expected = np.mean(
+        [s == "completed" and w <= 0.05 for s, w in zip(rows["status"], worst, strict=True)]
+    )
+    assert summary["success_rate"] == expected
+    assert "within 0.05 m of the path" in summary["success"]
+    assert summary["metrics"]["tracking_max_position_error_m"]["max"] == worst.max()
+    assert not summary["systematic"]  # no step metrics on a path
+    # Run 0 replayed alone gives the campaign's row (one implementation of the metrics).
+    result, row = montecarlo.replay(helix, "smc-bs", 0, seed=helix.seed)
+    assert row["tracking_max_position_error_m"] == pytest.approx(worst[0], rel=1e-12)
+    alone = tracking_metrics(result, helix.tracking.transient, helix.tracking.tolerance)
+    assert alone["max_position_error_m"] == pytest.approx(worst[0], rel=1e-12)

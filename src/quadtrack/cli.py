@@ -310,12 +310,12 @@ def build_parser() -> argparse.ArgumentParser:
         "show", help="print a built-in scenario file, or the commented template (to copy)"
     )
     shown = show.add_mutually_exclusive_group(required=True)  # exactly one of the two
-    shown.add_argument("name", nargs="?", help="built-in scenario name (I, II, III, IV)")
+    shown.add_argument("name", nargs="?", help="built-in scenario name (see quadtrack list)")
     shown.add_argument("--template", action="store_true",
                        help="a template listing every key with its default, commented")  # fmt: skip
     show.set_defaults(handler=_show)
     run = commands.add_parser("run", help="run a scenario file (or a built-in name)")
-    run.add_argument("scenario", help="path to a scenario TOML file, or I, II, III, IV")
+    run.add_argument("scenario", help="a scenario TOML file, or a built-in name (quadtrack list)")
     run.add_argument("--json", action="store_true", help="print the metrics as JSON")
     run.add_argument("--save", metavar="FILE", help="save the time series and metadata (.npz)")
     run.add_argument(
@@ -330,7 +330,7 @@ def build_parser() -> argparse.ArgumentParser:
     mc = commands.add_parser(
         "montecarlo", help="robustness campaign: perturbed vehicles, states, disturbances"
     )
-    mc.add_argument("scenario", help="path to a scenario TOML file, or I, II, III, IV")
+    mc.add_argument("scenario", help="a scenario TOML file, or a built-in name (quadtrack list)")
     mc.add_argument("-n", type=int, help="number of runs (default: the file's montecarlo.runs)")
     mc.add_argument("--controllers", help="comma-separated controllers (default: the file's)")
     mc.add_argument("--seed", type=int, help="campaign seed (default: the file's seed)")
@@ -342,7 +342,7 @@ def build_parser() -> argparse.ArgumentParser:
     from quadtrack.objectives import CONSTRAINTS, OBJECTIVES, SAMPLERS
 
     tn = commands.add_parser("tune", help="search a controller's gains with Optuna")
-    tn.add_argument("scenario", help="path to a scenario TOML file, or I, II, III, IV")
+    tn.add_argument("scenario", help="a scenario TOML file, or a built-in name (quadtrack list)")
     tn.add_argument("--controller", required=True, help="controller to tune")
     tn.add_argument("--objective", default="settling+overshoot", choices=OBJECTIVES)
     tn.add_argument("--constraint", action="append", choices=CONSTRAINTS,

@@ -208,30 +208,72 @@ def tracking_metrics(
         (``{"x", "y", "z"}``), ``rms_attitude_error_rad``, ``time_within_tolerance`` (0..1),
         ``tolerance_m``, ``transient_s``.
     """
-    if not transient_s >= 0.0 or not transient_s < result.t[-1]:
-        raise ParameterError(
-            f"transient_s must be in [0, {result.t[-1]:g}) s (the run's length), got {transient_s}"
-        )
-    if not tolerance_m > 0.0:
-        raise ParameterError(f"tolerance_m must be > 0, got {tolerance_m}")
-    keep = result.t >= transient_s
-    state, ref = result.state[keep], result.reference[keep]
-    if not np.all(np.isfinite(state)):
+    state = result.state if result.state.ndim == 2 else result.state[0]
+    got = batch_tracking(result.t, state[None], result.reference, transient_s, tolerance_m)
+    if not np.isfinite(got["rms_position_error_m"][0]):
         raise ParameterError("tracking metrics need a completed run; this one ended early")
-    axis_error = state[:, [8, 10, 6]] - ref[:, [4, 5, 3], 0]  # x, y, z
-    distance = np.linalg.norm(axis_error, axis=1)
-    angle = attitude_error(state, ref)
     return {
-        "rms_position_error_m": float(np.sqrt(np.mean(distance**2))),
-        "max_position_error_m": float(distance.max()),
-        "rms_axis_error_m": {
-            axis: float(np.sqrt(np.mean(axis_error[:, k] ** 2))) for k, axis in enumerate("xyz")
-        },
-        "rms_attitude_error_rad": float(np.sqrt(np.mean(angle**2))),
-        "time_within_tolerance": float(np.mean(distance <= tolerance_m)),
+        "rms_position_error_m": float(got["rms_position_error_m"][0]),
+        "max_position_error_m": float(got["max_position_error_m"][0]),
+        "rms_axis_error_m": {axis: float(got[f"rms_{axis}_error_m"][0]) for axis in "xyz"},
+        "rms_attitude_error_rad": float(got["rms_attitude_error_rad"][0]),
+        "time_within_tolerance": float(got["time_within_tolerance"][0]),
         "tolerance_m": float(tolerance_m),
         "transient_s": float(transient_s),
     }
+
+
+def batch_tracking(
+    t: np.ndarray,
+    state: np.ndarray,
+    reference: np.ndarray,
+    transient_s: float = 3.0,
+    tolerance_m: float = 0.1,
+) -> dict[str, np.ndarray]:
+    """:func:`tracking_metrics` of every run of a batch, one value per run.
+
+    Parameters
+    ----------
+    t : ndarray, shape (n,)
+        Sample times [s].
+    state : ndarray, shape (n_runs, n, 12)
+        Recorded states; a run that ended early has NaN samples and gets NaN metrics.
+    reference : ndarray, shape (n, 6, 3)
+        The reference at the sample times.
+    transient_s, tolerance_m : float
+        As for :func:`tracking_metrics`.
+
+    Returns
+    -------
+    dict of str to ndarray, shape (n_runs,)
+        ``rms_position_error_m``, ``max_position_error_m``, ``rms_x_error_m``,
+        ``rms_y_error_m``, ``rms_z_error_m``, ``rms_attitude_error_rad``,
+        ``time_within_tolerance``.
+    """
+    if not transient_s >= 0.0 or not transient_s < t[-1]:
+        raise ParameterError(
+            f"transient_s must be in [0, {t[-1]:g}) s (the run's length), got {transient_s}"
+        )
+    if not tolerance_m > 0.0:
+        raise ParameterError(f"tolerance_m must be > 0, got {tolerance_m}")
+    keep = t >= transient_s
+    x, ref = state[:, keep], reference[keep]
+    axis_error = x[..., [8, 10, 6]] - ref[None, :, [4, 5, 3], 0]  # x, y, z
+    distance = np.linalg.norm(axis_error, axis=-1)
+    angle = attitude_error(x, ref[None])
+    # A run that ended early has NaN samples: its metrics are NaN, not those of its start.
+    ended = ~np.all(np.isfinite(x), axis=(1, 2))
+    out = {
+        "rms_position_error_m": np.sqrt(np.mean(distance**2, axis=1)),
+        "max_position_error_m": distance.max(axis=1),
+        **{
+            f"rms_{a}_error_m": np.sqrt(np.mean(axis_error[..., k] ** 2, axis=1))
+            for k, a in enumerate("xyz")
+        },
+        "rms_attitude_error_rad": np.sqrt(np.mean(angle**2, axis=1)),
+        "time_within_tolerance": np.mean(distance <= tolerance_m, axis=1),
+    }
+    return {name: np.where(ended, np.nan, values) for name, values in out.items()}
 
 
 def _check(t: object, e: object) -> tuple[np.ndarray, np.ndarray]:

@@ -40,6 +40,7 @@ from quadtrack.metrics import (
     SIGNAL_INDEX,
     batch_effort,
     batch_step_metrics,
+    batch_tracking,
     moves,
 )
 from quadtrack.randomize import VEHICLE_FIELDS, Draw, perturb_runs
@@ -49,9 +50,17 @@ if TYPE_CHECKING:
     import pyarrow as pa
 
     from quadtrack.scenarios import Scenario
+    from quadtrack.scenarios.model import Tracking
 
 FORMAT = "quadtrack-montecarlo-3"  # 3: draws of a chunk in one call, truncated normals
 METRICS = ("settling_time_s", "overshoot_pct", "iae", "max_abs_error")
+# Summarised where the scenario flies a path (metric_columns with tracking).
+TRACKING_COLUMNS = (
+    "tracking_rms_position_error_m",
+    "tracking_max_position_error_m",
+    "tracking_rms_attitude_error_rad",
+    "tracking_time_within_tolerance",
+)
 MAX_RUNS = 10**8
 SIGNAL_UNITS = {"roll": "rad", "pitch": "rad", "yaw": "rad", "x": "m", "y": "m", "z": "m"}
 # A signal is named a systematic failure of a controller when it misses its settling band in
@@ -109,9 +118,17 @@ def simulate_runs(
 
 
 def metric_columns(
-    result: SimResult, initial: np.ndarray, params: list[Any], band: float = 0.02
+    result: SimResult,
+    initial: np.ndarray,
+    params: list[Any],
+    band: float = 0.02,
+    tracking: Tracking | None = None,
 ) -> dict[str, np.ndarray]:
-    """One value per run of every campaign column; NaN marks a missing value (to null)."""
+    """One value per run of every campaign column; NaN marks a missing value (to null).
+
+    With ``tracking`` (a scenario that flies a path) the tracking metrics as well
+    (:func:`quadtrack.metrics.batch_tracking`, columns ``tracking_*``).
+    """
     done = result.status == Status.COMPLETED
     n_runs = result.n_runs
     columns: dict[str, np.ndarray] = {
@@ -147,6 +164,13 @@ def metric_columns(
     for k in range(4):
         columns[f"effort_u{k + 1}"] = effort[:, k]
     columns["max_rotor_speed"] = peak
+    if tracking is not None:
+        got = batch_tracking(
+            result.t, result.state, result.reference, tracking.transient, tracking.tolerance
+        )
+        for name, values in got.items():
+            columns[f"tracking_{name}"] = values
+        columns["tracking_tolerance_m"] = np.full(n_runs, tracking.tolerance)
     return columns
 
 
@@ -163,7 +187,11 @@ def _table(task: ChunkTask, result: SimResult, drawn: list[Draw]) -> pa.Table:
     pa = require("pyarrow", "mc")
     runs = range(task.start, task.stop)
     chosen = task.scenario.cases[task.case]
-    columns = metric_columns(result, np.stack([x for _, x, _ in drawn]), [p for p, _, _ in drawn])
+    scenario = task.scenario
+    columns = metric_columns(
+        result, np.stack([x for _, x, _ in drawn]), [p for p, _, _ in drawn],
+        tracking=scenario.tracking if scenario.is_tracking else None,
+    )  # fmt: skip
     arrays = {
         "run": pa.array(np.arange(task.start, task.stop, dtype=np.int64)),
         "controller": pa.array([task.controller] * len(runs)),
@@ -377,6 +405,8 @@ def _run_text(entry: dict[str, Any]) -> str:
     head = f"run {entry['run']}: {entry['status']}"
     if entry["status"] != "completed":
         return f"{head} at t = {entry['t_end_s']:g} s"
+    if entry.get("max_position_error_m") is not None:
+        return f"{head}, at most {entry['max_position_error_m']:.3g} m off the path"
     if not entry["unsettled"]:
         return (
             f"{head}, every signal settled (settling times sum to {entry['settling_sum_s']:.3g} s)"
@@ -472,7 +502,9 @@ def summarize(table: pa.Table) -> dict[str, Any]:
             rows = (data["controller"] == controller) & (data["case"] == case)
             status = data["status"][rows]
             completed = status == "completed"
-            unsettled = _unsettled(data, rows)
+            tracking = "tracking_max_position_error_m" in data
+            # On a path the step metrics measure nothing: no settling, no systematic misses.
+            unsettled = {} if tracking else _unsettled(data, rows)
             missed = np.zeros(rows.sum(), int)
             for flags in unsettled.values():
                 missed += flags
@@ -480,7 +512,15 @@ def summarize(table: pa.Table) -> dict[str, Any]:
             for signal in unsettled:
                 times = data[f"{signal}_settling_time_s"][rows].astype(float)
                 cost += np.where(np.isfinite(times), times, 0.0)
-            success = completed & (missed == 0)
+            if tracking:
+                # A path: success is staying on it, within the tolerance after the transient;
+                # the worst runs are those furthest off it.
+                worst_error = data["tracking_max_position_error_m"][rows].astype(float)
+                tolerance = float(data["tracking_tolerance_m"][rows][0])
+                success = completed & (worst_error <= tolerance)
+                cost = np.where(completed, worst_error, 0.0)
+            else:
+                success = completed & (missed == 0)
             # Worst first: ended early, then most signals unsettled, then slowest to settle.
             order = np.lexsort((data["run"][rows], -cost, -missed, completed))
             worst = []
@@ -489,7 +529,8 @@ def summarize(table: pa.Table) -> dict[str, Any]:
                     "run": int(data["run"][rows][k]),
                     "status": str(status[k]),
                     "t_end_s": float(data["t_end"][rows][k]),
-                    "settling_sum_s": float(cost[k]) if success[k] else None,
+                    "settling_sum_s": float(cost[k]) if success[k] and not tracking else None,
+                    "max_position_error_m": float(cost[k]) if tracking and completed[k] else None,
                     "unsettled": {
                         signal: float(data[f"{signal}_final_error"][rows][k])
                         for signal, flags in unsettled.items()
@@ -499,18 +540,19 @@ def summarize(table: pa.Table) -> dict[str, Any]:
                 entry["text"] = _run_text(entry)
                 worst.append(entry)
             metrics: dict[str, Any] = {}
-            for signal in SIGNAL_INDEX:
-                for m in METRICS:
-                    values = _finite(data[f"{signal}_{m}"][rows].astype(float))
-                    if values.size:
-                        pct = np.percentile(values, [5, 50, 95])
-                        metrics[f"{signal}_{m}"] = {
-                            "n": int(values.size),
-                            "p5": float(pct[0]),
-                            "median": float(pct[1]),
-                            "p95": float(pct[2]),
-                            "max": float(values.max()),
-                        }
+            names = [f"{signal}_{m}" for signal in SIGNAL_INDEX for m in METRICS]
+            names += [name for name in TRACKING_COLUMNS if name in data]
+            for name in names:
+                values = _finite(data[name][rows].astype(float))
+                if values.size:
+                    pct = np.percentile(values, [5, 50, 95])
+                    metrics[name] = {
+                        "n": int(values.size),
+                        "p5": float(pct[0]),
+                        "median": float(pct[1]),
+                        "p95": float(pct[2]),
+                        "max": float(values.max()),
+                    }
             events = data["events"][rows].astype(np.int64)
             out[run_label(str(controller), str(case))] = {
                 "controller": str(controller),
@@ -519,7 +561,11 @@ def summarize(table: pa.Table) -> dict[str, Any]:
                 "status": {s.name.lower(): int(np.sum(status == s.name.lower())) for s in Status},
                 "events": {e.label: int(np.sum((events & e.value) != 0)) for e in EVENTS},
                 "success_rate": float(success.mean()),
-                "success": "completed, and every signal that moves settled in its band",
+                "success": (
+                    f"completed, and within {tolerance:g} m of the path after the transient"
+                    if tracking
+                    else "completed, and every signal that moves settled in its band"
+                ),
                 "metrics": metrics,
                 "systematic": _systematic(data, rows, unsettled),
                 "worst": worst,
