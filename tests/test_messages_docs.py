@@ -19,11 +19,12 @@ import numpy as np
 import pytest
 
 import quadtrack as qt
-from quadtrack import _extras, cli
+from quadtrack import _extras, cli, flatness
 from quadtrack.controllers import PD
 from quadtrack.disturbances import Disturbance, Sinusoid
 from quadtrack.errors import QuadtrackError
-from test_bad_inputs import mutate
+from quadtrack.references import Lemniscate, Waypoints, Yaw
+from test_bad_inputs import BASE, mutate
 
 DOC = Path(__file__).resolve().parents[1] / "docs" / "errors.md"
 PLACEHOLDERS = ("FILE", "KEY", "X", "N", "TYPE", "VALUE", "DIR", "NAME", "GAIN", "FIELD",
@@ -31,6 +32,7 @@ PLACEHOLDERS = ("FILE", "KEY", "X", "N", "TYPE", "VALUE", "DIR", "NAME", "GAIN",
 SECTIONS = ("Scenario files", "Command-line arguments", "Python API")
 
 # Scenario files: a mutation of test_bad_inputs.BASE (see its ``mutate``).
+REFERENCE = BASE[BASE.index("[[reference]]") :].rstrip("\n")  # its reference entry, to replace
 FILE_TRIGGERS = {
     "TOML syntax error: … (at line N, column N)": "+duration = = 3",
     "KEY: unknown key (did you mean 'X'?); allowed: …": "@durration = 1",
@@ -76,6 +78,17 @@ FILE_TRIGGERS = {
     "tune.NAME: expected a table of gain = [low, high], got TYPE VALUE": "+[tune]\npd = 3",
     "tune.NAME.GAIN: expected [low, high], got VALUE": "+[tune.pd]\nkp_att = 5.0",
     "tune.NAME.GAIN: low must be < high, got [N, N]": "+[tune.pd]\nkp_att = [5.0, 1.0]",
+    "path: a scenario has either [path] or [[reference]] entries, not both":
+        '+[path]\ntype = "circle"\nradius = 1.0\nangular_rate = 1.0',
+    "path: give exactly one of times and max_speed for waypoints":
+        f'~{REFERENCE}~[path]\ntype = "waypoints"\npoints = [[0, 0, 0], [1, 0, 0]]',
+    "path: Waypoints.points[N] repeats points[N]":
+        f'~{REFERENCE}~[path]\ntype = "waypoints"\npoints = [[0, 0, 0], [0, 0, 0]]\n'
+        "max_speed = 1.0",
+    "KEY: expected an array of N finite numbers, got TYPE VALUE":
+        f'~{REFERENCE}~[path]\ntype = "circle"\nradius = 1.0\nangular_rate = 1.0\ncenter = [0, 0]',
+    "tracking.transient: must be shorter than the duration (… s), got … s":
+        "+[tracking]\ntransient = 5.0",
 }  # fmt: skip
 
 # Command lines, run in a folder holding notes.toml (text), runs.npz (results), broken.npz
@@ -89,8 +102,14 @@ ARG_TRIGGERS = {
     "quadtrack CMD --help)": ["tune", "I", "--controller", "pd", "--objective", "fast"],
     "quadtrack CMD: error: the following arguments are required: … (see quadtrack CMD --help)":
         ["export", "runs.npz"],
-    "FILE: no such scenario file (built-in names: I, II, III, IV)": ["run", "missing.toml"],
-    "unknown built-in scenario 'X'; allowed: I, II, III, IV": ["run", "V"],
+    "FILE: no such scenario file (built-in names: I, II, III, IV, helix, figure8, figure8-fast, "
+    "waypoints)": ["run", "missing.toml"],
+    "unknown built-in scenario 'X'; allowed: I, II, III, IV, helix, figure8, figure8-fast, "
+    "waypoints": ["run", "V"],
+    "objective 'tracking' needs a scenario with a [path]; 'X' has step references (allowed: …)":
+        ["tune", "I", "--controller", "pd", "--objective", "tracking"],
+    "scenario 'X' flies a path: tune it on the tracking objective (--objective tracking), not "
+    "'X'": ["tune", "helix", "--controller", "pd", "--objective", "settling"],
     "NAME must be an integer >= N, got VALUE": ["montecarlo", "I", "-n", "0"],
     "runs must be <= 1e+08, got N": ["montecarlo", "I", "-n", "1000000000"],
     "unknown controller 'X'; allowed: smc-bs, lqr, backstepping, pid, pd":
@@ -117,6 +136,26 @@ def _two_structures() -> None:
     qt.simulate(PD(), duration=0.01, disturbance=[calm, gusty])
 
 
+def _falling() -> object:
+    falling = np.zeros((1, 5, 3))
+    falling[0, 2, 2] = -9.8  # p̈ = −g e3 at rest: no thrust at all
+    return flatness.attitude(falling, np.zeros((1, 3)), qt.QuadrotorParams.preset("paper"))
+
+
+def _stopped_rotor() -> object:
+    path = qt.Trajectory(Lemniscate(4.0, 2.0, 4.5), Yaw("velocity"))
+    t = np.arange(0.0, 4.0, 5e-4)
+    p = path.position(t)
+    return flatness.nominal(p, path.yaw.evaluate(t, p), qt.QuadrotorParams.preset("paper"))
+
+
+def _ended_early() -> object:
+    x0 = np.zeros(12)
+    x0[0] = 1.2  # beyond the 60 degree envelope below: the run ends at once
+    run = qt.simulate(PD(), initial_state=x0, duration=1.0, envelope_deg=60.0)
+    return qt.tracking_metrics(run, 0.0)
+
+
 PYTHON_TRIGGERS: dict[str, Callable[[], object]] = {
     "simulate.dt must be > 0, got VALUE": lambda: qt.simulate(PD(), dt=0.0),
     "duration must be a whole multiple of dt=… s, got … s":
@@ -135,6 +174,16 @@ PYTHON_TRIGGERS: dict[str, Callable[[], object]] = {
     "params: either every vehicle of a batch has rotor limits or none has (omega_min/omega_max)":
         lambda: qt.simulate(PD(), params=[qt.QuadrotorParams.preset("paper"),
                                           qt.QuadrotorParams.preset("paper", omega_max=900.0)]),
+    "reference must be a Reference or a Trajectory, got TYPE":
+        lambda: qt.simulate(PD(), reference=3),  # type: ignore[arg-type]
+    "Waypoints takes exactly one of times and max_speed":
+        lambda: Waypoints([[0, 0, 0], [1, 0, 0]]),
+    "the path needs zero thrust (free fall) at some time; slow it down": _falling,
+    "the path needs a rotor to (nearly) stop at sample N, where its inputs are not unique; slow "
+    "it down or turn less sharply": _stopped_rotor,
+    "transient_s must be in [0, …) s (the run's length), got VALUE":
+        lambda: qt.tracking_metrics(qt.simulate(PD(), duration=0.5), 3.0),
+    "tracking metrics need a completed run; this one ended early": _ended_early,
 }  # fmt: skip
 
 

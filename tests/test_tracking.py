@@ -228,3 +228,14 @@ def test_a_campaign_on_a_path_reports_tracking_per_run(tmp_path: Path) -> None:
     assert row["tracking_max_position_error_m"] == pytest.approx(worst[0], rel=1e-12)
     alone = tracking_metrics(result, helix.tracking.transient, helix.tracking.tolerance)
     assert alone["max_position_error_m"] == pytest.approx(worst[0], rel=1e-12)
+
+
+def test_tune_on_a_path_minimises_the_tracking_error(tmp_path: Path) -> None:
+    from quadtrack import tuning
+
+    helix = dataclasses.replace(scenarios.load("helix"), duration=8.0)
+    found = tuning.tune(helix, "smc-bs", tmp_path / "t", trials=3, seed=1)
+    assert found.objective == "tracking"
+    defaults = tracking_metrics(helix.run("smc-bs"), 3.0)["rms_position_error_m"]
+    assert found.default_value == pytest.approx(defaults, rel=1e-12)  # trial 0: the defaults
+    assert found.best_value <= found.default_value

@@ -149,8 +149,8 @@ def _tune(args: argparse.Namespace) -> int:
     if args.json:
         print((out / "comparison.json").read_text(encoding="utf-8"), end="")
         return 0
-    print(f"{found.trials} trials; objective {args.objective}: defaults {found.default_value:.4g}, "
-          f"best {found.best_value:.4g}")  # fmt: skip
+    print(f"{found.trials} trials; objective {found.objective}: defaults "
+          f"{found.default_value:.4g}, best {found.best_value:.4g}")  # fmt: skip
     if found.first_better_trial is not None:
         print(f"first better than the defaults at trial {found.first_better_trial}")
     print((out / "best_gains.toml").read_text(encoding="utf-8"), end="")
@@ -344,7 +344,10 @@ def build_parser() -> argparse.ArgumentParser:
     tn = commands.add_parser("tune", help="search a controller's gains with Optuna")
     tn.add_argument("scenario", help="a scenario TOML file, or a built-in name (quadtrack list)")
     tn.add_argument("--controller", required=True, help="controller to tune")
-    tn.add_argument("--objective", default="settling+overshoot", choices=OBJECTIVES)
+    tn.add_argument(
+        "--objective", choices=OBJECTIVES,
+        help="default: tracking for a scenario with a [path], else settling+overshoot",
+    )  # fmt: skip
     tn.add_argument("--constraint", action="append", choices=CONSTRAINTS,
                     help="add a penalised constraint (repeatable)")  # fmt: skip
     tn.add_argument("--trials", type=int, default=100, help="trials in the study (default 100)")

@@ -208,10 +208,12 @@ def tracking_metrics(
         (``{"x", "y", "z"}``), ``rms_attitude_error_rad``, ``time_within_tolerance`` (0..1),
         ``tolerance_m``, ``transient_s``.
     """
+    from quadtrack.engine.result import Status
+
+    if result.statuses()[0] is not Status.COMPLETED:
+        raise ParameterError("tracking metrics need a completed run; this one ended early")
     state = result.state if result.state.ndim == 2 else result.state[0]
     got = batch_tracking(result.t, state[None], result.reference, transient_s, tolerance_m)
-    if not np.isfinite(got["rms_position_error_m"][0]):
-        raise ParameterError("tracking metrics need a completed run; this one ended early")
     return {
         "rms_position_error_m": float(got["rms_position_error_m"][0]),
         "max_position_error_m": float(got["max_position_error_m"][0]),

@@ -15,8 +15,12 @@ An objective value is computed from the metrics of a simulation of the scenario'
 ``settling`` is the sum of the settling times of the signals that move (a signal that never
 settles counts the whole duration); ``settling+overshoot`` adds 0.1 s per percent of
 overshoot; ``settling+effort`` adds 1e-3 times the control effort. A run that does not
-complete costs ten durations per signal. Constraints add a penalty of 100 (``zero-overshoot``:
-x, y and z overshoot above 0.05 %; ``rotor-limits``: a rotor-limit event).
+complete costs ten durations per signal. A scenario that flies a path is tuned on
+``tracking``, its RMS position error after the transient [m]
+(:func:`quadtrack.metrics.tracking_metrics`; a run that does not complete costs
+:data:`FAILED_TRACKING`), and the step objectives are refused for it (and ``tracking`` for a
+step scenario). Constraints add a penalty of 100 (``zero-overshoot``: x, y and z overshoot
+above 0.05 %, step scenarios only; ``rotor-limits``: a rotor-limit event).
 
 Trials are asked for in batches and simulated concurrently on the engine's threads (the
 compiled loop releases the GIL). The study lives in Optuna storage, SQLite by default, so a
@@ -43,14 +47,15 @@ from quadtrack._extras import require
 from quadtrack.engine.result import Event, SimResult, Status
 from quadtrack.errors import ConfigurationError, ParameterError
 from quadtrack.io import write_json, write_text
-from quadtrack.metrics import SIGNAL_INDEX, regulation_metrics
-from quadtrack.objectives import CONSTRAINTS, OBJECTIVES, SAMPLERS
+from quadtrack.metrics import SIGNAL_INDEX, regulation_metrics, tracking_metrics
+from quadtrack.objectives import CONSTRAINTS, OBJECTIVES, SAMPLERS, STEP_OBJECTIVES
 
 if TYPE_CHECKING:
     from quadtrack.scenarios import Scenario
 
 # Gains that are guards or modes, not tuning knobs.
 GUARDS = frozenset({"switching", "max_tilt_deg", "min_tilt_cos", "min_thrust", "filter_hz"})
+FAILED_TRACKING = 1e3  # [m]: the tracking objective of a run that did not complete
 PENALTY = 100.0
 ZERO_OVERSHOOT_PCT = 0.05
 GAIN_FACTOR = 4.0  # a scalar gain is searched within [default / 4, default * 4]
@@ -124,6 +129,15 @@ def objective_value(
     result: SimResult, scenario: Scenario, objective: str, constraints: tuple[str, ...]
 ) -> tuple[float, dict[str, Any]]:
     """The objective of one simulated candidate, and the metrics behind it."""
+    if objective == "tracking":
+        if result.statuses()[0] is not Status.COMPLETED:
+            return FAILED_TRACKING, {"status": result.message()}
+        settings = scenario.tracking
+        metrics = tracking_metrics(result, settings.transient, settings.tolerance)
+        total = metrics["rms_position_error_m"]
+        if "rotor-limits" in constraints and int(result.events) & Event.ROTOR_LIMIT:
+            total += PENALTY
+        return total, metrics
     duration = scenario.duration
     if result.statuses()[0] is not Status.COMPLETED:
         return 10.0 * duration * len(SIGNAL_INDEX), {"status": result.message()}
@@ -160,6 +174,7 @@ class Tuning:
     default_value: float
     first_better_trial: int | None  # trial number that first beat the defaults
     trials: int
+    objective: str  # what was minimised (OBJECTIVES)
     files: list[Path] = field(default_factory=list)
 
 
@@ -182,7 +197,7 @@ def tune(
     directory: str | Path,
     *,
     trials: int = 100,
-    objective: str = "settling+overshoot",
+    objective: str | None = None,
     constraints: tuple[str, ...] = (),
     sampler: str = "tpe",
     storage: str | None = None,
@@ -190,8 +205,26 @@ def tune(
     batch: int = 2,
     progress: Callable[[int, int], None] | None = None,
 ) -> Tuning:
-    """Run (or resume) a tuning study and write its report; see the module docstring."""
+    """Run (or resume) a tuning study and write its report; see the module docstring.
+
+    ``objective`` defaults to ``"tracking"`` for a scenario that flies a path and to
+    ``"settling+overshoot"`` otherwise.
+    """
     optuna = require("optuna", "tune")
+    if objective is None:
+        objective = "tracking" if scenario.is_tracking else "settling+overshoot"
+    if objective in STEP_OBJECTIVES and scenario.is_tracking:
+        raise ConfigurationError(
+            f"scenario {scenario.name!r} flies a path: tune it on the tracking objective "
+            f"(--objective tracking), not {objective!r}"
+        )
+    if objective == "tracking" and not scenario.is_tracking:
+        raise ConfigurationError(
+            f"objective 'tracking' needs a scenario with a [path]; {scenario.name!r} has step "
+            f"references (allowed: {', '.join(STEP_OBJECTIVES)})"
+        )
+    if "zero-overshoot" in constraints and scenario.is_tracking:
+        raise ConfigurationError("constraint 'zero-overshoot' is for step references, not a path")
     for name, value, allowed in (
         ("objective", objective, OBJECTIVES), ("sampler", sampler, SAMPLERS),
     ):  # fmt: skip
@@ -282,7 +315,7 @@ def _report(
     }
     files.append(write_json(out / "comparison.json", comparison))
     return Tuning(out, best_gains, float(best.value), float(first.value), better,
-                  len(finished), files)  # fmt: skip
+                  len(finished), objective, files)  # fmt: skip
 
 
 def toml_value(value: float | tuple[float, ...]) -> str:
