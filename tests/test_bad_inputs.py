@@ -153,7 +153,7 @@ FILE_CASES += [
     ("options-controller", "+[options.mpc]\nx = 1", "options.mpc"),
     ("options-unknown", "+[options.pd]\nhorizon = 3", "options.pd.horizon: unknown key"),
     ("options-unknown-smc", "+[options.smc-bs]\nhorizon = 3",
-     "options.smc-bs.horizon: unknown key; allowed: law, position_control"),
+     "options.smc-bs.horizon: unknown key; allowed: feedforward, law, position_control"),
     ("options-not-table", "+[options]\nsmc-bs = 3",
      "options.smc-bs: expected a table of option = value, got int 3"),
     ("options-flag-type", "+[options.lqr]\nposition_control = 3",

@@ -280,3 +280,19 @@ def test_nominal_refuses_a_path_that_stops_a_rotor() -> None:
     position = tr.position(t)
     with pytest.raises(ParameterError, match="needs a rotor to"):
         flatness.nominal(position, tr.yaw.evaluate(t, position), PAPER)
+
+
+def test_waypoints_with_stops_fly_straight_legs_and_rest_at_each_point() -> None:
+    w = Waypoints(SQUARE, max_speed=1.0, stop=True)
+    t = np.linspace(0.0, w.duration, 8001)
+    p = w.derivatives(t)
+    # Each leg of the square runs along one axis: the other horizontal coordinate stays put.
+    for k in range(4):
+        inside = (t >= w.knots[k]) & (t <= w.knots[k + 1])
+        fixed = 1 if k % 2 == 0 else 0
+        np.testing.assert_allclose(p[inside, 0, fixed], SQUARE[k][fixed], atol=1e-12)
+    for k in range(1, 4):
+        for order in (1, 2, 3):
+            assert np.abs(_leg_derivative(w, k - 1, order, 1.0)).max() <= 1e-9
+            assert np.abs(_leg_derivative(w, k, order, 0.0)).max() <= 1e-9
+    assert np.linalg.norm(p[:, 1], axis=1).max() == pytest.approx(1.0, rel=1e-4)

@@ -202,8 +202,9 @@ class Waypoints:
     One polynomial of degree 7 per leg, in normalised time ``τ = (t − t_i)/T_i``. The path
     minimises ``∫ |p⁗|² dt`` subject to: passing through every waypoint at its time, zero
     velocity, acceleration and jerk at both ends, and continuity of velocity through snap at
-    each interior waypoint. This equality-constrained quadratic programme is solved exactly
-    from its KKT system with ``scipy.linalg.solve`` (one factorisation for the three axes).
+    each interior waypoint (or, with ``stop``, rest there). This equality-constrained
+    quadratic programme is solved exactly from its KKT system with ``scipy.linalg.solve`` (one
+    factorisation for the three axes).
     Its optimum is continuous in the 5th and 6th derivatives as well (a property of the
     optimum, checked by the tests, not imposed).
 
@@ -218,11 +219,17 @@ class Waypoints:
         Highest speed of the path [m/s]: legs get times proportional to their length, then all
         times are scaled together (which keeps the minimum-snap shape) so that the peak speed,
         found on a grid of 400 points per leg, equals ``max_speed``.
+    stop : bool
+        Come to rest at every waypoint (velocity, acceleration and jerk zero there): each leg is
+        then a straight line, continuous through jerk, its snap jumping at a stop. Without stops
+        the path keeps moving through the interior waypoints, continuous through snap, and
+        rounds, and overshoots, sharp corners.
     """
 
     points: Sequence[Sequence[float]]
     times: Sequence[float] | None = None
     max_speed: float | None = None
+    stop: bool = False
     coefficients: np.ndarray = field(init=False, repr=False, compare=False)  # (legs, 8, 3)
     knots: np.ndarray = field(init=False, repr=False, compare=False)  # (legs + 1,) [s]
 
@@ -255,7 +262,9 @@ class Waypoints:
             speed = positive("Waypoints", "max_speed", self.max_speed)
             durations = legs / speed
         object.__setattr__(self, "points", tuple(pts))
-        coefficients = self._solve(pts_arr, durations)
+        if not isinstance(self.stop, bool):
+            raise ConfigurationError(f"Waypoints.stop must be true or false, got {self.stop!r}")
+        coefficients = self._solve(pts_arr, durations, self.stop)
         if self.max_speed is not None:
             # Scaling every leg's time by s keeps the τ-coefficients (the constraints and the
             # cost scale alike) and divides every speed by s.
@@ -264,7 +273,7 @@ class Waypoints:
         object.__setattr__(self, "knots", np.concatenate([[0.0], np.cumsum(durations)]))
 
     @classmethod
-    def _solve(cls, points: np.ndarray, durations: np.ndarray) -> np.ndarray:
+    def _solve(cls, points: np.ndarray, durations: np.ndarray, stop: bool) -> np.ndarray:
         n_legs, width = durations.size, cls.DEGREE + 1
         n = n_legs * width
         cost = np.zeros((n, n))
@@ -291,7 +300,12 @@ class Waypoints:
             last = _row(cls.DEGREE, order, 1.0)
             constraint([(n_legs - 1, last)], zero)
         for i in range(n_legs - 1):
-            for order in range(1, SNAP + 1):  # d^r/dt^r = T^-r d^r/dτ^r, continuous
+            for order in range(1, SNAP if stop else 1):  # at rest on both sides of a stop
+                constraint([(i, _row(cls.DEGREE, order, 1.0))], zero)
+                constraint([(i + 1, _row(cls.DEGREE, order, 0.0))], zero)
+            # d^r/dt^r = T^-r d^r/dτ^r, continuous; a leg from rest to rest has no freedom
+            # left (8 conditions on 8 coefficients), so its snap jumps at a stop.
+            for order in range(1, 1 if stop else SNAP + 1):
                 constraint(
                     [(i, _row(cls.DEGREE, order, 1.0) / durations[i] ** order),
                      (i + 1, -_row(cls.DEGREE, order, 0.0) / durations[i + 1] ** order)],

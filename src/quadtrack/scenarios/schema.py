@@ -257,7 +257,7 @@ PATH_KEYS = {
     "helix": ("radius", "angular_rate", "climb_rate", "center", "phase"),
     "circle": ("radius", "angular_rate", "center", "phase"),
     "lemniscate": ("length", "width", "period", "center", "tilt"),
-    "waypoints": ("points", "times", "max_speed"),
+    "waypoints": ("points", "times", "max_speed", "stop"),
 }
 
 
@@ -301,6 +301,7 @@ def _path(r: _Reader, table: dict[str, Any]) -> Trajectory:
                     if "max_speed" in table
                     else None
                 ),
+                stop=r.flag(table, "stop", "path.", default=False),
             )
     except QuadtrackError as error:
         if isinstance(error, ScenarioError):
