@@ -1,0 +1,282 @@
+"""Figures of a path flown: 3-D path, top and side views, 3-D position error against time.
+
+Positions are in the earth frame of :mod:`quadtrack.dynamics` (z up) [m]: the vehicle's
+``(x, y, z)`` are state columns 8, 10 and 6, the reference's are channels 4, 5 and 3 of
+``SimResult.reference``. Every spatial axis has one scale (a circle is drawn as a circle).
+A run that did not complete is drawn up to its last good sample, which is marked with an ×;
+its legend entry says how it ended.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+import numpy as np
+
+from quadtrack.engine.result import SimResult, Status
+from quadtrack.report.figures import _save, colour
+
+POSITION_STATES = (8, 10, 6)  # x, y, z in the state vector
+POSITION_CHANNELS = (4, 5, 3)  # x, y, z in the reference's channel axis
+AXIS_NAMES = ("x", "y", "z")
+# The reference moves horizontally when its x-y speed exceeds PATH_SPEED on at least
+# PATH_FRACTION of the samples: a path, not a regulation step (a step's rate is 0).
+PATH_SPEED = 1e-3  # [m/s]
+PATH_FRACTION = 0.25
+TRANSIENT = 3.0  # default transient window of the error figure [s]
+FLOOR = 0.1  # a flat axis of the 3-D box spans at least this fraction of the widest one
+
+
+def positions(result: SimResult) -> np.ndarray:
+    """Vehicle positions ``(n_samples, 3)`` [m], columns x, y, z (earth frame, z up)."""
+    return np.stack([result.state[..., k] for k in POSITION_STATES], axis=-1)
+
+
+def reference_positions(result: SimResult) -> np.ndarray:
+    """Reference positions ``(n_samples, 3)`` [m], columns x, y, z (earth frame, z up)."""
+    return np.stack([result.reference[:, k, 0] for k in POSITION_CHANNELS], axis=-1)
+
+
+def position_error(result: SimResult) -> np.ndarray:
+    """3-D position error ``‖p − p_ref‖`` per sample ``(n_samples,)`` [m]."""
+    return np.asarray(
+        np.linalg.norm(positions(result) - reference_positions(result), axis=-1), dtype=float
+    )
+
+
+def is_path(results: Mapping[str, SimResult]) -> bool:
+    """Whether the runs' reference is a path: it moves in x or y most of the time.
+
+    True when, in some run, the reference's horizontal speed ``√(ẋ_ref² + ẏ_ref²)`` exceeds
+    :data:`PATH_SPEED` (1 mm/s) on at least :data:`PATH_FRACTION` (a quarter) of the samples.
+    A step in x or y has zero reference rate (a regulation step, not a path); a helix, a
+    figure-8 or a waypoint path moves all the time.
+    """
+    for result in results.values():
+        rates = result.reference[:, [POSITION_CHANNELS[0], POSITION_CHANNELS[1]], 1]
+        speed = np.hypot(rates[:, 0], rates[:, 1])
+        if speed.size and np.mean(speed > PATH_SPEED) >= PATH_FRACTION:
+            return True
+    return False
+
+
+def singles(results: Mapping[str, SimResult]) -> dict[str, SimResult]:
+    """``results`` with every batch split into its runs, named ``"LABEL [run K]"``.
+
+    Each run is truncated at its last good sample (:meth:`SimResult.run`).
+    """
+    out: dict[str, SimResult] = {}
+    for label, result in results.items():
+        if result.is_batch:
+            out.update({f"{label} [run {k}]": result.run(k) for k in range(result.n_runs)})
+        else:
+            out[label] = result
+    return out
+
+
+def run_colours(results: Mapping[str, SimResult]) -> dict[str, str]:
+    """The colour of each run: its controller's (:func:`colour`) where each controller flies
+    once, else one colour per run name (several cases of one controller)."""
+    controllers = [str(r.metadata.get("controller", label)) for label, r in results.items()]
+    if len(set(controllers)) == len(controllers):
+        return {label: colour(c) for label, c in zip(results, controllers, strict=True)}
+    return {label: colour(label) for label in results}
+
+
+def _ending(result: SimResult) -> str | None:
+    """How a run that did not complete ended (``"diverged at t = 4.2 s"``), else None."""
+    status = result.statuses()[0]
+    if status is Status.COMPLETED:
+        return None
+    return f"{status.name.lower()} at t = {float(np.atleast_1d(result.t_end)[0]):.3g} s"
+
+
+def _label(name: str, result: SimResult) -> str:
+    ending = _ending(result)
+    return name if ending is None else f"{name} (× {ending})"
+
+
+def _longest(results: Mapping[str, SimResult]) -> SimResult:
+    """The run with the most samples: its reference covers the others' (a run that ended
+    early carries its reference only up to its end)."""
+    return max(results.values(), key=lambda r: r.t.size)
+
+
+def _spans(points: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+    """Centre and span [m] per axis of a box holding ``points`` (arrays ``(n, 3)``), 5 % padded;
+    an axis narrower than :data:`FLOOR` of the widest is widened (one scale is kept)."""
+    stacked = np.concatenate([p[np.isfinite(p).all(axis=1)] for p in points])
+    lo, hi = stacked.min(axis=0), stacked.max(axis=0)
+    centre = (lo + hi) / 2.0
+    span = hi - lo
+    widest = max(float(span.max()), 1e-3)
+    span = np.maximum(span, FLOOR * widest) * 1.1
+    return centre, span
+
+
+def _draw_runs(
+    ax: Any, results: Mapping[str, SimResult], columns: tuple[int, ...], colours: dict[str, str]
+) -> None:
+    """Each run's path on the ``columns`` of (x, y, z), its end marked with × if it failed."""
+    for name, result in results.items():
+        p = positions(result)
+        c = colours[name]
+        ax.plot(*(p[:, k] for k in columns), color=c, lw=1.4, label=_label(name, result))
+        if _ending(result) is not None and len(p):
+            ax.plot(*(p[-1:, k] for k in columns), "x", color=c, ms=10, mew=2.5)
+
+
+def plot_path_3d(results: Mapping[str, SimResult], path: Path, *, title: str = "") -> list[Path]:
+    """The 3-D path of each run and the reference; write PNG and SVG.
+
+    Parameters
+    ----------
+    results : mapping of run name to SimResult
+        Runs following the same reference; a batch is split into its runs.
+    path : Path
+        Output path without suffix; ``.png`` and ``.svg`` are written atomically.
+    title : str
+        Figure title.
+
+    Returns
+    -------
+    list of Path
+        The files written.
+
+    Notes
+    -----
+    Earth frame, z up [m]. The reference is dashed black, each run in its controller's
+    colour (:func:`run_colours`). The box's proportions are the data's spans
+    (``set_box_aspect``), so the three axes share one scale.
+    """
+    runs = singles(results)
+    colours = run_colours(runs)
+    ref = reference_positions(_longest(runs))
+    fig = plt.figure(figsize=(7.0, 6.0))
+    ax = fig.add_subplot(projection="3d")
+    ax.computed_zorder = False  # the reference stays on top of the runs that hide it
+    ax.plot(ref[:, 0], ref[:, 1], ref[:, 2], "k--", lw=1.0, label="reference", zorder=5)
+    _draw_runs(ax, runs, (0, 1, 2), colours)
+    centre, span = _spans([ref, *(positions(r) for r in runs.values())])
+    ax.set_xlim(centre[0] - span[0] / 2, centre[0] + span[0] / 2)
+    ax.set_ylim(centre[1] - span[1] / 2, centre[1] + span[1] / 2)
+    ax.set_zlim(centre[2] - span[2] / 2, centre[2] + span[2] / 2)
+    ax.set_box_aspect(tuple(float(s) for s in span))
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.set_zlabel("z [m]")
+    ax.legend(loc="upper left", fontsize=8)
+    return _save(fig, path, title=title)
+
+
+def plot_path_views(results: Mapping[str, SimResult], path: Path, *, title: str = "") -> list[Path]:
+    """Top (x-y) and side (x-z, y-z) views of each run's path and the reference.
+
+    Parameters as in :func:`plot_path_3d`. Each panel has equal scales on its two axes
+    (``set_aspect("equal")``); the legend is in the top view.
+
+    Returns
+    -------
+    list of Path
+        The files written.
+    """
+    runs = singles(results)
+    colours = run_colours(runs)
+    ref = reference_positions(_longest(runs))
+    fig, axes = plt.subplots(1, 3, figsize=(15.0, 5.0), squeeze=False)
+    views = (((0, 1), "top view (x-y)"), ((0, 2), "side view (x-z)"), ((1, 2), "side view (y-z)"))
+    for ax, (columns, name) in zip(axes.flat, views, strict=True):
+        ax.plot(ref[:, columns[0]], ref[:, columns[1]], "k--", lw=1.0, label="reference", zorder=5)
+        _draw_runs(ax, runs, columns, colours)
+        ax.set_aspect("equal", adjustable="datalim")
+        ax.set_xlabel(f"{AXIS_NAMES[columns[0]]} [m]")
+        ax.set_ylabel(f"{AXIS_NAMES[columns[1]]} [m]")
+        ax.set_title(name, fontsize=10)
+        ax.grid(True, alpha=0.3)
+    axes[0, -1].legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=8)
+    return _save(fig, path, title=title)
+
+
+def plot_position_error(
+    results: Mapping[str, SimResult],
+    path: Path,
+    *,
+    title: str = "",
+    transient: float = TRANSIENT,
+    log: bool = False,
+) -> list[Path]:
+    """The 3-D position error ``‖p − p_ref‖`` [m] of each run against time [s].
+
+    Parameters
+    ----------
+    results : mapping of run name to SimResult
+        Runs to draw; a batch is split into its runs.
+    path : Path
+        Output path without suffix; ``.png`` and ``.svg`` are written atomically.
+    title : str
+        Figure title.
+    transient : float
+        The transient window [s] from the first sample, shaded grey; the legend gives each
+        completed run's RMS error after it. 0 draws no window (the RMS is then over the run).
+    log : bool
+        Logarithmic error axis (samples of exactly zero error are not drawn).
+
+    Returns
+    -------
+    list of Path
+        The files written.
+    """
+    runs = singles(results)
+    colours = run_colours(runs)
+    fig, ax = plt.subplots(figsize=(10.0, 4.0))
+    t0 = min(float(r.t[0]) for r in runs.values() if r.t.size)
+    if transient > 0:
+        ax.axvspan(t0, t0 + transient, color="#999999", alpha=0.18, lw=0,
+                   label=f"transient (first {transient:g} s)")  # fmt: skip
+    for name, result in runs.items():
+        error = position_error(result)
+        late = error[result.t >= t0 + transient]
+        ended = _ending(result) is not None
+        rms = f": RMS {np.sqrt(np.mean(late**2)):.3g} m" if late.size and not ended else ""
+        shown = error if not log else np.where(error > 0, error, np.nan)
+        c = colours[name]
+        ax.plot(result.t, shown, color=c, lw=1.3, label=_label(name, result) + rms)
+        if ended and error.size:
+            ax.plot(result.t[-1:], shown[-1:], "x", color=c, ms=10, mew=2.5)
+    if log:
+        ax.set_yscale("log")
+    else:
+        ax.set_ylim(bottom=0.0)
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel("position error ‖p − p_ref‖ [m]")
+    ax.grid(True, alpha=0.3, which="both")
+    heading = f"RMS after {transient:g} s" if transient > 0 else "RMS"
+    ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=8, title=heading,
+              title_fontsize=8)  # fmt: skip
+    return _save(fig, path, title=title)
+
+
+def plot_path_figures(
+    results: Mapping[str, SimResult], stem: Path, *, title: str = ""
+) -> list[Path]:
+    """The three path figures, when the runs follow a path (:func:`is_path`), else none.
+
+    Written as ``STEM_path3d``, ``STEM_path_views`` and ``STEM_position_error`` (PNG and SVG)
+    with the default transient window; returns the files written.
+    """
+    if not is_path(results):
+        return []
+    written: list[Path] = []
+    for suffix, function in (
+        ("path3d", plot_path_3d),
+        ("path_views", plot_path_views),
+        ("position_error", plot_position_error),
+    ):
+        written += function(results, stem.with_name(f"{stem.name}_{suffix}"), title=title)
+    return written
