@@ -256,6 +256,15 @@ ARG_CASES: list[tuple[str, list[str], str]] = [
     ("mc-out", ["montecarlo", "I", "--out", "notes.toml/x"], "--out notes.toml/x: cannot"),
     ("tune-out", ["tune", "I", "--controller", "pd", "--out", "notes.toml/x"], "--out notes"),
     ("run-save", ["run", "I", "--save", "notes.toml/runs.npz"], "--save notes.toml/runs.npz"),
+    ("animate-missing", ["animate", "missing.npz", "--out", "f.gif"], "missing.npz: no such"),
+    ("animate-no-out", ["animate", "runs.npz"], "--out"),
+    ("animate-suffix", ["animate", "runs.npz", "--out", "f.png"], "--out f.png: an animation"),
+    ("animate-run", ["animate", "runs.npz", "--out", "f.gif", "--run", "pid"], "--run pid: no"),
+    ("animate-fps", ["animate", "runs.npz", "--out", "f.gif", "--fps", "0"], "fps must be"),
+    ("animate-fps-text", ["animate", "runs.npz", "--out", "f.gif", "--fps", "fast"], "--fps"),
+    ("animate-speed", ["animate", "runs.npz", "--out", "f.gif", "--speed", "-1"], "speed must"),
+    ("animate-speed-nan", ["animate", "runs.npz", "--out", "f.gif", "--speed", "nan"], "speed"),
+    ("animate-out", ["animate", "runs.npz", "--out", "notes.toml/f.gif"], "--out notes.toml/f"),
 ]
 
 

@@ -160,6 +160,8 @@ A_FILE = "FILE is a file, not a folder"
          "--out FILE/p", A_FILE),
         (["export", "RUNS", "--csv", "FILE/csv"], "quadtrack.storage.export_csv",
          "--csv FILE/csv", NOT_A_DIRECTORY),
+        (["animate", "RUNS", "--out", "FILE/f.gif"], "quadtrack.report.animation.animate",
+         "--out FILE/f.gif", A_FILE),
     ],
 )  # fmt: skip
 def test_every_command_that_writes_checks_its_output_first(  # type: ignore[no-untyped-def]

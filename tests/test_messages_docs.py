@@ -109,6 +109,16 @@ ARG_TRIGGERS = {
     "FILE: no such results file": ["plot", "missing.npz"],
     "FILE: not a quadtrack results file (…)": ["plot", "notes.toml"],
     "FILE: not a readable quadtrack results file (…)": ["export", "broken.npz", "--csv", "csv"],
+    "--out FILE: an animation is written as .gif (or .mp4 where ffmpeg is installed), got 'X'":
+        ["animate", "runs.npz", "--out", "flight.avi"],
+    "--out FILE: ffmpeg is not installed, so no .mp4; write a .gif, or install ffmpeg":
+        ["animate", "runs.npz", "--out", "flight.mp4"],
+    "--run X: no such run in FILE; runs: …":
+        ["animate", "runs.npz", "--out", "f.gif", "--run", "x"],
+    "speed must be a finite number > 0, got VALUE":
+        ["animate", "runs.npz", "--out", "f.gif", "--speed", "0"],
+    "the animation would have N frames, more than N; raise --speed or lower --fps":
+        ["animate", "runs.npz", "--out", "f.gif", "--fps", "400000"],
 }  # fmt: skip
 
 
@@ -206,6 +216,10 @@ def test_command_line_messages_are_printed_as_documented(
             return real(name)
 
         monkeypatch.setattr(_extras.importlib, "import_module", without_pyarrow)
+    if "ffmpeg" in template:  # as if ffmpeg were not installed
+        from matplotlib import animation
+
+        monkeypatch.setattr(animation.writers, "is_available", lambda name: False)
     line = _error_line(ARG_TRIGGERS[template], capsys)
     full = template if template.startswith("quadtrack") else f"quadtrack: error: {template}"
     assert pattern(full).fullmatch(line), line

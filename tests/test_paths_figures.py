@@ -1,4 +1,4 @@
-"""Path figures and the flight animation: data drawn, scales, geometry, frames."""
+"""Path figures and the flight animation: data drawn, scales, geometry, frames, commands."""
 
 from __future__ import annotations
 
@@ -9,6 +9,8 @@ import numpy as np
 import pytest
 from PIL import Image
 
+import quadtrack as qt
+from quadtrack import cli
 from quadtrack.engine.result import SimResult, Status
 from quadtrack.report import animation, paths
 
@@ -214,3 +216,39 @@ def test_an_animation_has_one_frame_per_tick(tmp_path: Path) -> None:
         assert gif.n_frames == 11
         assert gif.size == (640, 560)
     assert not list(tmp_path.glob(".*"))  # no temporary left
+
+
+def test_the_commands_draw_and_animate_a_saved_run(
+    runs: dict[str, SimResult], tmp_path: Path, capsys: pytest.CaptureFixture[str],
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:  # fmt: skip
+    short = dict(runs)
+    t, ref = circle(duration=1.0)
+    short["smc-bs | helix"] = fake(t, ref + OFFSET, ref)
+    saved = qt.save_results(tmp_path / "runs.npz", short)
+    assert cli.main(["plot", str(saved)]) == 0
+    for name in ("path3d", "path_views", "position_error"):
+        assert (tmp_path / f"runs_{name}.png").stat().st_size > 5_000
+    gif = tmp_path / "flight.gif"
+    argv = ["animate", str(saved), "--out", str(gif), "--run", "smc-bs | helix", "--fps", "5"]
+    assert cli.main(argv) == 0
+    assert capsys.readouterr().out.strip().endswith("flight.gif")
+    with Image.open(gif) as image:
+        assert image.n_frames == 6
+    step = fake(t, np.zeros_like(ref), np.zeros_like(ref))
+    flat = qt.save_results(tmp_path / "hover.npz", {"pd | hover": step})
+    assert cli.main(["plot", str(flat)]) == 0
+    assert not (tmp_path / "hover_path3d.png").exists()  # no path, no path figures
+    capsys.readouterr()
+    bad = {
+        "x.avi": "an animation is written as .gif (or .mp4 where ffmpeg is installed), got '.avi'",
+        "x.mp4": "ffmpeg is not installed, so no .mp4; write a .gif, or install ffmpeg",
+    }
+    monkeypatch.setattr(animation.mpl_animation.writers, "is_available", lambda name: False)
+    for out, message in bad.items():
+        assert cli.main(["animate", str(saved), "--out", str(tmp_path / out)]) == 2
+        assert capsys.readouterr().err == f"quadtrack: error: --out {tmp_path / out}: {message}\n"
+    assert cli.main(["animate", str(saved), "--out", str(gif), "--run", "pid"]) == 2
+    assert capsys.readouterr().err == (
+        f"quadtrack: error: --run pid: no such run in {saved}; runs: smc-bs | helix, lqr | helix\n"
+    )

@@ -242,6 +242,24 @@ def _plot(args: argparse.Namespace) -> int:
     written += plot_inputs(
         results, stem.with_name(stem.name + "_inputs"), title=Path(args.file).name
     )
+    from quadtrack.report.paths import plot_path_figures
+
+    written += plot_path_figures(results, stem, title=Path(args.file).name)
+    for path in written:
+        print(path.resolve())
+    return 0
+
+
+def _animate(args: argparse.Namespace) -> int:
+    from quadtrack.report import animation
+    from quadtrack.storage import load
+
+    out = Path(args.out)
+    animation.check_options(out, args.fps, args.speed, f"--out {args.out}")
+    results = load(args.file)
+    label, result = animation.choose_run(results, args.run, args.file)
+    _writable_file(args.out, "--out")
+    written = animation.animate(result, out, fps=args.fps, speed=args.speed, name=label)
     for path in written:
         print(path.resolve())
     return 0
@@ -338,10 +356,44 @@ def build_parser() -> argparse.ArgumentParser:
     tn.add_argument("--out", help="output folder (default: quadtrack-tune-NAME-CONTROLLER)")
     tn.add_argument("--json", action="store_true", help="print the comparison as JSON")
     tn.set_defaults(handler=_tune)
-    plot = commands.add_parser("plot", help="re-draw the responses of a file saved by 'run --save'")
+    plot = commands.add_parser(
+        "plot",
+        help="re-draw the responses of a file saved by 'run --save'",
+        description="Draw STEM_responses and STEM_inputs (PNG and SVG). When the runs follow a "
+        "path (their reference's horizontal speed exceeds 1 mm/s on at least a quarter of the "
+        "samples: a helix, a figure-8, waypoints; not a step in x or y), also the 3-D path "
+        "(STEM_path3d), its top and side views (STEM_path_views) and the 3-D position error "
+        "against time with the first 3 s shaded as transient (STEM_position_error).",
+    )
     plot.add_argument("file", help="a .npz file written by 'quadtrack run --save'")
-    plot.add_argument("--out", help="output path stem (default: beside the file)")
+    plot.add_argument("--out", metavar="STEM",
+                      help="output path stem (default: the file's, beside it)")  # fmt: skip
     plot.set_defaults(handler=_plot)
+    anim = commands.add_parser(
+        "animate",
+        help="animate one run of a file saved by 'run --save' (GIF, or MP4 with ffmpeg)",
+        description="Draw the vehicle's body frame (the '+' arms from the Euler angles, rotor "
+        "discs, the front rotor red, a short body-z axis) flying its path, with a fading "
+        "trail and the reference path, one frame per 1/FPS s of video.",
+    )
+    anim.add_argument("file", help="a .npz file written by 'quadtrack run --save'")
+    anim.add_argument("--out", required=True, metavar="FILE",
+                      help="output file: .gif, or .mp4 where ffmpeg is installed")  # fmt: skip
+    anim.add_argument(
+        "--run",
+        metavar="LABEL",
+        help="the run to animate, e.g. 'smc-bs | nominal' (default: the first)",
+    )
+    anim.add_argument(
+        "--fps", type=int, default=15, help="frames per second of video (default %(default)s)"
+    )
+    anim.add_argument(
+        "--speed",
+        type=float,
+        default=1.0,
+        help="seconds of flight per second of video (default %(default)s)",
+    )
+    anim.set_defaults(handler=_animate)
     export = commands.add_parser(
         "export", help="write the time series of a file saved by 'run --save' as CSV"
     )

@@ -46,6 +46,9 @@ ARM_LENGTH = QuadrotorParams.preset("paper").l  # [m], both presets
 SUFFIXES = (".gif", ".mp4")
 TRAIL = 3.0  # seconds of path behind the vehicle, fading out [s]
 DPI = 100
+# Frames are held in memory until the file is written (about 0.1 MB each as palette images,
+# 0.13 s each to draw): beyond this many the animation is refused.
+MAX_FRAMES = 3000
 FIGSIZE = (6.4, 5.6)  # [in]
 
 
@@ -320,6 +323,11 @@ def animate(
     angles = result.state[:, [0, 2, 4]]
     ref = reference_positions(result)
     frames = frame_indices(result.t, fps, speed)
+    if len(frames) > MAX_FRAMES:
+        raise ParameterError(
+            f"the animation would have {len(frames)} frames, more than {MAX_FRAMES}; "
+            "raise --speed or lower --fps"
+        )
     controller = str(result.metadata.get("controller", name or "run"))
     c = colour(controller)
     ending = _ending(result)
