@@ -134,8 +134,8 @@ def test_the_error_curve_is_the_distance_to_the_reference(
     runs: dict[str, SimResult], figures: list[Any], tmp_path: Path
 ) -> None:
     np.testing.assert_allclose(paths.position_error(runs["smc-bs | helix"]), 0.05, rtol=1e-12)
-    paths.plot_position_error(runs, tmp_path / "e", transient=2.0)
-    ax = figures[0].axes[0]
+    paths.plot_position_error(runs, tmp_path / "e", transient=2.0, log=False)
+    (ax,) = figures[0].axes
     good = next(line for line in ax.lines if line.get_label().startswith("smc-bs | helix"))
     np.testing.assert_allclose(good.get_ydata(), 0.05, rtol=1e-12)
     assert good.get_label() == "smc-bs | helix: RMS 0.05 m"
@@ -146,6 +146,11 @@ def test_the_error_curve_is_the_distance_to_the_reference(
     (window,) = ax.patches  # the shaded transient window spans the first 2 s
     x0, x1 = window.get_x(), window.get_x() + window.get_width()
     assert (x0, x1) == (0.0, 2.0)
+    paths.plot_position_error(runs, tmp_path / "both")
+    linear, log = figures[1].axes
+    assert (linear.get_yscale(), log.get_yscale()) == ("linear", "log")
+    good = next(line for line in log.lines if line.get_label().startswith("smc-bs | helix"))
+    np.testing.assert_allclose(good.get_ydata(), 0.05, rtol=1e-12)
 
 
 def test_a_path_is_told_from_a_regulation_step() -> None:
@@ -215,6 +220,13 @@ def test_an_animation_has_one_frame_per_tick(tmp_path: Path) -> None:
     with Image.open(written[0]) as gif:
         assert gif.n_frames == 11
         assert gif.size == (640, 560)
+        shown = []
+        for k in range(gif.n_frames):
+            gif.seek(k)
+            shown.append(gif.info["duration"])
+    assert shown == [100] * 11  # 10 fps
+    durations = animation.gif_durations(300, 15)
+    assert set(durations) == {60, 70} and sum(durations) == 20_000  # 15 fps exactly on average
     assert not list(tmp_path.glob(".*"))  # no temporary left
 
 

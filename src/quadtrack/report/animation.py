@@ -33,6 +33,7 @@ from quadtrack.io import atomic_path
 from quadtrack.params import QuadrotorParams
 from quadtrack.report.figures import colour
 from quadtrack.report.paths import (
+    ZOOM,
     _ending,
     _spans,
     positions,
@@ -163,6 +164,17 @@ def frame_indices(t: np.ndarray, fps: int, speed: float = 1.0) -> np.ndarray:
     return np.asarray(np.where(nearer_left, left, right), dtype=int)
 
 
+def gif_durations(count: int, fps: float) -> list[int]:
+    """Display time of each of ``count`` GIF frames [ms], multiples of 10 ms (GIF's unit).
+
+    1000 / fps is rarely a whole number of centiseconds (15 fps: 66.7 ms); one rounded value
+    for every frame would play 15 fps at 16.7 fps (60 ms) or 14.3 fps (70 ms). Rounding each
+    frame's start time instead keeps the clock exact on average (70, 70, 60, ... ms).
+    """
+    starts = np.round(np.arange(count + 1) * (100.0 / fps)) * 10
+    return [int(v) for v in np.diff(starts)]
+
+
 def _check_target(path: Path, argument: str) -> None:
     """Refuse an output suffix that cannot be written, before any work."""
     suffix = path.suffix.lower()
@@ -247,7 +259,7 @@ class _GifWriter(mpl_animation.AbstractMovieWriter):
     def finish(self) -> None:
         first, *rest = self._images
         first.save(self.outfile, format="GIF", save_all=True, append_images=rest,
-                   duration=round(1000 / self.fps), loop=0)  # fmt: skip
+                   duration=gif_durations(len(self._images), self.fps), loop=0)  # fmt: skip
 
 
 def _freeze_background(fig: Any, ax: Any, static: list[Any]) -> None:
@@ -339,7 +351,7 @@ def animate(
     span = span + 3.0 * arm_length  # room for the arms at the edge of the path
     for k, setter in enumerate((ax.set_xlim, ax.set_ylim, ax.set_zlim)):
         setter(centre[k] - span[k] / 2, centre[k] + span[k] / 2)
-    ax.set_box_aspect(tuple(float(s) for s in span))
+    ax.set_box_aspect(tuple(float(s) for s in span), zoom=ZOOM)
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
     ax.set_zlabel("z [m]")

@@ -20,6 +20,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from quadtrack.engine.result import SimResult, Status
+from quadtrack.metrics import tracking_metrics
 from quadtrack.report.figures import _save, colour
 
 POSITION_STATES = (8, 10, 6)  # x, y, z in the state vector
@@ -31,6 +32,7 @@ PATH_SPEED = 1e-3  # [m/s]
 PATH_FRACTION = 0.25
 TRANSIENT = 3.0  # default transient window of the error figure [s]
 FLOOR = 0.1  # a flat axis of the 3-D box spans at least this fraction of the widest one
+ZOOM = 1.15  # the 3-D box fills more of its axes than Matplotlib's default (1)
 
 
 def positions(result: SimResult) -> np.ndarray:
@@ -167,7 +169,7 @@ def plot_path_3d(results: Mapping[str, SimResult], path: Path, *, title: str = "
     ax.set_xlim(centre[0] - span[0] / 2, centre[0] + span[0] / 2)
     ax.set_ylim(centre[1] - span[1] / 2, centre[1] + span[1] / 2)
     ax.set_zlim(centre[2] - span[2] / 2, centre[2] + span[2] / 2)
-    ax.set_box_aspect(tuple(float(s) for s in span))
+    ax.set_box_aspect(tuple(float(s) for s in span), zoom=ZOOM)
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
     ax.set_zlabel("z [m]")
@@ -209,7 +211,7 @@ def plot_position_error(
     *,
     title: str = "",
     transient: float = TRANSIENT,
-    log: bool = False,
+    log: bool | None = None,
 ) -> list[Path]:
     """The 3-D position error ``‖p − p_ref‖`` [m] of each run against time [s].
 
@@ -223,9 +225,13 @@ def plot_position_error(
         Figure title.
     transient : float
         The transient window [s] from the first sample, shaded grey; the legend gives each
-        completed run's RMS error after it. 0 draws no window (the RMS is then over the run).
-    log : bool
-        Logarithmic error axis (samples of exactly zero error are not drawn).
+        completed run's RMS error after it, as :func:`quadtrack.metrics.tracking_metrics`
+        computes it (``quadtrack run --json``'s number). 0 draws no window (the RMS is then
+        over the whole run).
+    log : bool, optional
+        ``False``: one panel, linear error axis; ``True``: one panel, logarithmic (samples of
+        exactly zero error are not drawn); ``None`` (default): both, linear above log (a
+        transient of decimetres and a tracking error of micrometres are both readable).
 
     Returns
     -------
@@ -234,31 +240,37 @@ def plot_position_error(
     """
     runs = singles(results)
     colours = run_colours(runs)
-    fig, ax = plt.subplots(figsize=(10.0, 4.0))
+    scales = ("linear", "log") if log is None else ("log",) if log else ("linear",)
+    fig, axes = plt.subplots(len(scales), 1, figsize=(10.0, 3.6 * len(scales)), squeeze=False,
+                             sharex=True)  # fmt: skip
     t0 = min(float(r.t[0]) for r in runs.values() if r.t.size)
-    if transient > 0:
-        ax.axvspan(t0, t0 + transient, color="#999999", alpha=0.18, lw=0,
-                   label=f"transient (first {transient:g} s)")  # fmt: skip
-    for name, result in runs.items():
-        error = position_error(result)
-        late = error[result.t >= t0 + transient]
-        ended = _ending(result) is not None
-        rms = f": RMS {np.sqrt(np.mean(late**2)):.3g} m" if late.size and not ended else ""
-        shown = error if not log else np.where(error > 0, error, np.nan)
-        c = colours[name]
-        ax.plot(result.t, shown, color=c, lw=1.3, label=_label(name, result) + rms)
-        if ended and error.size:
-            ax.plot(result.t[-1:], shown[-1:], "x", color=c, ms=10, mew=2.5)
-    if log:
-        ax.set_yscale("log")
-    else:
-        ax.set_ylim(bottom=0.0)
-    ax.set_xlabel("time [s]")
-    ax.set_ylabel("position error ‖p − p_ref‖ [m]")
-    ax.grid(True, alpha=0.3, which="both")
+    for ax, scale in zip(axes[:, 0], scales, strict=True):
+        if transient > 0:
+            ax.axvspan(t0, t0 + transient, color="#999999", alpha=0.18, lw=0,
+                       label=f"transient (first {transient:g} s)")  # fmt: skip
+        for name, result in runs.items():
+            error = position_error(result)
+            ended = _ending(result) is not None
+            rms = ""
+            if not ended and result.t.size and transient < float(result.t[-1]):
+                value = tracking_metrics(result, transient)["rms_position_error_m"]
+                rms = f": RMS {value:.3g} m"
+            shown = error if scale == "linear" else np.where(error > 0, error, np.nan)
+            c = colours[name]
+            ax.plot(result.t, shown, color=c, lw=1.3, label=_label(name, result) + rms)
+            if ended and error.size:
+                ax.plot(result.t[-1:], shown[-1:], "x", color=c, ms=10, mew=2.5)
+        if scale == "log":
+            ax.set_yscale("log")
+        else:
+            ax.set_ylim(bottom=0.0)
+        ax.set_ylabel("‖p − p_ref‖ [m]" + (" (log scale)" if scale == "log" else ""))
+        ax.grid(True, alpha=0.3, which="both")
+    axes[-1, 0].set_xlabel("time [s]")
     heading = f"RMS after {transient:g} s" if transient > 0 else "RMS"
-    ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=8, title=heading,
-              title_fontsize=8)  # fmt: skip
+    axes[0, 0].legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=8, title=heading,
+                      title_fontsize=8)  # fmt: skip
+    axes[0, 0].set_title("3-D position error", fontsize=10)
     return _save(fig, path, title=title)
 
 
