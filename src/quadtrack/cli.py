@@ -275,7 +275,10 @@ def _animate(args: argparse.Namespace) -> int:
     results = load(args.file)
     label, result = animation.choose_run(results, args.run, args.file)
     _writable_file(args.out, "--out")
-    written = animation.animate(result, out, fps=args.fps, speed=args.speed, name=label)
+    title = f"{Path(args.file).name}: {label}"
+    written = animation.animate(
+        result, out, fps=args.fps, speed=args.speed, name=label, title=title
+    )
     for path in written:
         print(path.resolve())
     return 0

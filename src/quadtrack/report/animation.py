@@ -33,7 +33,7 @@ from quadtrack.io import atomic_path
 from quadtrack.params import QuadrotorParams
 from quadtrack.report.figures import colour
 from quadtrack.report.paths import (
-    ZOOM,
+    _box,
     _ending,
     _spans,
     positions,
@@ -349,16 +349,15 @@ def animate(
     ax.computed_zorder = False
     centre, span = _spans([ref, p])
     span = span + 3.0 * arm_length  # room for the arms at the edge of the path
-    for k, setter in enumerate((ax.set_xlim, ax.set_ylim, ax.set_zlim)):
-        setter(centre[k] - span[k] / 2, centre[k] + span[k] / 2)
-    ax.set_box_aspect(tuple(float(s) for s in span), zoom=ZOOM)
-    ax.set_xlabel("x [m]")
-    ax.set_ylabel("y [m]")
+    _box(ax, centre, span)
+    ax.set_xlabel("x [m]", labelpad=8)
+    ax.set_ylabel("y [m]", labelpad=8)
     ax.set_zlabel("z [m]")
-    static = ax.plot(ref[:, 0], ref[:, 1], ref[:, 2], "k--", lw=0.9, label="reference", zorder=1)
-    trail_lines = Line3DCollection(np.zeros((1, 2, 3)) + p[:1], linewidths=2.4, zorder=2)
+    static = ax.plot(ref[:, 0], ref[:, 1], ref[:, 2], "--", color="#666666", lw=0.9,
+                     label="reference", zorder=1)  # fmt: skip
+    trail_lines = Line3DCollection(np.zeros((1, 2, 3)) + p[:1], linewidths=3.2, zorder=2)
     ax.add_collection3d(trail_lines, autolim=False)
-    static += ax.plot([], [], color=c, lw=2.4, label=f"{name or controller}: trail ({trail:g} s)")
+    static += ax.plot([], [], color=c, lw=3.2, label=f"{name or controller}: trail ({trail:g} s)")
     arms = [ax.plot([], [], [], color="#222222", lw=2.2, zorder=4)[0] for _ in range(2)]
     discs = [
         ax.plot([], [], [], color="#d62728" if k == 0 else "#444444", lw=1.2, zorder=5)[0]
@@ -383,7 +382,7 @@ def animate(
         points = p[first : i + 1]
         segments = np.stack([points[:-1], points[1:]], axis=1)
         colours = np.repeat(rgba[None, :], len(segments), axis=0)
-        colours[:, 3] = np.linspace(0.0, 1.0, len(segments) + 1)[1:]
+        colours[:, 3] = np.linspace(0.1, 1.0, len(segments) + 1)[1:]  # older is fainter
         trail_lines.set_segments(list(segments))
         trail_lines.set_color(colours)
         body = body_frame(p[i], angles[i], arm_length)

@@ -18,6 +18,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.ticker import MaxNLocator
 
 from quadtrack.engine.result import SimResult, Status
 from quadtrack.metrics import tracking_metrics
@@ -122,6 +123,20 @@ def _spans(points: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
     return centre, span
 
 
+def _box(ax: Any, centre: np.ndarray, span: np.ndarray) -> None:
+    """Set a 3-D axes to the box ``centre ± span / 2`` [m] on one scale, ticks spaced to fit.
+
+    The box's proportions are the spans (``set_box_aspect``); a short axis (a flat path's z)
+    gets fewer ticks, so that its labels do not run into each other.
+    """
+    for k, setter in enumerate((ax.set_xlim, ax.set_ylim, ax.set_zlim)):
+        setter(centre[k] - span[k] / 2, centre[k] + span[k] / 2)
+    ax.set_box_aspect(tuple(float(s) for s in span), zoom=ZOOM)
+    widest = float(span.max())
+    for axis, extent in zip((ax.xaxis, ax.yaxis, ax.zaxis), span, strict=True):
+        axis.set_major_locator(MaxNLocator(nbins=max(2, round(7 * float(extent) / widest))))
+
+
 def _draw_runs(
     ax: Any, results: Mapping[str, SimResult], columns: tuple[int, ...], colours: dict[str, str]
 ) -> None:
@@ -160,20 +175,18 @@ def plot_path_3d(results: Mapping[str, SimResult], path: Path, *, title: str = "
     runs = singles(results)
     colours = run_colours(runs)
     ref = reference_positions(_longest(runs))
-    fig = plt.figure(figsize=(7.0, 6.0))
+    fig = plt.figure(figsize=(9.5, 6.0))
     ax = fig.add_subplot(projection="3d")
     ax.computed_zorder = False  # the reference stays on top of the runs that hide it
     ax.plot(ref[:, 0], ref[:, 1], ref[:, 2], "k--", lw=1.0, label="reference", zorder=5)
     _draw_runs(ax, runs, (0, 1, 2), colours)
     centre, span = _spans([ref, *(positions(r) for r in runs.values())])
-    ax.set_xlim(centre[0] - span[0] / 2, centre[0] + span[0] / 2)
-    ax.set_ylim(centre[1] - span[1] / 2, centre[1] + span[1] / 2)
-    ax.set_zlim(centre[2] - span[2] / 2, centre[2] + span[2] / 2)
-    ax.set_box_aspect(tuple(float(s) for s in span), zoom=ZOOM)
-    ax.set_xlabel("x [m]")
-    ax.set_ylabel("y [m]")
+    _box(ax, centre, span)
+    ax.set_xlabel("x [m]", labelpad=9)
+    ax.set_ylabel("y [m]", labelpad=9)
     ax.set_zlabel("z [m]")
-    ax.legend(loc="upper left", fontsize=8)
+    # Beside the box, not over it: a path's corner is often where the legend would go.
+    ax.legend(loc="upper left", bbox_to_anchor=(1.08, 1.0), fontsize=8)
     return _save(fig, path, title=title)
 
 
@@ -265,7 +278,7 @@ def plot_position_error(
         else:
             ax.set_ylim(bottom=0.0)
         ax.set_ylabel("‖p − p_ref‖ [m]" + (" (log scale)" if scale == "log" else ""))
-        ax.grid(True, alpha=0.3, which="both")
+        ax.grid(True, alpha=0.3)
     axes[-1, 0].set_xlabel("time [s]")
     heading = f"RMS after {transient:g} s" if transient > 0 else "RMS"
     axes[0, 0].legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=8, title=heading,
