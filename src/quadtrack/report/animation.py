@@ -321,7 +321,7 @@ def animate(
     Notes
     -----
     Earth frame, z up [m], one scale on the three axes. Each frame shows the reference path
-    (dashed black), the trail, the "+" arms with the front rotor red, the rotor discs and the
+    (dashed grey), the trail, the "+" arms with the front rotor red, the rotor discs and the
     body-z axis, and the flight time. A run that did not complete stops at its last good
     sample, marked ×, with its status in the title.
     """
@@ -394,7 +394,7 @@ def animate(
         axis = np.stack([body.centre, body.z_tip])
         z_axis.set_data_3d(axis[:, 0], axis[:, 1], axis[:, 2])
         if ending is not None and frame == len(frames) - 1:
-            end_mark.set_data_3d(p[i : i + 1, 0], p[i : i + 1, 1], p[i : i + 1, 2])
+            end_mark.set_data_3d(p[-1:, 0], p[-1:, 1], p[-1:, 2])  # the last good sample
         clock.set_text(f"t = {result.t[i]:6.2f} s   (×{speed:g})")
         return [trail_lines, *arms, *discs, z_axis, end_mark, clock]
 
@@ -403,13 +403,15 @@ def animate(
         writer: Any = _GifWriter(fps=fps)
     else:
         writer = mpl_animation.FFMpegWriter(fps=fps)
-    with atomic_path(path) as tmp:
-        staged = tmp.with_name(tmp.name + path.suffix.lower())  # the writers go by the suffix
-        try:
-            movie.save(str(staged), writer=writer, dpi=DPI)
-            os.replace(staged, tmp)
-        finally:
-            if staged.exists():
-                staged.unlink()
-    plt.close(fig)
+    try:
+        with atomic_path(path) as tmp:
+            staged = tmp.with_name(tmp.name + path.suffix.lower())  # the writers go by suffix
+            try:
+                movie.save(str(staged), writer=writer, dpi=DPI)
+                os.replace(staged, tmp)
+            finally:
+                if staged.exists():
+                    staged.unlink()
+    finally:
+        plt.close(fig)
     return [path]
