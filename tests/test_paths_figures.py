@@ -138,7 +138,7 @@ def test_the_error_curve_is_the_distance_to_the_reference(
     (ax,) = figures[0].axes
     good = next(line for line in ax.lines if line.get_label().startswith("smc-bs | helix"))
     np.testing.assert_allclose(good.get_ydata(), 0.05, rtol=1e-12)
-    assert good.get_label() == "smc-bs | helix: RMS 0.05 m"
+    assert good.get_label() == "smc-bs | helix: RMS 50 mm"
     bad = runs["lqr | helix"]
     hand = np.sqrt((0.2 * bad.reference[:, 4, 0]) ** 2 + (0.2 * bad.reference[:, 5, 0]) ** 2)
     drawn = next(line for line in ax.lines if line.get_label().startswith("lqr | helix"))

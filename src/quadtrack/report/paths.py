@@ -267,7 +267,7 @@ def plot_position_error(
             rms = ""
             if not ended and result.t.size and transient < float(result.t[-1]):
                 value = tracking_metrics(result, transient)["rms_position_error_m"]
-                rms = f": RMS {value:.3g} m"
+                rms = f": RMS {1e3 * value:.3g} mm"  # as 'quadtrack run' prints it
             shown = error if scale == "linear" else np.where(error > 0, error, np.nan)
             c = colours[name]
             ax.plot(result.t, shown, color=c, lw=1.3, label=_label(name, result) + rms)
