@@ -175,7 +175,7 @@ def plot_path_3d(results: Mapping[str, SimResult], path: Path, *, title: str = "
     runs = singles(results)
     colours = run_colours(runs)
     ref = reference_positions(_longest(runs))
-    fig = plt.figure(figsize=(9.5, 6.0))
+    fig = plt.figure(figsize=(10.5, 6.0))
     ax = fig.add_subplot(projection="3d")
     ax.computed_zorder = False  # the reference stays on top of the runs that hide it
     ax.plot(ref[:, 0], ref[:, 1], ref[:, 2], "k--", lw=1.0, label="reference", zorder=5)
