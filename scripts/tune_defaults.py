@@ -23,6 +23,9 @@ PAPER_SMC_BS = {"roll": 3.7, "pitch": 3.8, "yaw": 4.5, "x": 4.2, "y": 3.0, "z": 
 INDEX = {"roll": 0, "pitch": 2, "yaw": 4, "x": 8, "y": 10, "z": 6}
 
 
+SEARCHED = ("smc-bs", "backstepping", "pid", "sta-smc", "ntsmc", "geometric")
+
+
 def sample(name: str, rng: np.random.Generator) -> dict[str, float]:
     """Gains of one random sample (poles drawn per channel)."""
     u = rng.uniform
@@ -41,7 +44,27 @@ def sample(name: str, rng: np.random.Generator) -> dict[str, float]:
         return dict(kp_att=wa**2, kd_att=2 * za_ * wa, ki_att=u(0, 0.3) * wa**2, kp_yaw=wy**2,
                     kd_yaw=2 * wy, kp_z=wz**2, kd_z=2 * wz, ki_z=u(0, 0.3) * wz**2, kp_xy=wp**2,
                     kd_xy=2 * zp * wp, ki_xy=u(0, 0.2) * wp**2, max_tilt_deg=u(20, 50))  # fmt: skip
-    raise SystemExit(f"no search space for {name!r}; choose smc-bs, backstepping or pid")
+    if name == "sta-smc":
+        # Super-twisting: alpha per loop, k1 and k2 drawn as k2 = L-multiple, k1 from k2.
+        k2a, k2y, k2z, k2p = u(5, 80), u(2, 30), u(1, 20), u(0.05, 2)
+        return dict(alpha_att=u(4, 14), alpha_yaw=u(2, 6), alpha_z=u(2, 6), alpha_xy=u(0.8, 3),
+                    k2_att=k2a, k1_att=u(1, 3) * k2a**0.5, k2_yaw=k2y, k1_yaw=u(1, 3) * k2y**0.5,
+                    k2_z=k2z, k1_z=u(1, 3) * k2z**0.5, k2_xy=k2p,
+                    k1_xy=u(1, 4) * k2p**0.5)  # fmt: skip
+    if name == "ntsmc":
+        # Terminal surface: beta log-uniform per loop, switching and proportional reaching gains.
+        lg = lambda lo, hi: float(np.exp(u(np.log(lo), np.log(hi))))  # noqa: E731
+        return dict(beta_att=lg(0.03, 0.5), beta_yaw=lg(0.1, 2), beta_z=lg(0.1, 2),
+                    beta_xy=lg(0.2, 3), k_att=lg(1, 20), k_yaw=lg(0.5, 5), k_z=lg(0.5, 5),
+                    k_xy=lg(0.1, 2), lam_att=lg(10, 200), lam_yaw=lg(2, 30), lam_z=lg(2, 30),
+                    lam_xy=lg(0.5, 10), power=u(1.2, 1.8))  # fmt: skip
+    if name == "geometric":
+        # PD poles per loop: natural frequency and damping ratio.
+        wa, za_, wy, zy = u(6, 20), u(0.7, 1.3), u(2, 8), u(0.7, 1.3)
+        wz, zz, wp, zp = u(1.5, 6), u(0.7, 1.3), u(0.8, 3), u(0.8, 1.4)
+        return dict(kr_att=wa**2, komega_att=2 * za_ * wa, kr_yaw=wy**2, komega_yaw=2 * zy * wy,
+                    kx_z=wz**2, kv_z=2 * zz * wz, kx_xy=wp**2, kv_xy=2 * zp * wp)  # fmt: skip
+    raise SystemExit(f"no search space for {name!r}; choose one of {', '.join(SEARCHED)}")
 
 
 def score(name: str, gains: dict[str, Any]) -> tuple[float, dict[str, tuple[float | None, float]]]:
@@ -64,7 +87,7 @@ def score(name: str, gains: dict[str, Any]) -> tuple[float, dict[str, tuple[floa
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("controller", choices=["smc-bs", "backstepping", "pid"])
+    parser.add_argument("controller", choices=SEARCHED)
     parser.add_argument("--samples", type=int, default=250)
     parser.add_argument("--seed", type=int, default=1)
     args = parser.parse_args()

@@ -8,6 +8,7 @@ name            class                                        gains
 ``backstepping`` :class:`Backstepping`                        :class:`BacksteppingGains`
 ``pid``         :class:`~quadtrack.controllers.pid.PID`       :class:`PIDGains`
 ``pd``          :class:`~quadtrack.controllers.pd.PD`         :class:`PDGains`
+``sta-smc``     :class:`~quadtrack.controllers.sta_smc.STASMC` :class:`STASMCGains`
 =============== ============================================ =====================
 """
 
@@ -27,6 +28,7 @@ from quadtrack.controllers.lqr import LQR, LQRGains
 from quadtrack.controllers.pd import PD, PDGains
 from quadtrack.controllers.pid import PID, PIDGains
 from quadtrack.controllers.smc_bs import SMCBS, SMCBSGains
+from quadtrack.controllers.sta_smc import STASMC, STASMCGains
 from quadtrack.errors import ConfigurationError
 
 REGISTRY: dict[str, tuple[type[Any], type[Any]]] = {
@@ -35,6 +37,7 @@ REGISTRY: dict[str, tuple[type[Any], type[Any]]] = {
     "backstepping": (Backstepping, BacksteppingGains),
     "pid": (PID, PIDGains),
     "pd": (PD, PDGains),
+    "sta-smc": (STASMC, STASMCGains),
 }
 
 
@@ -60,6 +63,7 @@ __all__ = [
     "PID",
     "REGISTRY",
     "SMCBS",
+    "STASMC",
     "ZERO_MEMORY",
     "Backstepping",
     "BacksteppingGains",
@@ -70,5 +74,6 @@ __all__ = [
     "PDGains",
     "PIDGains",
     "SMCBSGains",
+    "STASMCGains",
     "make",
 ]

@@ -80,3 +80,37 @@ def roll_pitch_inputs(v_phi, v_theta, u1, u4, dphi, dtheta, g, c):  # type: igno
     u2 = (v_phi + g[c + dynamics.C_A2] * dtheta * omega_r) * inv_bx
     u3 = (v_theta - g[c + dynamics.C_A4] * dphi * omega_r) * inv_by
     return u2, u3
+
+
+@inline
+def super_twisting(s, v, k1, k2):  # type: ignore[no-untyped-def]  # pragma: no cover
+    """One channel of the super-twisting algorithm: ``w = −k1 |s|^½ sign(s) + v``, ``v̇ = −k2 sign(s)``.
+
+    Returns ``(w, v̇)``: the continuous part of the reaching law and the rate of its integral
+    state ``v`` (controller memory). ``w`` is continuous in ``s`` (``|s|^½`` vanishes at 0);
+    only ``v̇`` is discontinuous, and the engine integrates it, so the command has no jumps.
+    Gain conditions: ``docs/derivations/sta-smc.md``.
+    """
+    sgn = 1.0 if s > 0.0 else (-1.0 if s < 0.0 else 0.0)
+    return -k1 * math.sqrt(abs(s)) * sgn + v, -k2 * sgn
+
+
+@inline
+def ntsmc_acceleration(e, de, beta, power, k, lam, width, use_sign):  # type: ignore[no-untyped-def]  # pragma: no cover
+    """Error acceleration ``ë`` the nonsingular terminal sliding mode asks for, and ``s``.
+
+    ``s = e + β |ė|^r sign(ė)`` with ``r = p/q`` in (1, 2), and
+    ``ë = −|ė|^(2−r) sign(ė) / (β r) − k switch(s) − λ s``, which makes
+    ``ṡ = β r |ė|^(r−1) (−k switch(s) − λ s)``. ``2 − r > 0``: the law is finite (and
+    continuous) at ``ė = 0``, unlike the terminal surface ``ė + β |e|^(q/p) sign(e)`` whose
+    law contains ``|e|^(q/p − 1) ė``. Derivation: ``docs/derivations/ntsmc.md``.
+    """
+    mag = abs(de)
+    sgn = 1.0 if de > 0.0 else (-1.0 if de < 0.0 else 0.0)
+    s = e + beta * mag**power * sgn
+    acc = (
+        -(mag ** (2.0 - power)) * sgn * (1.0 / (beta * power))
+        - k * switch(s, width, use_sign)
+        - lam * s
+    )
+    return acc, s
