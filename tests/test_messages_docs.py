@@ -53,7 +53,8 @@ FILE_TRIGGERS = {
         "~duration = 0.2\ndt = 0.001\nrecord_every = 10~duration = 40000.0\ndt = 0.001",
     "controllers: expected a non-empty array of controller names, got TYPE VALUE":
         "@controllers = []",
-    "controllers: unknown controller 'X'; allowed: smc-bs, lqr, backstepping, pid, pd, sta-smc":
+    "controllers: unknown controller 'X'; allowed: smc-bs, lqr, backstepping, pid, pd, sta-smc, "
+    "ntsmc":
         '@controllers = ["mpc"]',
     "KEY: got 'X'; allowed: …": '@integrator = "rk5"',
     "reference[N].channel: 'X' is given twice": '+[[reference]]\nchannel = "z"\ninitial = 1.0',
@@ -93,7 +94,7 @@ ARG_TRIGGERS = {
     "unknown built-in scenario 'X'; allowed: I, II, III, IV": ["run", "V"],
     "NAME must be an integer >= N, got VALUE": ["montecarlo", "I", "-n", "0"],
     "runs must be <= 1e+08, got N": ["montecarlo", "I", "-n", "1000000000"],
-    "unknown controller 'X'; allowed: smc-bs, lqr, backstepping, pid, pd, sta-smc":
+    "unknown controller 'X'; allowed: smc-bs, lqr, backstepping, pid, pd, sta-smc, ntsmc":
         ["montecarlo", "I", "--controllers", "mpc"],
     "a chunk of N runs would record N GiB; use a smaller --chunk (limit 4 GiB)":
         ["montecarlo", "I", "-n", "100000", "--chunk", "100000"],

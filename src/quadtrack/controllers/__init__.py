@@ -9,6 +9,7 @@ name            class                                        gains
 ``pid``         :class:`~quadtrack.controllers.pid.PID`       :class:`PIDGains`
 ``pd``          :class:`~quadtrack.controllers.pd.PD`         :class:`PDGains`
 ``sta-smc``     :class:`~quadtrack.controllers.sta_smc.STASMC` :class:`STASMCGains`
+``ntsmc``       :class:`~quadtrack.controllers.ntsmc.NTSMC`   :class:`NTSMCGains`
 =============== ============================================ =====================
 """
 
@@ -25,6 +26,7 @@ from quadtrack.controllers.base import (
     FunctionController,
 )
 from quadtrack.controllers.lqr import LQR, LQRGains
+from quadtrack.controllers.ntsmc import NTSMC, NTSMCGains
 from quadtrack.controllers.pd import PD, PDGains
 from quadtrack.controllers.pid import PID, PIDGains
 from quadtrack.controllers.smc_bs import SMCBS, SMCBSGains
@@ -38,6 +40,7 @@ REGISTRY: dict[str, tuple[type[Any], type[Any]]] = {
     "pid": (PID, PIDGains),
     "pd": (PD, PDGains),
     "sta-smc": (STASMC, STASMCGains),
+    "ntsmc": (NTSMC, NTSMCGains),
 }
 
 
@@ -59,6 +62,7 @@ def make(name: str, gains: dict[str, Any] | None = None, **options: Any) -> Cont
 __all__ = [
     "LQR",
     "MEMORY_SIZE",
+    "NTSMC",
     "PD",
     "PID",
     "REGISTRY",
@@ -71,6 +75,7 @@ __all__ = [
     "Controller",
     "FunctionController",
     "LQRGains",
+    "NTSMCGains",
     "PDGains",
     "PIDGains",
     "SMCBSGains",
