@@ -59,8 +59,9 @@ def _warmup(args: argparse.Namespace) -> int:
 def _list(args: argparse.Namespace) -> int:
     from quadtrack import scenarios
 
+    width = max(len(name) for name in scenarios.BUILTIN)
     for name in scenarios.BUILTIN:
-        print(f"{name:<4} {scenarios.builtin_title(name)}")
+        print(f"{name:<{width}}  {scenarios.builtin_title(name)}")
     return 0
 
 
@@ -161,7 +162,7 @@ def _run(args: argparse.Namespace) -> int:
     from quadtrack import scenarios
 
     scenario = scenarios.load(args.scenario)  # first: a bad file is refused at once
-    from quadtrack.metrics import regulation_metrics
+    from quadtrack.metrics import regulation_metrics, tracking_metrics
 
     if args.save:
         _writable_file(args.save, "--save")
@@ -175,7 +176,13 @@ def _run(args: argparse.Namespace) -> int:
             key = scenarios.run_label(name, case.name)
             results[key] = result
             entry: dict[str, object] = {"status": result.message()}
-            if result.statuses()[0].name == "COMPLETED":
+            # A path has tracking metrics; step metrics of a moving reference would mislead.
+            if result.statuses()[0].name != "COMPLETED":
+                pass
+            elif scenario.is_tracking:
+                settings = scenario.tracking
+                entry["tracking"] = tracking_metrics(result, settings.transient, settings.tolerance)
+            else:
                 entry["metrics"] = regulation_metrics(result, scenario.initial_state)
             report[key] = entry
     if args.save:
@@ -189,6 +196,15 @@ def _run(args: argparse.Namespace) -> int:
         return 0
     for key, entry in report.items():
         print(f"{key}: {entry['status']}")
+        if "tracking" in entry:
+            m = dict(entry["tracking"])  # type: ignore[call-overload]
+            rms, worst = 1e3 * m["rms_position_error_m"], 1e3 * m["max_position_error_m"]
+            within, tolerance = 100 * m["time_within_tolerance"], 1e3 * m["tolerance_m"]
+            print(
+                f"  tracking after {m['transient_s']:g} s: RMS {rms:.3g} mm, max {worst:.3g} mm,"
+                f" {within:.3g} % within {tolerance:.3g} mm"
+            )
+            continue
         for signal, m in dict(entry.get("metrics", {})).items():  # type: ignore[call-overload]
             if "settling_time_s" in m:
                 ts = m["settling_time_s"]
@@ -294,12 +310,12 @@ def build_parser() -> argparse.ArgumentParser:
         "show", help="print a built-in scenario file, or the commented template (to copy)"
     )
     shown = show.add_mutually_exclusive_group(required=True)  # exactly one of the two
-    shown.add_argument("name", nargs="?", help="built-in scenario name (I, II, III, IV)")
+    shown.add_argument("name", nargs="?", help="built-in scenario name (see quadtrack list)")
     shown.add_argument("--template", action="store_true",
                        help="a template listing every key with its default, commented")  # fmt: skip
     show.set_defaults(handler=_show)
     run = commands.add_parser("run", help="run a scenario file (or a built-in name)")
-    run.add_argument("scenario", help="path to a scenario TOML file, or I, II, III, IV")
+    run.add_argument("scenario", help="a scenario TOML file, or a built-in name (quadtrack list)")
     run.add_argument("--json", action="store_true", help="print the metrics as JSON")
     run.add_argument("--save", metavar="FILE", help="save the time series and metadata (.npz)")
     run.add_argument(
@@ -314,7 +330,7 @@ def build_parser() -> argparse.ArgumentParser:
     mc = commands.add_parser(
         "montecarlo", help="robustness campaign: perturbed vehicles, states, disturbances"
     )
-    mc.add_argument("scenario", help="path to a scenario TOML file, or I, II, III, IV")
+    mc.add_argument("scenario", help="a scenario TOML file, or a built-in name (quadtrack list)")
     mc.add_argument("-n", type=int, help="number of runs (default: the file's montecarlo.runs)")
     mc.add_argument("--controllers", help="comma-separated controllers (default: the file's)")
     mc.add_argument("--seed", type=int, help="campaign seed (default: the file's seed)")
@@ -326,7 +342,7 @@ def build_parser() -> argparse.ArgumentParser:
     from quadtrack.objectives import CONSTRAINTS, OBJECTIVES, SAMPLERS
 
     tn = commands.add_parser("tune", help="search a controller's gains with Optuna")
-    tn.add_argument("scenario", help="path to a scenario TOML file, or I, II, III, IV")
+    tn.add_argument("scenario", help="a scenario TOML file, or a built-in name (quadtrack list)")
     tn.add_argument("--controller", required=True, help="controller to tune")
     tn.add_argument("--objective", default="settling+overshoot", choices=OBJECTIVES)
     tn.add_argument("--constraint", action="append", choices=CONSTRAINTS,

@@ -25,7 +25,8 @@ boundary-layer ``sat(s/Φ)`` (default: a continuous command; outside the layer t
 bound holds until ``|s| = Φ``).
 
 The cascade and the guards are SMC-BS's: U1 from the altitude channel, ``u_x, u_y`` from the
-position channels through the tilt inversion (desired angle rates taken as zero), U2-U4 from the
+position channels through the tilt inversion (desired angle rates taken as zero, or the
+reference's with ``feedforward``), U2-U4 from the
 attitude channels with the gyroscopic compensation.
 """
 
@@ -97,7 +98,8 @@ class NTSMCGains:
 # Layout of the packed gain vector: per channel (φ, θ, ψ, z, x, y) β, k, λ, then the rest.
 G_BETA, G_K, G_LAM = 0, 6, 12
 G_POWER, G_WIDTH, G_SIGN, G_POSITION, G_LITERAL, G_SIN_TILT, G_MIN_COS, G_MIN_U1 = range(18, 26)
-G_MODEL = 26  # the nominal vehicle's coefficient vector (quadtrack.dynamics.coefficients)
+G_FEEDFORWARD = 26
+G_MODEL = 27  # the nominal vehicle's coefficient vector (quadtrack.dynamics.coefficients)
 
 
 def sliding_time_bound(e: float, beta: float, power: float) -> float:
@@ -162,10 +164,15 @@ class NTSMC:
     position_control : bool
         Close the x/y loops (default). Off: roll and pitch track their references and x, y are
         not controlled (the paper's Scenario IV).
+    feedforward : bool
+        With position control, take the desired roll and pitch rates and accelerations from
+        the reference (a path's nominal attitude, :mod:`quadtrack.flatness`; zero for step
+        references) instead of zero (default on), as SMC-BS does.
     """
 
     gains: NTSMCGains = NTSMCGains()
     position_control: bool = True
+    feedforward: bool = True
     name: str = "ntsmc"
 
     def bind(self, params: QuadrotorParams, variant: str) -> BoundController:
@@ -185,6 +192,7 @@ class NTSMC:
         vector[G_SIN_TILT] = math.sin(math.radians(k.max_tilt_deg))
         vector[G_MIN_COS] = k.min_tilt_cos
         vector[G_MIN_U1] = k.min_thrust
+        vector[G_FEEDFORWARD] = 1.0 if self.feedforward else 0.0
         vector[G_MODEL:] = dynamics.coefficients(params)
         from quadtrack.kernels.laws.ntsmc import ntsmc_law
 
@@ -192,5 +200,8 @@ class NTSMC:
             self.name,
             ntsmc_law,
             vector,
-            description={"position_control": self.position_control},
+            description={
+                "position_control": self.position_control,
+                "feedforward": self.feedforward,
+            },
         )

@@ -22,7 +22,8 @@ the condition and the time bound). A constant disturbance (a mass error's gravit
 steady wind) is absorbed by ``v``: no steady error remains, unlike SMC-BS's boundary layer.
 
 The cascade is SMC-BS's: U1 from the altitude channel, ``u_x, u_y`` from the position channels
-turned into desired roll and pitch by the tilt inversion (their rates taken as zero), U2-U4
+turned into desired roll and pitch by the tilt inversion (their rates taken as zero, or
+the reference's with ``feedforward``), U2-U4
 from the attitude channels with the gyroscopic compensation. Divisions are guarded as in
 SMC-BS (``min_tilt_cos``, ``min_thrust``).
 """
@@ -82,8 +83,8 @@ class STASMCGains:
 
 # Layout of the packed gain vector: per channel (φ, θ, ψ, z, x, y) α, k1, k2, then flags.
 G_ALPHA, G_K1, G_K2 = 0, 6, 12
-G_POSITION, G_LITERAL, G_SIN_TILT, G_MIN_COS, G_MIN_U1 = range(18, 23)
-G_MODEL = 23  # the nominal vehicle's coefficient vector (quadtrack.dynamics.coefficients)
+G_POSITION, G_LITERAL, G_SIN_TILT, G_MIN_COS, G_MIN_U1, G_FEEDFORWARD = range(18, 24)
+G_MODEL = 24  # the nominal vehicle's coefficient vector (quadtrack.dynamics.coefficients)
 MEMORY = 6  # v of φ, θ, ψ, z, x, y
 
 
@@ -136,10 +137,15 @@ class STASMC:
     position_control : bool
         Close the x/y loops (default). Off: roll and pitch track their references and x, y are
         not controlled (the paper's Scenario IV).
+    feedforward : bool
+        With position control, take the desired roll and pitch rates and accelerations from
+        the reference (a path's nominal attitude, :mod:`quadtrack.flatness`; zero for step
+        references) instead of zero (default on), as SMC-BS does.
     """
 
     gains: STASMCGains = STASMCGains()
     position_control: bool = True
+    feedforward: bool = True
     name: str = "sta-smc"
 
     def bind(self, params: QuadrotorParams, variant: str) -> BoundController:
@@ -156,6 +162,7 @@ class STASMC:
         vector[G_SIN_TILT] = math.sin(math.radians(k.max_tilt_deg))
         vector[G_MIN_COS] = k.min_tilt_cos
         vector[G_MIN_U1] = k.min_thrust
+        vector[G_FEEDFORWARD] = 1.0 if self.feedforward else 0.0
         vector[G_MODEL:] = dynamics.coefficients(params)
         from quadtrack.kernels.laws.sta_smc import sta_smc_law
 
@@ -164,5 +171,8 @@ class STASMC:
             sta_smc_law,
             vector,
             memory_size=MEMORY,
-            description={"position_control": self.position_control},
+            description={
+                "position_control": self.position_control,
+                "feedforward": self.feedforward,
+            },
         )

@@ -6,6 +6,7 @@ from quadtrack import dynamics
 from quadtrack.controllers.base import ZERO_MEMORY
 from quadtrack.controllers.ntsmc import (
     G_BETA,
+    G_FEEDFORWARD,
     G_K,
     G_LAM,
     G_LITERAL,
@@ -64,7 +65,14 @@ def ntsmc_law(t, x, ref, gains, memory):  # type: ignore[no-untyped-def]  # prag
     u_y = m_over_u1 * (g[c + dynamics.C_F6] * x[11] + ref[17] + acc_ey)
 
     phi_d, dphi_d, ddphi_d, theta_d, dtheta_d, ddtheta_d = attitude_reference(
-        u_x, u_y, x[4], ref, position and not literal, g[G_SIN_TILT], g[G_MIN_COS]
+        u_x,
+        u_y,
+        x[4],
+        ref,
+        position and not literal,
+        g[G_FEEDFORWARD] != 0.0,
+        g[G_SIN_TILT],
+        g[G_MIN_COS],
     )
 
     # Attitude, first without the gyroscopic term (roll_pitch_inputs adds it).

@@ -5,6 +5,7 @@ from __future__ import annotations
 from quadtrack import dynamics
 from quadtrack.controllers.sta_smc import (
     G_ALPHA,
+    G_FEEDFORWARD,
     G_K1,
     G_K2,
     G_LITERAL,
@@ -55,7 +56,14 @@ def sta_smc_law(t, x, ref, gains, memory):  # type: ignore[no-untyped-def]  # pr
     u_y = m_over_u1 * (g[c + dynamics.C_F6] * x[11] + ref[17] - ay * sy - ay * ay * ey + wy)
 
     phi_d, dphi_d, ddphi_d, theta_d, dtheta_d, ddtheta_d = attitude_reference(
-        u_x, u_y, x[4], ref, position and not literal, g[G_SIN_TILT], g[G_MIN_COS]
+        u_x,
+        u_y,
+        x[4],
+        ref,
+        position and not literal,
+        g[G_FEEDFORWARD] != 0.0,
+        g[G_SIN_TILT],
+        g[G_MIN_COS],
     )
 
     # Attitude, first without the gyroscopic term (roll_pitch_inputs adds it).
