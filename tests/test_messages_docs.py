@@ -56,7 +56,7 @@ FILE_TRIGGERS = {
     "controllers: expected a non-empty array of controller names, got TYPE VALUE":
         "@controllers = []",
     "controllers: unknown controller 'X'; allowed: smc-bs, lqr, backstepping, pid, pd, sta-smc, "
-    "ntsmc":
+    "ntsmc, geometric":
         '@controllers = ["mpc"]',
     "KEY: got 'X'; allowed: …": '@integrator = "rk5"',
     "reference[N].channel: 'X' is given twice": '+[[reference]]\nchannel = "z"\ninitial = 1.0',
@@ -113,7 +113,8 @@ ARG_TRIGGERS = {
     "'X'": ["tune", "helix", "--controller", "pd", "--objective", "settling"],
     "NAME must be an integer >= N, got VALUE": ["montecarlo", "I", "-n", "0"],
     "runs must be <= 1e+08, got N": ["montecarlo", "I", "-n", "1000000000"],
-    "unknown controller 'X'; allowed: smc-bs, lqr, backstepping, pid, pd, sta-smc, ntsmc":
+    "unknown controller 'X'; allowed: smc-bs, lqr, backstepping, pid, pd, sta-smc, ntsmc,"
+    " geometric":
         ["montecarlo", "I", "--controllers", "mpc"],
     "a chunk of N runs would record N GiB; use a smaller --chunk (limit 4 GiB)":
         ["montecarlo", "I", "-n", "100000", "--chunk", "100000"],

@@ -10,6 +10,7 @@ name            class                                        gains
 ``pd``          :class:`~quadtrack.controllers.pd.PD`         :class:`PDGains`
 ``sta-smc``     :class:`~quadtrack.controllers.sta_smc.STASMC` :class:`STASMCGains`
 ``ntsmc``       :class:`~quadtrack.controllers.ntsmc.NTSMC`   :class:`NTSMCGains`
+``geometric``   :class:`Geometric`                            :class:`GeometricGains`
 =============== ============================================ =====================
 """
 
@@ -25,6 +26,7 @@ from quadtrack.controllers.base import (
     Controller,
     FunctionController,
 )
+from quadtrack.controllers.geometric import Geometric, GeometricGains
 from quadtrack.controllers.lqr import LQR, LQRGains
 from quadtrack.controllers.ntsmc import NTSMC, NTSMCGains
 from quadtrack.controllers.pd import PD, PDGains
@@ -41,6 +43,7 @@ REGISTRY: dict[str, tuple[type[Any], type[Any]]] = {
     "pd": (PD, PDGains),
     "sta-smc": (STASMC, STASMCGains),
     "ntsmc": (NTSMC, NTSMCGains),
+    "geometric": (Geometric, GeometricGains),
 }
 
 
@@ -74,6 +77,8 @@ __all__ = [
     "BoundController",
     "Controller",
     "FunctionController",
+    "Geometric",
+    "GeometricGains",
     "LQRGains",
     "NTSMCGains",
     "PDGains",

@@ -1,0 +1,165 @@
+"""Geometric tracking control on SE(3) (Lee, Leok and McClamroch, 2010), on quadtrack's
+Euler-angle plant.
+
+Translation (earth frame, z up; per unit mass)::
+
+    A = −k_x e_x − k_v e_v + ẍ_d + g e3 + (drag),     e_x = p − p_d,  e_v = ṗ − ṗ_d,
+    b3d = A/|A|,    U1 = m A · (R e3),
+
+with the nominal drag ``(f5 ẋ, f6 ẏ, f4 ż)`` compensated, ``A``'s vertical part floored at
+``min_thrust · g`` (rotors cannot pull) and its tilt limited to ``max_tilt_deg`` by shortening
+the horizontal part. The desired attitude ``R_d = [b1d, b2d, b3d]`` has
+``b2d = b3d × b1c / |b3d × b1c|``, ``b1d = b2d × b3d``, ``b1c = (cos ψ_d, sin ψ_d, 0)``.
+
+Rotation, with ``J`` divided out (gains in 1/s², 1/s, independent of the inertia)::
+
+    e_R = ½ (R_dᵀ R − Rᵀ R_d)^∨,    e_Ω = Ω − Rᵀ R_d Ω_d,
+    Ω̇_c = −K_R e_R − K_Ω e_Ω − Ω × (Rᵀ R_d Ω_d) + Rᵀ R_d Ω̇_d,
+
+which is Lee et al.'s moment ``M = −k_R e_R − k_Ω e_Ω + Ω × JΩ − J(...)`` with ``k_R = J K_R``:
+``J Ω̇ = M − Ω × JΩ`` gives exactly this ``Ω̇``. ``K_R = diag(kr_att, kr_att, kr_yaw)`` (and
+``K_Ω``): the yaw axis has much less authority (U4 through the drag torque ``d``). Lee et al.'s
+almost-global result (exponential stability for ``Ψ = ½ tr(I − R_dᵀR) < 2``, i.e. every
+attitude error but 180°) is stated for scalar gains; the test from 170° uses equal ones.
+``Ω_d``: in the position loop with ``feedforward`` (default), the rates of the reference's
+roll, pitch and yaw (``Ω_d = W(η_d) η̇_d``, ``Ω̇_d = W η̈_d + Ẇ η̇_d``; on a path, its nominal
+attitude by flatness), the angles of ``R_d`` still being the loop's own. Without it, only the
+yaw reference's rate about the earth vertical (``ψ̇_d R_dᵀ e3``, ``Ω̇_d = ψ̈_d R_dᵀ e3``). The
+exact rate of ``b3d`` needs the jerk of the position error, i.e. the reference's jerk, which
+quadtrack's references do not carry: the attitude loop is taken to be much faster than the
+position loop, the assumption the other cascades make.
+
+On the Euler-angle plant. quadtrack's model (``quadtrack.dynamics``) writes the rotational
+equations directly in Euler angles, ``φ̈ = a1 θ̇ψ̇ − a2 θ̇Ω_r + bx U2 − f1 φ̇`` etc.; there is no
+rigid body with body rates. The law therefore
+
+1. builds ``R = Rz(ψ) Ry(θ) Rx(φ)`` from the measured angles (its third column is the model's
+   thrust direction) and the body rates ``Ω = W(φ, θ) η̇`` of that ``R``
+   (``p = φ̇ − sθ ψ̇``, ``q = cφ θ̇ + sφ cθ ψ̇``, ``r = −sφ θ̇ + cφ cθ ψ̇``), the rates with which
+   ``Ṙ = R [Ω]×`` holds exactly, so ``e_R`` and ``e_Ω`` obey the kinematics the geometric
+   proof uses;
+2. converts the commanded ``Ω̇_c`` to Euler accelerations, ``η̈_c = W⁻¹ (Ω̇_c − Ẇ η̇)``
+   (the derivative of ``Ω = W η̇``), with ``cos θ`` floored at ``min_tilt_cos``;
+3. solves the plant's Euler equations for the inputs: ``bx U2 = η̈_c,φ − a1 θ̇ψ̇ + f1 φ̇``
+   (+ the rotors' gyroscopic term, as SMC-BS), likewise U3, and
+   ``U4 = (η̈_c,ψ − a5 φ̇θ̇ + f3 ψ̇)/bz``.
+
+With the nominal vehicle the closed loop then has ``Ω̇ = Ω̇_c`` exactly on this plant: the
+attitude error evolves as Lee et al.'s rigid body with unit inertia. The plant's own
+inertial coupling terms (``a1 θ̇ψ̇``, which treat Euler rates as body rates) are cancelled as
+model terms, like every other law here does. When a rigid-body plant exists the law would take
+``R`` and ``Ω`` from it and apply ``M = J Ω̇_c + Ω × JΩ`` instead of steps 2-3.
+
+Without position control (or in the ``paper-literal`` model, whose x, y are driven by
+``u_x, u_y`` directly) ``R_d`` is built from the reference's roll, pitch and yaw with
+``Ω_d = W(η_d) η̇_d`` and ``Ω̇_d = W η̈_d + Ẇ η̇_d`` exactly, and ``U1 = m A_z/(cφ cθ)``; in the
+literal model with position control ``u_x, u_y = m A_x/U1, m A_y/U1``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, fields
+
+import numpy as np
+
+from quadtrack import dynamics
+from quadtrack._validate import positive
+from quadtrack.controllers.base import BoundController
+from quadtrack.errors import ParameterError
+from quadtrack.params import QuadrotorParams
+
+
+@dataclass(frozen=True)
+class GeometricGains:
+    """Gains of :class:`Geometric`: translational (per unit mass) and rotational (per unit
+    inertia).
+
+    At hover each channel is a double integrator closed by a PD: z by ``s² + kv_z s + kx_z``,
+    roll and pitch by ``s² + komega_att s + kr_att``, yaw by ``s² + komega_yaw s + kr_yaw``, and
+    x, y through the attitude (``θ_d = a_x/g``). The defaults were found by a random search on
+    Scenario I (``scripts/tune_defaults.py geometric --samples 150 --seed 1``, the objective of
+    the other controllers' defaults), then rounded; the altitude gains are those of the
+    second-best sample (the best one's z settled in 3.3 s).
+    """
+
+    kx_xy: float = 3.75  # position stiffness, x and y [1/s^2]
+    kv_xy: float = 3.4  # position damping, x and y [1/s]
+    kx_z: float = 29.0  # altitude stiffness [1/s^2]
+    kv_z: float = 13.5  # altitude damping [1/s]
+    kr_att: float = 380.0  # attitude stiffness, body x and y axes [1/s^2]
+    komega_att: float = 44.0  # attitude damping, body x and y axes [1/s]
+    kr_yaw: float = 28.0  # attitude stiffness, body z axis [1/s^2]
+    komega_yaw: float = 9.0  # attitude damping, body z axis [1/s]
+    max_tilt_deg: float = 60.0  # limit of the tilt of the asked thrust [deg]
+    min_tilt_cos: float = 0.1  # floor of cos φ cos θ and cos θ in divisions [-]
+    min_thrust: float = 0.05  # floor of the thrust command U1, as a fraction of m g [-]
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            value = positive("GeometricGains", f.name, getattr(self, f.name))
+            object.__setattr__(self, f.name, value)
+        if self.max_tilt_deg >= 90.0:
+            raise ParameterError(
+                f"GeometricGains.max_tilt_deg must be < 90, got {self.max_tilt_deg}"
+            )
+        for name in ("min_tilt_cos", "min_thrust"):
+            if getattr(self, name) >= 1.0:
+                raise ParameterError(
+                    f"GeometricGains.{name} must be < 1, got {getattr(self, name)}"
+                )
+
+
+# Layout of the packed gain vector: (xy, z) pairs, (att, yaw) pairs, then flags and guards.
+G_KX, G_KV, G_KR, G_KOMEGA = 0, 2, 4, 6
+G_POSITION, G_LITERAL, G_TAN_TILT, G_MIN_COS, G_MIN_U1, G_FEEDFORWARD = range(8, 14)
+G_MODEL = 14  # the nominal vehicle's coefficient vector (quadtrack.dynamics.coefficients)
+
+
+@dataclass(frozen=True)
+class Geometric:
+    """Geometric SE(3) tracking controller (module docstring).
+
+    Parameters
+    ----------
+    gains : GeometricGains
+    position_control : bool
+        Close the x/y loops (default). Off: the attitude tracks the reference's roll, pitch and
+        yaw, and x, y are not controlled (the paper's Scenario IV).
+    feedforward : bool
+        With position control, take ``Ω_d, Ω̇_d`` from the reference's roll, pitch and yaw
+        (a path's nominal attitude, :mod:`quadtrack.flatness`) instead of the yaw rate alone
+        (default on). For step references the two differ only while tilted.
+    """
+
+    gains: GeometricGains = GeometricGains()
+    position_control: bool = True
+    feedforward: bool = True
+    name: str = "geometric"
+
+    def bind(self, params: QuadrotorParams, variant: str) -> BoundController:
+        """Pack the gains with the nominal vehicle's coefficients."""
+        k = self.gains
+        vector = np.zeros(G_MODEL + dynamics.N_COEFFICIENTS)
+        vector[G_KX : G_KX + 2] = [k.kx_xy, k.kx_z]
+        vector[G_KV : G_KV + 2] = [k.kv_xy, k.kv_z]
+        vector[G_KR : G_KR + 2] = [k.kr_att, k.kr_yaw]
+        vector[G_KOMEGA : G_KOMEGA + 2] = [k.komega_att, k.komega_yaw]
+        vector[G_POSITION] = 1.0 if self.position_control else 0.0
+        vector[G_LITERAL] = 1.0 if variant == "paper-literal" else 0.0
+        vector[G_TAN_TILT] = math.tan(math.radians(k.max_tilt_deg))
+        vector[G_MIN_COS] = k.min_tilt_cos
+        vector[G_MIN_U1] = k.min_thrust
+        vector[G_FEEDFORWARD] = 1.0 if self.feedforward else 0.0
+        vector[G_MODEL:] = dynamics.coefficients(params)
+        from quadtrack.kernels.laws.geometric import geometric_law
+
+        return BoundController(
+            self.name,
+            geometric_law,
+            vector,
+            description={
+                "position_control": self.position_control,
+                "feedforward": self.feedforward,
+            },
+        )
