@@ -19,6 +19,26 @@ In the paper-literal model ``u_x, u_y`` are sent directly and the attitude track
 reference. Divisions are guarded: ``cos φ cos θ`` ≥ ``min_tilt_cos`` and ``cos φ_d`` ≥
 ``min_tilt_cos``; the thrust command is floored at ``min_thrust`` × m g (rotors cannot pull, and
 ``m/U1`` then stays bounded and consistent with the thrust actually commanded).
+
+Integral action (``integral_z``, ``integral_xy`` > 0; off by default, the paper's law). Inside
+the boundary layer the law is linear, and a constant disturbance ``d`` (a mass error's gravity
+offset) is balanced at ``s = d/(k_sat/Φ + k_lin) ≠ 0``, i.e. at a steady error
+``z = −s/α``: SMC-BS alone leaves z about 3 cm off under a 10 % mass error. The option makes the
+position and altitude surfaces integral ones, with Seshagiri and Khalil's conditional integrator
+(2005)::
+
+    s = s0 + k0 σ,     σ̇ = −k0 σ + Φ sat(s/Φ),     s0 = q̇ − q̇_d − α z (the plain surface),
+
+and adds ``−k0 σ̇`` to the channel's acceleration, so ``ṡ`` keeps the reaching law
+``−k_sat switch(s) − k_lin s`` (``docs/derivations/smc-bs.md``, "Integral action"). Inside the
+layer ``σ̇ = s0``: σ integrates the plain surface, and at any equilibrium ``s0 = 0``, i.e.
+``z = 0`` whatever the constant ``d`` (while ``|d| < k_sat + k_lin Φ`` keeps ``s`` in the layer).
+Outside the layer ``σ̇ = −k0 σ ± Φ`` keeps ``|σ| ≤ Φ/k0``: the integrator cannot wind up during
+large transients, which a plain integral surface ``s0 + k0 ∫z`` would (it changes the transient
+of every step, and overshoots). Inside the layer the channel's poles are ``α``,
+``k_sat/Φ + k_lin`` and ``k0``: the integral adds one real pole and leaves the other two.
+Chosen for z, x and y only: there the model's errors (mass, drag, wind) act as constant
+accelerations; the attitude channels have no steady load in hover.
 """
 
 from __future__ import annotations
@@ -29,7 +49,7 @@ from dataclasses import dataclass, fields
 import numpy as np
 
 from quadtrack import dynamics
-from quadtrack._validate import positive
+from quadtrack._validate import non_negative, positive
 from quadtrack.controllers.base import BoundController
 from quadtrack.errors import ConfigurationError, ParameterError
 from quadtrack.params import QuadrotorParams
@@ -70,12 +90,15 @@ class SMCBSGains:
     max_tilt_deg: float = 60.0  # limit of the tilt commanded by the position loop [deg]
     min_tilt_cos: float = 0.1  # floor of cos φ cos θ and cos φ_d in divisions [-]
     min_thrust: float = 0.05  # floor of the thrust command U1, as a fraction of m g [-]
+    integral_z: float = 0.0  # k0 of the z channel's integral surface [1/s]; 0: off
+    integral_xy: float = 0.0  # k0 of the x and y channels' integral surfaces [1/s]; 0: off
 
     def __post_init__(self) -> None:
         for f in fields(self):
             if f.name == "switching":
                 continue
-            object.__setattr__(self, f.name, positive("SMCBSGains", f.name, getattr(self, f.name)))
+            check = non_negative if f.name.startswith("integral") else positive
+            object.__setattr__(self, f.name, check("SMCBSGains", f.name, getattr(self, f.name)))
         if self.switching not in SWITCHING:
             raise ConfigurationError(
                 f"SMCBSGains.switching must be one of {', '.join(SWITCHING)}, "
@@ -92,7 +115,8 @@ class SMCBSGains:
 G_ALPHA, G_KSAT, G_KLIN = 0, 6, 12
 G_WIDTH, G_SIGN, G_DERIVED, G_POSITION, G_LITERAL, G_SIN_TILT, G_MIN_COS, G_MIN_U1 = range(18, 26)
 G_FEEDFORWARD = 26
-G_MODEL = 27  # the nominal vehicle's coefficient vector (quadtrack.dynamics.coefficients)
+G_INTEGRAL = 27  # k0 of z, then of x and y (the integral surfaces)
+G_MODEL = 29  # the nominal vehicle's coefficient vector (quadtrack.dynamics.coefficients)
 
 
 @dataclass(frozen=True)
@@ -143,13 +167,17 @@ class SMCBS:
         vector[G_MIN_COS] = k.min_tilt_cos
         vector[G_MIN_U1] = k.min_thrust
         vector[G_FEEDFORWARD] = 1.0 if self.feedforward else 0.0
+        vector[G_INTEGRAL : G_INTEGRAL + 2] = [k.integral_z, k.integral_xy]
         vector[G_MODEL:] = dynamics.coefficients(params)
         from quadtrack.kernels.laws.smc_bs import smc_bs_law
 
+        # The integral states σ_z, σ_x, σ_y (memory slots 0-2) exist only with integral action.
+        integral = k.integral_z > 0.0 or k.integral_xy > 0.0
         return BoundController(
             self.name,
             smc_bs_law,
             vector,
+            memory_size=3 if integral else 0,
             description={
                 "law": self.law,
                 "position_control": self.position_control,

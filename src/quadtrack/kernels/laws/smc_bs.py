@@ -3,11 +3,11 @@
 from __future__ import annotations
 
 from quadtrack import dynamics
-from quadtrack.controllers.base import ZERO_MEMORY
 from quadtrack.controllers.smc_bs import (
     G_ALPHA,
     G_DERIVED,
     G_FEEDFORWARD,
+    G_INTEGRAL,
     G_KLIN,
     G_KSAT,
     G_LITERAL,
@@ -22,6 +22,17 @@ from quadtrack.controllers.smc_bs import (
 from quadtrack.kernels import inline
 from quadtrack.kernels.laws._common import attitude_reference, roll_pitch_inputs, switch
 from quadtrack.kernels.trig import sincos
+
+
+@inline
+def integral_surface(s0, sigma, k0, width):  # type: ignore[no-untyped-def]  # pragma: no cover
+    """Conditional-integrator surface (Seshagiri and Khalil, 2005): ``s = s0 + k0 σ`` with
+    ``σ̇ = −k0 σ + Φ sat(s/Φ)``. Returns ``(s, σ̇, k0 σ̇)``; the law subtracts ``k0 σ̇`` from the
+    channel's acceleration so that ``ṡ`` keeps its reaching law. The integrator always uses
+    ``sat`` (with ``switching = "sign"`` too): it must integrate ``s0`` inside the layer."""
+    s = s0 + k0 * sigma
+    rate = -k0 * sigma + width * min(max(s * (1.0 / width), -1.0), 1.0)
+    return s, rate, k0 * rate
 
 
 @inline
@@ -40,16 +51,18 @@ def smc_bs_law(t, x, ref, gains, memory):  # type: ignore[no-untyped-def]  # pra
     # Derived law: the q̈_d and −α s terms; the printed law has neither (errata E11).
     keep = 1.0 if derived else 0.0
 
-    # Altitude (eq. 11).
+    # Altitude (eq. 11). With integral action (k0 > 0) the surface is s0 + k0 σ, σ̇ the
+    # conditional integrator's; with k0 = 0 it is the plain surface and σ plays no part.
     az, k7, k8 = g[G_ALPHA + 3], g[G_KSAT + 3], g[G_KLIN + 3]
     ez = ref[9] - x[6]
-    sz = x[7] - ref[10] - az * ez
+    sz0 = x[7] - ref[10] - az * ez
+    sz, dsigma_z, int_z = integral_surface(sz0, memory[0], g[G_INTEGRAL], width)
     _, c_phi = sincos(x[0])
     _, c_theta = sincos(x[2])
     tilt = max(c_phi * c_theta, g[G_MIN_COS])
     acc_z = (
-        grav + g[c + dynamics.C_F4] * x[7] + keep * (ref[11] - az * sz)
-        - az * az * ez - k7 * switch(sz, width, use_sign) - k8 * sz
+        grav + g[c + dynamics.C_F4] * x[7] + keep * (ref[11] - az * sz0)
+        - az * az * ez - int_z - k7 * switch(sz, width, use_sign) - k8 * sz
     )  # fmt: skip
     # Rotors cannot pull: the thrust is floored, and u_x, u_y below divide by the same U1.
     u1 = max(m * acc_z / tilt, g[G_MIN_U1] * m * grav)
@@ -58,17 +71,19 @@ def smc_bs_law(t, x, ref, gains, memory):  # type: ignore[no-untyped-def]  # pra
     m_over_u1 = m / u1
     ax, k9, k10 = g[G_ALPHA + 4], g[G_KSAT + 4], g[G_KLIN + 4]
     ex = ref[12] - x[8]
-    sx = x[9] - ref[13] - ax * ex
+    sx0 = x[9] - ref[13] - ax * ex
+    sx, dsigma_x, int_x = integral_surface(sx0, memory[1], g[G_INTEGRAL + 1], width)
     u_x = m_over_u1 * (
-        g[c + dynamics.C_F5] * x[9] + keep * (ref[14] - ax * sx)
-        - ax * ax * ex - k9 * switch(sx, width, use_sign) - k10 * sx
+        g[c + dynamics.C_F5] * x[9] + keep * (ref[14] - ax * sx0)
+        - ax * ax * ex - int_x - k9 * switch(sx, width, use_sign) - k10 * sx
     )  # fmt: skip
     ay, k11, k12 = g[G_ALPHA + 5], g[G_KSAT + 5], g[G_KLIN + 5]
     ey = ref[15] - x[10]
-    sy = x[11] - ref[16] - ay * ey
+    sy0 = x[11] - ref[16] - ay * ey
+    sy, dsigma_y, int_y = integral_surface(sy0, memory[2], g[G_INTEGRAL + 1], width)
     u_y = m_over_u1 * (
-        g[c + dynamics.C_F6] * x[11] + keep * (ref[17] - ay * sy)
-        - ay * ay * ey - k11 * switch(sy, width, use_sign) - k12 * sy
+        g[c + dynamics.C_F6] * x[11] + keep * (ref[17] - ay * sy0)
+        - ay * ay * ey - int_y - k11 * switch(sy, width, use_sign) - k12 * sy
     )  # fmt: skip
 
     # Desired attitude: from the position loop (coupled model), else the reference.
@@ -106,4 +121,5 @@ def smc_bs_law(t, x, ref, gains, memory):  # type: ignore[no-untyped-def]  # pra
     u2, u3 = roll_pitch_inputs(v_phi, v_theta, u1, u4, x[1], x[3], g, c)
     out_x = u_x if position else 0.0
     out_y = u_y if position else 0.0
-    return (u1, u2, u3, u4, out_x, out_y), ZERO_MEMORY
+    rates = (dsigma_z, dsigma_x, dsigma_y, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    return (u1, u2, u3, u4, out_x, out_y), rates
