@@ -8,6 +8,9 @@ name            class                                        gains
 ``backstepping`` :class:`Backstepping`                        :class:`BacksteppingGains`
 ``pid``         :class:`~quadtrack.controllers.pid.PID`       :class:`PIDGains`
 ``pd``          :class:`~quadtrack.controllers.pd.PD`         :class:`PDGains`
+``sta-smc``     :class:`~quadtrack.controllers.sta_smc.STASMC` :class:`STASMCGains`
+``ntsmc``       :class:`~quadtrack.controllers.ntsmc.NTSMC`   :class:`NTSMCGains`
+``geometric``   :class:`Geometric`                            :class:`GeometricGains`
 =============== ============================================ =====================
 """
 
@@ -23,10 +26,13 @@ from quadtrack.controllers.base import (
     Controller,
     FunctionController,
 )
+from quadtrack.controllers.geometric import Geometric, GeometricGains
 from quadtrack.controllers.lqr import LQR, LQRGains
+from quadtrack.controllers.ntsmc import NTSMC, NTSMCGains
 from quadtrack.controllers.pd import PD, PDGains
 from quadtrack.controllers.pid import PID, PIDGains
 from quadtrack.controllers.smc_bs import SMCBS, SMCBSGains
+from quadtrack.controllers.sta_smc import STASMC, STASMCGains
 from quadtrack.errors import ConfigurationError
 
 REGISTRY: dict[str, tuple[type[Any], type[Any]]] = {
@@ -35,6 +41,9 @@ REGISTRY: dict[str, tuple[type[Any], type[Any]]] = {
     "backstepping": (Backstepping, BacksteppingGains),
     "pid": (PID, PIDGains),
     "pd": (PD, PDGains),
+    "sta-smc": (STASMC, STASMCGains),
+    "ntsmc": (NTSMC, NTSMCGains),
+    "geometric": (Geometric, GeometricGains),
 }
 
 
@@ -56,19 +65,25 @@ def make(name: str, gains: dict[str, Any] | None = None, **options: Any) -> Cont
 __all__ = [
     "LQR",
     "MEMORY_SIZE",
+    "NTSMC",
     "PD",
     "PID",
     "REGISTRY",
     "SMCBS",
+    "STASMC",
     "ZERO_MEMORY",
     "Backstepping",
     "BacksteppingGains",
     "BoundController",
     "Controller",
     "FunctionController",
+    "Geometric",
+    "GeometricGains",
     "LQRGains",
+    "NTSMCGains",
     "PDGains",
     "PIDGains",
     "SMCBSGains",
+    "STASMCGains",
     "make",
 ]
