@@ -113,7 +113,8 @@ def test_list_show_and_run(capsys: pytest.CaptureFixture[str], tmp_path: Path) -
     for command in ("show", "run"):  # one message for a name that is no built-in and no file
         assert main([command, "V"]) == 2
         assert capsys.readouterr().err == (
-            "quadtrack: error: unknown built-in scenario 'V'; allowed: I, II, III, IV\n"
+            "quadtrack: error: unknown built-in scenario 'V'; allowed: I, II, III, IV, helix, "
+            "figure8, figure8-fast, waypoints\n"
         )
 
 
