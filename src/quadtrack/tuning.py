@@ -7,7 +7,13 @@ response (guards such as tilt limits and thrust floors are left alone), log-unif
 tuned entry by entry, as ``q[0]`` … ``q[11]``, log-uniform within ``[default / 16, default *
 16]``: the LQR gain grows about as the square root of a weight ratio, so a factor 16 on a weight
 moves the closed loop about as far as a factor 4 on a scalar gain. A weight that only the other
-model variant reads (``r_literal`` in the coupled model) is left alone. The defaults are
+model variant reads (``r_literal`` in the coupled model) is left alone. Integer fields (an order,
+a count) are not searched. A gains dataclass can say more per field with
+``dataclasses.field(metadata={"tune": ...})``: ``False`` leaves the field alone (a guard or a
+mode), ``(low, high)`` gives its bounds (an exponent bounded by its theory, say), which a
+scenario's ``[tune.<controller>]`` table still overrides. Every controller of
+:data:`quadtrack.controllers.REGISTRY` is searched this way, the ones added later included;
+:func:`describe_spaces` lists what each exposes (``quadtrack tune --help``). The defaults are
 enqueued as the first trial, so the study starts from the known-good point and its best is never
 worse than the defaults; the report says at which trial the search first beat them.
 
@@ -30,6 +36,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import textwrap
 from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
@@ -63,28 +70,109 @@ def _number(value: object) -> bool:
     return isinstance(value, int | float) and not isinstance(value, bool)
 
 
-def search_space(scenario: Scenario, controller: str) -> dict[str, tuple[float, float]]:
-    """Bounds of every tuned gain of ``controller`` [gain or ``weight[i]`` -> (low, high)]."""
+def gain_space(
+    controller: str, gains: dict[str, Any] | None = None, variant: str = "coupled"
+) -> dict[str, tuple[float, float]]:
+    """Default bounds of every tuned gain of ``controller``, before a scenario's ``[tune]``.
+
+    Parameters
+    ----------
+    controller : str
+        A name of :data:`quadtrack.controllers.REGISTRY`.
+    gains : dict, optional
+        Gain overrides (a scenario's ``[gains.<controller>]``); the bounds are centred on them.
+    variant : str
+        Model variant; a weight only the other variant reads is left out.
+
+    Returns
+    -------
+    dict
+        ``gain`` or ``weight[i]`` -> ``(low, high)``, searched log-uniform; empty if the
+        controller has nothing to tune.
+    """
     if controller not in controllers.REGISTRY:
         raise ConfigurationError(
             f"unknown controller {controller!r}; allowed: {', '.join(controllers.REGISTRY)}"
         )
     gains_cls = controllers.REGISTRY[controller][1]
-    defaults = gains_cls(**scenario.gains.get(controller, {}))
-    space = {}
+    defaults = gains_cls(**(gains or {}))
+    space: dict[str, tuple[float, float]] = {}
     for f in dataclasses.fields(gains_cls):
         value = getattr(defaults, f.name)
-        if f.name in GUARDS or VARIANT_ONLY.get(f.name, scenario.variant) != scenario.variant:
+        declared = f.metadata.get("tune", True)
+        if (
+            declared is False
+            or f.name in GUARDS
+            or VARIANT_ONLY.get(f.name, variant) != variant
+            or f.type in ("int", int)  # an order or a count, not a scale
+        ):
             continue
-        if _number(value) and value > 0:
+        if isinstance(declared, tuple):
+            space[f.name] = (float(declared[0]), float(declared[1]))
+        elif _number(value) and value > 0:
             space[f.name] = (value / GAIN_FACTOR, value * GAIN_FACTOR)
         elif isinstance(value, tuple) and all(_number(v) and v > 0 for v in value):
             for i, v in enumerate(value):
                 space[f"{f.name}[{i}]"] = (v / WEIGHT_FACTOR, v * WEIGHT_FACTOR)
+    return space
+
+
+def search_space(scenario: Scenario, controller: str) -> dict[str, tuple[float, float]]:
+    """Bounds of every tuned gain of ``controller`` [gain or ``weight[i]`` -> (low, high)]:
+    :func:`gain_space` about the scenario's gains, with its ``[tune.<controller>]`` bounds."""
+    space = gain_space(controller, scenario.gains.get(controller), scenario.variant)
     space.update(scenario.bounds.get(controller, {}))
     if not space:
         raise ConfigurationError(f"{controller} has no scalar gains to tune")
     return space
+
+
+def describe_spaces(variant: str = "coupled", width: int = 88) -> str:
+    """What every registered controller exposes to the search (the text of ``quadtrack tune
+    --help``), generated from the gains dataclasses.
+
+    Parameters
+    ----------
+    variant : str
+        Model variant whose weights are listed.
+    width : int
+        Line width the text is wrapped to.
+
+    Returns
+    -------
+    str
+        One paragraph per controller: its scalar gains (searched within default /4 .. x4),
+        its weight vectors as ``q[0..11]`` (within default /16 .. x16) and any gain with
+        bounds of its own.
+    """
+    paragraphs = []
+    for name, (_, gains_cls) in controllers.REGISTRY.items():
+        defaults = gains_cls()
+        scalars: list[str] = []
+        vectors: dict[str, int] = {}  # weight vector -> entries
+        bounded: list[str] = []
+        for key, (low, high) in gain_space(name, None, variant).items():
+            base, _, index = key.partition("[")
+            if index:
+                vectors[base] = vectors.get(base, 0) + 1
+            elif math.isclose(low * GAIN_FACTOR, getattr(defaults, key)) and math.isclose(
+                high / GAIN_FACTOR, getattr(defaults, key)
+            ):
+                scalars.append(key)
+            else:
+                bounded.append(f"{key} in [{low:g}, {high:g}]")
+        parts = []
+        if scalars:
+            parts.append(
+                f"{', '.join(scalars)} (each default /{GAIN_FACTOR:g} .. x{GAIN_FACTOR:g})"
+            )
+        if vectors:
+            names = ", ".join(f"{base}[0..{n - 1}]" for base, n in vectors.items())
+            parts.append(f"weights {names} (each default /{WEIGHT_FACTOR:g} .. x{WEIGHT_FACTOR:g})")
+        parts += bounded
+        text = f"{name}: " + ("; ".join(parts) if parts else "nothing to tune")
+        paragraphs.append(textwrap.fill(text, width, initial_indent="  ", subsequent_indent="    "))
+    return "\n".join(paragraphs)
 
 
 def gains_from_trial(
