@@ -6,7 +6,7 @@ import argparse
 import json
 import sys
 import traceback
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any, NoReturn
 
@@ -157,6 +157,59 @@ def _tune(args: argparse.Namespace) -> int:
     return 0
 
 
+def _names(text: str | None) -> list[str] | None:
+    """A comma-separated list of names (empty items dropped), or None if not given."""
+    return None if text is None else [n.strip() for n in text.split(",") if n.strip()]
+
+
+def _compare(args: argparse.Namespace) -> int:
+    from quadtrack import compare, scenarios
+
+    search = {"--trials": args.trials, "--objective": args.objective, "--sampler": args.sampler}
+    given = [flag for flag, value in search.items() if value is not None]
+    if given and not args.tuned:
+        raise compare.ConfigurationError(
+            f"{', '.join(given)}: the tuning budget applies to --tuned only; add --tuned"
+        )
+    names = _names(args.scenarios)
+    if names == []:
+        raise compare.ConfigurationError("--scenarios: give at least one scenario")
+    chosen = [scenarios.load(n) for n in names or scenarios.BUILTIN]  # a bad name: refused now
+    out = Path(args.out)
+    check_writable(out, f"--out {out}")
+    budget = compare.Budget(
+        trials=50 if args.trials is None else args.trials,
+        objective=args.objective or "settling+overshoot",
+        sampler=args.sampler or "tpe",
+        seed=args.seed,
+    )
+    controllers = _names(args.controllers)
+    try:
+        found = compare.compare(
+            chosen, out, controllers_=None if controllers is None else tuple(controllers),
+            tuned=args.tuned, budget=budget, montecarlo=args.montecarlo,
+            progress=_progress_bar("cell", args.json, "tune"),
+        )  # fmt: skip
+    except KeyboardInterrupt:
+        print(
+            f"quadtrack: interrupted; finished cells are kept in {out.resolve()}; "
+            "run the same command again to resume",
+            file=sys.stderr,
+        )
+        return 130
+    from quadtrack.report import leaderboard
+
+    files = leaderboard.write(found)
+    if args.json:
+        print((out / "leaderboard.json").read_text(encoding="utf-8"), end="")
+        return 0
+    print(f"{len(found.cells)} cells: {found.cells_run} computed, {found.cells_reused} read "
+          f"back, in {found.seconds:.1f} s")  # fmt: skip
+    print(f"wrote {len(files)} files to {out.resolve()}")
+    print(f"leaderboard: {(out / 'leaderboard.md').resolve()}")
+    return 0
+
+
 def _run(args: argparse.Namespace) -> int:
     from quadtrack import scenarios
 
@@ -258,10 +311,32 @@ def _export(args: argparse.Namespace) -> int:
 
 
 class _Parser(argparse.ArgumentParser):
-    """An argument parser whose errors are one line on stderr and exit code 2."""
+    """An argument parser whose errors are one line on stderr and exit code 2.
+
+    ``epilog_factory``, when set, makes the epilog when the help is printed: text that needs
+    heavy imports to generate costs nothing to the commands that do not print it.
+    """
+
+    epilog_factory: Callable[[], str] | None = None
 
     def error(self, message: str) -> NoReturn:
         self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+    def format_help(self) -> str:
+        if self.epilog_factory is not None:
+            self.epilog = self.epilog_factory()
+        return super().format_help()
+
+
+def _tune_epilog() -> str:
+    """The tune command's list of what each controller exposes, from the gains dataclasses
+    (importing them imports NumPy: only ``tune --help`` pays for it)."""
+    from quadtrack.tuning import describe_spaces
+
+    return (
+        "tuned gains, per controller (searched log-uniform; a gain that is 0 by default is "
+        "left alone;\na scenario's [tune.NAME] table sets other bounds):\n" + describe_spaces()
+    )
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -325,7 +400,11 @@ def build_parser() -> argparse.ArgumentParser:
     mc.set_defaults(handler=_montecarlo)
     from quadtrack.objectives import CONSTRAINTS, OBJECTIVES, SAMPLERS
 
-    tn = commands.add_parser("tune", help="search a controller's gains with Optuna")
+    tn = commands.add_parser(
+        "tune", help="search a controller's gains with Optuna",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )  # fmt: skip
+    tn.epilog_factory = _tune_epilog  # type: ignore[attr-defined]
     tn.add_argument("scenario", help="path to a scenario TOML file, or I, II, III, IV")
     tn.add_argument("--controller", required=True, help="controller to tune")
     tn.add_argument("--objective", default="settling+overshoot", choices=OBJECTIVES)
@@ -338,6 +417,43 @@ def build_parser() -> argparse.ArgumentParser:
     tn.add_argument("--out", help="output folder (default: quadtrack-tune-NAME-CONTROLLER)")
     tn.add_argument("--json", action="store_true", help="print the comparison as JSON")
     tn.set_defaults(handler=_tune)
+    cmp = commands.add_parser(
+        "compare", help="every controller on every scenario: a leaderboard ranked per metric"
+    )
+    cmp.add_argument("--scenarios", metavar="LIST",
+                     help="comma-separated scenario files or built-in names "
+                          "(default: every built-in scenario, see 'quadtrack list')")  # fmt: skip
+    cmp.add_argument(
+        "--controllers",
+        metavar="LIST",
+        help="comma-separated controllers (default: every registered one)",
+    )
+    cmp.add_argument(
+        "--tuned",
+        action="store_true",
+        help="also tune each controller on each scenario by the same search",
+    )
+    cmp.add_argument("--trials", type=int, help="trials of each --tuned search (default 50)")
+    cmp.add_argument(
+        "--objective",
+        choices=OBJECTIVES,
+        help="objective of the --tuned search (default settling+overshoot)",
+    )
+    cmp.add_argument("--sampler", choices=SAMPLERS, help="sampler of --tuned (default tpe)")
+    cmp.add_argument("--seed", type=int, default=0, help="sampler seed of --tuned (default 0)")
+    cmp.add_argument(
+        "--montecarlo",
+        type=int,
+        metavar="N",
+        help="also N perturbed runs per cell: success rate, 95th percentile",
+    )
+    cmp.add_argument(
+        "--out",
+        default="quadtrack-compare",
+        help="output folder; the same folder resumes (default: %(default)s)",
+    )
+    cmp.add_argument("--json", action="store_true", help="print the leaderboard as JSON")
+    cmp.set_defaults(handler=_compare)
     plot = commands.add_parser("plot", help="re-draw the responses of a file saved by 'run --save'")
     plot.add_argument("file", help="a .npz file written by 'quadtrack run --save'")
     plot.add_argument("--out", help="output path stem (default: beside the file)")

@@ -1,0 +1,399 @@
+"""The leaderboard of a comparison (:mod:`quadtrack.compare`): Markdown, CSV, JSON, HTML and a
+ranking heatmap.
+
+Controllers are ranked per metric within each table (one case of one scenario, one gain set):
+1 is best, equal values share a rank and the next rank counts them (1, 1, 3), values are
+compared as printed (three significant figures) so that a rank never separates two equal
+numbers (magnitudes below 1e-6 print as "< 1e-6" and count as equal). A cell whose run did not
+complete has its status instead of numbers and no rank; a cell that did not settle ranks after
+every cell that did. There is no overall score: the
+"first places" table only counts, per metric, the tables a controller ranks first in.
+"""
+
+from __future__ import annotations
+
+import base64
+import csv
+import html
+import io
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+import quadtrack
+from quadtrack.compare import METRICS, Comparison, Metric, number
+from quadtrack.io import write_json, write_text
+
+TINY = 1e-6
+
+
+def fmt(value: float | None, metric: Metric | None = None) -> str:
+    """A value as the tables print it: three significant figures, ``not settled`` for an
+    infinite settling time, ``—`` where the metric does not apply."""
+    if value is None:
+        return "—"
+    if math.isinf(value):
+        return "not settled"
+    if value == 0.0:
+        return "0"
+    if abs(value) < TINY:
+        return f"< {TINY:g}"
+    return f"{value:.3g}"
+
+
+def _as_printed(value: float) -> float:
+    """The value :func:`fmt` prints (magnitudes below TINY all print alike: 0)."""
+    if math.isinf(value) or abs(value) < TINY:
+        return value if math.isinf(value) else 0.0
+    return float(f"{value:.3g}")
+
+
+def rank(values: dict[str, float | None], higher_is_better: bool = False) -> dict[str, int | None]:
+    """Competition ranks (1 best; ties share a rank) of the values that exist.
+
+    Parameters
+    ----------
+    values : dict
+        Controller -> value, None where the cell has none (not completed, not applicable).
+    higher_is_better : bool
+        Whether a larger value is better.
+
+    Returns
+    -------
+    dict
+        Controller -> rank, None where the value is None.
+    """
+    sign = -1.0 if higher_is_better else 1.0
+    present = {k: sign * _as_printed(v) for k, v in values.items() if v is not None}
+    return {
+        k: (None if k not in present else 1 + sum(o < present[k] for o in present.values()))
+        for k in values
+    }
+
+
+def rows(comparison: Comparison) -> list[dict[str, Any]]:
+    """One row per cell with its values and its ranks in its table."""
+    out = []
+    for cell in comparison.cells:
+        out.append({
+            "scenario": cell["scenario"],
+            "case": cell["case"],
+            "kind": cell["kind"],
+            "controller": cell["controller"],
+            "status": cell["status"],
+            "message": cell["message"],
+            "events": list(cell["events"]),
+            "values": {k: number(cell["values"].get(k)) for k in (m.key for m in METRICS)},
+            "ranks": {},
+            "seconds": cell["seconds"],
+        })  # fmt: skip
+    for table in _tables(out):
+        for metric in METRICS:
+            got = rank({r["controller"]: r["values"][metric.key] for r in table},
+                       metric.higher_is_better)  # fmt: skip
+            for r in table:
+                r["ranks"][metric.key] = got[r["controller"]]
+    return out
+
+
+def _tables(all_rows: list[dict[str, Any]]) -> list[list[dict[str, Any]]]:
+    """The rows grouped by table (kind, scenario, case), in the comparison's order."""
+    groups: dict[tuple[str, str, str], list[dict[str, Any]]] = {}
+    for r in all_rows:
+        groups.setdefault((r["kind"], r["scenario"], r["case"]), []).append(r)
+    return list(groups.values())
+
+
+def _used(table: list[dict[str, Any]]) -> list[Metric]:
+    """The metrics that have a value in some row of ``table``."""
+    return [m for m in METRICS if any(r["values"][m.key] is not None for r in table)]
+
+
+def first_places(all_rows: list[dict[str, Any]], kind: str) -> dict[str, dict[str, int]]:
+    """Per controller and metric: in how many tables of ``kind`` it ranks first."""
+    out: dict[str, dict[str, int]] = {}
+    for r in all_rows:
+        if r["kind"] != kind:
+            continue
+        counts = out.setdefault(r["controller"], {})
+        for key, got in r["ranks"].items():
+            counts[key] = counts.get(key, 0) + (got == 1)
+    return out
+
+
+def _settings_text(comparison: Comparison) -> list[str]:
+    names = ", ".join(s["name"] for s in comparison.scenarios)
+    lines = [
+        f"quadtrack {quadtrack.__version__}: {len(comparison.controllers)} controllers "
+        f"({', '.join(comparison.controllers)}) on {len(comparison.scenarios)} scenarios "
+        f"({names}), every case of each; {len(comparison.cells)} cells "
+        f"({comparison.cells_run} computed now, {comparison.cells_reused} read back) in "
+        f"{comparison.seconds:.1f} s.",
+    ]
+    if comparison.budget is not None:
+        b = comparison.budget
+        lines.append(
+            f"Tuned gains: every controller tuned on every scenario by the same search, "
+            f"{b.trials} trials of the {b.sampler} sampler with seed {b.seed} on the objective "
+            f"{b.objective} of the scenario's first case, no constraints, starting from the "
+            "controller's default gains (`quadtrack tune`); the tuned gains then run every case."
+        )
+    else:
+        lines.append("Default gains only (add `--tuned` to compare each tuned the same way).")
+    if comparison.montecarlo is not None:
+        lines.append(
+            f"Monte Carlo: {comparison.montecarlo} perturbed runs per cell, the scenario's "
+            "`[montecarlo]` spreads and seed (`quadtrack montecarlo`)."
+        )
+    lines.append(
+        "Each cell is one run, as `quadtrack run` makes it; its numbers reduce the run's "
+        "per-signal metrics to one value per metric, the worst signal (never a sum or a "
+        "weighted score). Ranks are per metric within each table: 1 is best (lowest; highest "
+        "for the Monte Carlo success rate), equal values as printed (3 significant figures) "
+        "share a rank, a run that did not complete has its status and no rank, and "
+        "'not settled' ranks after every settled cell."
+    )
+    return lines
+
+
+def _definitions(used: list[Metric]) -> list[str]:
+    return [f"- **{m.label}** [{m.unit}]: {m.definition}." for m in used]
+
+
+def _cell_text(r: dict[str, Any], metric: Metric) -> str:
+    value, got = r["values"][metric.key], r["ranks"][metric.key]
+    return fmt(value) if got is None else f"{fmt(value)} ({got})"
+
+
+def _status_text(r: dict[str, Any]) -> str:
+    """The status, and for a run that ended early how and when (its last state is in the
+    cell file)."""
+    return "completed" if r["status"] == "completed" else r["message"].split(" (")[0]
+
+
+def markdown(comparison: Comparison, all_rows: list[dict[str, Any]]) -> list[tuple[str, Any]]:
+    """The leaderboard as blocks: ``("h1"|"h2"|"p", text)``, ``("table", (head, rows))`` (the
+    Markdown and HTML files render the same blocks)."""
+    blocks: list[tuple[str, Any]] = [("h1", "Controller leaderboard")]
+    blocks += [("p", line) for line in _settings_text(comparison)]
+    used_anywhere = [m for m in METRICS if any(r["values"][m.key] is not None for r in all_rows)]
+    blocks.append(("p", "Metrics (value, and in brackets the rank in its table):"))
+    blocks.append(("list", _definitions(used_anywhere)))
+    for kind in comparison.kinds:
+        counts = first_places(all_rows, kind)
+        head = ["controller", *(m.label for m in used_anywhere)]
+        body = [[c, *(str(counts.get(c, {}).get(m.key, 0)) for m in used_anywhere)]
+                for c in comparison.controllers]  # fmt: skip
+        blocks.append(("h2", f"First places per metric ({kind} gains)"))
+        n_tables = len(_tables([r for r in all_rows if r["kind"] == kind]))
+        blocks.append(("p", f"How many of the {n_tables} tables of {kind} gains each controller "
+                            "ranks first in, per metric (ties count for each)."))  # fmt: skip
+        blocks.append(("table", (head, body)))
+    titles = {s["name"]: s["title"] for s in comparison.scenarios}
+    for table in _tables(all_rows):
+        first = table[0]
+        used = _used(table)
+        blocks.append(
+            ("h2", f"{titles[first['scenario']]} — {first['case']} ({first['kind']} gains)")
+        )
+        head = ["controller", "status", *(f"{m.label} [{m.unit}]" for m in used), "events"]
+        body = [
+            [r["controller"], _status_text(r), *(_cell_text(r, m) for m in used),
+             ", ".join(r["events"]) or "none"]
+            for r in table
+        ]  # fmt: skip
+        blocks.append(("table", (head, body)))
+    if comparison.tuning:
+        blocks.append(("h2", "Tuning (the same budget for each)"))
+        head = [
+            "scenario | controller",
+            "trials",
+            "objective at defaults",
+            "tuned",
+            "first better at trial",
+        ]
+        body = [
+            [key, str(t["trials"]), f"{t['default_value']:.4g}", f"{t['best_value']:.4g}",
+             "never" if t["first_better_trial"] is None else str(t["first_better_trial"])]
+            for key, t in comparison.tuning.items()
+        ]  # fmt: skip
+        blocks.append(("table", (head, body)))
+    return blocks
+
+
+def _markdown_text(blocks: list[tuple[str, Any]], image: str) -> str:
+    out: list[str] = []
+    for kind, content in blocks:
+        if kind == "h1":
+            out += [f"# {content}", "", f"![ranks]({image})", ""]
+        elif kind == "h2":
+            out += [f"## {content}", ""]
+        elif kind == "p":
+            out += [content, ""]
+        elif kind == "list":
+            out += [*content, ""]
+        else:
+            head, body = content
+            out.append("| " + " | ".join(head) + " |")
+            out.append("|" + "---|" * len(head))
+            out += ["| " + " | ".join(c.replace("|", "/") for c in row) + " |" for row in body]
+            out.append("")
+    return "\n".join(out)
+
+
+def _inline(text: str) -> str:
+    """Markdown's ``**bold**`` and backticks of a paragraph as HTML (the text escaped)."""
+    escaped = html.escape(text)
+    parts = escaped.split("**")
+    escaped = "".join(f"<b>{p}</b>" if k % 2 else p for k, p in enumerate(parts))
+    parts = escaped.split("`")
+    return "".join(f"<code>{p}</code>" if k % 2 else p for k, p in enumerate(parts))
+
+
+def _rank_colour(cell: str) -> str:
+    """A background for a ranked cell: green for rank 1, red for the last ranks."""
+    if cell.endswith(")") and "(" in cell:
+        try:
+            got = int(cell.rsplit("(", 1)[1].rstrip(")"))
+        except ValueError:
+            return ""
+        shade = {1: "#c7e9c0", 2: "#edf8e9", 3: "#fff7bc"}.get(got, "#fde0dd")
+        return f' style="background:{shade}"'
+    return ""
+
+
+def _html_text(blocks: list[tuple[str, Any]], png: Path) -> str:
+    body: list[str] = []
+    image = base64.b64encode(png.read_bytes()).decode("ascii")
+    for kind, content in blocks:
+        if kind == "h1":
+            body.append(f"<h1>{html.escape(content)}</h1>")
+        elif kind == "h2":
+            body.append(f"<h2>{html.escape(content)}</h2>")
+        elif kind == "p":
+            body.append(f"<p>{_inline(content)}</p>")
+        elif kind == "list":
+            items = "".join(f"<li>{_inline(c[2:])}</li>" for c in content)
+            body.append(f"<ul>{items}</ul>")
+            body.append(
+                f'<img alt="ranks" src="data:image/png;base64,{image}" style="max-width:100%">'
+            )
+        else:
+            head, rows_ = content
+            cells = "".join(f"<th>{html.escape(c)}</th>" for c in head)
+            trs = "".join(
+                "<tr>"
+                + "".join(f"<td{_rank_colour(c)}>{html.escape(c)}</td>" for c in row)
+                + "</tr>"
+                for row in rows_
+            )
+            body.append(f"<table><tr>{cells}</tr>{trs}</table>")
+    style = (
+        "body{font-family:sans-serif;max-width:1400px;margin:2em auto;line-height:1.45}"
+        "table{border-collapse:collapse;margin:1em 0;font-size:90%}"
+        "td,th{border:1px solid #bbb;padding:3px 6px;vertical-align:top}th{background:#eee}"
+    )
+    return (
+        "<!doctype html><html><head><meta charset='utf-8'><title>Controller leaderboard</title>"
+        f"<style>{style}</style></head><body>{''.join(body)}</body></html>\n"
+    )
+
+
+def _csv_text(all_rows: list[dict[str, Any]]) -> str:
+    buffer = io.StringIO()
+    writer = csv.writer(buffer, lineterminator="\n")
+    keys = [m.key for m in METRICS]
+    writer.writerow(["scenario", "case", "gains", "controller", "status", "events", *keys,
+                     *(f"rank_{k}" for k in keys)])  # fmt: skip
+    for r in all_rows:
+        values = ["" if r["values"][k] is None else repr(r["values"][k]) for k in keys]
+        ranks = ["" if r["ranks"][k] is None else str(r["ranks"][k]) for k in keys]
+        writer.writerow([r["scenario"], r["case"], r["kind"], r["controller"], r["status"],
+                         " ".join(r["events"]), *values, *ranks])  # fmt: skip
+    return buffer.getvalue()
+
+
+def _json_value(value: float | None) -> Any:
+    if value is not None and math.isinf(value):
+        return "inf"
+    return value
+
+
+def summary(comparison: Comparison, all_rows: list[dict[str, Any]]) -> dict[str, Any]:
+    """The leaderboard as JSON-ready data (what ``leaderboard.json`` holds)."""
+    budget = None if comparison.budget is None else comparison.budget.as_dict()
+    return {
+        "format": "quadtrack-leaderboard-1",
+        "quadtrack": quadtrack.__version__,
+        "scenarios": comparison.scenarios,
+        "controllers": list(comparison.controllers),
+        "gains": list(comparison.kinds),
+        "tuning_budget": budget,
+        "tuning": comparison.tuning,
+        "montecarlo_runs": comparison.montecarlo,
+        "metrics": [{"key": m.key, "label": m.label, "unit": m.unit, "definition": m.definition,
+                     "better": "higher" if m.higher_is_better else "lower"} for m in METRICS],
+        "cells": [
+            {**{k: v for k, v in r.items() if k != "values"},
+             "values": {k: _json_value(v) for k, v in r["values"].items()}}
+            for r in all_rows
+        ],
+        "first_places": {kind: first_places(all_rows, kind) for kind in comparison.kinds},
+        "cells_run": comparison.cells_run,
+        "cells_reused": comparison.cells_reused,
+        "seconds": comparison.seconds,
+    }  # fmt: skip
+
+
+def plot_ranks(comparison: Comparison, all_rows: list[dict[str, Any]], path: Path) -> list[Path]:
+    """The ranking heatmap: one panel per table, controllers by metrics, coloured by rank (1
+    green, last red), each square labelled with its rank; grey where a cell has no rank."""
+    from quadtrack.report import figures
+
+    plt = figures.plt  # type: ignore[attr-defined]  # figures is the Matplotlib importer
+    tables = _tables(all_rows)
+    used = [m for m in METRICS if any(r["ranks"][m.key] is not None for r in all_rows)] or list(
+        METRICS
+    )
+    n_c = len(comparison.controllers)
+    fig, axes = plt.subplots(
+        len(tables), 1, figsize=(1.0 + 0.75 * len(used), 0.6 + (0.32 * n_c + 0.55) * len(tables)),
+        squeeze=False,
+    )  # fmt: skip
+    cmap = plt.get_cmap("RdYlGn_r").with_extremes(bad="#dddddd")
+    titles = {s["name"]: s["name"] for s in comparison.scenarios}
+    for ax, table in zip(axes[:, 0], tables, strict=True):
+        grid = np.full((len(table), len(used)), np.nan)
+        for i, r in enumerate(table):
+            for j, m in enumerate(used):
+                got = r["ranks"][m.key]
+                if got is not None:
+                    grid[i, j] = got
+        ax.imshow(np.ma.masked_invalid(grid), cmap=cmap, vmin=1, vmax=max(n_c, 2), aspect="auto")
+        for (i, j), value in np.ndenumerate(grid):
+            if np.isfinite(value):
+                ax.text(j, i, f"{value:.0f}", ha="center", va="center", fontsize=7)
+        ax.set_yticks(range(len(table)), [r["controller"] for r in table], fontsize=7)
+        ax.set_xticks(
+            range(len(used)), [m.label for m in used], fontsize=7, rotation=35, ha="right"
+        )
+        first = table[0]
+        ax.set_title(f"{titles[first['scenario']]} — {first['case']} ({first['kind']} gains)",
+                     fontsize=8)  # fmt: skip
+    return figures._save(fig, path, (".png", ".svg"), title="Rank per metric (1 = best)")
+
+
+def write(comparison: Comparison) -> list[Path]:
+    """Write ``leaderboard.md``, ``.csv``, ``.json``, ``.html`` and ``ranks.png``/``.svg`` in
+    the comparison's folder, atomically; the files written."""
+    out = comparison.directory
+    all_rows = rows(comparison)
+    files = plot_ranks(comparison, all_rows, out / "ranks")
+    blocks = markdown(comparison, all_rows)
+    files.append(write_text(out / "leaderboard.md", _markdown_text(blocks, "ranks.png")))
+    files.append(write_text(out / "leaderboard.csv", _csv_text(all_rows)))
+    files.append(write_json(out / "leaderboard.json", summary(comparison, all_rows)))
+    files.append(write_text(out / "leaderboard.html", _html_text(blocks, out / "ranks.png")))
+    return files

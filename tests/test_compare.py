@@ -1,0 +1,239 @@
+"""quadtrack compare: cells equal 'quadtrack run', resume, the shared tuning budget, ranks;
+and what tune exposes per controller (LQR's weights log-uniform, the help's list)."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import subprocess
+import sys
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import optuna
+import pytest
+
+from quadtrack import cli, compare, controllers, scenarios, tuning
+from quadtrack.report import leaderboard
+
+# Two short scenarios (position control off: PD has none), two controllers compiled for the
+# other tests anyway.
+CLIMB = """
+name = "climb"
+title = "climb 0 -> 1 m"
+duration = 1.5
+record_every = 10
+controllers = ["pd"]
+position_control = false
+[[reference]]
+channel = "z"
+segments = [{ start = 0.0, target = 1.0 }]
+"""
+TILT = """
+name = "tilt"
+title = "level from a tilt"
+duration = 1.5
+record_every = 10
+controllers = ["pd"]
+position_control = false
+[initial]
+phi = 0.3
+theta = -0.2
+[[cases]]
+name = "calm"
+[[cases]]
+name = "gusty"
+disturbance = { bias = { z = 0.5 } }
+"""
+TWO = "pd,smc-bs"
+
+
+@pytest.fixture
+def files(tmp_path: Path) -> list[Path]:
+    out = []
+    for name, text in (("climb", CLIMB), ("tilt", TILT)):
+        path = tmp_path / f"{name}.toml"
+        path.write_text(text, encoding="utf-8")
+        out.append(path)
+    return out
+
+
+def _compare(files: list[Path], out: Path, *extra: str) -> dict[str, Any]:
+    argv = ["compare", "--scenarios", ",".join(map(str, files)), "--controllers", TWO,
+            "--out", str(out), "--json", *extra]  # fmt: skip
+    assert cli.main(argv) == 0
+    return dict(json.loads((out / "leaderboard.json").read_text(encoding="utf-8")))
+
+
+def test_cells_hold_the_metrics_quadtrack_run_prints(
+    files: list[Path], tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    board = _compare(files, tmp_path / "cmp")
+    capsys.readouterr()
+    cells = {(c["scenario"], c["case"], c["controller"]): c for c in board["cells"]}
+    assert len(cells) == 2 * 3  # two controllers x (one case + two cases)
+    for path in files:
+        scenario = scenarios.load(path)
+        for name in TWO.split(","):
+            text = path.read_text(encoding="utf-8").replace('["pd"]', f'["{name}"]')
+            single = path.with_name(f"{path.stem}-{name}.toml")
+            single.write_text(text, encoding="utf-8")
+            assert cli.main(["run", str(single), "--json"]) == 0
+            printed = json.loads(capsys.readouterr().out)
+            for case in scenario.cases:
+                run = printed[scenarios.run_label(name, case.name)]
+                cell = cells[(scenario.name, case.name, name)]
+                file = compare.cell_path(tmp_path / "cmp", "default", scenario.name, case.name,
+                                         name)  # fmt: skip
+                stored = json.loads(file.read_text(encoding="utf-8"))
+                assert stored["message"] == run["status"]
+                assert stored["signals"] == run["metrics"]
+                moved = [m for m in run["metrics"].values() if m.get("moved", True)]
+                times = [m["settling_time_s"] for m in moved]
+                expect = math.inf if None in times else max(times)
+                got = cell["values"]["settling_s"]
+                assert (math.inf if got == "inf" else got) == expect
+                assert cell["values"]["overshoot_pct"] == max(m["overshoot_pct"] for m in moved)
+    for suffix in ("md", "csv", "html", "json"):
+        assert (tmp_path / "cmp" / f"leaderboard.{suffix}").stat().st_size > 0
+    assert (tmp_path / "cmp" / "ranks.png").stat().st_size > 10_000
+    csv_rows = (tmp_path / "cmp" / "leaderboard.csv").read_text().splitlines()
+    assert len(csv_rows) == 1 + 6
+    # Ranks per metric, per table: each table of two completed cells ranks 1 and 1 or 2.
+    for c in board["cells"]:
+        assert c["ranks"]["settling_s"] in (1, 2) and c["ranks"]["tracking_rms_m"] is None
+
+
+def test_a_rerun_computes_only_the_missing_and_the_changed_cells(
+    files: list[Path], tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    out = tmp_path / "cmp"
+    first = _compare(files, out)
+    missing = compare.cell_path(out, "default", "tilt", "gusty", "smc-bs")
+    missing.unlink()
+    stale = compare.cell_path(out, "default", "climb", "nominal", "pd")
+    data = json.loads(stale.read_text(encoding="utf-8"))
+    data["identity"]["gains"]["kp_z"] = 99.0  # as if computed with other gains
+    stale.write_text(json.dumps(data), encoding="utf-8")
+    computed: list[tuple[str, int, str]] = []
+    real = compare._cell
+
+    def counting(scenario: Any, case: int, controller: str, gains: Any) -> Any:
+        computed.append((scenario.name, case, controller))
+        return real(scenario, case, controller, gains)
+
+    monkeypatch.setattr(compare, "_cell", counting)
+    again = _compare(files, out)
+    assert sorted(computed) == [("climb", 0, "pd"), ("tilt", 1, "smc-bs")]
+    assert again["cells_run"] == 2 and again["cells_reused"] == 4
+    assert [c["values"] for c in again["cells"]] == [c["values"] for c in first["cells"]]
+    assert not list(out.rglob(".*.tmp"))  # atomic writes leave no temporaries
+
+
+def test_tuned_cells_use_one_budget_for_every_controller(files: list[Path], tmp_path: Path) -> None:
+    out = tmp_path / "cmp"
+    board = _compare(files[:1], out, "--tuned", "--trials", "3", "--seed", "5")
+    budget = board["tuning_budget"]
+    assert budget["trials"] == 3 and budget["seed"] == 5 and budget["sampler"] == "tpe"
+    assert budget["objective"] == "settling+overshoot"
+    assert set(board["tuning"]) == {"climb | pd", "climb | smc-bs"}
+    for entry in board["tuning"].values():
+        assert entry["trials"] == 3 and entry["identity"]["budget"] == budget
+        assert entry["best_value"] <= entry["default_value"]
+    kinds = {(c["kind"], c["controller"]) for c in board["cells"]}
+    assert kinds == {(k, c) for k in ("default", "tuned") for c in TWO.split(",")}
+    tuned = compare.cell_path(out, "tuned", "climb", "nominal", "pd")
+    gains = json.loads(tuned.read_text(encoding="utf-8"))["identity"]["gains"]
+    assert {k: gains[k] for k in board["tuning"]["climb | pd"]["gains"]} == (
+        board["tuning"]["climb | pd"]["gains"]
+    )
+    # The same command again reads the studies' outcome back instead of tuning again.
+    assert _compare(files[:1], out, "--tuned", "--trials", "3", "--seed", "5")["cells_run"] == 0
+
+
+def test_ranks_share_ties_and_skip_cells_without_a_value() -> None:
+    got = leaderboard.rank({"a": 1.0, "b": None, "c": math.inf, "d": 1.0004, "e": 0.5})
+    assert got == {"a": 2, "b": None, "c": 4, "d": 2, "e": 1}
+    assert leaderboard.rank({"a": 90.0, "b": 100.0}, higher_is_better=True) == {"a": 2, "b": 1}
+    assert leaderboard.rank({"a": 1e-9, "b": 3e-8}) == {"a": 1, "b": 1}  # both print "< 1e-06"
+
+
+def test_a_cell_that_does_not_complete_is_marked_not_ranked(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    # PD with an attitude gain far too high for a 0.01 s step diverges.
+    text = TILT.replace("duration = 1.5", "duration = 1.0\ndt = 0.01") + (
+        "\n[gains.pd]\nkp_att = 40000.0\nkd_att = 4000.0\n"
+    )
+    path = tmp_path / "wild.toml"
+    path.write_text(text, encoding="utf-8")
+    found = compare.compare([scenarios.load(path)], tmp_path / "cmp", controllers_=("pd", "smc-bs"))
+    rows = leaderboard.rows(found)
+    pd_row = next(r for r in rows if r["controller"] == "pd")
+    assert pd_row["status"] != "completed"
+    assert all(v is None for v in pd_row["values"].values())
+    assert all(r is None for r in pd_row["ranks"].values())
+    leaderboard.write(found)
+    md = (tmp_path / "cmp" / "leaderboard.md").read_text(encoding="utf-8")
+    shown = pd_row["message"].split(" (")[0]
+    assert shown.startswith(pd_row["status"].split("_")[0])
+    line = next(ln for ln in md.splitlines() if ln.startswith(f"| pd | {shown} |"))
+    assert "(" not in line  # no rank
+
+
+def test_lqr_weights_are_sampled_log_uniform(tmp_path: Path) -> None:
+    scenario = dataclasses.replace(scenarios.load("I"), duration=0.5)
+    tuning.tune(scenario, "lqr", tmp_path, trials=6, seed=1)
+    study = optuna.load_study(study_name=None, storage=f"sqlite:///{tmp_path / 'study.db'}")
+    defaults = controllers.LQRGains()
+    ratios = []
+    for trial in study.trials[1:]:  # trial 0: the enqueued defaults
+        for i, weight in enumerate(defaults.q):
+            assert trial.distributions[f"q[{i}]"].log
+            ratios.append(trial.params[f"q[{i}]"] / weight)
+    logs = np.log10(ratios)
+    assert logs.max() - logs.min() > 1.5  # over decades: within /16 .. x16
+    # Log-uniform about the default: about half below it (uniform on [d/16, 16 d]: 6 %).
+    assert 0.25 < np.mean(logs < 0) < 0.75
+
+
+def test_tune_help_lists_every_controllers_gains(capsys: pytest.CaptureFixture[str]) -> None:
+    with pytest.raises(SystemExit):
+        cli.main(["tune", "--help"])
+    text = " ".join(capsys.readouterr().out.split())
+    for name in controllers.REGISTRY:
+        assert f"{name}:" in text
+        for key in tuning.gain_space(name):
+            assert key.split("[")[0] in text, (name, key)
+    assert "q[0..11], r[0..3]" in text and "r_literal" not in text
+    assert "ki_yaw" not in text  # 0 by default: not searched
+
+
+def test_gain_space_follows_the_dataclass_field_metadata(monkeypatch: pytest.MonkeyPatch) -> None:
+    @dataclasses.dataclass(frozen=True)
+    class Gains:
+        k: float = 2.0
+        exponent: float = dataclasses.field(default=1.5, metadata={"tune": (1.05, 1.95)})
+        mode_gain: float = dataclasses.field(default=3.0, metadata={"tune": False})
+        order: int = 3
+
+    monkeypatch.setitem(controllers.REGISTRY, "fake", (object, Gains))
+    assert tuning.gain_space("fake") == {"k": (0.5, 8.0), "exponent": (1.05, 1.95)}
+    assert "fake: k (each default /4 .. x4); exponent in [1.05, 1.95]" in tuning.describe_spaces()
+
+
+@pytest.mark.parametrize(
+    ("argv", "absent"),
+    [(["--help"], {"numpy", "numba"}), (["compare", "--help"], {"numpy", "numba"}),
+     (["tune", "--help"], {"numba", "optuna", "matplotlib"})],
+)  # fmt: skip
+def test_help_stays_light(argv: list[str], absent: set[str]) -> None:
+    probe = (
+        f"import quadtrack.cli as c, sys, json\ntry:\n    c.main({argv!r})\n"
+        "except SystemExit:\n    pass\nprint(json.dumps(sorted(sys.modules)))"
+    )
+    done = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True,
+                          check=True, timeout=120)  # fmt: skip
+    assert not set(json.loads(done.stdout.strip().splitlines()[-1])) & absent
