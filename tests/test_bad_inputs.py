@@ -256,6 +256,19 @@ ARG_CASES: list[tuple[str, list[str], str]] = [
     ("mc-out", ["montecarlo", "I", "--out", "notes.toml/x"], "--out notes.toml/x: cannot"),
     ("tune-out", ["tune", "I", "--controller", "pd", "--out", "notes.toml/x"], "--out notes"),
     ("run-save", ["run", "I", "--save", "notes.toml/runs.npz"], "--save notes.toml/runs.npz"),
+    ("compare-scenario", ["compare", "--scenarios", "I,V"], "unknown built-in scenario 'V'"),
+    ("compare-file", ["compare", "--scenarios", "missing.toml"], "missing.toml: no such"),
+    ("compare-no-scenario", ["compare", "--scenarios", ","], "--scenarios"),
+    ("compare-twice", ["compare", "--scenarios", "I,I"], "two scenarios are named 'I'"),
+    ("compare-controller", ["compare", "--controllers", "smc-bs,mpc"], "unknown controller 'mpc'"),
+    ("compare-no-controller", ["compare", "--controllers", ","], "--controllers"),
+    ("compare-mc-zero", ["compare", "--montecarlo", "0"], "montecarlo must be an integer >= 1"),
+    ("compare-mc-negative", ["compare", "--montecarlo", "-3"], "montecarlo"),
+    ("compare-mc-text", ["compare", "--montecarlo", "many"], "--montecarlo"),
+    ("compare-trials-zero", ["compare", "--tuned", "--trials", "0"], "trials must be"),
+    ("compare-trials-untuned", ["compare", "--trials", "5"], "--trials: the tuning budget"),
+    ("compare-objective", ["compare", "--tuned", "--objective", "fast"], "--objective"),
+    ("compare-out", ["compare", "--out", "notes.toml/x"], "--out notes.toml/x: cannot write"),
 ]
 
 

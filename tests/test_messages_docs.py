@@ -95,6 +95,13 @@ ARG_TRIGGERS = {
     "runs must be <= 1e+08, got N": ["montecarlo", "I", "-n", "1000000000"],
     "unknown controller 'X'; allowed: smc-bs, lqr, backstepping, pid, pd":
         ["montecarlo", "I", "--controllers", "mpc"],
+    "--controllers: give at least one controller name":
+        ["compare", "--scenarios", "I", "--controllers", ","],
+    "--scenarios: give at least one scenario": ["compare", "--scenarios", ","],
+    "--scenarios: two scenarios are named 'X'; give each file its own name":
+        ["compare", "--scenarios", "I,I", "--out", "cmp"],
+    "--trials: the tuning budget applies to --tuned only; add --tuned":
+        ["compare", "--trials", "5"],
     "a chunk of N runs would record N GiB; use a smaller --chunk (limit 4 GiB)":
         ["montecarlo", "I", "-n", "100000", "--chunk", "100000"],
     "DIR holds a different campaign (… differ); choose another --out, or delete the folder to "
