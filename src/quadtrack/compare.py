@@ -10,8 +10,10 @@ N-run robustness campaign (:func:`quadtrack.montecarlo.run_campaign`) with the s
 
 One cell is one controller, one gain set (``default`` or ``tuned``), one case of one scenario.
 Its numbers are those ``quadtrack run`` prints for the same case (the per-signal metrics of
-:func:`quadtrack.metrics.regulation_metrics`), reduced to one value per metric as
-:data:`METRICS` says; a run that does not complete has a status and no metrics. Each finished
+:func:`quadtrack.metrics.regulation_metrics`, or for a scenario that tracks a path
+:func:`quadtrack.metrics.tracking_metrics` with the scenario's transient and tolerance), reduced
+to one value per metric as :data:`METRICS` says; a run that does not complete has a status and
+no metrics. Each finished
 cell is written as one JSON file, atomically, under ``DIR/cells/``, together with what it was
 computed from (quadtrack's version, the scenario file's hash, the gains, the campaign size);
 running the same comparison again reads the cells whose inputs are unchanged and computes the
@@ -49,7 +51,6 @@ if TYPE_CHECKING:
 
 FORMAT = "quadtrack-compare-1"
 KINDS = ("default", "tuned")
-SETTLING_BAND = 0.02  # what regulation_metrics (and so quadtrack run) uses
 
 
 @dataclass(frozen=True)
@@ -78,6 +79,8 @@ METRICS: tuple[Metric, ...] = (
     Metric("tracking_rms_m", "tracking RMS", "m",
            "RMS position error after the transient (tracking scenarios only: "
            "quadtrack.metrics.tracking_metrics)"),
+    Metric("tracking_max_m", "tracking max", "m",
+           "largest position error after the transient (tracking scenarios only)"),
     Metric("effort_u1", "effort U1-mg", "N^2 s",
            "integral of (U1 - m g)^2 over the run: thrust beyond what hovering needs"),
     Metric("effort_u2", "effort U2", "N^2 s", "integral of U2^2 over the run"),
@@ -143,13 +146,20 @@ def _slug(text: str) -> str:
 def is_tracking(scenario: Scenario) -> bool:
     """Whether ``scenario`` follows a path (tracking metrics) rather than regulating to steps.
 
-    A scenario says so itself (a ``tracking`` attribute) or by a reference with a path; the
-    paper's four do neither.
+    A scenario says so itself (its ``is_tracking``: the reference is a path); a scenario of a
+    quadtrack without paths never is.
     """
-    flag = getattr(scenario, "tracking", None)
-    if isinstance(flag, bool):
-        return flag
-    return getattr(scenario.reference, "path", None) is not None
+    flag = getattr(scenario, "is_tracking", None)
+    return flag if isinstance(flag, bool) else False
+
+
+def _tracking_settings(scenario: Scenario) -> tuple[float, ...]:
+    """The scenario's transient and tolerance of the tracking metrics, if it has them."""
+    settings: Any = getattr(scenario, "tracking", None)
+    transient, tolerance = (getattr(settings, k, None) for k in ("transient", "tolerance"))
+    if transient is None or tolerance is None:
+        return ()
+    return (float(transient), float(tolerance))
 
 
 def tracking_available() -> bool:
@@ -170,9 +180,11 @@ def cell_metrics(result: SimResult, scenario: Scenario) -> dict[str, Any]:
     """The numbers of one completed run: per-signal metrics (as ``quadtrack run`` prints
     them), the cell's value of each metric of :data:`METRICS` (``None`` where it does not
     apply; ``inf`` settling: not settled) and the tracking metrics where they apply."""
-    signals = metrics.regulation_metrics(result, scenario.initial_state)
     tracking = is_tracking(scenario)
-    moved = [] if tracking else [m for m in signals.values() if m.get("moved", True)]
+    # A path has tracking metrics; step metrics of a moving reference would mislead (what
+    # quadtrack run prints, too).
+    signals = None if tracking else metrics.regulation_metrics(result, scenario.initial_state)
+    moved = [m for m in (signals or {}).values() if m.get("moved", True)]
     values: dict[str, Any] = dict.fromkeys(METRIC_KEYS)
     values["settling_s"] = _worst([m["settling_time_s"] for m in moved])
     if moved:
@@ -180,9 +192,10 @@ def cell_metrics(result: SimResult, scenario: Scenario) -> dict[str, Any]:
         values["steady_state_error_pct"] = max(m["steady_state_error_pct"] for m in moved)
     out: dict[str, Any] = {"signals": signals, "tracking": None}
     if tracking and tracking_available():
-        found = metrics.tracking_metrics(result)  # type: ignore[attr-defined]
+        found = metrics.tracking_metrics(result, *_tracking_settings(scenario))  # type: ignore[attr-defined]
         out["tracking"] = found
         values["tracking_rms_m"] = float(found["rms_position_error_m"])
+        values["tracking_max_m"] = float(found["max_position_error_m"])
     u = np.array(result.inputs[:, :4], dtype=float)
     u[:, 0] -= scenario.params.m * scenario.params.g  # what hovering needs costs nothing
     for k, v in enumerate(metrics.control_effort(result.t, u)):
