@@ -237,3 +237,32 @@ def test_help_stays_light(argv: list[str], absent: set[str]) -> None:
     done = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True,
                           check=True, timeout=120)  # fmt: skip
     assert not set(json.loads(done.stdout.strip().splitlines()[-1])) & absent
+
+
+def test_montecarlo_cells_report_the_campaign_success_rate_and_p95(
+    files: list[Path], tmp_path: Path
+) -> None:
+    from quadtrack import montecarlo
+
+    longer = tmp_path / "longer.toml"  # long enough for z to settle at the nominal vehicle
+    longer.write_text(CLIMB.replace("duration = 1.5", "duration = 4.0"), encoding="utf-8")
+    board = _compare([longer], tmp_path / "cmp", "--montecarlo", "12")
+    assert board["montecarlo_runs"] == 12
+    scenario = scenarios.load(longer)
+    for name in TWO.split(","):
+        alone = montecarlo.run_campaign(
+            scenario, tmp_path / f"mc-{name}", n=12, controllers=(name,)
+        )
+        expect = alone.summary[scenarios.run_label(name, "nominal")]
+        cell = next(c for c in board["cells"] if c["controller"] == name)
+        assert cell["values"]["mc_success_pct"] == pytest.approx(100 * expect["success_rate"])
+        # z is the one signal that moves: the cell's settling time is z's, and its 95th
+        # percentile is "not settled" when more than 5 % of the runs miss the band (PD has no
+        # integral action: a perturbed mass leaves z off), else within z's spread.
+        p95 = cell["values"]["mc_settling_p95_s"]
+        if expect["success_rate"] < 0.95:
+            assert p95 == "inf"
+        else:
+            z = expect["metrics"]["z_settling_time_s"]
+            assert z["median"] <= p95 <= z["max"]
+        assert cell["ranks"]["mc_success_pct"] in (1, 2)

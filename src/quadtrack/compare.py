@@ -92,11 +92,12 @@ METRICS: tuple[Metric, ...] = (
     Metric("chattering_u3", "chattering U3", "N/s", "total variation of U3 per second"),
     Metric("chattering_u4", "chattering U4", "N m/s", "total variation of U4 per second"),
     Metric("mc_success_pct", "MC success", "%",
-           "Monte Carlo: runs that completed with every signal that moves settled, in %",
+           "Monte Carlo: runs that completed with every signal that moves settled, in % (on a "
+           "path: runs that completed)",
            higher_is_better=True),
     Metric("mc_settling_p95_s", "MC settling p95", "s",
            "Monte Carlo: 95th percentile over the runs of the cell's settling time (a run that "
-           "fails or does not settle counts as not settled)"),
+           "fails or does not settle counts as not settled; regulation scenarios only)"),
 )  # fmt: skip
 METRIC_KEYS = tuple(m.key for m in METRICS)
 
@@ -200,6 +201,7 @@ def cell_metrics(result: SimResult, scenario: Scenario) -> dict[str, Any]:
     u[:, 0] -= scenario.params.m * scenario.params.g  # what hovering needs costs nothing
     for k, v in enumerate(metrics.control_effort(result.t, u)):
         values[f"effort_u{k + 1}"] = v
+    # Chattering of U1 is that of U1 - m g: the offset has no variation.
     for k, v in enumerate(metrics.chattering_index(result.t, u)):
         values[f"chattering_u{k + 1}"] = v
     out["values"] = values
@@ -321,12 +323,15 @@ def _campaign(
             times = data[f"{signal}_settling_time_s"][mine].astype(float)
             worst = np.fmax(worst, np.where(np.isfinite(times), times, np.inf))
         # An observed value, not an interpolation (which would be undefined next to inf).
-        p95 = float(np.percentile(worst, 95, method="inverted_cdf"))
+        p95: float | None = float(np.percentile(worst, 95, method="inverted_cdf"))
+        success = entry["success_rate"]
+        if is_tracking(scenario):  # settling to the path's last point says nothing here
+            p95, success = None, float(completed.mean())
         out[case.name] = {
             "runs": entry["runs"],
             "status": entry["status"],
             "events": entry["events"],
-            "success_rate": entry["success_rate"],
+            "success_rate": success,
             "settling_p95_s": p95,
             "folder": str(folder),
         }
