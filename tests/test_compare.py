@@ -266,3 +266,21 @@ def test_montecarlo_cells_report_the_campaign_success_rate_and_p95(
             z = expect["metrics"]["z_settling_time_s"]
             assert z["median"] <= p95 <= z["max"]
         assert cell["ranks"]["mc_success_pct"] in (1, 2)
+
+
+def test_a_controller_with_nothing_to_tune_runs_its_defaults_in_the_tuned_table(
+    files: list[Path], tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    real = tuning.search_space
+
+    def nothing_for_pd(scenario: Any, controller: str) -> Any:
+        if controller == "pd":
+            raise tuning.ConfigurationError("pd has no scalar gains to tune")
+        return real(scenario, controller)
+
+    monkeypatch.setattr(tuning, "search_space", nothing_for_pd)
+    board = _compare(files[:1], tmp_path / "cmp", "--tuned", "--trials", "2")
+    assert board["tuning"]["climb | pd"]["trials"] == 0
+    assert board["tuning"]["climb | smc-bs"]["trials"] == 2
+    pd = {c["kind"]: c["values"] for c in board["cells"] if c["controller"] == "pd"}
+    assert pd["tuned"] == pd["default"]

@@ -214,6 +214,17 @@ def _gains(controller: str, overrides: dict[str, Any] | None) -> dict[str, Any]:
     return {k: list(v) if isinstance(v, tuple) else v for k, v in resolved.items()}
 
 
+def code_fingerprint() -> str:
+    """A hash of quadtrack's Python sources: a cell computed by other code is computed again
+    (the version alone does not change while a checkout is edited)."""
+    digest = hashlib.sha256()
+    package = Path(quadtrack.__file__).parent
+    for file in sorted(package.rglob("*.py")):
+        digest.update(file.relative_to(package).as_posix().encode())
+        digest.update(file.read_bytes())
+    return digest.hexdigest()[:16]
+
+
 def _digest(data: Any) -> str:
     return hashlib.sha256(json.dumps(data, sort_keys=True).encode()).hexdigest()[:16]
 
@@ -261,11 +272,19 @@ class _Tuner:
             "controller": controller,
             "budget": self.budget.as_dict(),
             "quadtrack": quadtrack.__version__,
+            "code": code_fingerprint(),
         }
         kept = _read(folder / "tuned.json")
-        if kept is None or kept.get("identity") != identity:
-            from quadtrack import tuning
+        from quadtrack import tuning
 
+        try:
+            tuning.search_space(scenario, controller)
+        except ConfigurationError:  # nothing to tune: its tuned cells run its defaults
+            kept = {"identity": identity, "trials": 0, "default_value": None,
+                    "best_value": None, "first_better_trial": None, "seconds": 0.0,
+                    "gains": dict(scenario.gains.get(controller, {})),
+                    "note": "nothing to tune: the defaults"}  # fmt: skip
+        if kept is None or kept.get("identity") != identity:
             started = time.perf_counter()
             outcome = tuning.tune(
                 scenario, controller, folder, trials=self.budget.trials,
@@ -423,6 +442,7 @@ def compare(
         for k in range(len(s.cases))
     ]
     hashes = {s.name: hashlib.sha256(s.text.encode()).hexdigest() for s in chosen_scenarios}
+    code = code_fingerprint()
     comparison = Comparison(
         out,
         [{"name": s.name, "title": s.title, "cases": [c.name for c in s.cases],
@@ -440,6 +460,7 @@ def compare(
         identity = {
             "format": FORMAT,
             "quadtrack": quadtrack.__version__,
+            "code": code,
             "scenario_sha256": hashes[scenario.name],
             "case": case_name,
             "controller": controller,

@@ -215,12 +215,16 @@ def markdown(comparison: Comparison, all_rows: list[dict[str, Any]]) -> list[tup
             "first better at trial",
         ]
         body = [
-            [key, str(t["trials"]), f"{t['default_value']:.4g}", f"{t['best_value']:.4g}",
+            [key, str(t["trials"]), _objective(t["default_value"]), _objective(t["best_value"]),
              "never" if t["first_better_trial"] is None else str(t["first_better_trial"])]
             for key, t in comparison.tuning.items()
         ]  # fmt: skip
         blocks.append(("table", (head, body)))
     return blocks
+
+
+def _objective(value: float | None) -> str:
+    return "—" if value is None else f"{value:.4g}"
 
 
 def _markdown_text(blocks: list[tuple[str, Any]], image: str) -> str:
