@@ -11,7 +11,7 @@ from pathlib import Path
 from typing import Any, NoReturn
 
 import quadtrack
-from quadtrack.errors import QuadtrackError
+from quadtrack.errors import MissingExtraError, QuadtrackError
 from quadtrack.io import check_writable
 
 
@@ -185,10 +185,15 @@ def _compare(args: argparse.Namespace) -> int:
     )
     controllers = _names(args.controllers)
     try:
+        progress = _progress_bar("cell", args.json, "mc" if args.montecarlo else "tune")
+    except MissingExtraError:  # tqdm comes with either extra; plain compare needs neither
+        if args.tuned or args.montecarlo is not None:
+            raise
+        progress = None
+    try:
         found = compare.compare(
             chosen, out, controllers_=None if controllers is None else tuple(controllers),
-            tuned=args.tuned, budget=budget, montecarlo=args.montecarlo,
-            progress=_progress_bar("cell", args.json, "tune"),
+            tuned=args.tuned, budget=budget, montecarlo=args.montecarlo, progress=progress,
         )  # fmt: skip
     except KeyboardInterrupt:
         print(

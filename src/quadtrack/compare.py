@@ -41,6 +41,7 @@ import numpy as np
 
 import quadtrack
 from quadtrack import controllers, metrics
+from quadtrack._extras import require
 from quadtrack.engine.result import SimResult, Status
 from quadtrack.errors import ConfigurationError, ParameterError
 from quadtrack.io import write_json
@@ -423,6 +424,10 @@ def compare(
     )
     budget = (budget or Budget()) if tuned else None
     _check(chosen, montecarlo, budget)
+    if tuned:  # refused before any cell is computed, not after the default ones
+        require("optuna", "tune")
+    if montecarlo is not None:
+        require("pyarrow", "mc")
     names = [s.name for s in chosen_scenarios]
     twice = sorted({n for n in names if names.count(n) > 1})
     if twice:

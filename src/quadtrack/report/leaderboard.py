@@ -208,7 +208,7 @@ def markdown(comparison: Comparison, all_rows: list[dict[str, Any]]) -> list[tup
     if comparison.tuning:
         blocks.append(("h2", "Tuning (the same budget for each)"))
         head = [
-            "scenario | controller",
+            "scenario / controller",
             "trials",
             "objective at defaults",
             "tuned",
