@@ -284,3 +284,50 @@ def test_a_controller_with_nothing_to_tune_runs_its_defaults_in_the_tuned_table(
     assert board["tuning"]["climb | smc-bs"]["trials"] == 2
     pd = {c["kind"]: c["values"] for c in board["cells"] if c["controller"] == "pd"}
     assert pd["tuned"] == pd["default"]
+
+
+HELIX = """
+name = "short-helix"
+title = "a short helix"
+duration = 3.0
+record_every = 10
+controllers = ["CTRL"]
+[initial]
+z = 1.0
+[path]
+type = "helix"
+radius = 1.0
+angular_rate = 0.5
+climb_rate = 0.1
+center = [-1.0, 0.0, 1.0]
+[tracking]
+transient = 1.0
+tolerance = 0.05
+"""
+
+
+def test_a_path_scenario_has_the_tracking_metrics_quadtrack_run_prints(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    path = tmp_path / "helix.toml"
+    path.write_text(HELIX.replace('["CTRL"]', '["smc-bs"]'), encoding="utf-8")
+    board = _compare([path], tmp_path / "cmp")
+    capsys.readouterr()
+    for name in TWO.split(","):
+        single = tmp_path / f"helix-{name}.toml"
+        single.write_text(HELIX.replace("CTRL", name), encoding="utf-8")
+        assert cli.main(["run", str(single), "--json"]) == 0
+        run = json.loads(capsys.readouterr().out)[scenarios.run_label(name, "nominal")]
+        file = compare.cell_path(tmp_path / "cmp", "default", "short-helix", "nominal", name)
+        stored = json.loads(file.read_text(encoding="utf-8"))
+        cell = next(c for c in board["cells"] if c["controller"] == name)
+        assert stored["message"] == run["status"]
+        if "tracking" not in run:  # a run that did not complete has no metrics
+            assert cell["status"] != "completed" and stored["tracking"] is None
+            continue
+        assert stored["tracking"] == run["tracking"] and stored["signals"] is None
+        values = cell["values"]
+        assert values["tracking_rms_m"] == run["tracking"]["rms_position_error_m"]
+        assert values["tracking_max_m"] == run["tracking"]["max_position_error_m"]
+        assert values["settling_s"] is None and values["overshoot_pct"] is None
+    assert board["scenarios"][0]["tracking"] is True

@@ -52,6 +52,7 @@ if TYPE_CHECKING:
 
 FORMAT = "quadtrack-compare-1"
 KINDS = ("default", "tuned")
+PATH_OBJECTIVE = "tracking"  # what a path scenario is tuned on, where tuning offers it
 
 
 @dataclass(frozen=True)
@@ -82,6 +83,9 @@ METRICS: tuple[Metric, ...] = (
            "quadtrack.metrics.tracking_metrics)"),
     Metric("tracking_max_m", "tracking max", "m",
            "largest position error after the transient (tracking scenarios only)"),
+    Metric("tracking_within_pct", "on the path", "%",
+           "share of the time after the transient with the position error within the scenario's "
+           "tolerance (tracking scenarios only)", higher_is_better=True),
     Metric("effort_u1", "effort U1-mg", "N^2 s",
            "integral of (U1 - m g)^2 over the run: thrust beyond what hovering needs"),
     Metric("effort_u2", "effort U2", "N^2 s", "integral of U2^2 over the run"),
@@ -112,9 +116,19 @@ class Budget:
     sampler: str = "tpe"
     seed: int = 0
 
+    def objective_for(self, scenario: Scenario) -> str:
+        """The objective a scenario is tuned on: ``objective`` for steps; for a path, the
+        ``tracking`` objective where this quadtrack has one (steps' settling times mean
+        nothing on a path)."""
+        if scenario.is_tracking and PATH_OBJECTIVE in OBJECTIVES:
+            return PATH_OBJECTIVE
+        return self.objective
+
     def as_dict(self) -> dict[str, Any]:
         """Plain dictionary, with the parts of the search that are fixed."""
-        return {**dataclasses.asdict(self), "constraints": [], "case": "first case",
+        path = PATH_OBJECTIVE if PATH_OBJECTIVE in OBJECTIVES else self.objective
+        return {**dataclasses.asdict(self), "path_objective": path, "constraints": [],
+                "case": "first case",
                 "start": "the controller's defaults (enqueued as trial 0)"}  # fmt: skip
 
     @property
@@ -145,30 +159,6 @@ def _slug(text: str) -> str:
     return re.sub(r"[^A-Za-z0-9_.+-]", "_", text)
 
 
-def is_tracking(scenario: Scenario) -> bool:
-    """Whether ``scenario`` follows a path (tracking metrics) rather than regulating to steps.
-
-    A scenario says so itself (its ``is_tracking``: the reference is a path); a scenario of a
-    quadtrack without paths never is.
-    """
-    flag = getattr(scenario, "is_tracking", None)
-    return flag if isinstance(flag, bool) else False
-
-
-def _tracking_settings(scenario: Scenario) -> tuple[float, ...]:
-    """The scenario's transient and tolerance of the tracking metrics, if it has them."""
-    settings: Any = getattr(scenario, "tracking", None)
-    transient, tolerance = (getattr(settings, k, None) for k in ("transient", "tolerance"))
-    if transient is None or tolerance is None:
-        return ()
-    return (float(transient), float(tolerance))
-
-
-def tracking_available() -> bool:
-    """Whether this quadtrack computes tracking metrics (``metrics.tracking_metrics``)."""
-    return callable(getattr(metrics, "tracking_metrics", None))
-
-
 def _worst(values: list[float | None]) -> float | None:
     """The largest value, ``inf`` if one is None (not settled), None if there are none."""
     if not values:
@@ -182,7 +172,7 @@ def cell_metrics(result: SimResult, scenario: Scenario) -> dict[str, Any]:
     """The numbers of one completed run: per-signal metrics (as ``quadtrack run`` prints
     them), the cell's value of each metric of :data:`METRICS` (``None`` where it does not
     apply; ``inf`` settling: not settled) and the tracking metrics where they apply."""
-    tracking = is_tracking(scenario)
+    tracking = scenario.is_tracking
     # A path has tracking metrics; step metrics of a moving reference would mislead (what
     # quadtrack run prints, too).
     signals = None if tracking else metrics.regulation_metrics(result, scenario.initial_state)
@@ -193,11 +183,13 @@ def cell_metrics(result: SimResult, scenario: Scenario) -> dict[str, Any]:
         values["overshoot_pct"] = max(m["overshoot_pct"] for m in moved)
         values["steady_state_error_pct"] = max(m["steady_state_error_pct"] for m in moved)
     out: dict[str, Any] = {"signals": signals, "tracking": None}
-    if tracking and tracking_available():
-        found = metrics.tracking_metrics(result, *_tracking_settings(scenario))  # type: ignore[attr-defined]
+    if tracking:
+        settings = scenario.tracking
+        found = metrics.tracking_metrics(result, settings.transient, settings.tolerance)
         out["tracking"] = found
         values["tracking_rms_m"] = float(found["rms_position_error_m"])
         values["tracking_max_m"] = float(found["max_position_error_m"])
+        values["tracking_within_pct"] = 100.0 * float(found["time_within_tolerance"])
     u = np.array(result.inputs[:, :4], dtype=float)
     u[:, 0] -= scenario.params.m * scenario.params.g  # what hovering needs costs nothing
     for k, v in enumerate(metrics.control_effort(result.t, u)):
@@ -281,7 +273,7 @@ class _Tuner:
         try:
             tuning.search_space(scenario, controller)
         except ConfigurationError:  # nothing to tune: its tuned cells run its defaults
-            kept = {"identity": identity, "trials": 0, "default_value": None,
+            kept = {"identity": identity, "trials": 0, "objective": None, "default_value": None,
                     "best_value": None, "first_better_trial": None, "seconds": 0.0,
                     "gains": dict(scenario.gains.get(controller, {})),
                     "note": "nothing to tune: the defaults"}  # fmt: skip
@@ -289,12 +281,13 @@ class _Tuner:
             started = time.perf_counter()
             outcome = tuning.tune(
                 scenario, controller, folder, trials=self.budget.trials,
-                objective=self.budget.objective, sampler=self.budget.sampler,
+                objective=self.budget.objective_for(scenario), sampler=self.budget.sampler,
                 seed=self.budget.seed,
             )  # fmt: skip
             kept = {
                 "identity": identity,
                 "trials": outcome.trials,
+                "objective": self.budget.objective_for(scenario),
                 "default_value": outcome.default_value,
                 "best_value": outcome.best_value,
                 "first_better_trial": outcome.first_better_trial,
@@ -345,7 +338,7 @@ def _campaign(
         # An observed value, not an interpolation (which would be undefined next to inf).
         p95: float | None = float(np.percentile(worst, 95, method="inverted_cdf"))
         success = entry["success_rate"]
-        if is_tracking(scenario):  # settling to the path's last point says nothing here
+        if scenario.is_tracking:  # settling to the path's last point says nothing here
             p95, success = None, float(completed.mean())
         out[case.name] = {
             "runs": entry["runs"],
@@ -451,7 +444,7 @@ def compare(
     comparison = Comparison(
         out,
         [{"name": s.name, "title": s.title, "cases": [c.name for c in s.cases],
-          "tracking": is_tracking(s), "source": s.source} for s in chosen_scenarios],
+          "tracking": s.is_tracking, "source": s.source} for s in chosen_scenarios],
         chosen, kinds, budget, montecarlo, [],
     )  # fmt: skip
     campaigns: dict[tuple[str, str, str], dict[str, Any]] = {}
@@ -472,7 +465,6 @@ def compare(
             "kind": kind,
             "gains": gains,
             "montecarlo": montecarlo,
-            "tracking_metrics": tracking_available() and is_tracking(scenario),
         }
         path = cell_path(out, kind, scenario.name, case_name, controller)
         kept = _read(path)
@@ -537,7 +529,5 @@ __all__ = [
     "cell_metrics",
     "cell_path",
     "compare",
-    "is_tracking",
     "number",
-    "tracking_available",
 ]

@@ -140,6 +140,9 @@ def _settings_text(comparison: Comparison) -> list[str]:
             f"{b.objective} of the scenario's first case, no constraints, starting from the "
             "controller's default gains (`quadtrack tune`); the tuned gains then run every case."
         )
+        path = b.as_dict()["path_objective"]
+        if any(s["tracking"] for s in comparison.scenarios) and path != b.objective:
+            lines[-1] += f" Scenarios that fly a path are tuned on the objective {path} instead."
     else:
         lines.append("Default gains only (add `--tuned` to compare each tuned the same way).")
     if comparison.montecarlo is not None:
@@ -147,13 +150,14 @@ def _settings_text(comparison: Comparison) -> list[str]:
             f"Monte Carlo: {comparison.montecarlo} perturbed runs per cell, the scenario's "
             "`[montecarlo]` spreads and seed (`quadtrack montecarlo`)."
         )
+    higher = " and ".join(m.label for m in METRICS if m.higher_is_better)
     lines.append(
         "Each cell is one run, as `quadtrack run` makes it; its numbers reduce the run's "
         "per-signal metrics to one value per metric, the worst signal (never a sum or a "
         "weighted score). Ranks are per metric within each table: 1 is best (lowest; highest "
-        "for the Monte Carlo success rate), equal values as printed (3 significant figures) "
-        "share a rank, a run that did not complete has its status and no rank, and "
-        "'not settled' ranks after every settled cell."
+        f"for {higher}), equal values as printed (3 significant figures) share a rank, a run "
+        "that did not complete has its status and no rank, and 'not settled' ranks after every "
+        "settled cell."
     )
     return lines
 
@@ -210,12 +214,14 @@ def markdown(comparison: Comparison, all_rows: list[dict[str, Any]]) -> list[tup
         head = [
             "scenario / controller",
             "trials",
-            "objective at defaults",
+            "objective",
+            "at defaults",
             "tuned",
             "first better at trial",
         ]
         body = [
-            [key, str(t["trials"]), _objective(t["default_value"]), _objective(t["best_value"]),
+            [key, str(t["trials"]), str(t.get("objective") or "—"), _objective(t["default_value"]),
+             _objective(t["best_value"]),
              "never" if t["first_better_trial"] is None else str(t["first_better_trial"])]
             for key, t in comparison.tuning.items()
         ]  # fmt: skip
