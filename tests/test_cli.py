@@ -152,6 +152,8 @@ A_FILE = "FILE is a file, not a folder"
          A_FILE),
         (["tune", "I", "--controller", "pd", "--out", "FILE/t"], "quadtrack.tuning.tune",
          "--out FILE/t", NOT_A_DIRECTORY),
+        (["compare", "--scenarios", "I", "--out", "FILE/c"], "quadtrack.compare.compare",
+         "--out FILE/c", NOT_A_DIRECTORY),
         (["run", "I", "--save", "FILE/runs.npz"], "quadtrack.scenarios.Scenario.run",
          "--save FILE/runs.npz", A_FILE),
         (["run", "I", "--mc-run", "0", "--save", "FILE/r.npz"], "quadtrack.montecarlo.replay",
