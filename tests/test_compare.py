@@ -331,3 +331,33 @@ def test_a_path_scenario_has_the_tracking_metrics_quadtrack_run_prints(
         assert values["tracking_max_m"] == run["tracking"]["max_position_error_m"]
         assert values["settling_s"] is None and values["overshoot_pct"] is None
     assert board["scenarios"][0]["tracking"] is True
+
+
+@pytest.mark.slow
+def test_sigkill_midway_then_rerun_keeps_every_finished_cell(tmp_path: Path) -> None:
+    import os
+    import signal
+    import time
+
+    paths = []
+    for k in range(6):  # 20 s runs, enough cells: the kill lands between two of them
+        path = tmp_path / f"s{k}.toml"
+        path.write_text(CLIMB.replace('"climb"', f'"s{k}"').replace("1.5", "20.0"), "utf-8")
+        paths.append(path)
+    out = tmp_path / "cmp"
+    names = ",".join(map(str, paths))
+    argv = [sys.executable, "-m", "quadtrack.cli", "compare", "--scenarios", names,
+            "--controllers", TWO, "--out", str(out), "--json"]  # fmt: skip
+    proc = subprocess.Popen(argv, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and len(list(out.glob("cells/*/*/*.json"))) < 3:
+        time.sleep(0.05)
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait()
+    before = {p: p.read_bytes() for p in out.glob("cells/*/*/*.json")}
+    assert 3 <= len(before) < 12, "the kill must land midway"
+    done = subprocess.run(argv, capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    board = json.loads(done.stdout)
+    assert board["cells_reused"] == len(before) and board["cells_run"] == 12 - len(before)
+    assert all(p.read_bytes() == data for p, data in before.items())
