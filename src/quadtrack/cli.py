@@ -149,8 +149,8 @@ def _tune(args: argparse.Namespace) -> int:
     if args.json:
         print((out / "comparison.json").read_text(encoding="utf-8"), end="")
         return 0
-    print(f"{found.trials} trials; objective {args.objective}: defaults {found.default_value:.4g}, "
-          f"best {found.best_value:.4g}")  # fmt: skip
+    print(f"{found.trials} trials; objective {found.objective}: defaults "
+          f"{found.default_value:.4g}, best {found.best_value:.4g}")  # fmt: skip
     if found.first_better_trial is not None:
         print(f"first better than the defaults at trial {found.first_better_trial}")
     print((out / "best_gains.toml").read_text(encoding="utf-8"), end="")
@@ -390,12 +390,12 @@ def build_parser() -> argparse.ArgumentParser:
         "show", help="print a built-in scenario file, or the commented template (to copy)"
     )
     shown = show.add_mutually_exclusive_group(required=True)  # exactly one of the two
-    shown.add_argument("name", nargs="?", help="built-in scenario name (I, II, III, IV)")
+    shown.add_argument("name", nargs="?", help="built-in scenario name (see quadtrack list)")
     shown.add_argument("--template", action="store_true",
                        help="a template listing every key with its default, commented")  # fmt: skip
     show.set_defaults(handler=_show)
     run = commands.add_parser("run", help="run a scenario file (or a built-in name)")
-    run.add_argument("scenario", help="path to a scenario TOML file, or I, II, III, IV")
+    run.add_argument("scenario", help="a scenario TOML file, or a built-in name (quadtrack list)")
     run.add_argument("--json", action="store_true", help="print the metrics as JSON")
     run.add_argument("--save", metavar="FILE", help="save the time series and metadata (.npz)")
     run.add_argument(
@@ -410,7 +410,7 @@ def build_parser() -> argparse.ArgumentParser:
     mc = commands.add_parser(
         "montecarlo", help="robustness campaign: perturbed vehicles, states, disturbances"
     )
-    mc.add_argument("scenario", help="path to a scenario TOML file, or I, II, III, IV")
+    mc.add_argument("scenario", help="a scenario TOML file, or a built-in name (quadtrack list)")
     mc.add_argument("-n", type=int, help="number of runs (default: the file's montecarlo.runs)")
     mc.add_argument("--controllers", help="comma-separated controllers (default: the file's)")
     mc.add_argument("--seed", type=int, help="campaign seed (default: the file's seed)")
@@ -426,9 +426,12 @@ def build_parser() -> argparse.ArgumentParser:
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )  # fmt: skip
     tn.epilog_factory = _tune_epilog  # type: ignore[attr-defined]
-    tn.add_argument("scenario", help="path to a scenario TOML file, or I, II, III, IV")
+    tn.add_argument("scenario", help="a scenario TOML file, or a built-in name (quadtrack list)")
     tn.add_argument("--controller", required=True, help="controller to tune")
-    tn.add_argument("--objective", default="settling+overshoot", choices=OBJECTIVES)
+    tn.add_argument(
+        "--objective", choices=OBJECTIVES,
+        help="default: tracking for a scenario with a [path], else settling+overshoot",
+    )  # fmt: skip
     tn.add_argument("--constraint", action="append", choices=CONSTRAINTS,
                     help="add a penalised constraint (repeatable)")  # fmt: skip
     tn.add_argument("--trials", type=int, default=100, help="trials in the study (default 100)")
