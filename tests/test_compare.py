@@ -361,3 +361,24 @@ def test_sigkill_midway_then_rerun_keeps_every_finished_cell(tmp_path: Path) -> 
     board = json.loads(done.stdout)
     assert board["cells_reused"] == len(before) and board["cells_run"] == 12 - len(before)
     assert all(p.read_bytes() == data for p, data in before.items())
+
+
+def test_montecarlo_on_a_path_reports_the_campaign_success_and_the_rms_p95(
+    tmp_path: Path,
+) -> None:
+    from quadtrack import montecarlo
+
+    path = tmp_path / "helix.toml"
+    path.write_text(HELIX.replace("CTRL", "smc-bs"), encoding="utf-8")
+    scenario = scenarios.load(path)
+    found = compare.compare([scenario], tmp_path / "cmp", controllers_=("smc-bs",), montecarlo=6)
+    cell = found.cells[0]
+    alone = montecarlo.run_campaign(scenario, tmp_path / "mc", n=6, controllers=("smc-bs",))
+    expect = alone.summary[scenarios.run_label("smc-bs", "nominal")]
+    assert cell["montecarlo"]["success_rate"] == expect["success_rate"]
+    assert cell["values"]["mc_settling_p95_s"] is None
+    rms = expect["metrics"]["tracking_rms_position_error_m"]
+    p95 = compare.number(cell["values"]["mc_tracking_p95_m"])
+    assert p95 is not None
+    if expect["status"]["completed"] == 6:
+        assert rms["median"] <= p95 <= rms["max"]

@@ -98,11 +98,14 @@ METRICS: tuple[Metric, ...] = (
     Metric("chattering_u4", "chattering U4", "N m/s", "total variation of U4 per second"),
     Metric("mc_success_pct", "MC success", "%",
            "Monte Carlo: runs that completed with every signal that moves settled, in % (on a "
-           "path: runs that completed)",
+           "path: that stayed within the tolerance after the transient)",
            higher_is_better=True),
     Metric("mc_settling_p95_s", "MC settling p95", "s",
            "Monte Carlo: 95th percentile over the runs of the cell's settling time (a run that "
            "fails or does not settle counts as not settled; regulation scenarios only)"),
+    Metric("mc_tracking_p95_m", "MC tracking RMS p95", "m",
+           "Monte Carlo: 95th percentile over the runs of the RMS position error after the "
+           "transient (tracking scenarios only; a run that fails counts as infinite)"),
 )  # fmt: skip
 METRIC_KEYS = tuple(m.key for m in METRICS)
 
@@ -335,17 +338,21 @@ def _campaign(
                 continue  # this signal has no step to measure in any run
             times = data[f"{signal}_settling_time_s"][mine].astype(float)
             worst = np.fmax(worst, np.where(np.isfinite(times), times, np.inf))
-        # An observed value, not an interpolation (which would be undefined next to inf).
-        p95: float | None = float(np.percentile(worst, 95, method="inverted_cdf"))
-        success = entry["success_rate"]
+        # Observed values, not interpolations (which would be undefined next to inf).
+        settling: float | None = float(np.percentile(worst, 95, method="inverted_cdf"))
+        tracking = None
         if scenario.is_tracking:  # settling to the path's last point says nothing here
-            p95, success = None, float(completed.mean())
+            rms = data["tracking_rms_position_error_m"][mine].astype(float)  # NaN: failed
+            off = np.where(completed & np.isfinite(rms), rms, np.inf)
+            settling, tracking = None, float(np.percentile(off, 95, method="inverted_cdf"))
         out[case.name] = {
             "runs": entry["runs"],
             "status": entry["status"],
             "events": entry["events"],
-            "success_rate": success,
-            "settling_p95_s": p95,
+            "success_rate": entry["success_rate"],
+            "success": entry.get("success"),
+            "settling_p95_s": settling,
+            "tracking_rms_p95_m": tracking,
             "folder": str(folder),
         }
     return out
@@ -488,6 +495,7 @@ def compare(
                 cell["montecarlo"] = mc
                 cell["values"]["mc_success_pct"] = 100.0 * mc["success_rate"]
                 cell["values"]["mc_settling_p95_s"] = mc["settling_p95_s"]
+                cell["values"]["mc_tracking_p95_m"] = mc["tracking_rms_p95_m"]
             write_json(path, _json_ready(cell))
             cell = _read(path) or cell
             comparison.cells_run += 1

@@ -34,8 +34,8 @@ def fmt(value: float | None, metric: Metric | None = None) -> str:
     infinite settling time, ``—`` where the metric does not apply."""
     if value is None:
         return "—"
-    if math.isinf(value):
-        return "not settled"
+    if math.isinf(value):  # a settling time that never came, or a run that failed
+        return "not settled" if metric is None or "settling" in metric.key else "failed runs"
     if value == 0.0:
         return "0"
     if abs(value) < TINY:
@@ -168,7 +168,7 @@ def _definitions(used: list[Metric]) -> list[str]:
 
 def _cell_text(r: dict[str, Any], metric: Metric) -> str:
     value, got = r["values"][metric.key], r["ranks"][metric.key]
-    return fmt(value) if got is None else f"{fmt(value)} ({got})"
+    return fmt(value, metric) if got is None else f"{fmt(value, metric)} ({got})"
 
 
 def _status_text(r: dict[str, Any]) -> str:
