@@ -461,7 +461,8 @@ def build_parser() -> argparse.ArgumentParser:
     cmp.add_argument(
         "--objective",
         choices=OBJECTIVES,
-        help="objective of the --tuned search (default settling+overshoot)",
+        help="objective of the --tuned search on step scenarios (default settling+overshoot; "
+        "a scenario with a [path] is tuned on tracking)",
     )
     cmp.add_argument("--sampler", choices=SAMPLERS, help="sampler of --tuned (default tpe)")
     cmp.add_argument("--seed", type=int, default=0, help="sampler seed of --tuned (default 0)")
