@@ -137,12 +137,10 @@ def _settings_text(comparison: Comparison) -> list[str]:
         lines.append(
             f"Tuned gains: every controller tuned on every scenario by the same search, "
             f"{b.trials} trials of the {b.sampler} sampler with seed {b.seed} on the objective "
-            f"{b.objective} of the scenario's first case, no constraints, starting from the "
-            "controller's default gains (`quadtrack tune`); the tuned gains then run every case."
+            f"{_objectives(comparison)} of the scenario's first case, no constraints, starting "
+            "from the controller's default gains (`quadtrack tune`); the tuned gains then run "
+            "every case."
         )
-        path = b.as_dict()["path_objective"]
-        if any(s["tracking"] for s in comparison.scenarios) and path != b.objective:
-            lines[-1] += f" Scenarios that fly a path are tuned on the objective {path} instead."
     else:
         lines.append("Default gains only (add `--tuned` to compare each tuned the same way).")
     if comparison.montecarlo is not None:
@@ -160,6 +158,18 @@ def _settings_text(comparison: Comparison) -> list[str]:
         "settled cell."
     )
     return lines
+
+
+def _objectives(comparison: Comparison) -> str:
+    """The objective(s) the comparison's scenarios were tuned on, in words."""
+    assert comparison.budget is not None
+    path = str(comparison.budget.as_dict()["path_objective"])
+    kinds = {s["tracking"] for s in comparison.scenarios}
+    if path == comparison.budget.objective or kinds == {False}:
+        return comparison.budget.objective
+    if kinds == {True}:
+        return path
+    return f"{comparison.budget.objective} (step scenarios) or {path} (path scenarios)"
 
 
 def _definitions(used: list[Metric]) -> list[str]:
