@@ -33,7 +33,7 @@ attitude channels with the gyroscopic compensation.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, field, fields
 
 import numpy as np
 
@@ -69,7 +69,8 @@ class NTSMCGains:
     lam_yaw: float = 11.0  # yaw proportional reaching gain [1/s^2]
     lam_z: float = 5.3  # z proportional reaching gain [1/s^2]
     lam_xy: float = 4.9  # x, y proportional reaching gain [1/s^2]
-    power: float = 1.2  # r = p/q of the surface, in (1, 2) [-]
+    # r = p/q of the surface, in (1, 2) [-]; searched within it, not by the default factor
+    power: float = field(default=1.2, metadata={"tune": (1.05, 1.95)})
     boundary_layer: float = 0.05  # Φ in sat(s/Φ) [same unit as s: rad or m]
     switching: str = "sat"  # "sat" (boundary layer) or "sign" (discontinuous)
     max_tilt_deg: float = 60.0  # limit of the tilt commanded by the position loop [deg]
