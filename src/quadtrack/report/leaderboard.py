@@ -402,7 +402,11 @@ def plot_ranks(comparison: Comparison, all_rows: list[dict[str, Any]], path: Pat
         first = table[0]
         ax.set_title(f"{titles[first['scenario']]} — {first['case']} ({first['kind']} gains)",
                      fontsize=8)  # fmt: skip
-    return figures._save(fig, path, (".png", ".svg"), title="Rank per metric (1 = best)")
+    # The figure's title goes on the first panel: a suptitle over the stacked panels collided
+    # with the first panel's own title.
+    top = axes[0, 0]
+    top.set_title(f"Rank per metric (1 = best)\n{top.get_title()}", fontsize=8)
+    return figures._save(fig, path, (".png", ".svg"))
 
 
 def write(comparison: Comparison) -> list[Path]:
