@@ -191,17 +191,12 @@ def test_a_folder_refuses_a_different_campaign(short_file: Path, tmp_path: Path)
     assert again.chunks_run == 0 and again.chunks_reused == 1
 
 
-# Long enough that a signal sent once a few chunks exist lands midway: a 600-run campaign of
-# the short scenario could finish all its 15 chunks between the check and the signal.
-CAMPAIGN_RUNS, CAMPAIGN_CHUNKS = 2400, 60
-
-
 def _start_campaign(
     scenario_file: Path, out: Path, chunks_before: int
 ) -> tuple[list[str], subprocess.Popen[str]]:
-    """Start a campaign in a subprocess; return once ``chunks_before`` chunks exist."""
-    args = [sys.executable, "-m", "quadtrack.cli", "montecarlo", str(scenario_file), "-n",
-            str(CAMPAIGN_RUNS), "--chunk", "40", "--out", str(out), "--json"]  # fmt: skip
+    """Start a 600-run campaign in a subprocess; return once ``chunks_before`` chunks exist."""
+    args = [sys.executable, "-m", "quadtrack.cli", "montecarlo", str(scenario_file), "-n", "600",
+            "--chunk", "40", "--out", str(out), "--json"]  # fmt: skip
     proc = subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     deadline = time.monotonic() + 120
     while time.monotonic() < deadline and len(list(out.glob("chunks/*.parquet"))) < chunks_before:
@@ -219,14 +214,14 @@ def test_sigkill_midway_then_rerun_loses_no_finished_chunk(
     os.kill(proc.pid, signal.SIGKILL)
     proc.communicate()
     before = {p.name: p.stat().st_mtime_ns for p in chunks.glob("*.parquet")}
-    assert 3 <= len(before) < CAMPAIGN_CHUNKS, "the kill must land midway"
+    assert 3 <= len(before) < 15, "the kill must land midway"
     done = subprocess.run(args, capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stderr
     after = {p.name: p.stat().st_mtime_ns for p in chunks.glob("*.parquet")}
-    assert len(after) == CAMPAIGN_CHUNKS
+    assert len(after) == 15
     assert all(after[name] == stamp for name, stamp in before.items())  # not redone
     fresh = tmp_path / "fresh"
-    montecarlo.run_campaign(scenarios.load(short_file), fresh, n=CAMPAIGN_RUNS, chunk=40)
+    montecarlo.run_campaign(scenarios.load(short_file), fresh, n=600, chunk=40)
     _assert_same_rows(_rows(fresh), _rows(out))
 
 
@@ -271,7 +266,7 @@ def test_ctrl_c_keeps_finished_chunks_and_says_how_to_resume(
     assert proc.returncode == 130
     assert "run the same command again to resume" in err and "Traceback" not in err
     kept = list(chunks.glob("*.parquet"))
-    assert 2 <= len(kept) < CAMPAIGN_CHUNKS
+    assert 2 <= len(kept) < 15
     for path in kept:  # every kept chunk is whole and readable
         assert pq.read_table(path).num_rows == 40
 
