@@ -197,7 +197,14 @@ def _start_campaign(
     """Start a 600-run campaign in a subprocess; return once ``chunks_before`` chunks exist."""
     args = [sys.executable, "-m", "quadtrack.cli", "montecarlo", str(scenario_file), "-n", "600",
             "--chunk", "40", "--out", str(out), "--json"]  # fmt: skip
-    proc = subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+
+    # A shell's background job starts with SIGINT ignored, and Python then never turns it into
+    # KeyboardInterrupt: give the campaign the default disposition, as a terminal would.
+    def interruptible() -> None:
+        signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+    proc = subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=interruptible)  # fmt: skip
     deadline = time.monotonic() + 120
     while time.monotonic() < deadline and len(list(out.glob("chunks/*.parquet"))) < chunks_before:
         time.sleep(0.05)
