@@ -71,7 +71,7 @@ class _Job:
     vehicles: list[QuadrotorParams]
     initial_state: np.ndarray  # (n_runs, 12)
     reference: Reference | Trajectory
-    design: QuadrotorParams  # the controller's vehicle; a trajectory's nominal attitude is its
+    design: QuadrotorParams  # the controller's vehicle: a trajectory's nominal attitude is for it
     disturbances: list[Disturbance]
     noise: MeasurementNoise | None
     variant: str
