@@ -156,16 +156,29 @@ def regulation_metrics(result: SimResult, initial: np.ndarray) -> dict[str, dict
     return out
 
 
-def _rotation(phi: np.ndarray, theta: np.ndarray, psi: np.ndarray) -> np.ndarray:
-    """``(..., 3, 3)`` body-to-earth rotation of ZYX Euler angles, ``Rz(ψ) Ry(θ) Rx(φ)``."""
-    sf, cf, st, ct, sp, cp = (np.sin(phi), np.cos(phi), np.sin(theta), np.cos(theta),
-                              np.sin(psi), np.cos(psi))  # fmt: skip
-    return np.stack(
-        [np.stack([cp * ct, cp * st * sf - sp * cf, cp * st * cf + sp * sf], -1),
-         np.stack([sp * ct, sp * st * sf + cp * cf, sp * st * cf - cp * sf], -1),
-         np.stack([-st, ct * sf, ct * cf], -1)],
-        axis=-2,
-    )  # fmt: skip
+def rotation(phi: Any, theta: Any, psi: Any) -> np.ndarray:
+    """Body-to-earth rotation matrices ``R = Rz(ψ) Ry(θ) Rx(φ)`` (ZYX Euler angles).
+
+    Parameters
+    ----------
+    phi, theta, psi : float or ndarray
+        Roll, pitch and yaw [rad]; arrays broadcast together.
+
+    Returns
+    -------
+    ndarray, shape (..., 3, 3)
+        ``R @ v_body`` is ``v`` in earth coordinates (z up).
+    """
+    sf, cf = np.sin(phi), np.cos(phi)
+    st, ct = np.sin(theta), np.cos(theta)
+    sp, cp = np.sin(psi), np.cos(psi)
+    sf, cf, st, ct, sp, cp = np.broadcast_arrays(sf, cf, st, ct, sp, cp)
+    rows = (
+        (cp * ct, cp * st * sf - sp * cf, cp * st * cf + sp * sf),
+        (sp * ct, sp * st * sf + cp * cf, sp * st * cf - cp * sf),
+        (-st, ct * sf, ct * cf),
+    )
+    return np.stack([np.stack(row, axis=-1) for row in rows], axis=-2)
 
 
 def attitude_error(state: np.ndarray, reference: np.ndarray) -> np.ndarray:
@@ -174,8 +187,8 @@ def attitude_error(state: np.ndarray, reference: np.ndarray) -> np.ndarray:
     ``2 asin(|R − R_ref|_F / (2√2))``, which equals ``acos((tr(R_refᵀ R) − 1)/2)`` but keeps its
     precision for small angles. ``state`` is ``(..., 12)``, ``reference`` ``(..., 6, 3)``.
     """
-    r = _rotation(state[..., 0], state[..., 2], state[..., 4])
-    r_ref = _rotation(reference[..., 0, 0], reference[..., 1, 0], reference[..., 2, 0])
+    r = rotation(state[..., 0], state[..., 2], state[..., 4])
+    r_ref = rotation(reference[..., 0, 0], reference[..., 1, 0], reference[..., 2, 0])
     chord = np.linalg.norm(r - r_ref, axis=(-2, -1)) / (2.0 * np.sqrt(2.0))
     return np.asarray(2.0 * np.arcsin(np.minimum(chord, 1.0)))
 

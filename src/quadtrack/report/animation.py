@@ -30,6 +30,7 @@ from PIL import Image
 from quadtrack.engine.result import SimResult
 from quadtrack.errors import ConfigurationError, ParameterError
 from quadtrack.io import atomic_path
+from quadtrack.metrics import rotation
 from quadtrack.params import QuadrotorParams
 from quadtrack.report.figures import colour
 from quadtrack.report.paths import (
@@ -51,31 +52,6 @@ DPI = 100
 # 0.13 s each to draw): beyond this many the animation is refused.
 MAX_FRAMES = 3000
 FIGSIZE = (6.4, 5.6)  # [in]
-
-
-def rotation(phi: Any, theta: Any, psi: Any) -> np.ndarray:
-    """Body-to-earth rotation matrices ``R = Rz(ψ) Ry(θ) Rx(φ)`` (ZYX Euler angles).
-
-    Parameters
-    ----------
-    phi, theta, psi : float or ndarray
-        Roll, pitch and yaw [rad]; arrays broadcast together.
-
-    Returns
-    -------
-    ndarray, shape (..., 3, 3)
-        ``R @ v_body`` is ``v`` in earth coordinates (z up).
-    """
-    sf, cf = np.sin(phi), np.cos(phi)
-    st, ct = np.sin(theta), np.cos(theta)
-    sp, cp = np.sin(psi), np.cos(psi)
-    sf, cf, st, ct, sp, cp = np.broadcast_arrays(sf, cf, st, ct, sp, cp)
-    rows = (
-        (cp * ct, cp * st * sf - sp * cf, cp * st * cf + sp * sf),
-        (sp * ct, sp * st * sf + cp * cf, sp * st * cf - cp * sf),
-        (-st, ct * sf, ct * cf),
-    )
-    return np.stack([np.stack(row, axis=-1) for row in rows], axis=-2)
 
 
 @dataclass(frozen=True)
