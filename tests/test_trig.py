@@ -1,4 +1,4 @@
-"""The branch-free sincos/asin used in compiled code agree with libm."""
+"""The branch-free sincos, asin and atan2 used in compiled code agree with libm."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from quadtrack.kernels.trig import asin, sincos
+from quadtrack.kernels.trig import asin, atan2, sincos
 
 
 @pytest.mark.parametrize("span", [math.pi, 100.0, 1e4, 1e6])
@@ -35,3 +35,17 @@ def test_asin_matches_libm() -> None:
 
 def test_asin_outside_domain_is_nan_like_libm() -> None:
     assert math.isnan(asin(1.0 + 1e-9)) and math.isnan(asin(-2.0))
+
+
+def test_atan2_matches_libm_in_every_quadrant() -> None:
+    rng = np.random.default_rng(11)
+    angle = rng.uniform(-math.pi, math.pi, 20_000)
+    radius = 10.0 ** rng.uniform(-6, 6, angle.size)
+    ys, xs = radius * np.sin(angle), radius * np.cos(angle)
+    # the octant boundaries, the axes and the diagonal, both signs
+    edges = [(1.0, 1.0), (1.0, -1.0), (-1.0, 1.0), (-1.0, -1.0), (1.0, 0.0), (-1.0, 0.0),
+             (0.0, 1.0), (0.0, -1.0), (1.0, 1.0 + 1e-12), (1e-300, 1.0)]  # fmt: skip
+    pairs = [*zip(ys, xs, strict=True), *edges]
+    err = max(abs(atan2(y, x) - math.atan2(y, x)) for y, x in pairs)
+    assert err <= 1e-15
+    assert atan2(0.0, 0.0) == 0.0

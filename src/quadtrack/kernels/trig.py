@@ -1,10 +1,11 @@
-"""Branch-free sine/cosine and arcsine for the compiled hot loops.
+"""Branch-free sine/cosine, arcsine and two-argument arctangent for the compiled hot loops.
 
 libm's ``sin``/``cos`` are opaque calls that stop LLVM from vectorising a loop over vehicles. These
 polynomial versions are plain arithmetic, so the batched engine runs them four lanes at a time.
 All compiled code (the model and the controllers, single and batched) uses them, which keeps the
 single-run and batched paths bit-for-bit the same physics. Accuracy against libm is tested:
-about 2e-16 absolute for |x| <= 1e6 rad (``sincos``) and 2e-15 on [-1, 1] (``asin``).
+about 2e-16 absolute for |x| <= 1e6 rad (``sincos``), 2e-15 on [-1, 1] (``asin``) and
+1e-15 for ``atan2`` in every quadrant.
 """
 
 from __future__ import annotations
@@ -70,6 +71,31 @@ def _asin_over_s(z: np.ndarray) -> np.ndarray:
 
 _ASIN = _asin_series()
 _N_ASIN = len(_ASIN)
+_TAN_PI_8 = math.tan(math.pi / 8)
+
+
+def _atan_series() -> tuple[float, ...]:
+    """Coefficients, lowest first, of a polynomial in ``u = v^2`` equal to atan(v)/v to
+    rounding for ``|v| <= tan(pi/8)``.
+
+    Interpolated at Chebyshev points of ``u`` in [0, tan^2(pi/8)]: the nearest singularity
+    (``u = -1``) is 12.7 half-widths away, so degree 9 leaves under 1e-17, and on so short an
+    interval the conversion to powers of ``u`` (for Horner's rule, half Clenshaw's work) costs
+    nothing measurable.
+    """
+
+    def f(u: np.ndarray) -> np.ndarray:
+        v = np.sqrt(u)
+        safe = np.where(v == 0.0, 1.0, v)
+        return np.where(v == 0.0, 1.0, np.arctan(safe) / safe)
+
+    cheb = np.polynomial.chebyshev.Chebyshev.interpolate(f, 9, domain=[0.0, _TAN_PI_8**2])
+    power = cheb.convert(kind=np.polynomial.Polynomial, domain=[-1.0, 1.0], window=[-1.0, 1.0])
+    return tuple(float(c) for c in power.coef)
+
+
+_ATAN = _atan_series()
+_N_ATAN = len(_ATAN)
 
 
 @inline
@@ -115,3 +141,39 @@ def asin(x: float) -> float:  # pragma: no cover - compiled
     r = s * p
     r = _PIO2_HI - 2.0 * r + _PIO2_LO if large else r
     return -r if x < 0.0 else r
+
+
+@inline
+def atan2(y: float, x: float) -> float:  # pragma: no cover - compiled
+    """``atan2(y, x)`` in [-pi, pi] without branches or libm calls (0 for ``(0, 0)``).
+
+    With ``lo``, ``hi`` the smaller and larger magnitude, ``atan(lo / hi)`` in [0, pi/4] is
+    ``atan v`` for ``v = lo / hi`` up to ``tan(pi/8)``, else ``pi/4 + atan v`` for
+    ``v = (lo - hi) / (lo + hi)``: one division, and ``|v| <= tan(pi/8)``, where a polynomial
+    of degree 9 in ``v^2`` (:func:`_atan_series`) is exact to rounding. The octant is then restored with exact
+    reflections.
+    """
+    ay = abs(y)
+    ax = abs(x)
+    lo = min(ax, ay)
+    hi = max(ax, ay)
+    far = lo > _TAN_PI_8 * hi
+    v = (lo - hi if far else lo) / max(lo + hi if far else hi, 1e-300)
+    u = v * v
+    p = 0.0
+    for k in range(_N_ATAN - 1, -1, -1):  # Horner; the constant tuple unrolls at compile time
+        p = p * u + _ATAN[k]
+    a = v * p
+    a = (0.5 * _PIO2_HI + a) + 0.5 * _PIO2_LO if far else a
+    return _octant(a, y, x)
+
+
+@inline
+def _octant(a: float, y: float, x: float) -> float:  # pragma: no cover - compiled
+    """The angle of ``(x, y)`` from ``a = atan(min(|x|, |y|) / max(|x|, |y|))`` in
+    [0, pi/4]: exact reflections into the point's octant."""
+    ay = abs(y)
+    ax = abs(x)
+    a = (_PIO2_HI - a) + _PIO2_LO if ay > ax else a
+    a = (2.0 * _PIO2_HI - a) + 2.0 * _PIO2_LO if x < 0.0 else a
+    return -a if y < 0.0 else a
