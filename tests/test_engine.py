@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -132,10 +133,15 @@ def test_compiled_equals_python_path(params: qt.QuadrotorParams, tilted: np.ndar
             return BoundController(self.name, bound.law.py_func, bound.gains)
 
     ref = qt.Reference.constant(z=1.0)
-    fast = qt.simulate(PD(), params=params, initial_state=tilted, reference=ref, duration=0.3)
-    slow = qt.simulate(PythonPD(), params=params, initial_state=tilted, reference=ref, duration=0.3)
-    assert not slow.metadata["compiled"] and fast.metadata["compiled"]
-    np.testing.assert_allclose(fast.state, slow.state, rtol=0, atol=1e-12)
+    for plant, vehicle in (("euler", params), ("rigid-body", replace(params, tau_m=0.02))):
+        kw = dict(params=vehicle, initial_state=tilted, reference=ref, duration=0.3, plant=plant)
+        fast = qt.simulate(PD(), control_period=0.002, measurement_delay=1, **kw)  # type: ignore[arg-type]
+        slow = qt.simulate(PythonPD(), control_period=0.002, measurement_delay=1, **kw)  # type: ignore[arg-type]
+        assert not slow.metadata["compiled"] and fast.metadata["compiled"]
+        np.testing.assert_allclose(fast.state, slow.state, rtol=0, atol=1e-12)
+        fast = qt.simulate(PD(), **kw)  # type: ignore[arg-type]
+        slow = qt.simulate(PythonPD(), **kw)  # type: ignore[arg-type]
+        np.testing.assert_allclose(fast.state, slow.state, rtol=0, atol=1e-12)
 
 
 def test_plain_python_controller(params: qt.QuadrotorParams) -> None:

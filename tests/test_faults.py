@@ -128,7 +128,9 @@ def test_rotor_limit_event_and_its_first_time(params: qt.QuadrotorParams) -> Non
     assert ok.run_events() == []
     bad = qt.simulate(_roll_kick, gains=(hover, 0.51 * hover), params=params,
                       initial_state=x0, duration=0.01)  # fmt: skip
-    assert bad.event_counts() == {"thrust_singular": 0, "tilt_domain": 0, "rotor_limit": 2}
+    assert bad.event_counts() == {
+        "thrust_singular": 0, "tilt_domain": 0, "rotor_limit": 2, "euler_singular": 0,
+    }  # fmt: skip
     assert bad.event_time[0, qt.Event.ROTOR_LIMIT.index] == 0.0
     assert np.isnan(bad.event_time[0, qt.Event.TILT_DOMAIN.index])
 

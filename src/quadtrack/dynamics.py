@@ -56,8 +56,10 @@ N_COMMANDS = 6  # U1..U4 plus u_x, u_y of the paper-literal variant
     C_D,
     C_WMIN,
     C_WMAX,
-) = range(22)
-N_COEFFICIENTS = 22
+    C_INV_TAU,
+    C_LAG,
+) = range(24)
+N_COEFFICIENTS = 24
 
 
 def check_variant(variant: str) -> None:
@@ -82,7 +84,8 @@ def coefficients(params: QuadrotorParams) -> np.ndarray:
         Derived coefficients: ``a1 = (Iy - Iz)/Ix``, ``a2 = Jr/Ix``, ``a3 = (Iz - Ix)/Iy``,
         ``a4 = Jr/Iy``, ``a5 = (Ix - Iy)/Iz``, input gains ``l/Ix``, ``l/Iy``, ``1/Iz``, drag rates
         ``K1 l/Ix`` ... ``K6 l/m`` [1/s], reciprocals and the squared rotor limits
-        (``[0, inf)`` without limits).
+        (``[0, inf)`` without limits), and the motors' ``1/tau_m`` [1/s] and lag flag (1 with a
+        lag, else 0; both 0 for instant rotors).
     """
     p = params
     w_min = 0.0 if p.omega_min is None else p.omega_min**2
@@ -110,6 +113,8 @@ def coefficients(params: QuadrotorParams) -> np.ndarray:
     c[C_D] = p.d
     c[C_WMIN] = w_min
     c[C_WMAX] = w_max
+    c[C_INV_TAU] = 1.0 / p.tau_m if p.tau_m > 0.0 else 0.0
+    c[C_LAG] = 1.0 if p.tau_m > 0.0 else 0.0
     return c
 
 
@@ -177,7 +182,7 @@ def derivatives(
     out = np.empty_like(xs)
     from quadtrack.kernels import model
 
-    plant = model.PLANTS[variant, params.has_rotor_limits]
+    plant = model.DERIVATIVES[variant, params.has_rotor_limits]
     model.derivative_rows(plant, xs, us, coefficients(params), ds, out)
     return out.reshape((*lead, N_STATES))
 

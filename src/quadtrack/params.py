@@ -45,7 +45,9 @@ class QuadrotorParams:
 
     Every Table 1 field must be finite and strictly positive. Rotor-speed limits are optional:
     ``None`` means unlimited; when either is set, the commanded inputs are realised through
-    rotor speeds clipped to ``[omega_min, omega_max]``.
+    rotor speeds clipped to ``[omega_min, omega_max]``. The motor time constant ``tau_m``
+    (finite, >= 0) lags each rotor behind its commanded speed on the rigid-body plant
+    (:mod:`quadtrack.kernels.rigid_body`); the Euler plant is the paper's, with instant rotors.
     """
 
     m: float  # mass [kg]
@@ -65,6 +67,7 @@ class QuadrotorParams:
     K6: float  # y drag constant [N s/m], enters as K6 l / m
     omega_min: float | None = None  # lowest rotor speed [rad/s]; None: no lower limit beyond 0
     omega_max: float | None = None  # highest rotor speed [rad/s]; None: unlimited
+    tau_m: float = 0.0  # motor time constant [s] (rigid-body plant); 0: rotors follow instantly
 
     def __post_init__(self) -> None:
         for field in dataclasses.fields(self):
@@ -75,7 +78,8 @@ class QuadrotorParams:
                         self, field.name, non_negative("QuadrotorParams", field.name, value)
                     )
                 continue
-            object.__setattr__(self, field.name, positive("QuadrotorParams", field.name, value))
+            check = non_negative if field.name == "tau_m" else positive
+            object.__setattr__(self, field.name, check("QuadrotorParams", field.name, value))
         low, high = self.omega_min, self.omega_max
         if low is not None and high is not None and not low < high:
             raise ParameterError(

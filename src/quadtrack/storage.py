@@ -37,6 +37,7 @@ ARRAYS = (
     "event_time",
     "event_state",
 )
+OPTIONAL = ("plant_state",)  # arrays a result may lack (None): stored only when present
 FORMAT = "quadtrack-results-2"
 STATE_UNITS = ("rad", "rad/s", "rad", "rad/s", "rad", "rad/s", "m", "m/s", "m", "m/s", "m", "m/s")
 INPUT_COLUMNS = ("U1 [N]", "U2 [N]", "U3 [N]", "U4 [N m]", "u_x [-]", "u_y [-]")
@@ -59,6 +60,9 @@ def save(path: str | Path, results: Mapping[str, SimResult]) -> Path:
             raise StorageError(f"run name {name!r} must not contain '/'")
         for key in ARRAYS:
             arrays[f"{name}/{key}"] = np.asarray(getattr(result, key))
+        for key in OPTIONAL:
+            if getattr(result, key) is not None:
+                arrays[f"{name}/{key}"] = np.asarray(getattr(result, key))
         meta["runs"][name] = {  # type: ignore[index]
             "envelope": result.envelope,
             "runaway": result.runaway,
@@ -96,6 +100,9 @@ def load(path: str | Path) -> dict[str, SimResult]:
             out = {}
             for name, info in meta["runs"].items():
                 arrays = {key: data[f"{name}/{key}"] for key in ARRAYS}
+                for key in OPTIONAL:
+                    if f"{name}/{key}" in data.files:
+                        arrays[key] = data[f"{name}/{key}"]
                 out[name] = SimResult(
                     envelope=float(info["envelope"]),
                     runaway=float(info["runaway"]),

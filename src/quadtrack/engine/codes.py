@@ -2,11 +2,14 @@
 
 # Termination codes (a run ends on the first one) and event bits (recorded, the run goes on).
 RUNNING, COMPLETED, DIVERGED, LEFT_ENVELOPE, UNSTABLE = 0, 1, 2, 3, 4
-THRUST_SINGULAR, TILT_DOMAIN, ROTOR_LIMIT = 1, 2, 4
-N_EVENTS = 3
+THRUST_SINGULAR, TILT_DOMAIN, ROTOR_LIMIT, EULER_SINGULAR = 1, 2, 4, 8
+N_EVENTS = 4
 # cos(phi) cos(theta) below this makes U1 = m (g + ...) / (cos phi cos theta) ten times the
 # thrust the same vertical acceleration needs level; the controllers floor the divisor here.
 THRUST_COS_FLOOR = 0.1
+# The rigid body's measured Euler-angle rates divide by cos(theta); below this (|theta| within
+# 6e-5 deg of 90 deg) the divisor is floored and the EULER_SINGULAR event noted.
+EULER_COS_FLOOR = 1e-6
 # Vehicles per compiled block of a batch: the work buffer (~20 KB) stays in L1.
 BLOCK = 16
 # Stages of the largest integrator (RK4); the loop holds per-stage values in this many slots.

@@ -12,24 +12,29 @@ Each lane's whole Runge-Kutta step is one call of an integrator (:func:`rk4`, :f
 loop loads the state, the vehicle and the held inputs once and stores the new state once.
 
 What a loop is compiled for is fixed by its function arguments, since numba specialises a
-function for every function it receives: the law, the plant (model variant and rotor limits,
-:data:`quadtrack.kernels.model.PLANTS`), the integrator, and three switches, each :func:`on` or
-:func:`off`: whether the law's memory is integrated, whether the law sees measurement noise, and
-whether every run has its own vehicle (else one vehicle's coefficients are loop constants).
+function for every function it receives: the law, the plant (a tuple of functions: the Euler
+model in its variants or the rigid body, rotor limits or not;
+:data:`quadtrack.kernels.plants.PLANTS`), the integrator, and four switches, each :func:`on` or
+:func:`off`: whether the law's memory is integrated, whether the law sees measurement noise,
+whether every run has its own vehicle (else one vehicle's coefficients are loop constants), and
+whether there are disturbances.
 Every piece is a module-level function compiled with ``cache=True``, so each compiled loop is
 written to numba's on-disk cache and reused by the next process.
 
 Per integration step ``n`` (time ``t_n = n dt``):
 
 1. the measurement-noise row for the step is loaded and held over all stages;
-2. in sampled mode, every ``hold``-th step, the law runs at ``(t_n, x_n)``; its command and
-   memory rate are then held over the period (zero-order hold);
-3. one Runge-Kutta step of the plant and the law's memory; in continuous mode the law runs at
-   every stage, and its stage-0 command is the command at ``t_n``. The command's events
-   (:data:`~quadtrack.engine.codes.THRUST_SINGULAR`, ``TILT_DOMAIN``, ``ROTOR_LIMIT``) are
-   noted with the time and state of their first occurrence;
-4. recorded samples are written (state, command realised by the rotors, rotor speeds, and the
-   memory of a law that has one);
+2. in sampled mode, every ``hold``-th step, the law runs at ``(t_n, x_n)`` on the measured
+   state, or on the one measured ``delay`` samples earlier; its command and memory rate are
+   then held over the period (zero-order hold);
+3. one Runge-Kutta step of the plant and the law's memory, then the plant's state is settled
+   onto its manifold (the rigid body's quaternion normalised); in continuous mode the law
+   runs at every stage, and its stage-0 command is the command at ``t_n``. The command's
+   events (:data:`~quadtrack.engine.codes.THRUST_SINGULAR`, ``TILT_DOMAIN``, ``ROTOR_LIMIT``,
+   the plant's ``EULER_SINGULAR``) are noted with the time and state of their first
+   occurrence;
+4. recorded samples are written (the measured state, the plant's own state where it differs,
+   command realised by the rotors, rotor speeds, and the memory of a law that has one);
 5. every lane is checked: a non-finite state ends it as diverged, ``|phi|`` or ``|theta|`` at
    or beyond the envelope bound as left-envelope, any plant state beyond ``runaway`` in
    magnitude as unstable. A finished lane keeps its last good state and never touches the
@@ -59,29 +64,35 @@ from quadtrack.engine.codes import (
     UNSTABLE,
 )
 from quadtrack.kernels import entry, internal, passing
-from quadtrack.kernels.model import as_tuple22, rotor_limit_exceeded
+from quadtrack.kernels.lanes import at, axpy, lane6, lane12, lane24, probe, rk4_sum, store
+from quadtrack.kernels.model import rotor_limit_exceeded, vehicle_tuple
+from quadtrack.kernels.plants import NAMES, Plant
 from quadtrack.kernels.trig import sincos
 
-NX = 12  # plant states
+NX = 12  # measured states (eq. 5 order): what controllers see and the engine records
+NP = 18  # rows for the plant's state: the widest plant's (the rigid body)
 NM = 12  # controller memory slots (continuous states integrated with the plant)
 NU = 6  # command width: U1..U4, u_x, u_y
 NA = 8  # what the rotors realise: applied U1..U4 and the rotor speeds
-NC = 22  # vehicle coefficients (quadtrack.dynamics.coefficients)
+NC = 24  # vehicle coefficients (quadtrack.dynamics.coefficients)
 ZERO_COMMAND = (0.0,) * NU
 ZERO_RATE = (0.0,) * NM
+ZERO_NOISE = (0.0,) * NX
 ZERO_DISTURBANCE = (0.0,) * 6
 
 # Rows of the work buffer, all at offsets fixed at compile time.
-X_ROW = 0  # state at t_n, then memory
-XN_ROW = X_ROW + NX + NM  # state at t_n+1, then memory
-NZ_ROW = XN_ROW + NX + NM  # measurement noise held over the step
+X_ROW = 0  # plant state at t_n, then memory
+XN_ROW = X_ROW + NP + NM  # plant state at t_n+1, then memory
+NZ_ROW = XN_ROW + NP + NM  # measurement noise held over the step
 HU_ROW = NZ_ROW + NX  # command at t_n (held through the period in sampled mode)
 HM_ROW = HU_ROW + NU  # memory rate at t_n (likewise)
 HA_ROW = HM_ROW + NM  # what the rotors realise of the command at t_n
 C_ROW = HA_ROW + NA  # the lane's vehicle coefficients
 EV_ROW = C_ROW + NC  # event bits of the last command
 FLAG_ROW = EV_ROW + 1  # _health of the next state
-D_ROW = FLAG_ROW + 1  # disturbance accelerations at each stage time
+YM_ROW = FLAG_ROW + 1  # what the state at t_n measures, where the plant keeps it apart
+YMN_ROW = YM_ROW + NX  # the same of the state at t_n+1
+D_ROW = YMN_ROW + NX  # disturbance accelerations at each stage time
 DL_ROW = D_ROW + 6 * MAX_STAGES  # per-lane disturbance coefficients (_disturbance_rows)
 
 
@@ -97,56 +108,6 @@ def off():  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
     return False
 
 
-# ---- lanes of the work buffer -------------------------------------------------------------
-# Offsets are unsigned: numba then emits no negative-index wrap-around selects, which would make
-# every address data-dependent and stop LLVM from vectorising the lane loops.
-
-
-@internal
-def _at(row, j, B):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
-    return np.uint64(row) * np.uint64(B) + np.uint64(j)
-
-
-@internal
-def _lane6(w, row, j, B):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
-    o = _at(row, j, B)
-    s = np.uint64(B)
-    return (w[o], w[o + s], w[o + 2 * s], w[o + 3 * s], w[o + 4 * s], w[o + 5 * s])
-
-
-@internal
-def _lane8(w, row, j, B):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
-    o = _at(row, j, B)
-    s = np.uint64(B)
-    return (
-        w[o], w[o + s], w[o + 2 * s], w[o + 3 * s], w[o + 4 * s], w[o + 5 * s], w[o + 6 * s],
-        w[o + 7 * s],
-    )  # fmt: skip
-
-
-@internal
-def _lane12(w, row, j, B):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
-    a = _lane6(w, row, j, B)
-    b = _lane6(w, row + 6, j, B)
-    return (a[0], a[1], a[2], a[3], a[4], a[5], b[0], b[1], b[2], b[3], b[4], b[5])
-
-
-@internal
-def _lane22(w, row, j, B):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
-    a = _lane12(w, row, j, B)
-    b = _lane6(w, row + 12, j, B)
-    c = _lane6(w, row + 18, j, B)
-    return (*a, *b, c[0], c[1], c[2], c[3])
-
-
-@internal
-def _store(w, row, j, B, v):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
-    o = _at(row, j, B)
-    s = np.uint64(B)
-    for i in range(len(v)):
-        w[o + np.uint64(i) * s] = v[i]
-
-
 @internal
 def _tuple18(a):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
     return (
@@ -155,101 +116,79 @@ def _tuple18(a):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
     )  # fmt: skip
 
 
-@internal
-def _axpy(y, a, k):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
-    """``y + a k`` for 12-tuples."""
-    return (
-        y[0] + a * k[0], y[1] + a * k[1], y[2] + a * k[2], y[3] + a * k[3],
-        y[4] + a * k[4], y[5] + a * k[5], y[6] + a * k[6], y[7] + a * k[7],
-        y[8] + a * k[8], y[9] + a * k[9], y[10] + a * k[10], y[11] + a * k[11],
-    )  # fmt: skip
-
-
-@internal
-def _rk4_sum(y, h6, k1, k2, k3, k4):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
-    """``y + h/6 (k1 + 2 k2 + 2 k3 + k4)`` for 12-tuples."""
-    return (
-        y[0] + h6 * (k1[0] + 2.0 * k2[0] + 2.0 * k3[0] + k4[0]),
-        y[1] + h6 * (k1[1] + 2.0 * k2[1] + 2.0 * k3[1] + k4[1]),
-        y[2] + h6 * (k1[2] + 2.0 * k2[2] + 2.0 * k3[2] + k4[2]),
-        y[3] + h6 * (k1[3] + 2.0 * k2[3] + 2.0 * k3[3] + k4[3]),
-        y[4] + h6 * (k1[4] + 2.0 * k2[4] + 2.0 * k3[4] + k4[4]),
-        y[5] + h6 * (k1[5] + 2.0 * k2[5] + 2.0 * k3[5] + k4[5]),
-        y[6] + h6 * (k1[6] + 2.0 * k2[6] + 2.0 * k3[6] + k4[6]),
-        y[7] + h6 * (k1[7] + 2.0 * k2[7] + 2.0 * k3[7] + k4[7]),
-        y[8] + h6 * (k1[8] + 2.0 * k2[8] + 2.0 * k3[8] + k4[8]),
-        y[9] + h6 * (k1[9] + 2.0 * k2[9] + 2.0 * k3[9] + k4[9]),
-        y[10] + h6 * (k1[10] + 2.0 * k2[10] + 2.0 * k3[10] + k4[10]),
-        y[11] + h6 * (k1[11] + 2.0 * k2[11] + 2.0 * k3[11] + k4[11]),
-    )
-
-
-@internal
-def _add_disturbance(f, d):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
-    return (
-        f[0], f[1] + d[0], f[2], f[3] + d[1], f[4], f[5] + d[2],
-        f[6], f[7] + d[3], f[8], f[9] + d[4], f[10], f[11] + d[5],
-    )  # fmt: skip
-
-
 # ---- one stage, one step ------------------------------------------------------------------
 
 
 @passing
-def _stage(law, plant, noisy, continuous, t, y, m, ref, d, lane):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+def _stage(law, plant, noisy, continuous, t, y, ym, m, ref, d, lane):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
     """Derivative of one stage: plant rates, memory rates, command and what the rotors realise.
 
-    ``lane`` is ``(gains, vehicle, noise, held command, held memory rate)``. ``continuous`` is a
-    compile-time constant: the law runs here, else the held command is applied.
+    ``ym`` is what ``y`` measures (unused in sampled mode). ``lane`` is ``(gains, vehicle,
+    noise, held command, held memory rate)``. ``continuous`` is a compile-time constant: the
+    law runs here on the measured state, else the held command is applied.
     """
     gains, c, nz, hu, hm = lane
     if continuous:
-        ym = _axpy(y, 1.0, nz) if noisy() else y
-        u, mr = law(t, ym, ref, gains, m)
+        u, mr = law(t, axpy(ym, 1.0, nz) if noisy() else ym, ref, gains, m)
     else:
         u, mr = hu, hm
-    f, a = plant(y, u, c)
-    return _add_disturbance(f, d), mr, u, a
+    f, a = plant.derivative(y, u, c)
+    return plant.disturb(f, d), mr, u, a
 
 
 @passing
-def euler(law, plant, noisy, memory, continuous, ts, h, y, m, refs, ds, lane):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
-    """One explicit Euler step: ``(y_next, m_next, stage-0 command, stage-0 actuation)``."""
-    k1, q1, u, a = _stage(law, plant, noisy, continuous, ts[0], y, m, refs[0], ds[0], lane)
-    return _axpy(y, h, k1), (_axpy(m, h, q1) if memory() else m), u, a
+def _measured(plant, continuous, y, ym):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+    """What a stage's state measures, where the law runs on it (else ``ym``, unused)."""
+    return plant.measure(y) if continuous else ym
 
 
 @passing
-def rk2(law, plant, noisy, memory, continuous, ts, h, y, m, refs, ds, lane):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+def euler(law, plant, noisy, memory, continuous, ts, h, y, ym, m, refs, ds, lane):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+    """One explicit Euler step from ``y`` (measuring ``ym``): ``(y_next, m_next, stage-0
+    command, stage-0 actuation)``."""
+    k1, q1, u, a = _stage(law, plant, noisy, continuous, ts[0], y, ym, m, refs[0], ds[0], lane)
+    return axpy(y, h, k1), (axpy(m, h, q1) if memory() else m), u, a
+
+
+@passing
+def rk2(law, plant, noisy, memory, continuous, ts, h, y, ym, m, refs, ds, lane):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
     """One explicit midpoint step (:data:`quadtrack.engine.tableau.RK2`)."""
     h2 = 0.5 * h
-    k1, q1, u, a = _stage(law, plant, noisy, continuous, ts[0], y, m, refs[0], ds[0], lane)
-    m2 = _axpy(m, h2, q1) if memory() else m
+    k1, q1, u, a = _stage(law, plant, noisy, continuous, ts[0], y, ym, m, refs[0], ds[0], lane)
+    m2 = axpy(m, h2, q1) if memory() else m
+    y2 = axpy(y, h2, k1)
     k2, q2, _, _ = _stage(
-        law, plant, noisy, continuous, ts[1], _axpy(y, h2, k1), m2, refs[1], ds[1], lane
-    )
-    return _axpy(y, h, k2), (_axpy(m, h, q2) if memory() else m), u, a
+        law, plant, noisy, continuous, ts[1], y2, _measured(plant, continuous, y2, ym), m2,
+        refs[1], ds[1], lane,
+    )  # fmt: skip
+    return axpy(y, h, k2), (axpy(m, h, q2) if memory() else m), u, a
 
 
 @passing
-def rk4(law, plant, noisy, memory, continuous, ts, h, y, m, refs, ds, lane):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+def rk4(law, plant, noisy, memory, continuous, ts, h, y, ym, m, refs, ds, lane):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
     """One classical Runge-Kutta step (:data:`quadtrack.engine.tableau.RK4`)."""
     h2 = 0.5 * h
-    k1, q1, u, a = _stage(law, plant, noisy, continuous, ts[0], y, m, refs[0], ds[0], lane)
-    m2 = _axpy(m, h2, q1) if memory() else m
+    k1, q1, u, a = _stage(law, plant, noisy, continuous, ts[0], y, ym, m, refs[0], ds[0], lane)
+    m2 = axpy(m, h2, q1) if memory() else m
+    y2 = axpy(y, h2, k1)
     k2, q2, _, _ = _stage(
-        law, plant, noisy, continuous, ts[1], _axpy(y, h2, k1), m2, refs[1], ds[1], lane
-    )
-    m3 = _axpy(m, h2, q2) if memory() else m
+        law, plant, noisy, continuous, ts[1], y2, _measured(plant, continuous, y2, ym), m2,
+        refs[1], ds[1], lane,
+    )  # fmt: skip
+    m3 = axpy(m, h2, q2) if memory() else m
+    y3 = axpy(y, h2, k2)
     k3, q3, _, _ = _stage(
-        law, plant, noisy, continuous, ts[2], _axpy(y, h2, k2), m3, refs[2], ds[2], lane
-    )
-    m4 = _axpy(m, h, q3) if memory() else m
+        law, plant, noisy, continuous, ts[2], y3, _measured(plant, continuous, y3, ym), m3,
+        refs[2], ds[2], lane,
+    )  # fmt: skip
+    m4 = axpy(m, h, q3) if memory() else m
+    y4 = axpy(y, h, k3)
     k4, q4, _, _ = _stage(
-        law, plant, noisy, continuous, ts[3], _axpy(y, h, k3), m4, refs[3], ds[3], lane
-    )
-    y_next = _rk4_sum(y, h / 6.0, k1, k2, k3, k4)
-    m_next = _rk4_sum(m, h / 6.0, q1, q2, q3, q4) if memory() else m
+        law, plant, noisy, continuous, ts[3], y4, _measured(plant, continuous, y4, ym), m4,
+        refs[3], ds[3], lane,
+    )  # fmt: skip
+    y_next = rk4_sum(y, h / 6.0, k1, k2, k3, k4)
+    m_next = rk4_sum(m, h / 6.0, q1, q2, q3, q4) if memory() else m
     return y_next, m_next, u, a
 
 
@@ -269,16 +208,15 @@ def _command_events(ym, u, c):  # type: ignore[no-untyped-def]  # pragma: no cov
 
 
 @internal
-def _health(y, bound, runaway):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
-    """0 for a healthy state; NaN when a value is not finite (``x * 0`` is NaN exactly then),
-    else 1 when the tilt left the envelope plus 2 when a state ran away beyond ``runaway``."""
-    probe = 0.0
+def _health(y, ym, bound, runaway):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+    """0 for a healthy plant state ``y`` measuring ``ym``; NaN when a value of ``y`` is not
+    finite (:func:`~quadtrack.kernels.lanes.probe`), else 1 when the tilt left the envelope plus 2 when a
+    measured state ran away beyond ``runaway``."""
     largest = 0.0
     for i in range(NX):
-        probe += y[i] * 0.0
-        largest = max(largest, abs(y[i]))
-    tilt = max(abs(y[0]), abs(y[2]))
-    return (1.0 if tilt >= bound else 0.0) + (2.0 if largest > runaway else 0.0) + probe
+        largest = max(largest, abs(ym[i]))
+    tilt = max(abs(ym[0]), abs(ym[2]))
+    return (1.0 if tilt >= bound else 0.0) + (2.0 if largest > runaway else 0.0) + probe(y)
 
 
 @internal
@@ -292,35 +230,50 @@ def _disturbance_rows(w, trig, terms, d_row, B):  # type: ignore[no-untyped-def]
     phase cost two multiply-adds.
     """
     for i in range(6 * B):
-        w[_at(d_row, i, B)] = w[_at(DL_ROW, i, B)]
+        w[at(d_row, i, B)] = w[at(DL_ROW, i, B)]
     for i in range(terms.shape[0]):
         s_i = trig[i, 0]
         c_i = trig[i, 1]
-        dst = _at(d_row + np.int64(terms[i, 0]), 0, B)
-        p = _at(DL_ROW + 6 + 2 * i, 0, B)
-        q = _at(DL_ROW + 7 + 2 * i, 0, B)
+        dst = at(d_row + np.int64(terms[i, 0]), 0, B)
+        p = at(DL_ROW + 6 + 2 * i, 0, B)
+        q = at(DL_ROW + 7 + 2 * i, 0, B)
         for j in range(B):
             w[dst + j] += w[p + j] * s_i + w[q + j] * c_i
 
 
 @passing
-def no_command(law, plant, noisy, own_vehicles, w, B, t, ref, gains, shared):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+def no_command(law, plant, noisy, own_vehicles, w, B, t, ref, gains, shared, sensors):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
     """Continuous control: the law runs inside the step (:func:`continuous_step`)."""
 
 
 @passing
-def sampled_command(law, plant, noisy, own_vehicles, w, B, t, ref, gains, shared):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
-    """The law at ``(t_n, x_n)``: the command and memory rate held over the period."""
+def sampled_command(law, plant, noisy, own_vehicles, w, B, t, ref, gains, shared, sensors):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+    """The law at ``(t_n, x_n)``: the command and memory rate held over the period.
+
+    ``sensors`` is ``(ring, sample, delays, base)``. With a measurement delay the measurements
+    pass through ``ring``, a buffer of the last ``depth`` samples per lane (slot ``s``, row
+    ``i`` at row ``12 s + i``): sample ``n`` is stored at slot ``n % depth`` and lane ``j``
+    reads the one ``delays[base + j]`` samples older. The first sample fills every slot: before
+    a delayed measurement exists the sensor repeats its first.
+    """
+    ring, sample, delays, base = sensors
+    depth = ring.shape[0] // (NX * B)
     for j in range(B):
-        y = _lane12(w, X_ROW, j, B)
-        ym = _axpy(y, 1.0, _lane12(w, NZ_ROW, j, B)) if noisy() else y
-        c = _lane22(w, C_ROW, j, B) if own_vehicles() else shared
-        u, mr = law(t, ym, ref, gains, _lane12(w, X_ROW + NX, j, B))
-        _, a = plant(y, u, c)
-        _store(w, HU_ROW, j, B, u)
-        _store(w, HM_ROW, j, B, mr)
-        _store(w, HA_ROW, j, B, a)
-        w[_at(EV_ROW, j, B)] = _command_events(ym, u, c)
+        y = plant.state(w, X_ROW, j, B)
+        ym = plant.recall(w, X_ROW, YM_ROW, j, B)
+        ym = axpy(ym, 1.0, lane12(w, NZ_ROW, j, B)) if noisy() else ym
+        if depth > 1:
+            for s in range(depth if sample == 0 else 1):
+                store(ring, NX * ((sample + s) % depth), j, B, ym)
+            back = (sample + depth - delays[base + j]) % depth
+            ym = lane12(ring, NX * back, j, B)
+        c = lane24(w, C_ROW, j, B) if own_vehicles() else shared
+        u, mr = law(t, ym, ref, gains, lane12(w, X_ROW + NP, j, B))
+        _, a = plant.derivative(y, u, c)
+        store(w, HU_ROW, j, B, u)
+        store(w, HM_ROW, j, B, mr)
+        store(w, HA_ROW, j, B, a)
+        w[at(EV_ROW, j, B)] = _command_events(ym, u, c) | plant.events(y)
 
 
 @passing
@@ -329,8 +282,8 @@ def _stage_disturbances(disturbed, w, j, B):  # type: ignore[no-untyped-def]  # 
     if not disturbed():
         return (ZERO_DISTURBANCE, ZERO_DISTURBANCE, ZERO_DISTURBANCE, ZERO_DISTURBANCE)
     return (
-        _lane6(w, D_ROW, j, B), _lane6(w, D_ROW + 6, j, B),
-        _lane6(w, D_ROW + 12, j, B), _lane6(w, D_ROW + 18, j, B),
+        lane6(w, D_ROW, j, B), lane6(w, D_ROW + 6, j, B),
+        lane6(w, D_ROW + 12, j, B), lane6(w, D_ROW + 18, j, B),
     )  # fmt: skip
 
 
@@ -356,22 +309,25 @@ def continuous_step(  # type: ignore[no-untyped-def]  # pragma: no cover - compi
     """One step of every lane with the law at every stage; its stage-0 command and events are
     those at ``t_n``."""
     for j in range(B):
-        y = _lane12(w, X_ROW, j, B)
-        m = _lane12(w, X_ROW + NX, j, B)
-        c = _lane22(w, C_ROW, j, B) if own_vehicles() else shared
-        nz = _lane12(w, NZ_ROW, j, B) if noisy() else y
+        y = plant.state(w, X_ROW, j, B)
+        ym = plant.recall(w, X_ROW, YM_ROW, j, B)
+        m = lane12(w, X_ROW + NP, j, B)
+        c = lane24(w, C_ROW, j, B) if own_vehicles() else shared
+        nz = lane12(w, NZ_ROW, j, B) if noisy() else ZERO_NOISE
         lane = (gains, c, nz, ZERO_COMMAND, ZERO_RATE)
         y_next, m_next, u, a = integrator(
-            law, plant, noisy, memory, True, ts, dt, y, m, refs, _stage_disturbances(disturbed, w, j, B),
-            lane,
+            law, plant, noisy, memory, True, ts, dt, y, ym, m, refs,
+            _stage_disturbances(disturbed, w, j, B), lane,
         )  # fmt: skip
-        _store(w, XN_ROW, j, B, y_next)
-        _store(w, XN_ROW + NX, j, B, m_next)
-        _store(w, HU_ROW, j, B, u)
-        _store(w, HA_ROW, j, B, a)
-        ym = _axpy(y, 1.0, nz) if noisy() else y
-        w[_at(EV_ROW, j, B)] = _command_events(ym, u, c)
-        w[_at(FLAG_ROW, j, B)] = _health(y_next, bound, runaway)
+        y_next, ym_next = plant.settle(y_next)
+        store(w, XN_ROW, j, B, y_next)
+        store(w, XN_ROW + NP, j, B, m_next)
+        plant.keep(w, YMN_ROW, j, B, ym_next)
+        store(w, HU_ROW, j, B, u)
+        store(w, HA_ROW, j, B, a)
+        ym = axpy(ym, 1.0, nz) if noisy() else ym
+        w[at(EV_ROW, j, B)] = _command_events(ym, u, c) | plant.events(y)
+        w[at(FLAG_ROW, j, B)] = _health(y_next, ym_next, bound, runaway)
 
 
 @passing
@@ -395,17 +351,20 @@ def held_step(  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
 ):
     """One step of every lane with the held command and memory rate (sampled control)."""
     for j in range(B):
-        y = _lane12(w, X_ROW, j, B)
-        m = _lane12(w, X_ROW + NX, j, B)
-        c = _lane22(w, C_ROW, j, B) if own_vehicles() else shared
-        lane = (gains, c, y, _lane6(w, HU_ROW, j, B), _lane12(w, HM_ROW, j, B))
-        y_next, m_next, _, _ = integrator(
-            law, plant, noisy, memory, False, ts, dt, y, m, refs, _stage_disturbances(disturbed, w, j, B),
-            lane,
+        y = plant.state(w, X_ROW, j, B)
+        m = lane12(w, X_ROW + NP, j, B)
+        c = lane24(w, C_ROW, j, B) if own_vehicles() else shared
+        lane = (gains, c, ZERO_NOISE, lane6(w, HU_ROW, j, B), lane12(w, HM_ROW, j, B))
+        y_next, m_next, _, a = integrator(
+            law, plant, noisy, memory, False, ts, dt, y, ZERO_NOISE, m, refs,
+            _stage_disturbances(disturbed, w, j, B), lane,
         )  # fmt: skip
-        _store(w, XN_ROW, j, B, y_next)
-        _store(w, XN_ROW + NX, j, B, m_next)
-        w[_at(FLAG_ROW, j, B)] = _health(y_next, bound, runaway)
+        y_next, ym_next = plant.settle(y_next)
+        store(w, XN_ROW, j, B, y_next)
+        store(w, XN_ROW + NP, j, B, m_next)
+        plant.keep(w, YMN_ROW, j, B, ym_next)
+        store(w, HA_ROW, j, B, a)  # lagged rotors realise the held command differently each step
+        w[at(FLAG_ROW, j, B)] = _health(y_next, ym_next, bound, runaway)
 
 
 # The two control modes: (command pass at a sample time, step pass).
@@ -438,26 +397,31 @@ def _simulate(  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
     """Simulate blocks ``[first_block, last_block)`` of ``B`` lanes (module docstring)."""
     (
         x0, m0, coef, gains, ref_stages, dist_terms, dist_trig, dist_lanes, noise,
-        n_steps, dt, hold, stage_times, bound, runaway, every,
+        n_steps, dt, hold, stage_times, bound, runaway, every, delays, depth,
     ) = data  # fmt: skip
-    rec_x, rec_u, rec_w, rec_m, status, t_end, x_end, events, event_t, event_x = out
+    rec_x, rec_u, rec_w, rec_m, rec_p, status, t_end, x_end, events, event_t, event_x = out
     stages = stage_times.shape[1]
-    shared = as_tuple22(coef[:, 0])  # the vehicle when runs share one
+    shared = vehicle_tuple(coef[:, 0])  # the vehicle when runs share one
     rows = DL_ROW + dist_lanes.shape[0]
     for blk in range(first_block, last_block):
         base = blk * B
         w = np.zeros(rows * B)
-        for r in range(NX):
+        ring = np.zeros(depth * NX * B)
+        for r in range(x0.shape[0]):
             for j in range(B):
-                w[_at(X_ROW + r, j, B)] = x0[r, base + j]
-                w[_at(X_ROW + NX + r, j, B)] = m0[r, base + j]
+                w[at(X_ROW + r, j, B)] = x0[r, base + j]
+        for r in range(NM):
+            for j in range(B):
+                w[at(X_ROW + NP + r, j, B)] = m0[r, base + j]
+        for j in range(B):
+            plant.keep(w, YM_ROW, j, B, plant.measure(plant.state(w, X_ROW, j, B)))
         if own_vehicles():
             for r in range(NC):
                 for j in range(B):
-                    w[_at(C_ROW + r, j, B)] = coef[r, base + j]
+                    w[at(C_ROW + r, j, B)] = coef[r, base + j]
         for r in range(dist_lanes.shape[0]):
             for j in range(B):
-                w[_at(DL_ROW + r, j, B)] = dist_lanes[r, base + j]
+                w[at(DL_ROW + r, j, B)] = dist_lanes[r, base + j]
         stat = np.zeros(B, dtype=np.int64)
         seen = np.zeros(B, dtype=np.int64)  # event bits met so far
         next_rec = 0  # the next step to record: a compare, not n % every (a division)
@@ -468,13 +432,16 @@ def _simulate(  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
                 step = min(n, n_steps - 1)
                 for i in range(NX):
                     for j in range(B):
-                        w[_at(NZ_ROW + i, j, B)] = noise[base + j, step, i]
+                        w[at(NZ_ROW + i, j, B)] = noise[base + j, step, i]
             ts = (stage_times[n, 0], stage_times[n, 1], stage_times[n, 2], stage_times[n, 3])
             r = ref_stages[n]
             refs = (_tuple18(r[0]), _tuple18(r[1]), _tuple18(r[2]), _tuple18(r[3]))
             commanded = hold > 0 and n % hold == 0
             if commanded or last:
-                command_pass(law, plant, noisy, own_vehicles, w, B, t, refs[0], gains, shared)
+                sensors = (ring, n // hold if hold > 0 else 0, delays, base)
+                command_pass(
+                    law, plant, noisy, own_vehicles, w, B, t, refs[0], gains, shared, sensors
+                )
             if disturbed():
                 for k in range(stages):
                     _disturbance_rows(w, dist_trig[n, k], dist_terms, D_ROW + 6 * k, B)
@@ -486,34 +453,38 @@ def _simulate(  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
             )  # fmt: skip
             if hold == 0 or commanded or last:
                 for j in range(B):  # rarely taken: the first time of each event
-                    new = np.int64(w[_at(EV_ROW, j, B)]) & ~seen[j]
+                    new = np.int64(w[at(EV_ROW, j, B)]) & ~seen[j]
                     if stat[j] == RUNNING and new != 0:
                         g = base + j
+                        ym = plant.recall(w, X_ROW, YM_ROW, j, B)
                         for e in range(N_EVENTS):
                             if new & (1 << e):
                                 event_t[g, e] = t
                                 for i in range(NX):
-                                    event_x[g, e, i] = w[_at(X_ROW + i, j, B)]
+                                    event_x[g, e, i] = ym[i]
                         seen[j] |= new
             if n == next_rec:
                 rec = n // every
                 next_rec += every
                 for j in range(B):
                     g = base + j
+                    ym = plant.recall(w, X_ROW, YM_ROW, j, B)
                     for i in range(NX):
-                        rec_x[g, rec, i] = w[_at(X_ROW + i, j, B)]
+                        rec_x[g, rec, i] = ym[i]
+                    for i in range(rec_p.shape[2]):  # the plant's own state, where it has one
+                        rec_p[g, rec, i] = w[at(X_ROW + i, j, B)]
                     if memory():  # else the caller's zero-filled pages stay untouched
                         for i in range(NM):
-                            rec_m[g, rec, i] = w[_at(X_ROW + NX + i, j, B)]
+                            rec_m[g, rec, i] = w[at(X_ROW + NP + i, j, B)]
                     for i in range(4):
-                        rec_u[g, rec, i] = w[_at(HA_ROW + i, j, B)]
-                        rec_w[g, rec, i] = w[_at(HA_ROW + 4 + i, j, B)]
-                    rec_u[g, rec, 4] = w[_at(HU_ROW + 4, j, B)]
-                    rec_u[g, rec, 5] = w[_at(HU_ROW + 5, j, B)]
+                        rec_u[g, rec, i] = w[at(HA_ROW + i, j, B)]
+                        rec_w[g, rec, i] = w[at(HA_ROW + 4 + i, j, B)]
+                    rec_u[g, rec, 4] = w[at(HU_ROW + 4, j, B)]
+                    rec_u[g, rec, 5] = w[at(HU_ROW + 5, j, B)]
             if last:
                 break
             for j in range(B):
-                flag = w[_at(FLAG_ROW, j, B)]
+                flag = w[at(FLAG_ROW, j, B)]
                 if stat[j] == RUNNING and flag != 0.0:
                     if flag != flag:  # NaN: not finite
                         stat[j] = DIVERGED
@@ -521,21 +492,31 @@ def _simulate(  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
                         stat[j] = UNSTABLE if flag >= 2.0 else LEFT_ENVELOPE
                     g = base + j
                     t_end[g] = t
+                    ym = plant.recall(w, X_ROW, YM_ROW, j, B)
                     for i in range(NX):
-                        x_end[g, i] = w[_at(X_ROW + i, j, B)]
+                        x_end[g, i] = ym[i]
             # A finished lane keeps its last good state: only running lanes advance.
-            n_rows = NX + NM if memory() else NX
-            for r in range(n_rows):
+            for r in range(x0.shape[0]):
                 for j in range(B):
-                    o = _at(X_ROW + r, j, B)
-                    w[o] = w[_at(XN_ROW + r, j, B)] if stat[j] == RUNNING else w[o]
+                    o = at(X_ROW + r, j, B)
+                    w[o] = w[at(XN_ROW + r, j, B)] if stat[j] == RUNNING else w[o]
+            if memory():
+                for r in range(NM):
+                    for j in range(B):
+                        o = at(X_ROW + NP + r, j, B)
+                        w[o] = w[at(XN_ROW + NP + r, j, B)] if stat[j] == RUNNING else w[o]
+            # Every lane's measurement advances: a finished lane's is then ahead of its state,
+            # but nothing reads it (its end state was taken, its later samples are blanked).
+            for j in range(B):
+                plant.keep(w, YM_ROW, j, B, plant.recall(w, XN_ROW, YMN_ROW, j, B))
         for j in range(B):
             g = base + j
             if stat[j] == RUNNING:
                 stat[j] = COMPLETED
                 t_end[g] = n_steps * dt
+                ym = plant.recall(w, X_ROW, YM_ROW, j, B)
                 for i in range(NX):
-                    x_end[g, i] = w[_at(X_ROW + i, j, B)]
+                    x_end[g, i] = ym[i]
             status[g] = stat[j]
             events[g] = seen[j]
 
@@ -610,7 +591,7 @@ def loop(
     flags = "".join(k[0] if v else "_" for k, v in (("memory", memory), ("noisy", noisy),
                     ("vehicles", own_vehicles), ("disturbed", disturbed)))  # fmt: skip
     name = (
-        f"loop__{_identifier(law) if compiled else 'python'}__{plant.__name__}__"
+        f"loop__{_identifier(law) if compiled else 'python'}__{NAMES[plant]}__"
         f"{integrator.__name__}__{mode}__{flags}__{lanes}"
     )
     source = _loop
@@ -641,6 +622,8 @@ def python_twin(func: Any) -> Any:
     """The plain-Python version of a compiled function, calling Python versions of every
     compiled function it uses: how a plain-Python law runs through this very loop (slowly,
     for prototyping), since compiled code cannot call an uncompiled function."""
+    if isinstance(func, Plant):
+        return Plant(*(python_twin(f) for f in func))
     if not hasattr(func, "py_func"):
         return func
     if func not in _TWINS:

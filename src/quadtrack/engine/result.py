@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import enum
+import math
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -53,6 +54,7 @@ class Event(enum.IntFlag):
     THRUST_SINGULAR = codes.THRUST_SINGULAR
     TILT_DOMAIN = codes.TILT_DOMAIN
     ROTOR_LIMIT = codes.ROTOR_LIMIT
+    EULER_SINGULAR = codes.EULER_SINGULAR
 
     @property
     def index(self) -> int:
@@ -70,7 +72,9 @@ class Event(enum.IntFlag):
         return _EVENT_MEANING[self]
 
 
-EVENTS: tuple[Event, ...] = (Event.THRUST_SINGULAR, Event.TILT_DOMAIN, Event.ROTOR_LIMIT)
+EVENTS: tuple[Event, ...] = (
+    Event.THRUST_SINGULAR, Event.TILT_DOMAIN, Event.ROTOR_LIMIT, Event.EULER_SINGULAR,
+)  # fmt: skip
 _EVENT_MEANING = {
     Event.THRUST_SINGULAR: (
         f"cos(phi) cos(theta) < {codes.THRUST_COS_FLOOR:g} in the measured state: U1's "
@@ -84,6 +88,11 @@ _EVENT_MEANING = {
         "a command needed a squared rotor speed outside the rotors' range (negative, or beyond "
         "omega_min/omega_max)"
     ),
+    Event.EULER_SINGULAR: (
+        f"the rigid body pitched to within {math.degrees(math.acos(codes.EULER_COS_FLOOR)):.6g}"
+        " deg of the ZYX Euler angles' singularity at theta = ±90 deg: its measured Euler-angle "
+        f"rates divide by cos(theta), floored at {codes.EULER_COS_FLOOR:g}"
+    ),
 }
 
 
@@ -95,6 +104,8 @@ class SimResult:
     ``(n_runs, n_samples, ...)``. Samples are taken every ``record_every`` integration steps.
     In a batch, samples after a run ended early (diverged, left the envelope, unstable) are
     NaN and ``status`` says why; a single run's arrays stop at its last good sample.
+    ``state`` is always the 12 states of eq. (5), as a controller sees them without noise: on
+    the rigid-body plant, measured from its quaternion and body rates (``plant_state``).
     ``events`` holds the :class:`Event` bits each run met, ``event_time`` and ``event_state``
     the time and true state of the first occurrence of each (NaN if never), in :data:`EVENTS`
     order.
@@ -111,9 +122,12 @@ class SimResult:
     final_state: np.ndarray  # last good state, (12,) or (n_runs, 12)
     envelope: float  # |phi|, |theta| bound [rad]
     events: np.ndarray  # Event bits met, shape () or (n_runs,)
-    event_time: np.ndarray  # first time of each event [s], (3,) or (n_runs, 3); NaN if never
-    event_state: np.ndarray  # true state then, (3, 12) or (n_runs, 3, 12)
+    event_time: np.ndarray  # first time of each event [s], (4,) or (n_runs, 4); NaN if never
+    event_state: np.ndarray  # true state then, (4, 12) or (n_runs, 4, 12)
     runaway: float = 1e4  # |state| bound of the unstable status [SI units]
+    # The rigid-body plant's own state (quadtrack.plants.RIGID_BODY_STATE_NAMES), shaped like
+    # `state` with 18 columns; None on the Euler plant, whose state is `state`.
+    plant_state: np.ndarray | None = None
     metadata: dict[str, Any] = field(default_factory=dict)
 
     @property
@@ -170,6 +184,7 @@ class SimResult:
             inputs=self.inputs[k, valid],
             rotor_speeds=self.rotor_speeds[k, valid],
             memory=self.memory[k, valid],
+            plant_state=None if self.plant_state is None else self.plant_state[k, valid],
             reference=self.reference[valid],
             status=self.status[k],
             t_end=self.t_end[k],

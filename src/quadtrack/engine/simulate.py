@@ -19,7 +19,7 @@ from typing import Any
 
 import numpy as np
 
-from quadtrack import dynamics
+from quadtrack import dynamics, plants
 from quadtrack._validate import positive, whole_multiple
 from quadtrack.controllers.base import MEMORY_SIZE, BoundController, Controller, FunctionController
 from quadtrack.disturbances import Disturbance, MeasurementNoise, lane_table
@@ -74,6 +74,7 @@ class _Job:
     design: QuadrotorParams  # the controller's vehicle: a trajectory's nominal attitude is for it
     disturbances: list[Disturbance]
     noise: MeasurementNoise | None
+    plant: str
     variant: str
     tableau: ButcherTableau
     dt: float
@@ -81,6 +82,7 @@ class _Job:
     n_steps: int
     control_period: float | None
     hold: int  # steps per control period; 0: continuous control
+    delays: np.ndarray  # measurement delay of each run [control periods]
     record_every: int
     envelope: float  # [rad]
     runaway: float
@@ -108,9 +110,11 @@ def simulate(
     duration: float = 10.0,
     dt: float = 1e-3,
     n_runs: int | None = None,
+    plant: str = "euler",
     variant: str = "coupled",
     integrator: str = "rk4",
     control_period: float | None = None,
+    measurement_delay: int | Sequence[int] = 0,
     disturbance: Disturbance | Sequence[Disturbance] | None = None,
     noise: MeasurementNoise | None = None,
     seed: int = 0,
@@ -147,14 +151,21 @@ def simulate(
     n_runs : int, optional
         Number of runs. ``None`` infers it from ``initial_state`` or ``params`` and returns a
         single-run result when there is one; an explicit ``n_runs`` always returns a batch.
+    plant : {"euler", "rigid-body"}
+        What is simulated (:mod:`quadtrack.plants`): the paper's Euler-angle model, or a rigid
+        body with quaternion attitude, body rates and motor lag (``tau_m`` of the vehicle).
+        Controllers see either through the same 12 measured states.
     variant : {"coupled", "paper-literal"}
-        Model variant (``quadtrack.dynamics``).
+        Model variant of the Euler plant (``quadtrack.dynamics``); the rigid body is coupled.
     integrator : {"rk4", "rk2", "euler"}
         Butcher tableau.
     control_period : float, optional
         ``None``: continuous control (the law runs at every integrator stage, as a Simulink
         continuous model). Otherwise the law runs every ``control_period`` seconds (a whole
         multiple of ``dt``) and its command is held in between.
+    measurement_delay : int or sequence of int
+        The law sees the measurement taken this many control periods earlier (sampled control
+        only); or one delay per run.
     disturbance : Disturbance or sequence of them, optional
         Additive accelerations, evaluated at every stage; or one per run, differing only in
         amplitudes, phases and biases (:func:`quadtrack.disturbances.lane_table`).
@@ -194,6 +205,7 @@ def simulate(
         controller, params=params, initial_state=initial_state, reference=reference,
         duration=duration, dt=dt, n_runs=n_runs, variant=variant, integrator=integrator,
         control_period=control_period, disturbance=disturbance, noise=noise, seed=seed,
+        plant=plant, measurement_delay=measurement_delay,
         first_run=first_run, record_every=record_every, envelope_deg=envelope_deg,
         runaway=runaway, gains=gains, threads=threads, nominal=nominal, block=block,
     )  # fmt: skip
@@ -218,6 +230,8 @@ def _check(controller: Controller | Callable[..., Any], **kw: Any) -> _Job:
     runaway = positive("simulate", "runaway", kw["runaway"])
     variant = kw["variant"]
     dynamics.check_variant(variant)
+    plant = kw["plant"]
+    plants.check_plant(plant, variant)
     tableau = scheme(kw["integrator"])
     threads = kw["threads"]
     if threads is None:
@@ -260,6 +274,22 @@ def _check(controller: Controller | Callable[..., Any], **kw: Any) -> _Job:
             raise ConfigurationError(
                 f"params[{k}] must be a QuadrotorParams, got {type(p).__name__}"
             )
+    plants.check_motors(plant, vehicles, dt, tableau.name)
+    delays = np.array(
+        [_count("measurement_delay", k, 0) for k in _per_run(
+            "measurement_delay", kw["measurement_delay"], n_runs)], dtype=np.int64
+    )  # fmt: skip
+    samples = n_steps // hold + 1 if hold else 0
+    if hold and delays.max() > samples:
+        raise ParameterError(
+            f"measurement_delay must be at most {samples} (the control periods of the run), "
+            f"got {int(delays.max())}"
+        )
+    if hold == 0 and np.any(delays):
+        raise ConfigurationError(
+            "measurement_delay needs sampled control: set control_period (the delay counts "
+            "control periods)"
+        )
     if len({p.has_rotor_limits for p in vehicles}) > 1:
         raise ConfigurationError(
             "params: either every vehicle of a batch has rotor limits or none has "
@@ -290,7 +320,8 @@ def _check(controller: Controller | Callable[..., Any], **kw: Any) -> _Job:
     bound_ctrl = _controller(law_source).bind(design, variant)
 
     n_rec = n_steps // record_every + 1
-    out_bytes = n_runs * n_rec * (12 + 6 + 4 + MEMORY_SIZE) * 8
+    plant_rows = 0 if plant == "euler" else plants.width(plant)
+    out_bytes = n_runs * n_rec * (12 + 6 + 4 + MEMORY_SIZE + plant_rows) * 8
     out_bytes += (n_steps + 1) * codes.MAX_STAGES * 18 * 8  # the reference at every stage
     noise_bytes = n_runs * n_steps * 12 * 8 if kw["noise"] is not None else 0
     if out_bytes + noise_bytes > codes.MAX_OUTPUT_BYTES:
@@ -309,8 +340,9 @@ def _check(controller: Controller | Callable[..., Any], **kw: Any) -> _Job:
     return _Job(
         controller=bound_ctrl, vehicles=vehicles, initial_state=x0,
         reference=reference, design=design, disturbances=disturbances, noise=kw["noise"],
-        variant=variant, tableau=tableau, dt=dt, duration=duration, n_steps=n_steps,
-        control_period=period, hold=hold, record_every=record_every,
+        plant=plant, variant=variant, tableau=tableau, dt=dt, duration=duration,
+        n_steps=n_steps, control_period=period, hold=hold, delays=delays,
+        record_every=record_every,
         envelope=math.radians(envelope_deg), runaway=runaway, seed=kw["seed"],
         first_run=first_run, threads=threads, block=block, batch=batch,
     )  # fmt: skip
@@ -374,6 +406,7 @@ def _prepare(job: _Job) -> _Layout:
         coef = dynamics.coefficients(job.vehicles[0])[:, None]
     x0 = job.initial_state
     m0 = np.stack([np.asarray(ctrl.initial_memory(x0[k]), float) for k in range(n_runs)], 1)
+    start = plants.initial_state(job.plant, x0, job.vehicles)
     # Stage times (n + c) dt, not t + c dt: the last stage's time then equals the next step's t
     # exactly. The reference and the disturbances' sines at every stage time are the same for
     # every run, so they are computed once here, not per block in the loop.
@@ -397,10 +430,11 @@ def _prepare(job: _Job) -> _Layout:
                  for k in range(n_runs)]  # fmt: skip
         noise = _padded(np.stack(draws), 0, pad)
     data = (
-        _padded(x0.T, 1, pad), _padded(m0, 1, pad), coef,
+        _padded(start.T, 1, pad), _padded(m0, 1, pad), coef,
         tuple(float(g) for g in ctrl.gains), ref_stages, dist_terms, dist_trig,
         _padded(dist_lanes, 1, pad), noise, job.n_steps, job.dt, job.hold, stage_times,
-        job.envelope, job.runaway, job.record_every,
+        job.envelope, job.runaway, job.record_every, _padded(job.delays, 0, pad),
+        int(job.delays.max()) + 1,
     )  # fmt: skip
     # The loop writes every sample of every lane, so the outputs need no fill: their pages are
     # first touched by the loop's threads, in parallel.
@@ -415,8 +449,11 @@ def _prepare(job: _Job) -> _Layout:
         rec_m = np.zeros((n_pad, n_rec, MEMORY_SIZE))
         if np.any(m0):
             rec_m[:] = _padded(m0, 1, pad).T[:, None, :]
+    # The plant's own state where it differs from the measured one (a zero-width page else).
+    plant_rows = 0 if job.plant == "euler" else plants.width(job.plant)
+    rec_p = np.empty((n_pad, n_rec, plant_rows))
     out = (
-        rec_x, rec_u, rec_w, rec_m,
+        rec_x, rec_u, rec_w, rec_m, rec_p,
         np.zeros(n_pad, dtype=np.int64),  # status
         np.zeros(n_pad),  # t_end
         np.zeros((n_pad, dynamics.N_STATES)),  # final state
@@ -431,12 +468,12 @@ def _entry(job: _Job, layout: _Layout) -> Callable[..., Any]:
     """The compiled loop for this job (:func:`quadtrack.engine.kernel.loop`), compiled or
     loaded from the cache now, before the threads start."""
     from quadtrack.engine import compile_cache, kernel
-    from quadtrack.kernels.model import PLANTS
+    from quadtrack.kernels.plants import PLANTS
 
     ctrl = job.controller
     entry = kernel.loop(
         ctrl.law,
-        PLANTS[job.variant, job.vehicles[0].has_rotor_limits],
+        PLANTS[job.plant, job.variant, job.vehicles[0].has_rotor_limits],
         kernel.INTEGRATORS[job.tableau.name],
         "sampled" if job.hold > 0 else "continuous",
         memory=ctrl.memory_size > 0,
@@ -473,24 +510,28 @@ def _wrap(job: _Job, layout: _Layout) -> SimResult:
     """The recorded arrays as a :class:`SimResult`, padding dropped and samples after a run
     ended blanked."""
     n = job.n_runs
-    rec_x, rec_u, rec_w, rec_m, status, t_end, x_end, events, event_t, event_x = (
+    rec_x, rec_u, rec_w, rec_m, rec_p, status, t_end, x_end, events, event_t, event_x = (
         a[:n] for a in layout.out
     )
     t = np.arange(job.n_samples) * (job.record_every * job.dt)
     # Samples after a run ended are the frozen last good state: blank them.
     first_after = np.searchsorted(t, t_end + 0.5 * job.dt, side="right")
     for ended in np.flatnonzero(first_after < job.n_samples):
-        for arr in (rec_x, rec_u, rec_w, rec_m):
+        for arr in (rec_x, rec_u, rec_w, rec_m, rec_p):
             arr[ended, first_after[ended] :] = np.nan
     ctrl = job.controller
     n_cmd = dynamics.N_COMMANDS if job.variant == "paper-literal" else dynamics.N_INPUTS
     metadata = {
         "controller": ctrl.name,
+        "plant": job.plant,
         "variant": job.variant,
         "integrator": job.tableau.name,
         "dt": job.dt,
         "duration": job.duration,
         "control_period": job.control_period,
+        "measurement_delay": (
+            int(job.delays[0]) if np.all(job.delays == job.delays[0]) else job.delays.tolist()
+        ),
         "record_every": job.record_every,
         "seed": job.seed,
         "first_run": job.first_run,
@@ -504,6 +545,7 @@ def _wrap(job: _Job, layout: _Layout) -> SimResult:
         inputs=rec_u[..., :n_cmd],
         rotor_speeds=rec_w,
         memory=rec_m,
+        plant_state=rec_p if rec_p.shape[-1] else None,
         reference=job.reference.evaluate(t, job.design),
         status=status,
         t_end=t_end,

@@ -2,7 +2,7 @@
 
 The vehicle arrives as the coefficient tuple of :func:`quadtrack.dynamics.coefficients`. The
 model variant and whether the rotors are limited are compile-time choices: each combination is
-a function of its own (:data:`PLANTS`), so a compiled loop evaluates only the branch it runs
+a function of its own (:data:`DERIVATIVES`), so a compiled loop evaluates only the branch it runs
 instead of both sides of a per-vehicle flag.
 """
 
@@ -157,7 +157,7 @@ def derivative(x, u, c, literal, limited):  # type: ignore[no-untyped-def]  # pr
     return (x[1], ddphi, x[3], ddtheta, x[5], ddpsi, x[7], ddz, x[9], ddx, x[11], ddy), a
 
 
-# The four plants: (variant, rotor limits) fixed at compile time.
+# The four Euler plants: (variant, rotor limits) fixed at compile time.
 @inline
 def coupled(x, u, c):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
     """:func:`derivative` of the coupled model, rotors unlimited."""
@@ -182,7 +182,7 @@ def literal_limited(x, u, c):  # type: ignore[no-untyped-def]  # pragma: no cove
     return derivative(x, u, c, True, True)
 
 
-PLANTS = {
+DERIVATIVES = {
     ("coupled", False): coupled,
     ("coupled", True): coupled_limited,
     ("paper-literal", False): literal,
@@ -191,18 +191,18 @@ PLANTS = {
 
 
 @inline
-def as_tuple22(a):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
-    """The first 22 entries of ``a`` (one vehicle's coefficients) as a tuple."""
+def vehicle_tuple(a):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+    """The first 24 entries of ``a`` (one vehicle's coefficients) as a tuple."""
     return (
-        a[0], a[1], a[2], a[3], a[4], a[5], a[6], a[7], a[8], a[9], a[10],
-        a[11], a[12], a[13], a[14], a[15], a[16], a[17], a[18], a[19], a[20], a[21],
+        a[0], a[1], a[2], a[3], a[4], a[5], a[6], a[7], a[8], a[9], a[10], a[11],
+        a[12], a[13], a[14], a[15], a[16], a[17], a[18], a[19], a[20], a[21], a[22], a[23],
     )  # fmt: skip
 
 
 @entry
 def derivative_rows(plant, states, commands, coef, disturbance, out):  # type: ignore[no-untyped-def]  # pragma: no cover
     """``out[n] = plant(states[n], commands[n]) + disturbance[n]`` on the acceleration rows."""
-    c = as_tuple22(coef)
+    c = vehicle_tuple(coef)
     for n in range(states.shape[0]):
         s = states[n]
         v = commands[n]
@@ -217,7 +217,7 @@ def derivative_rows(plant, states, commands, coef, disturbance, out):  # type: i
 @entry
 def actuate_rows(commands, coef, limited, out):  # type: ignore[no-untyped-def]  # pragma: no cover
     """``out[n] = actuate(commands[n])``: applied inputs and rotor speeds."""
-    c = as_tuple22(coef)
+    c = vehicle_tuple(coef)
     for n in range(commands.shape[0]):
         v = commands[n]
         a = actuate((v[0], v[1], v[2], v[3]), c, limited)

@@ -1,0 +1,278 @@
+"""The rigid-body plant, compiled: Newton-Euler with a unit quaternion and lagged rotors.
+
+State, 18 values (:data:`quadtrack.plants.RIGID_BODY_STATE_NAMES`)::
+
+    (x, y, z, vx, vy, vz, qw, qx, qy, qz, p, q, r, Omega1 .. Omega4, psi_c)
+
+position and velocity in the earth frame (z up) [m, m/s]; the attitude as the unit quaternion
+``q`` that rotates body vectors into the earth frame (Hamilton convention, ZYX Euler angles
+``R = Rz(psi) Ry(theta) Rx(phi)``); body rates ``(p, q, r)`` [rad/s]; the four rotor speeds
+[rad/s]; and ``psi_c``, the yaw measured at the end of the last step, which only tells the
+measurement which turn the yaw is on (the quaternion knows the yaw modulo 2 pi; within one step
+the yaw turns by far less than pi).
+
+Equations, with the vehicle coefficients of :func:`quadtrack.dynamics.coefficients`::
+
+    m dv/dt = R (0, 0, U1) - m g e3 - diag(K4, K5, K6) l v       (earth frame)
+    dq/dt   = q (0, omega) / 2
+    I domega/dt = tau - omega x (I omega) - omega x (0, 0, Jr Omega_r) - diag(K1, K2, K3) l omega
+    dOmega_i/dt = (Omega_cmd,i - Omega_i) / tau_m
+
+The torques come from the rotors in the paper's "+" layout: ``tau = (l U2, l U3, U4)`` with
+``U1 = b sum(Omega_i^2)``, ``U2 = b (Omega4^2 - Omega2^2)``, ``U3 = b (Omega3^2 - Omega1^2)``,
+``U4 = d (Omega1^2 - Omega2^2 + Omega3^2 - Omega4^2)``, and ``Omega_r = -Omega1 + Omega2 -
+Omega3 + Omega4``. The rotational equations are the Euler model's with body rates in place of
+Euler-angle rates: the two plants differ exactly by the kinematics the paper's model omits.
+
+With ``tau_m = 0`` the rotors follow the command instantly: the inputs are realised as on the
+Euler plant (:func:`quadtrack.kernels.model.actuate`) and the rotor states are unused. With a
+lag the inputs come from the rotor states, with ``b Omega |Omega|`` for ``b Omega^2`` (and so
+on), so that a lagged rotor means what an instant one does: with limits, the commanded speeds
+are clipped to ``[omega_min, omega_max]`` and the states stay inside; without, any command is
+realised, as on the Euler plant, and a rotor asked for a negative square runs backwards
+(a negative speed), where an instant one would apply the command as given.
+
+The quaternion leaves the unit sphere by rounding and by the integrator's truncation error; the
+engine maps every step's state back (:func:`settle`): the quaternion is divided by its norm (the
+nearest unit quaternion), and ``psi_c`` is set to the measured, unwrapped yaw (it is constant
+within a step: its derivative is 0).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from quadtrack.dynamics import (
+    C_A1,
+    C_A2,
+    C_A3,
+    C_A4,
+    C_A5,
+    C_B,
+    C_BX,
+    C_BY,
+    C_BZ,
+    C_D,
+    C_F1,
+    C_F2,
+    C_F3,
+    C_F4,
+    C_F5,
+    C_F6,
+    C_G,
+    C_INV_M,
+    C_INV_TAU,
+    C_LAG,
+    C_WMAX,
+    C_WMIN,
+)
+from quadtrack.engine.codes import EULER_COS_FLOOR, EULER_SINGULAR
+from quadtrack.kernels import entry, inline
+from quadtrack.kernels.model import actuate, rotor_squares, vehicle_tuple
+from quadtrack.kernels.trig import atan2
+
+_TWO_PI = 2.0 * math.pi
+_INV_TWO_PI = 1.0 / _TWO_PI
+
+
+@inline
+def _cos_theta(y):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+    """``(R32, R33, cos theta)`` of the attitude in ``y``: ``R32 = cos theta sin phi``,
+    ``R33 = cos theta cos phi``."""
+    qw, qx, qy, qz = y[6], y[7], y[8], y[9]
+    r32 = 2.0 * (qy * qz + qw * qx)
+    r33 = 1.0 - 2.0 * (qx * qx + qy * qy)
+    return r32, r33, math.sqrt(r32 * r32 + r33 * r33)
+
+
+@inline
+def _signed_root(x):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+    """``sign(x) sqrt(|x|)``: the rotor speed of a signed square."""
+    r = math.sqrt(abs(x))
+    return -r if x < 0.0 else r
+
+
+@inline
+def derivative(y, u, c, limited):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+    """Time derivative of the rigid-body state (module docstring), without disturbance.
+
+    Parameters
+    ----------
+    y : tuple of 18 float
+        State.
+    u : tuple of 6 float
+        Command ``(U1, U2, U3, U4, ...)`` [N, N, N, N m].
+    c : tuple of float
+        Vehicle coefficients.
+    limited : bool
+        Compile-time constant: rotor speeds clipped to ``[omega_min, omega_max]``.
+
+    Returns
+    -------
+    tuple of 18 float
+        ``dy/dt``.
+    tuple of 8 float
+        What the rotors realise: applied ``(U1, U2, U3, U4)`` and rotor speeds [rad/s].
+    """
+    cmd = actuate(u, c, limited)
+    # The lagged rotors' commanded speeds: signed, so that unlimited rotors realise any command.
+    q1, q2, q3, q4 = rotor_squares(u, c)
+    if limited:
+        q1 = min(max(q1, c[C_WMIN]), c[C_WMAX])
+        q2 = min(max(q2, c[C_WMIN]), c[C_WMAX])
+        q3 = min(max(q3, c[C_WMIN]), c[C_WMAX])
+        q4 = min(max(q4, c[C_WMIN]), c[C_WMAX])
+    g1, g2, g3, g4 = _signed_root(q1), _signed_root(q2), _signed_root(q3), _signed_root(q4)
+    lag = c[C_LAG]
+    now = 1.0 - lag  # exact 0/1 weights: instant rotors or the rotor states
+    w1, w2, w3, w4 = y[13], y[14], y[15], y[16]
+    s1, s2, s3, s4 = w1 * abs(w1), w2 * abs(w2), w3 * abs(w3), w4 * abs(w4)
+    b = c[C_B]
+    u1 = lag * b * (s1 + s2 + s3 + s4) + now * cmd[0]
+    u2 = lag * b * (s4 - s2) + now * cmd[1]
+    u3 = lag * b * (s3 - s1) + now * cmd[2]
+    u4 = lag * c[C_D] * (s1 - s2 + s3 - s4) + now * cmd[3]
+    o1 = lag * w1 + now * cmd[4]
+    o2 = lag * w2 + now * cmd[5]
+    o3 = lag * w3 + now * cmd[6]
+    o4 = lag * w4 + now * cmd[7]
+    omega_r = -o1 + o2 - o3 + o4
+    inv_tau = c[C_INV_TAU]  # 0 for instant rotors: the rotor states stay where they are
+
+    qw, qx, qy, qz = y[6], y[7], y[8], y[9]
+    p, q, r = y[10], y[11], y[12]
+    thrust = u1 * c[C_INV_M]
+    r13 = 2.0 * (qx * qz + qw * qy)
+    r23 = 2.0 * (qy * qz - qw * qx)
+    r33 = 1.0 - 2.0 * (qx * qx + qy * qy)
+    # The Euler model's rotational equations with body rates; gyroscopic torque
+    # -omega x (0, 0, Jr Omega_r) = (-Jr q Omega_r, Jr p Omega_r, 0).
+    dp = c[C_A1] * q * r - c[C_A2] * q * omega_r + c[C_BX] * u2 - c[C_F1] * p
+    dq = c[C_A3] * p * r + c[C_A4] * p * omega_r + c[C_BY] * u3 - c[C_F2] * q
+    dr = c[C_A5] * p * q + c[C_BZ] * u4 - c[C_F3] * r
+    f = (
+        y[3], y[4], y[5],
+        r13 * thrust - c[C_F5] * y[3],
+        r23 * thrust - c[C_F6] * y[4],
+        r33 * thrust - c[C_G] - c[C_F4] * y[5],
+        -0.5 * (qx * p + qy * q + qz * r),
+        0.5 * (qw * p + qy * r - qz * q),
+        0.5 * (qw * q + qz * p - qx * r),
+        0.5 * (qw * r + qx * q - qy * p),
+        dp, dq, dr,
+        (g1 - w1) * inv_tau, (g2 - w2) * inv_tau,
+        (g3 - w3) * inv_tau, (g4 - w4) * inv_tau,
+        0.0,
+    )  # fmt: skip
+    return f, (u1, u2, u3, u4, o1, o2, o3, o4)
+
+
+@inline
+def free(y, u, c):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+    """:func:`derivative` with unlimited rotors."""
+    return derivative(y, u, c, False)
+
+
+@inline
+def limited(y, u, c):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+    """:func:`derivative` with rotors limited to ``[omega_min, omega_max]``."""
+    return derivative(y, u, c, True)
+
+
+@inline
+def disturb(f, d):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+    """Add disturbance accelerations ``d = (phi, theta, psi, z, x, y)`` [rad/s², m/s²]: the
+    angular ones to the body rates' derivatives, the linear ones to the earth-frame
+    velocity's."""
+    return (
+        f[0], f[1], f[2], f[3] + d[4], f[4] + d[5], f[5] + d[3],
+        f[6], f[7], f[8], f[9], f[10] + d[0], f[11] + d[1], f[12] + d[2],
+        f[13], f[14], f[15], f[16], f[17],
+    )  # fmt: skip
+
+
+@inline
+def measure(y):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+    """The 12 states a controller sees, in eq. (5) order: ZYX Euler angles and their rates,
+    position and velocity.
+
+    ``theta`` is in [-pi/2, pi/2]; ``psi`` is on the turn ``psi_c`` tells. The Euler-angle
+    rates ``dphi = p + (q sin phi + r cos phi) tan theta``, ``dtheta = q cos phi - r sin phi``,
+    ``dpsi = (q sin phi + r cos phi) / cos theta`` are singular at ``theta = ±pi/2``; there
+    ``cos theta`` is floored at :data:`~quadtrack.engine.codes.EULER_COS_FLOOR` (and
+    :func:`events` reports it), so the measurement stays finite.
+    """
+    qw, qx, qy, qz = y[6], y[7], y[8], y[9]
+    p, q, r = y[10], y[11], y[12]
+    r32, r33, c_theta = _cos_theta(y)
+    r31 = 2.0 * (qx * qz - qw * qy)
+    r21 = 2.0 * (qx * qy + qw * qz)
+    r11 = 1.0 - 2.0 * (qy * qy + qz * qz)
+    inv_c = 1.0 / max(c_theta, EULER_COS_FLOOR)
+    phi = atan2(r32, r33)
+    theta = atan2(-r31, c_theta)  # = asin(-R31), and well conditioned near ±90 deg too
+    wrapped = atan2(r21, r11)
+    psi = wrapped + _TWO_PI * np.floor((y[17] - wrapped) * _INV_TWO_PI + 0.5)
+    s_phi = r32 * inv_c
+    c_phi = r33 * inv_c
+    turn = q * s_phi + r * c_phi
+    return (
+        phi, p + turn * (-r31) * inv_c,
+        theta, q * c_phi - r * s_phi,
+        psi, turn * inv_c,
+        y[2], y[5], y[0], y[3], y[1], y[4],
+    )  # fmt: skip
+
+
+@inline
+def settle(y):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+    """The state after a step mapped back onto its manifold, and what it measures: the
+    quaternion normalised, and ``psi_c`` set to the yaw it measures (which that does not
+    change)."""
+    qw, qx, qy, qz = y[6], y[7], y[8], y[9]
+    k = 1.0 / math.sqrt(qw * qw + qx * qx + qy * qy + qz * qz)
+    x = (
+        y[0], y[1], y[2], y[3], y[4], y[5], qw * k, qx * k, qy * k, qz * k,
+        y[10], y[11], y[12], y[13], y[14], y[15], y[16], y[17],
+    )  # fmt: skip
+    ym = measure(x)
+    return (*x[:17], ym[4]), ym
+
+
+@inline
+def events(y):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+    """:data:`~quadtrack.engine.codes.EULER_SINGULAR` where the Euler-angle rates are singular
+    (``cos theta`` below the floor), else 0."""
+    return EULER_SINGULAR if _cos_theta(y)[2] < EULER_COS_FLOOR else 0
+
+
+@entry
+def derivative_rows(plant, states, commands, coef, out):  # type: ignore[no-untyped-def]  # pragma: no cover
+    """``out[n] = plant(states[n], commands[n])``: the rigid body's derivative, row by row."""
+    c = vehicle_tuple(coef)
+    for n in range(states.shape[0]):
+        s = states[n]
+        v = commands[n]
+        y = (
+            s[0], s[1], s[2], s[3], s[4], s[5], s[6], s[7], s[8],
+            s[9], s[10], s[11], s[12], s[13], s[14], s[15], s[16], s[17],
+        )  # fmt: skip
+        f, _ = plant(y, (v[0], v[1], v[2], v[3], 0.0, 0.0), c)
+        for i in range(18):
+            out[n, i] = f[i]
+
+
+@entry
+def measure_rows(states, out):  # type: ignore[no-untyped-def]  # pragma: no cover
+    """``out[n] = measure(states[n])``."""
+    for n in range(states.shape[0]):
+        s = states[n]
+        y = (
+            s[0], s[1], s[2], s[3], s[4], s[5], s[6], s[7], s[8],
+            s[9], s[10], s[11], s[12], s[13], s[14], s[15], s[16], s[17],
+        )  # fmt: skip
+        m = measure(y)
+        for i in range(12):
+            out[n, i] = m[i]
