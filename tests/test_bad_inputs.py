@@ -63,6 +63,26 @@ for value in ('"rk5"', '"RK4"', "4"):
     _top("integrator", value, "integrator")
 for value in ('"literal"', '"Coupled"'):
     _top("variant", value, "variant")
+for value in ('"rigid"', '"Euler"', "1"):
+    _top("plant", value, "plant")
+for value in ("-1", "1.5", '"2"'):
+    _top("measurement_delay", value, "measurement_delay")
+_top("measurement_delay", "2", "measurement_delay: counts control periods: it needs control_period")
+FILE_CASES += [
+    ("rigid-literal", '@plant = "rigid-body"\nvariant = "paper-literal"',
+     "variant: variant 'paper-literal' is a variant of the euler plant"),
+    ("lag-on-euler", "[vehicle]tau_m = 0.02", "vehicle.tau_m: tau_m = 0.02 s needs plant"),
+    ("lag-too-fast", '~seed = 1\n\n[vehicle]\npreset = "paper"~seed = 1\nplant = "rigid-body"'
+     '\n\n[vehicle]\npreset = "paper"\ntau_m = 1e-4',
+     "vehicle.tau_m: tau_m = 0.0001 s is too short for dt = 0.001 s"),
+    ("delay-too-long", "@control_period = 0.01\nmeasurement_delay = 30",
+     "measurement_delay: must be at most 21"),
+    ("mc-delay-sampled", "+[montecarlo]\ndelay = 1", "montecarlo.delay: counts control periods"),
+    ("mc-delay-negative", "~seed = 1~seed = 1\ncontrol_period = 0.01\n[montecarlo]\ndelay = -1",
+     "montecarlo.delay"),
+    ("mc-motor-100", "+[montecarlo.vehicle]\ntau_m = 100",
+     "montecarlo.vehicle.tau_m: the spread of tau_m reaches 100 %"),
+]  # fmt: skip
 _top("name", "3", "name")
 _top("duration", "1.0005", "whole multiple")
 _top("duration", "1e7", "duration")
@@ -77,6 +97,8 @@ for name in QuadrotorParams.__dataclass_fields__:
     if name in ("omega_min", "omega_max"):
         continue
     for value in ("-1.0", "0.0", '"heavy"', "nan"):
+        if name == "tau_m" and value == "0.0":
+            continue  # instant rotors
         FILE_CASES.append(
             (f"vehicle-{name}={value}", f"[vehicle]{name} = {value}", f"vehicle.{name}")
         )
@@ -251,6 +273,7 @@ ARG_CASES: list[tuple[str, list[str], str]] = [
     ("export-no-csv", ["export", "runs.npz"], "--csv"),
     ("export-csv-out", ["export", "runs.npz", "--csv", "notes.toml"], "--csv notes.toml: cannot"),
     ("run-flag", ["run", "I", "--jsn"], "--jsn"),
+    ("run-plant", ["run", "I", "--plant", "rigid"], "unknown plant 'rigid'; allowed: euler, rigid"),
     ("demo-out", ["demo", "--out", "notes.toml/x"], "--out notes.toml/x: cannot write there"),
     ("reproduce-out", ["reproduce", "--out", "notes.toml"], "--out notes.toml: cannot write"),
     ("mc-out", ["montecarlo", "I", "--out", "notes.toml/x"], "--out notes.toml/x: cannot"),

@@ -139,3 +139,13 @@ def test_a_law_is_named_by_its_code_the_same_in_every_process() -> None:
 
     law_b.__qualname__ = law_a.__qualname__
     assert kernel._identifier(law_a) != kernel._identifier(law_b)
+
+
+def test_warmup_covers_every_run_of_the_reproduction_sections() -> None:
+    from quadtrack import warmup
+    from quadtrack.report.reproduce import MISMATCH_CONTROLLERS, MISMATCH_SCENARIOS
+
+    mismatched = {(j.scenario, j.controller) for j in warmup.jobs() if j.mismatch}
+    assert mismatched == {(s, c) for s in MISMATCH_SCENARIOS for c in MISMATCH_CONTROLLERS}
+    label = next(j for j in warmup.jobs() if j.mismatch).label()
+    assert "mismatched rigid body" in label

@@ -203,3 +203,25 @@ def test_an_internal_error_exits_1_with_a_hint(monkeypatch, capsys) -> None:  # 
     assert main(["run", "I"]) == 1
     err = capsys.readouterr().err
     assert "Traceback" in err and "please report it" in err
+
+
+def test_run_on_the_rigid_body(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    scenario = tmp_path / "short.toml"
+    scenario.write_text(
+        'name = "short"\nduration = 1.0\nrecord_every = 10\ncontrollers = ["pid"]\n'
+        "[initial]\nz = 0.5\nphi = 0.2\n"
+    )
+    saved = tmp_path / "runs.npz"
+    assert (
+        main(["run", str(scenario), "--plant", "rigid-body", "--json", "--save", str(saved)]) == 0
+    )
+    report = json.loads(capsys.readouterr().out)
+    assert report["pid | nominal"]["status"].startswith("completed")
+    result = quadtrack.load_results(saved)["pid | nominal"]
+    assert result.metadata["plant"] == "rigid-body"
+    assert result.plant_state is not None and result.plant_state.shape == (101, 18)
+    euler = scenarios.load(scenario).run("pid")
+    assert euler.plant_state is None
+    # The same controller on the two plants: close (small angles), not identical.
+    gap = np.abs(result.state - euler.state).max()
+    assert 0.0 < gap < 0.05

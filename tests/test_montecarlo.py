@@ -357,3 +357,58 @@ def test_summary_finds_nothing_systematic_in_a_few_misses() -> None:
     assert entry["systematic"] == [] and entry["success_rate"] == pytest.approx(0.96)
     assert [w["run"] for w in entry["worst"]] == [0, 25, 50, 75, 100]  # the misses first
     assert entry["worst"][0]["text"] == "run 0: completed; not settled: z (final error +0.03 m)"
+
+
+MOTORS = """
+name = "motors"
+duration = 1.0
+dt = 0.001
+record_every = 10
+control_period = 0.002
+measurement_delay = 1
+plant = "rigid-body"
+controllers = ["pid"]
+seed = 3
+[vehicle]
+tau_m = 0.02
+[initial]
+z = 0.5
+[montecarlo]
+runs = 32
+chunk = 16
+delay = 1
+[montecarlo.vehicle]
+tau_m = 30
+omega_max = 10
+m = 5
+"""
+
+
+def test_motor_lag_and_delay_spread_per_run(tmp_path: Path) -> None:
+    path = tmp_path / "motors.toml"
+    path.write_text(MOTORS, encoding="utf-8")
+    scenario = scenarios.load(path)
+    montecarlo.run_campaign(scenario, tmp_path / "out", n=32, chunk=16)
+    rows = _rows(tmp_path / "out")
+    assert np.unique(rows["tau_m"]).size == 32
+    assert np.all(np.abs(rows["tau_m"] / 0.02 - 1.0) <= 0.3)
+    assert np.all(np.isnan(rows["omega_max"]))  # no rotor limit: nothing to spread
+    assert set(rows["measurement_delay"]) == {0, 1, 2}
+    assert set(rows["status"]) == {"completed"}
+    for k in (0, 21):
+        result, row = montecarlo.replay(scenario, "pid", k)
+        assert row["tau_m"] == rows["tau_m"][k]
+        assert row["measurement_delay"] == rows["measurement_delay"][k]
+        assert result.metadata["measurement_delay"] == rows["measurement_delay"][k]
+
+
+def test_motor_spreads_leave_earlier_draws_unchanged() -> None:
+    p = qt.QuadrotorParams.preset("paper", tau_m=0.02, omega_max=900.0)
+    x0 = np.zeros(12)
+    only_m = Spread(vehicle={"m": FieldSpread(10.0)})
+    motors = Spread(vehicle={"m": FieldSpread(10.0), "tau_m": FieldSpread(20.0),
+                             "omega_max": FieldSpread(5.0)}, delay=2)  # fmt: skip
+    for k in (0, 5, 99):
+        plain, moved = perturb(only_m, 3, k, p, x0, None)[0], perturb(motors, 3, k, p, x0, None)[0]
+        assert plain.m == moved.m
+        assert moved.tau_m != p.tau_m and moved.omega_max != p.omega_max

@@ -220,6 +220,8 @@ def _run(args: argparse.Namespace) -> int:
     from quadtrack import scenarios
 
     scenario = scenarios.load(args.scenario)  # first: a bad file is refused at once
+    if args.plant:
+        scenario = scenarios.on_plant(scenario, args.plant)
     from quadtrack.metrics import regulation_metrics, tracking_metrics
 
     if args.save:
@@ -418,6 +420,9 @@ def build_parser() -> argparse.ArgumentParser:
     run = commands.add_parser("run", help="run a scenario file (or a built-in name)")
     run.add_argument("scenario", help="a scenario TOML file, or a built-in name (quadtrack list)")
     run.add_argument("--json", action="store_true", help="print the metrics as JSON")
+    run.add_argument("--plant", metavar="NAME",
+                     help="simulate this plant instead of the file's: euler (the paper's model) "
+                          "or rigid-body (quaternion attitude, motor lag tau_m)")  # fmt: skip
     run.add_argument("--save", metavar="FILE", help="save the time series and metadata (.npz)")
     run.add_argument(
         "--mc-run",

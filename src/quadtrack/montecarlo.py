@@ -43,7 +43,7 @@ from quadtrack.metrics import (
     batch_tracking,
     moves,
 )
-from quadtrack.randomize import VEHICLE_FIELDS, Draw, perturb_runs
+from quadtrack.randomize import MOTOR_FIELDS, VEHICLE_FIELDS, Draw, delays, perturb_runs
 from quadtrack.scenarios import run_label
 
 if TYPE_CHECKING:
@@ -112,7 +112,12 @@ def simulate_runs(
         first_run=runs.start,
         threads=threads,
         block=codes.BLOCK,
-        **scenario.timing(),
+        **{
+            **scenario.timing(),
+            "measurement_delay": [
+                int(k) for k in delays(scenario.spread, seed, runs, scenario.measurement_delay)
+            ],
+        },
     )
     return result, drawn
 
@@ -140,6 +145,10 @@ def metric_columns(
         columns[f"{e.label}_t"] = result.event_time[:, e.index]
     for name in VEHICLE_FIELDS:
         columns[name] = np.array([getattr(p, name) for p in params])
+    for name in MOTOR_FIELDS:  # NaN: a vehicle without rotor limits
+        columns[name] = np.array([getattr(p, name) for p in params], dtype=float)
+    delay = np.asarray(result.metadata.get("measurement_delay", 0), dtype=np.int64)
+    columns["measurement_delay"] = np.broadcast_to(delay, (n_runs,)).copy()
     for i, name in enumerate(quadtrack.dynamics.STATE_NAMES):
         columns[f"x0_{name}"] = initial[:, i]
     for signal, i in SIGNAL_INDEX.items():
@@ -421,8 +430,9 @@ def _run_text(entry: dict[str, Any]) -> str:
 def _drivers(data: dict[str, np.ndarray], rows: np.ndarray) -> dict[str, np.ndarray]:
     """The drawn quantities of ``rows`` that vary from run to run, by name."""
     out = {}
-    for name in VEHICLE_FIELDS:
-        out[name] = data[name][rows].astype(float)
+    for name in (*VEHICLE_FIELDS, *MOTOR_FIELDS, "measurement_delay"):
+        if name in data:  # campaigns written before the motors' columns lack them
+            out[name] = data[name][rows].astype(float)
     for name in quadtrack.dynamics.STATE_NAMES:
         out[f"initial {name}"] = data[f"x0_{name}"][rows].astype(float)
     return {name: values for name, values in out.items() if np.ptp(values) > 0}

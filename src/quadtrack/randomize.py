@@ -25,9 +25,14 @@ from quadtrack.errors import ConfigurationError, ParameterError
 from quadtrack.params import QuadrotorParams
 
 # Vehicle fields a campaign may perturb (relative spreads); Jr, l and g are left to the file.
+# The motors' fields draw from a stream of their own (MOTOR_STREAM), so that adding them left
+# every earlier campaign's draws as they were.
 VEHICLE_FIELDS = ("m", "Ix", "Iy", "Iz", "b", "d", "K1", "K2", "K3", "K4", "K5", "K6")
+MOTOR_FIELDS = ("tau_m", "omega_max")
+PERTURBABLE = VEHICLE_FIELDS + MOTOR_FIELDS
 DISTRIBUTIONS = ("uniform", "normal")
 STREAM = 0x4D43  # spawn-key word of the campaign draws, apart from the noise streams
+MOTOR_STREAM = 0x4D44  # the motors' fields and the measurement delay (4 slots a run)
 MAX_SINUSOIDS = 16
 TRUNCATION = 3.0  # normal spreads are truncated at this many standard deviations
 # Slots of the per-run draw vectors: vehicle fields, initial states, then per sinusoid.
@@ -78,19 +83,26 @@ class Spread:
 
     ``vehicle``: relative spreads [%] of :data:`VEHICLE_FIELDS`; ``initial``: absolute spreads
     of initial states [rad, rad/s, m, m/s] by name; ``amplitude_pct``: relative spread of every
-    disturbance sinusoid's amplitude [%]; ``phase``: spread of their phases [rad].
+    disturbance sinusoid's amplitude [%]; ``phase``: spread of their phases [rad]; ``delay``:
+    the measurement delay varies by a whole number of control periods, uniform in
+    ``±delay`` around the scenario's (and never below 0). The motors' fields (``tau_m``,
+    ``omega_max``) spread like the vehicle's; a field the vehicle does not have (no rotor
+    limit, ``tau_m = 0``) stays as it is.
     """
 
     vehicle: Mapping[str, FieldSpread] = field(default_factory=dict)
     initial: Mapping[str, FieldSpread] = field(default_factory=dict)
     amplitude_pct: FieldSpread = FieldSpread(0.0)
     phase: FieldSpread = FieldSpread(0.0)
+    delay: int = 0  # [control periods]
 
     def __post_init__(self) -> None:
+        if isinstance(self.delay, bool) or not isinstance(self.delay, int) or self.delay < 0:
+            raise ParameterError(f"delay must be an integer >= 0, got {self.delay!r}")
         for name, spread in self.vehicle.items():
-            if name not in VEHICLE_FIELDS:
+            if name not in PERTURBABLE:
                 raise ConfigurationError(
-                    f"unknown vehicle field {name!r}; allowed: {', '.join(VEHICLE_FIELDS)}"
+                    f"unknown vehicle field {name!r}; allowed: {', '.join(PERTURBABLE)}"
                 )
             if spread.reach >= 100.0:
                 raise ParameterError(
@@ -124,19 +136,29 @@ def _key(seed: int) -> np.ndarray:
     return np.random.SeedSequence(seed).generate_state(2, np.uint64)
 
 
-def draws(seed: int, runs: range) -> np.ndarray:
-    """The uniforms of runs ``runs``: shape ``(len(runs), N_SLOTS)``, in [0, 1).
+def draws(seed: int, runs: range, stream: int = STREAM, slots: int = N_SLOTS) -> np.ndarray:
+    """The uniforms of runs ``runs``: shape ``(len(runs), slots)``, in [0, 1).
 
     Philox is counter-based: the key comes from the seed, and run ``k`` owns the counter blocks
-    ``k N_SLOTS / 4`` onwards (four numbers a block) in the stream ``STREAM``, so any range of
+    ``k slots / 4`` onwards (four numbers a block) in the stream ``stream``, so any range of
     runs is one call that gives each run the numbers it would get alone.
     """
-    start = np.array([runs.start * (N_SLOTS // 4), 0, 0, STREAM], dtype=np.uint64)
+    start = np.array([runs.start * (slots // 4), 0, 0, stream], dtype=np.uint64)
     rng = np.random.Generator(np.random.Philox(key=_key(seed), counter=start))
-    return rng.random((len(runs), N_SLOTS))
+    return rng.random((len(runs), slots))
 
 
 Draw = tuple[QuadrotorParams, np.ndarray, Disturbance | None]
+
+
+def delays(spread: Spread, seed: int, runs: range, delay: int) -> np.ndarray:
+    """Each run's measurement delay [control periods]: ``delay`` moved by a whole number in
+    ``±spread.delay``, each equally likely, and at least 0."""
+    if spread.delay == 0:
+        return np.full(len(runs), delay, dtype=np.int64)
+    uniform = draws(seed, runs, MOTOR_STREAM, 4)[:, len(MOTOR_FIELDS)]
+    shift = np.floor(uniform * (2 * spread.delay + 1)).astype(np.int64) - spread.delay
+    return np.asarray(np.maximum(delay + shift, 0), dtype=np.int64)
 
 
 def perturb_runs(
@@ -151,9 +173,17 @@ def perturb_runs(
     if runs.step != 1:
         raise ConfigurationError(f"runs must be consecutive, got {runs}")
     uniform = draws(seed, runs)
+    motors = draws(seed, runs, MOTOR_STREAM, 4)
     scales = {
-        name: 1.0 + 0.01 * s.sample(uniform[:, _VEHICLE_SLOT + VEHICLE_FIELDS.index(name)])
+        name: 1.0
+        + 0.01
+        * s.sample(
+            uniform[:, _VEHICLE_SLOT + VEHICLE_FIELDS.index(name)]
+            if name in VEHICLE_FIELDS
+            else motors[:, MOTOR_FIELDS.index(name)]
+        )
         for name, s in spread.vehicle.items()
+        if getattr(params, name) is not None
     }
     x0 = np.tile(np.asarray(initial_state, dtype=float), (len(runs), 1))
     for name, s in spread.initial.items():

@@ -3,10 +3,11 @@
 Every compiled loop lands in numba's on-disk cache (:mod:`quadtrack.engine.compile_cache`). The
 default set is what the built-in scenarios run: each scenario's controllers in each of its cases
 and both model readings, as single runs (``run``, ``reproduce``, ``tune``) and as Monte Carlo
-batches (``montecarlo``). ``everything`` adds every built-in law with every integrator and both
-control modes. Single runs and batches compile in two processes: numba keeps one cache index per
-compiled function, so two processes compiling the same function would overwrite each other's
-index entries.
+batches (``montecarlo``), and the rigid-body runs of the reproduction's model-mismatch
+section. ``everything`` adds every built-in law with every integrator and both control modes.
+Single runs and batches compile in two processes: numba keeps one cache index per compiled
+function, so two processes compiling the same function would overwrite each other's index
+entries.
 """
 
 from __future__ import annotations
@@ -31,11 +32,14 @@ class Job:
     variant: str = "coupled"
     integrator: str = "rk4"
     sampled: bool = False
+    mismatch: bool = False  # the scenario on the reproduction's mismatched rigid body
 
     def label(self) -> str:
         where = f"scenario {self.scenario} case {self.case} {self.variant}" if self.scenario else (
             f"{self.integrator} {'sampled' if self.sampled else 'continuous'}"
         )  # fmt: skip
+        if self.mismatch:
+            where = f"scenario {self.scenario} on the mismatched rigid body"
         return f"{self.controller} {'batch' if self.batch else 'single'} ({where})"
 
 
@@ -51,6 +55,11 @@ def jobs(everything: bool = False) -> list[Job]:
                 for variant in dict.fromkeys((scenario.variant, "paper-literal", "coupled")):
                     found.append(Job(False, name, controller, case, variant))
                 found.append(Job(True, name, controller, case, scenario.variant))
+    from quadtrack.report.reproduce import MISMATCH_CONTROLLERS, MISMATCH_SCENARIOS
+
+    for name in MISMATCH_SCENARIOS:
+        for controller in MISMATCH_CONTROLLERS:
+            found.append(Job(False, name, controller, mismatch=True))
     if everything:
         for controller in controllers.REGISTRY:
             for integrator in SCHEMES:
@@ -67,7 +76,13 @@ def _compile(job: Job) -> None:
 
     if job.scenario:
         scenario = scenarios.load(job.scenario)
-        if job.batch:
+        if job.mismatch:
+            from quadtrack.report import reproduce
+
+            reproduce.run_mismatched(
+                scenario, job.controller, reproduce.mismatch_setting(scenario.dt)
+            )
+        elif job.batch:
             montecarlo.simulate_runs(scenario, job.controller, job.case, 0, range(16), 1)
         else:
             scenario.run(job.controller, scenario.cases[job.case], variant=job.variant)

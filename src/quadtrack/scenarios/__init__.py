@@ -22,6 +22,7 @@ _EXPORTS = {
     "Case": "quadtrack.scenarios.model",
     "Scenario": "quadtrack.scenarios.model",
     "ScenarioError": "quadtrack.errors",
+    "on_plant": "quadtrack.scenarios.model",
     "run_label": "quadtrack.scenarios.model",
     "load": "quadtrack.scenarios.schema",
     "parse": "quadtrack.scenarios.schema",
@@ -30,7 +31,7 @@ _EXPORTS = {
 if TYPE_CHECKING:
     from quadtrack.errors import ScenarioError
     from quadtrack.scenarios.builtins import BUILTIN, builtin_text, builtin_title
-    from quadtrack.scenarios.model import Case, Scenario, run_label
+    from quadtrack.scenarios.model import Case, Scenario, on_plant, run_label
     from quadtrack.scenarios.schema import load, parse
 
 
@@ -50,6 +51,7 @@ __all__ = [
     "builtin_text",
     "builtin_title",
     "load",
+    "on_plant",
     "parse",
     "run_label",
 ]

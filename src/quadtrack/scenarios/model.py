@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -55,6 +56,8 @@ class Scenario:
     position_control: bool
     cases: tuple[Case, ...]
     feedforward: bool = True  # feed the reference's nominal attitude and input forward
+    plant: str = "euler"  # what is simulated (quadtrack.plants)
+    measurement_delay: int = 0  # control periods between a measurement and the law using it
     tracking: Tracking = Tracking()
     spread: Spread = DEFAULT_SPREAD  # what a Monte Carlo campaign randomises
     mc_runs: int = 1000  # default campaign size
@@ -100,9 +103,21 @@ class Scenario:
             "dt": self.dt,
             "integrator": self.integrator,
             "control_period": self.control_period,
+            "measurement_delay": self.measurement_delay,
+            "plant": self.plant,
             "variant": self.variant,
             "record_every": self.record_every,
         }
+
+
+def on_plant(scenario: Scenario, plant: str) -> Scenario:
+    """``scenario`` simulated on ``plant`` instead (``quadtrack run --plant``), checked as a
+    file's ``plant`` key is."""
+    from quadtrack import plants
+
+    plants.check_plant(plant, scenario.variant)
+    plants.check_motors(plant, [scenario.params], scenario.dt, scenario.integrator)
+    return dataclasses.replace(scenario, plant=plant)
 
 
 def run_label(controller: str, case: str) -> str:

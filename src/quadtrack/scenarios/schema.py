@@ -11,7 +11,7 @@ from typing import Any
 
 import numpy as np
 
-from quadtrack import controllers, dynamics
+from quadtrack import controllers, dynamics, plants
 from quadtrack._validate import whole_multiple
 from quadtrack.disturbances import Disturbance, MeasurementNoise, Sinusoid
 from quadtrack.engine.codes import MAX_OUTPUT_BYTES
@@ -21,7 +21,7 @@ from quadtrack.params import QuadrotorParams
 from quadtrack.randomize import (
     DEFAULT_SPREAD,
     DISTRIBUTIONS,
-    VEHICLE_FIELDS,
+    PERTURBABLE,
     FieldSpread,
     Spread,
 )
@@ -186,6 +186,8 @@ TOP_KEYS = (
     "integrator",
     "record_every",
     "control_period",
+    "measurement_delay",
+    "plant",
     "variant",
     "seed",
     "controllers",
@@ -420,13 +422,13 @@ def _spread_value(r: _Reader, table: dict[str, Any], key: str, where: str) -> Fi
 
 def _montecarlo(r: _Reader, table: dict[str, Any]) -> tuple[Spread, int, int]:
     where = "montecarlo."
-    r.keys(table, ("runs", "chunk", "vehicle", "initial", "disturbance"), where)
+    r.keys(table, ("runs", "chunk", "vehicle", "initial", "disturbance", "delay"), where)
     runs = r.integer(table, "runs", where, default=1000, minimum=1)
     chunk = r.integer(table, "chunk", where, default=500, minimum=1)
     if not table.keys() - {"runs", "chunk"}:
         return DEFAULT_SPREAD, runs, chunk
     vehicle_table = r.table(table, "vehicle", where)
-    r.keys(vehicle_table, VEHICLE_FIELDS, f"{where}vehicle.")
+    r.keys(vehicle_table, PERTURBABLE, f"{where}vehicle.")
     initial_table = r.table(table, "initial", where)
     r.keys(initial_table, dynamics.STATE_NAMES, f"{where}initial.")
     dist_table = r.table(table, "disturbance", where)
@@ -455,6 +457,7 @@ def _montecarlo(r: _Reader, table: dict[str, Any]) -> tuple[Spread, int, int]:
         phase=_spread_value(r, dist_table, "phase", f"{where}disturbance.")
         if "phase" in dist_table
         else zero,
+        delay=r.integer(table, "delay", where, default=0, minimum=0),
     )
     return spread, runs, chunk
 
@@ -500,6 +503,20 @@ def parse(data: dict[str, Any], source: str) -> Scenario:
     for key, value in (("duration", duration), ("control_period", control_period)):
         if value is not None and whole_multiple(value, dt) is None:
             raise r.fail(key, f"must be a whole multiple of dt = {dt:g} s, got {value:g} s")
+    delay = r.integer(data, "measurement_delay", "", default=0, minimum=0)
+    if delay and control_period is None:
+        raise r.fail(
+            "measurement_delay",
+            "counts control periods: it needs control_period (sampled control)",
+        )
+    if control_period is not None:
+        samples = round(duration / dt) // round(control_period / dt) + 1
+        if delay > samples:
+            raise r.fail(
+                "measurement_delay",
+                f"must be at most {samples} (the control periods of the run), got {delay}",
+            )
+    plant = r.text(data, "plant", "", default="euler", choices=plants.PLANTS)
     record_every = r.integer(data, "record_every", "", default=1, minimum=1)
     n_rec = round(duration / dt) // record_every + 1
     per_run = n_rec * (12 + 6 + 4 + 12) * 8
@@ -566,6 +583,11 @@ def parse(data: dict[str, Any], source: str) -> Scenario:
             )
         )
     spread, mc_runs, mc_chunk = _montecarlo(r, r.table(data, "montecarlo", ""))
+    if spread.delay and control_period is None:
+        raise r.fail(
+            "montecarlo.delay",
+            "counts control periods: it needs control_period (sampled control)",
+        )
     scenario = Scenario(
         name=names,
         title=r.text(data, "title", "", default=names),
@@ -578,6 +600,8 @@ def parse(data: dict[str, Any], source: str) -> Scenario:
         record_every=record_every,
         control_period=control_period,
         variant=r.text(data, "variant", "", default="coupled", choices=dynamics.VARIANTS),
+        plant=plant,
+        measurement_delay=delay,
         seed=r.integer(data, "seed", "", default=0, minimum=0),
         controllers=tuple(chosen),
         gains=gains,
@@ -592,6 +616,14 @@ def parse(data: dict[str, Any], source: str) -> Scenario:
         bounds=_bounds(r, r.table(data, "tune", "")),
         source=source,
     )
+    try:
+        plants.check_plant(scenario.plant, scenario.variant)
+    except QuadtrackError as error:
+        raise r.fail("variant", str(error)) from None
+    try:
+        plants.check_motors(scenario.plant, [scenario.params], dt, scenario.integrator)
+    except QuadtrackError as error:
+        raise r.fail("vehicle.tau_m", str(error)) from None
     return scenario
 
 
