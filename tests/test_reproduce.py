@@ -230,6 +230,131 @@ def test_reproduce_writes_the_report_and_follows_its_rules(
     assert "paper → ours (ours − paper)" in md
     assert not re.search(r"\d\.\d{3,}e|\de-(0[7-9]|[1-9]\d)", md)  # 3 figures; tiny as "< 1e-06"
     assert "rotor saturation" in md and "from t = 0 s" in md
+    # Model mismatch: a row per (scenario, controller), each verdict the rule's on its rows.
+    mismatch = results["model_mismatch"]
+    assert list(mismatch["scenarios"]) == list(rp.MISMATCH_SCENARIOS)
+    assert "## Model mismatch" in md and mismatch["overall"]["verdict"] in md
+    for name, sc in mismatch["scenarios"].items():
+        assert [r["controller"] for r in sc["rows"]] == list(rp.MISMATCH_CONTROLLERS)
+        for row in sc["rows"]:
+            run = row["rigid_body"]
+            assert run["completed"] == (run["metrics"] is not None)
+            assert run["completed"] or row["rigid_fails"] or not row["ranked"]
+        scores = {r["controller"]: rp.row_score(r) for r in sc["rows"]}
+        flown = {r["controller"]: r["rigid_body"]["t_end_s"] for r in sc["rows"]}
+        assert sc["verdict"] == rp.scenario_ranking(scores, sc["ranked_by"], flown).text
+        assert f"**Verdict, Scenario {name}.** {sc['verdict']}" in md
+    reused = results["model_mismatch"]["scenarios"]["I"]["rows"][0]["euler"]
+    assert reused["metrics"]["signals"] == sets["default"]["scenarios"]["I"]["smc-bs"]
     html = (tmp_path / "report.html").read_text()
     assert html.count("data:image/png;base64,") >= 10
+    assert "<h2>Model mismatch</h2>" in html
     assert not list(tmp_path.glob(".*.tmp"))
+
+
+def test_mismatch_control_period_is_the_smallest_multiple_of_dt_from_one_ms() -> None:
+    exact = rp.mismatch_setting(1e-3)
+    assert (exact.control_period, exact.delay, exact.adjusted) == (1e-3, 2, False)
+    assert exact.delay_s == pytest.approx(2e-3) and exact.tau_m == 0.02
+    assert "adjusted" not in rp.short_setting_text(exact) and "asked for" not in (
+        rp.short_setting_text(exact)
+    )
+    odd = rp.mismatch_setting(3e-4)  # 1 ms is not a multiple of 0.3 ms: 4 steps, 1.2 ms
+    assert odd.control_period == pytest.approx(1.2e-3) and odd.delay == 2 and odd.adjusted
+    assert "1.2 ms" in rp.short_setting_text(odd) and "asked for" in rp.short_setting_text(odd)
+    coarse = rp.mismatch_setting(2e-3)  # one step of 2 ms; 2 ms of delay is one period
+    assert (coarse.control_period, coarse.delay, coarse.adjusted) == (2e-3, 1, True)
+
+
+def _run(metric: float | None, status: str = "completed") -> dict[str, Any]:
+    completed = status == "completed"
+    return {
+        "status": status,
+        "completed": completed,
+        "metrics": {"m": metric} if completed else None,
+    }
+
+
+def test_relative_increase_is_unbounded_for_a_failed_run_and_unranked_without_a_baseline() -> None:
+    assert rp.relative_increase(_run(2.0), _run(3.0), "m") == pytest.approx(0.5)
+    assert rp.relative_increase(_run(2.0), _run(1.0), "m") == pytest.approx(-0.5)
+    assert rp.relative_increase(_run(2.0), _run(None, "left_envelope"), "m") == np.inf
+    assert rp.relative_increase(_run(2.0), _run(None), "m") == np.inf  # never settles
+    assert rp.relative_increase(_run(None, "diverged"), _run(3.0), "m") is None
+    assert rp.relative_increase(_run(None), _run(3.0), "m") is None
+
+
+def test_mismatch_verdict_names_the_largest_relative_increase_either_way() -> None:
+    scores: dict[str, float | None] = {"lqr": 0.1, "pid": 0.5, "smc-bs": -0.05}
+    ranked = rp.scenario_ranking(scores, "RMS error")
+    assert ranked.worst == ["pid"] and ranked.closest == ["smc-bs"]
+    assert "Degrades most" in ranked.text and "PID (+50 %)" in ranked.text
+    assert "stays closest: SMC-BS (-5 %)" in ranked.text
+    scores["lqr"] = 0.6  # now LQR rises most
+    assert rp.scenario_ranking(scores, "RMS error").worst == ["lqr"]
+    scores["pid"] = None  # no Euler value: not ranked, and said so
+    ranked = rp.scenario_ranking(scores, "RMS error")
+    assert "pid" not in ranked.worst + ranked.closest and "not ranked" in ranked.text
+    # A failed run is worse than any increase; of two failed, the one ending first is worst.
+    failing: dict[str, float | None] = {"lqr": np.inf, "pid": np.inf, "smc-bs": 9.0}
+    assert rp.scenario_ranking(failing, "m", {"lqr": 3.0, "pid": 1.0}).worst == ["pid"]
+    ranked = rp.scenario_ranking(failing, "m", {"lqr": 0.5, "pid": 1.0})
+    assert ranked.worst == ["lqr"] and ranked.closest == ["smc-bs"]
+    assert "failing too: PID" in ranked.text
+    everyone = rp.scenario_ranking({"lqr": np.inf, "pid": np.inf}, "m")
+    assert everyone.worst == ["lqr", "pid"] and everyone.closest == []
+
+
+def test_overall_mismatch_verdict_counts_failures_before_the_mean_increase() -> None:
+    table: dict[str, dict[str, float | None]] = {
+        "a": {"lqr": 0.2, "pid": 3.0, "smc-bs": np.inf},
+        "b": {"lqr": 0.4, "pid": 1.0, "smc-bs": 0.1},
+    }
+    ranked = rp.overall_ranking(table)
+    assert ranked.worst == ["smc-bs"] and ranked.closest == ["lqr"]
+    assert "SMC-BS (fails in 1 of 2 ranked scenarios" in ranked.text
+    table["a"]["smc-bs"] = 0.0  # no failures left: PID's mean increase (+200 %) is the largest
+    ranked = rp.overall_ranking(table)
+    assert ranked.worst == ["pid"] and ranked.closest == ["smc-bs"]
+
+
+def test_model_mismatch_section_has_a_row_per_scenario_and_controller() -> None:
+    chosen = {
+        "I": dataclasses.replace(scenarios.load("I"), duration=3.0),
+        "helix": dataclasses.replace(scenarios.load("helix"), duration=5.0),
+    }
+    names = ("lqr", "pid")
+    controllers = {n: names for n in chosen}
+    euler = {(n, c): s.run(c) for n, s in chosen.items() for c in names}
+    rigid = {
+        (n, c): rp.run_mismatched(s, c, rp.mismatch_setting(s.dt))
+        for n, s in chosen.items()
+        for c in names
+    }
+    section = rp.model_mismatch(chosen, controllers, euler, rigid)
+    json.dumps(section, allow_nan=False)  # results.json refuses NaN and infinity
+    blocks = rp._mismatch_blocks(section, [("I", "lqr")])
+    md = "\n".join(text for _, text in blocks)
+    assert "tau_m = 20 ms" in md and "every 1 ms" in md and "2 periods (2 ms)" in md
+    assert "Scenario I with LQR" in md
+    tables = [text for kind, text in blocks if kind == "table"]
+    assert len(tables) == len(chosen)
+    for (name, sc), table in zip(section["scenarios"].items(), tables, strict=True):
+        assert [r["controller"] for r in sc["rows"]] == list(names)
+        assert {ln.split("|")[1].strip() for ln in table.splitlines()[2:]} == {"LQR", "PID"}
+        for row in sc["rows"]:
+            run = row["rigid_body"]
+            assert run["status"] in {"completed", "diverged", "left_envelope", "unstable"}
+            if run["completed"]:
+                values = [v for v in run["metrics"].values() if isinstance(v, float)]
+                assert values and all(np.isfinite(values))
+            else:  # a failed run is reported by its status, never as a NaN metric
+                assert run["metrics"] is None and row["rigid_fails"]
+                assert run["summary"].split(" at t")[0] in md
+        scores = {r["controller"]: rp.row_score(r) for r in sc["rows"]}
+        flown = {r["controller"]: r["rigid_body"]["t_end_s"] for r in sc["rows"]}
+        assert sc["verdict"] == rp.scenario_ranking(scores, sc["ranked_by"], flown).text
+        ranked = {c: v for c, v in scores.items() if v is not None}
+        assert ranked and max(ranked.values()) == ranked[sc["degrades_most"][0]]
+        assert f"**Verdict, Scenario {name}.** {sc['verdict']}" in md
+    assert section["overall"]["verdict"] in md

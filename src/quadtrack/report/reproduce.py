@@ -19,9 +19,12 @@ import csv
 import dataclasses
 import itertools
 import math
+import multiprocessing
+import os
 import platform
 import tomllib
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Collection, Mapping
+from concurrent.futures import Executor, ProcessPoolExecutor
 from dataclasses import asdict, dataclass, field
 from importlib import resources
 from importlib.metadata import version
@@ -34,14 +37,16 @@ import quadtrack
 from quadtrack import scenarios
 from quadtrack.controllers import SMCBSGains
 from quadtrack.engine.codes import THRUST_COS_FLOOR
-from quadtrack.engine.result import Event, SimResult
+from quadtrack.engine.result import Event, SimResult, Status
 from quadtrack.io import atomic_path, write_json, write_text
 from quadtrack.metrics import (
     SIGNAL_CHANNEL,
     SIGNAL_INDEX,
+    chattering_index,
     integral_errors,
     regulation_metrics,
     step_info,
+    tracking_metrics,
 )
 from quadtrack.params import QuadrotorParams
 from quadtrack.report import figures
@@ -461,6 +466,7 @@ EVENT_WORDS = {
     "negative_thrust_demanded": "negative thrust demanded",
     "thrust_floor": "thrust floor",
     "tilt_clamp": "tilt clamp",
+    "euler_singular": "Euler-angle singularity",
 }
 
 
@@ -881,6 +887,497 @@ def _event_blocks(
     return blocks
 
 
+# ---------------------------------------------------------------------------------------------
+# Model mismatch: each controller again on the rigid body, with motor lag and a delayed,
+# sampled measurement
+
+MISMATCH_SCENARIOS = ("I", "helix", "figure8", "figure8-fast", "waypoints")
+MISMATCH_CONTROLLERS = PAPER_CONTROLLERS
+MISMATCH_PLANT = "rigid-body"
+MOTOR_LAG_S = 0.02  # tau_m of the mismatched vehicle [s]
+DELAY_S = 0.002  # measurement delay asked for [s]
+CONTROL_PERIOD_S = 0.001  # control period asked for [s]; the delay needs sampled control
+# Per kind of scenario: the main metric (ranked by the verdict) and a second one, each as
+# (key, words, unit).
+MISMATCH_METRICS = {
+    "regulation": (
+        ("settled_by_s", "last settling time", "s"),
+        ("largest_overshoot_pct", "largest overshoot", "%"),
+    ),
+    "tracking": (
+        ("rms_position_error_m", "RMS position error", "m"),
+        ("max_position_error_m", "max position error", "m"),
+    ),
+}
+STATUS_WORDS = {
+    Status.COMPLETED: "completed",
+    Status.DIVERGED: "diverged",
+    Status.LEFT_ENVELOPE: "left the envelope",
+    Status.UNSTABLE: "unstable",
+}
+
+
+@dataclass(frozen=True)
+class MismatchSetting:
+    """What the mismatched runs change: plant, motor lag, control period and delay."""
+
+    dt: float  # the scenario's integration step [s]
+    plant: str = MISMATCH_PLANT
+    tau_m: float = MOTOR_LAG_S  # motor time constant [s]
+    control_period: float = CONTROL_PERIOD_S  # [s], a whole multiple of dt
+    delay: int = 2  # measurement delay [control periods]
+    adjusted: bool = False  # control period or delay differ from the ones asked for
+
+    @property
+    def delay_s(self) -> float:
+        """The measurement delay [s]."""
+        return self.delay * self.control_period
+
+
+def mismatch_setting(
+    dt: float,
+    control_period: float = CONTROL_PERIOD_S,
+    delay_s: float = DELAY_S,
+    tau_m: float = MOTOR_LAG_S,
+) -> MismatchSetting:
+    """The mismatch for a scenario integrated with step ``dt`` [s].
+
+    The control period is the smallest whole multiple of ``dt`` at or above ``control_period``;
+    the delay the whole number of those periods nearest ``delay_s`` (at least one).
+    """
+    steps = max(1, math.ceil(control_period / dt - 1e-9))
+    period = steps * dt
+    delay = max(1, round(delay_s / period))
+    adjusted = not (math.isclose(period, control_period) and math.isclose(delay * period, delay_s))
+    return MismatchSetting(dt, MISMATCH_PLANT, tau_m, period, delay, adjusted)
+
+
+def _ms(seconds: float) -> str:
+    return f"{seconds * 1e3:.3g} ms"
+
+
+def setting_text(scenario: Scenario, setting: MismatchSetting) -> str:
+    """What the rigid-body runs of ``scenario`` change, in words, from the values used."""
+    euler = (
+        "continuous control (the law at every integrator stage)"
+        if scenario.control_period is None
+        else f"the law sampled every {_ms(scenario.control_period)}"
+    )
+    text = (
+        f"plant {setting.plant!r} with tau_m = {_ms(setting.tau_m)} instead of the Euler plant "
+        f"with instant rotors; the law sampled every {_ms(setting.control_period)} (held in "
+        f"between) on the measurement {setting.delay} control period"
+        f"{'s' if setting.delay != 1 else ''} ({_ms(setting.delay_s)}) old, instead of {euler}"
+    )
+    if setting.adjusted:
+        text += (
+            f" (asked for: {_ms(CONTROL_PERIOD_S)} and {_ms(DELAY_S)}; with dt = "
+            f"{_ms(setting.dt)} the control period is the smallest multiple of dt at or above "
+            f"{_ms(CONTROL_PERIOD_S)}, the delay the nearest whole number of periods)"
+        )
+    return text
+
+
+def short_setting_text(setting: MismatchSetting) -> str:
+    """The mismatch in a few words, for a table's caption."""
+    text = (
+        f"{setting.plant}, tau_m = {_ms(setting.tau_m)}, law sampled every "
+        f"{_ms(setting.control_period)}, measurement delay {setting.delay} period"
+        f"{'s' if setting.delay != 1 else ''} ({_ms(setting.delay_s)})"
+    )
+    if setting.adjusted:
+        text += (
+            f" — not the {_ms(CONTROL_PERIOD_S)} and {_ms(DELAY_S)} asked for: the control "
+            f"period is the smallest multiple of dt = {_ms(setting.dt)} at or above "
+            f"{_ms(CONTROL_PERIOD_S)}, the delay the nearest whole number of periods to "
+            f"{_ms(DELAY_S)}"
+        )
+    return text
+
+
+def run_mismatched(scenario: Scenario, name: str, setting: MismatchSetting) -> SimResult:
+    """Controller ``name`` in ``scenario``'s first case, on the mismatched plant.
+
+    Everything else (vehicle, gains, initial state, reference, integrator, step, duration,
+    recording) is the scenario's; the controller is still designed for the vehicle without lag.
+    """
+    from quadtrack.engine.simulate import simulate
+
+    case = scenario.cases[0]
+    options = {
+        **scenario.timing(),
+        "control_period": setting.control_period,
+        "measurement_delay": setting.delay,
+        "plant": setting.plant,
+    }
+    return simulate(
+        scenario.controller(name),
+        params=dataclasses.replace(scenario.params, tau_m=setting.tau_m),
+        nominal=scenario.params,
+        initial_state=scenario.initial_state,
+        reference=scenario.reference,
+        disturbance=case.disturbance,
+        noise=case.noise,
+        seed=scenario.seed,
+        **options,
+    )
+
+
+def _mismatch_task(scenario: Scenario, name: str, mismatched: bool) -> SimResult:
+    """One run of the section: controller ``name`` on the mismatched plant, or on the Euler
+    plant as the other sections run it."""
+    if mismatched:
+        return run_mismatched(scenario, name, mismatch_setting(scenario.dt))
+    return scenario.run(name)
+
+
+def run_summary(result: SimResult) -> str:
+    """How a run ended, in a few words: status, when, where, and the events it met."""
+    status = result.statuses()[0]
+    text = STATUS_WORDS[status]
+    if status is not Status.COMPLETED:
+        x = np.atleast_1d(result.final_state)
+        text += (
+            f" at t = {_fmt(float(result.t_end))} s (φ = {_fmt(float(x[0]))}, θ = "
+            f"{_fmt(float(x[2]))} rad, z = {_fmt(float(x[6]))} m)"
+        )
+    met = result.run_events()
+    if met:
+        text += "; " + ", ".join(
+            f"{EVENT_WORDS.get(e.label, e.label)} from {_fmt(t)} s" for e, t in met
+        )
+    return text
+
+
+def mismatch_metrics(scenario: Scenario, result: SimResult) -> dict[str, Any]:
+    """The section's metrics of one run, its status, and what it ran into.
+
+    A run that did not complete has no metrics (``None``): it is reported by its status.
+    """
+    status = result.statuses()[0]
+    completed = status is Status.COMPLETED
+    values: dict[str, Any] = {}
+    if completed and scenario.is_tracking:
+        settings = scenario.tracking
+        values = tracking_metrics(result, settings.transient, settings.tolerance)
+    elif completed:
+        reg = regulation_metrics(result, scenario.initial_state)
+        moved = {s: m for s, m in reg.items() if m.get("moved", True)}
+        worst = max(moved, key=lambda s: float(moved[s]["overshoot_pct"]))
+        values = {
+            "settled_by_s": _last_settling(reg),
+            "largest_overshoot_pct": float(moved[worst]["overshoot_pct"]),
+            "largest_overshoot_signal": worst,
+            "signals": reg,
+        }
+    return {
+        "status": status.name.lower(),
+        "completed": completed,
+        "t_end_s": float(result.t_end),
+        "summary": run_summary(result),
+        "message": result.message(),
+        "events": [{"event": e.label, "first_s": t} for e, t in result.run_events()],
+        "chattering_per_s": chattering_index(result.t, result.inputs[:, :4])
+        if result.t.size > 1
+        else None,
+        "metrics": values if completed else None,
+    }
+
+
+def relative_increase(euler: Mapping[str, Any], rigid: Mapping[str, Any], key: str) -> float | None:
+    """(rigid − Euler) / Euler of metric ``key``: the verdict's score of one row.
+
+    ``None`` (not ranked) where the Euler run gives no positive value to compare with;
+    ``inf`` where the rigid-body run does not complete or never settles.
+    """
+    base = None if euler["metrics"] is None else euler["metrics"].get(key)
+    if base is None or not math.isfinite(float(base)) or float(base) <= 0.0:
+        return None
+    value = None if rigid["metrics"] is None else rigid["metrics"].get(key)
+    if value is None or not math.isfinite(float(value)):
+        return math.inf
+    return (float(value) - float(base)) / float(base)
+
+
+def row_score(row: Mapping[str, Any]) -> float | None:
+    """A stored row's :func:`relative_increase` (JSON holds no infinity: ``rigid_fails``)."""
+    if not row["ranked"]:
+        return None
+    return math.inf if row["rigid_fails"] else float(row["relative_increase"])
+
+
+@dataclass(frozen=True)
+class Ranking:
+    """Which controllers degrade most and which stay closest, by the section's rule."""
+
+    worst: list[str]
+    closest: list[str]
+    text: str
+
+
+def _pct(score: float) -> str:
+    return "fails" if math.isinf(score) else f"{_signed(100.0 * score)} %"
+
+
+def _names(items: list[str]) -> str:
+    labels = [_label(c) for c in items]
+    if len(labels) < 2:
+        return labels[0] if labels else "none"
+    return f"{', '.join(labels[:-1])} and {labels[-1]}"
+
+
+def scenario_ranking(
+    scores: Mapping[str, float | None], metric: str, flown: Mapping[str, float] | None = None
+) -> Ranking:
+    """The verdict of one scenario from each controller's score (:func:`relative_increase`).
+
+    Degrades most: the largest relative increase of ``metric``; a run that fails counts as an
+    unbounded increase, and of several that fail the one that ends first (``flown``: the time
+    each rigid-body run lasted [s]) degrades most; ties all named. Stays closest: the smallest
+    absolute relative change among the runs that do not fail. A controller without a score
+    is not ranked.
+    """
+    ranked = {c: s for c, s in scores.items() if s is not None}
+    unranked = [c for c, s in scores.items() if s is None]
+    rule = (
+        f"rule: largest relative increase of the {metric} from the Euler to the rigid-body run, "
+        "a rigid-body run that fails (does not complete, or never settles) counting as "
+        "unbounded"
+    )
+    if not ranked:
+        return Ranking([], [], f"No controller can be ranked ({rule}): no Euler run to compare.")
+    lasted = flown or {}
+
+    def key(c: str) -> tuple[float, float]:
+        return ranked[c], -lasted.get(c, 0.0) if math.isinf(ranked[c]) else 0.0
+
+    top = max(key(c) for c in ranked)
+    worst = [c for c in ranked if key(c) == top]
+    finite = {c: abs(s) for c, s in ranked.items() if math.isfinite(s)}
+    closest = [c for c, s in finite.items() if s == min(finite.values())] if finite else []
+    if math.isinf(top[0]) and flown is not None:
+        how = f"fails: ends first, after {_fmt(-top[1])} s" if -top[1] > 0 else "fails"
+    else:
+        how = _pct(top[0])
+    failed = [c for c, s in ranked.items() if math.isinf(s)]
+    text = f"Degrades most ({rule}; of several failing, the first to end): {_names(worst)} ({how})"
+    if len(failed) > len(worst):
+        text += f"; failing too: {_names([c for c in failed if c not in worst])}"
+    if closest:
+        text += f"; stays closest: {_names(closest)} ({_pct(ranked[closest[0]])})"
+    else:
+        text += "; none stays close: every ranked rigid-body run fails"
+    if unranked:
+        text += f"; not ranked (no Euler value to compare with): {_names(unranked)}"
+    return Ranking(worst, closest, text + ".")
+
+
+def overall_ranking(per_scenario: Mapping[str, Mapping[str, float | None]]) -> Ranking:
+    """The verdict over all scenarios.
+
+    Degrades most: the controller whose rigid-body runs fail in the most scenarios, ties broken
+    by the largest mean relative increase over the scenarios where it completes. Stays closest:
+    the fewest failures, ties broken by the smallest mean absolute relative change.
+    """
+    stats: dict[str, tuple[int, int, float, float]] = {}
+    names = list(dict.fromkeys(c for scores in per_scenario.values() for c in scores))
+    for c in names:
+        got = [s[c] for s in per_scenario.values() if s.get(c) is not None]
+        scores = [float(v) for v in got if v is not None]
+        finite = [v for v in scores if math.isfinite(v)]
+        mean = sum(finite) / len(finite) if finite else -math.inf
+        mean_abs = sum(abs(v) for v in finite) / len(finite) if finite else math.inf
+        stats[c] = (len(scores) - len(finite), len(scores), mean, mean_abs)
+    ranked = {c: s for c, s in stats.items() if s[1] > 0}
+    if not ranked:
+        return Ranking([], [], "No controller can be ranked overall.")
+    top = max((s[0], s[2]) for s in ranked.values())
+    worst = [c for c, s in ranked.items() if (s[0], s[2]) == top]
+    low = min((s[0], s[3]) for s in ranked.values())
+    closest = [c for c, s in ranked.items() if (s[0], s[3]) == low]
+
+    def said(c: str, mean_abs: bool) -> str:
+        fails, n, mean, m_abs = stats[c]
+        tail = (
+            "no scenario completed"
+            if fails == n
+            else f"mean {'absolute ' if mean_abs else ''}relative change "
+            f"{f'{100.0 * m_abs:.3g} %' if mean_abs else _pct(mean)} over the other {n - fails}"
+        )
+        return f"{_label(c)} (fails in {fails} of {n} ranked scenarios; {tail})"
+
+    return Ranking(
+        worst,
+        closest,
+        "Overall (rule: most scenarios whose rigid-body run fails, then the largest mean "
+        "relative increase of the main metric where it completes; closest: fewest failures, "
+        "then the smallest mean absolute relative change): degrades most "
+        f"{' and '.join(said(c, False) for c in worst)}; stays closest "
+        f"{' and '.join(said(c, True) for c in closest)}.",
+    )
+
+
+def model_mismatch(
+    chosen: Mapping[str, Scenario],
+    controllers: Mapping[str, tuple[str, ...]],
+    euler: Mapping[tuple[str, str], SimResult],
+    mismatched: Mapping[tuple[str, str], SimResult],
+) -> dict[str, Any]:
+    """The section's numbers (results.json's ``model_mismatch``) from the runs.
+
+    Parameters
+    ----------
+    chosen : mapping of scenario name to Scenario
+    controllers : mapping of scenario name to the controllers flown in it
+    euler, mismatched : mapping of (scenario, controller) to SimResult
+        The runs on the Euler plant and on the mismatched rigid body.
+    """
+    out: dict[str, Any] = {"scenarios": {}}
+    scores: dict[str, dict[str, float | None]] = {}
+    for name, scenario in chosen.items():
+        kind = "tracking" if scenario.is_tracking else "regulation"
+        (key, words, unit), (key2, _, _) = MISMATCH_METRICS[kind]
+        setting = mismatch_setting(scenario.dt)
+        rows = []
+        for c in controllers[name]:
+            e = mismatch_metrics(scenario, euler[name, c])
+            r = mismatch_metrics(scenario, mismatched[name, c])
+            row: dict[str, Any] = {"controller": c, "euler": e, "rigid_body": r}
+            for k, tag in ((key, "main"), (key2, "second")):
+                a = None if e["metrics"] is None else e["metrics"].get(k)
+                b = None if r["metrics"] is None else r["metrics"].get(k)
+                row[f"{tag}_change"] = None if a is None or b is None else float(b) - float(a)
+            score = relative_increase(e, r, key)
+            row["ranked"] = score is not None
+            row["rigid_fails"] = score is not None and math.isinf(score)
+            row["relative_increase"] = None if row["rigid_fails"] else score
+            rows.append(row)
+        scores[name] = {row["controller"]: row_score(row) for row in rows}
+        flown = {row["controller"]: float(row["rigid_body"]["t_end_s"]) for row in rows}
+        ranking = scenario_ranking(scores[name], f"{words} [{unit}]", flown)
+        out["scenarios"][name] = {
+            "title": scenario.title,
+            "kind": kind,
+            "main_metric": key,
+            "ranked_by": f"{words} [{unit}]",
+            "second_metric": key2,
+            "setting": asdict(setting),
+            "changed": setting_text(scenario, setting),
+            "short": short_setting_text(setting),
+            "duration_s": scenario.duration,
+            "rows": rows,
+            "degrades_most": ranking.worst,
+            "stays_closest": ranking.closest,
+            "verdict": ranking.text,
+        }
+    overall = overall_ranking(scores)
+    out["overall"] = {
+        "degrades_most": overall.worst,
+        "stays_closest": overall.closest,
+        "verdict": overall.text,
+    }
+    return out
+
+
+def _cell(run: Mapping[str, Any], key: str) -> Any:
+    """A metric cell: the value, or how the run ended where it did not complete."""
+    if run["metrics"] is None:
+        return STATUS_WORDS[Status[run["status"].upper()]]
+    value = run["metrics"].get(key)
+    return None if value is None else float(value)
+
+
+def mismatch_rows(section: Mapping[str, Any]) -> list[dict[str, Any]]:
+    """One table row per controller of one scenario of the section."""
+    (key, words, unit), (key2, words2, unit2) = MISMATCH_METRICS[section["kind"]]
+    rows = []
+    for row in section["rows"]:
+        e, r = row["euler"], row["rigid_body"]
+        score = row_score(row)
+        rows.append(
+            {
+                "controller": _label(row["controller"]),
+                f"Euler: {words} ({unit})": _cell(e, key),
+                f"rigid body: {words} ({unit})": _cell(r, key),
+                "change": "—" if row["main_change"] is None else _signed(row["main_change"]),
+                "relative": "—" if score is None else _pct(score),
+                f"Euler: {words2} ({unit2})": _cell(e, key2),
+                f"rigid body: {words2} ({unit2})": _cell(r, key2),
+                f"change, {words2}": "—"
+                if row["second_change"] is None
+                else _signed(row["second_change"]),
+                "rigid-body run": r["summary"],
+            }
+        )
+    return rows
+
+
+def _mismatch_blocks(
+    mismatch: Mapping[str, Any], reused: list[tuple[str, str]]
+) -> list[tuple[str, str]]:
+    """The report's "Model mismatch" section; ``reused``: the (scenario, controller) Euler
+    runs taken from the other sections."""
+    blocks: list[tuple[str, str]] = [("h", "Model mismatch")]
+    by_scenario: dict[str, list[str]] = {}
+    for n, c in reused:
+        by_scenario.setdefault(n, []).append(c)
+    taken = [f"Scenario {n} with {_names(cs)}" for n, cs in by_scenario.items()]
+    first = next(iter(mismatch["scenarios"].values()))
+    blocks.append(
+        (
+            "p",
+            "Every controller, with its default gains, flown a second time on a plant it was not "
+            f"designed on: {first['changed']}. The rigid body is Newton–Euler with a unit "
+            "quaternion, body rates and the rotors' gyroscopic torque; the controllers see its "
+            "12 Euler-angle states as before. Everything else is each scenario's own (vehicle, "
+            "gains, initial state, reference, integrator, step, duration); the controllers are "
+            "still designed for the vehicle without motor lag. Euler runs reused from the "
+            f"sections above: {_list(taken)}; the others are run here the same way. A run that "
+            "does not complete has no metric: its cell says how it ended.",
+        )
+    )
+    for name, sc in mismatch["scenarios"].items():
+        rows = mismatch_rows(sc)
+        blocks += [
+            ("h", f"Model mismatch — {sc['title']}"),
+            (
+                "p",
+                f"Scenario {name}, {_fmt(float(sc['duration_s']))} s at dt = "
+                f"{_ms(float(sc['setting']['dt']))}; rigid-body runs: {sc['short']}. Change: "
+                "rigid body − Euler; relative: change / Euler value of the first metric; "
+                "“fails”: the rigid-body run does not complete, or never settles.",
+            ),
+            ("table", _markdown_table(rows, list(rows[0]))),
+            ("p", f"**Verdict, Scenario {name}.** {sc['verdict']}"),
+        ]
+    blocks.append(("p", f"**Verdict, model mismatch.** {mismatch['overall']['verdict']}"))
+    return blocks
+
+
+def _start_mismatch(
+    pool: Executor | None, reused: Collection[tuple[str, str]]
+) -> dict[tuple[str, str, bool], Any]:
+    """The section's runs, keyed (scenario, controller, mismatched): every mismatched run, and
+    the Euler runs not in ``reused`` (those another section runs anyway).
+
+    With a pool they are futures run in its processes, beside the other sections (compiling
+    the rigid-body kernels takes most of their time, on a core the other sections leave
+    idle); the mismatched runs go first, so that the Euler kernels the other sections compile
+    meanwhile are in the cache when the Euler runs here start. Without a pool they run here.
+    """
+    loaded = {name: scenarios.load(name) for name in MISMATCH_SCENARIOS}
+    jobs = [
+        (name, c, mismatched)
+        for mismatched in (True, False)
+        for name in MISMATCH_SCENARIOS
+        for c in MISMATCH_CONTROLLERS
+        if mismatched or (name, c) not in reused
+    ]
+    if pool is None:
+        return {job: _mismatch_task(loaded[job[0]], job[1], job[2]) for job in jobs}
+    return {job: pool.submit(_mismatch_task, loaded[job[0]], job[1], job[2]) for job in jobs}
+
+
 def reproduce(
     directory: Path, progress: Callable[[str], None] = lambda message: None
 ) -> Reproduction:
@@ -889,9 +1386,26 @@ def reproduce(
     d = out.directory
     shipped = tuned_gains()
     tuned = {c: shipped["gains"][c] for c in PAPER_CONTROLLERS}
-    met, runs = {}, {}
-    for tag, gains in (("default", {}), ("tuned", tuned)):
-        met[tag], runs[tag] = _run_set(gains, progress, tag)
+    # Scenario I's coupled runs with the default gains are the model-mismatch section's Euler
+    # runs of Scenario I: they are reused, not run again.
+    reused = {("I", c) for c in scenarios.load("I").controllers if c in MISMATCH_CONTROLLERS}
+    workers = min(4, os.cpu_count() or 1)
+    context = multiprocessing.get_context("spawn")  # as figures.draw_all: no fork of numba
+    with ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
+        pending = _start_mismatch(pool, reused)
+        met, runs = {}, {}
+        for tag, gains in (("default", {}), ("tuned", tuned)):
+            met[tag], runs[tag] = _run_set(gains, progress, tag)
+        progress("model mismatch")
+        done = {job: future.result() for job, future in pending.items()}
+    euler = {(n, c): r for (n, c, m), r in done.items() if not m}
+    euler.update({(n, c): runs["default"]["I"]["coupled"][c] for n, c in reused})
+    mismatch = model_mismatch(
+        {name: scenarios.load(name) for name in MISMATCH_SCENARIOS},
+        {name: MISMATCH_CONTROLLERS for name in MISMATCH_SCENARIOS},
+        euler,
+        {(n, c): r for (n, c, m), r in done.items() if m},
+    )
     sc = runs["default"]["scenarios"]
     one, four = sc["I"], sc["IV"]
     blocked = blocked_positions(
@@ -1029,6 +1543,7 @@ def reproduce(
             "IV": met["default"]["IV"]["metrics"],
         },
         "scenario_IV_disturbance_effect": effect,
+        "model_mismatch": mismatch,
         "claims": [asdict(c) for c in out.claims],
         "events": {
             "I": {
@@ -1123,6 +1638,7 @@ def reproduce(
         ("img", str(figs["fig7_altitude"])),
         ("img", str(figs["sliding_IV"])),
         ("img", str(figs["inputs_IV"])),
+        *_mismatch_blocks(mismatch, sorted(reused)),
         ("h", "Events: what the runs ran into"),
         ("p", _EVENTS_NOTE),
         *blocks_events,
@@ -1201,13 +1717,21 @@ __all__ = [
     "VERDICTS",
     "Claim",
     "Judgement",
+    "MismatchSetting",
+    "Ranking",
     "Reproduction",
     "blocked_positions",
     "disturbance_effect",
     "disturbance_invisible",
     "faster_than_lqr",
     "half_time_of_pid",
+    "mismatch_setting",
+    "model_mismatch",
+    "overall_ranking",
+    "relative_increase",
     "reproduce",
+    "run_mismatched",
+    "scenario_ranking",
     "summary_lines",
     "tracks_better",
     "verdict",
