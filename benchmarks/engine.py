@@ -1,7 +1,10 @@
 """Engine throughput: single-run steps/s and batched vehicle-steps/s, against solve_ivp.
 
 The closed loop is the model with the attitude-and-altitude PD controller, float64, RK4 at
-dt = 1 ms, continuous control, recording every 100th step. The baseline is the same closed
+dt = 1 ms, continuous control, recording every 100th step, on each plant: the paper's Euler
+model and the rigid body (quaternion, body rates, rotors lagging with tau_m = 20 ms); the
+rigid body's column gives its throughput as a fraction of the Euler plant's, measured in the
+same run. The baseline is the same closed
 loop through ``scipy.integrate.solve_ivp`` (RK45, rtol 1e-9) restarted at every 1 ms control
 period with the command held, the usual way a sampled controller is simulated with SciPy; its
 right-hand side is quadtrack's compiled model. Each figure is
@@ -13,6 +16,7 @@ Run: ``python benchmarks/engine.py [--duration 10] [--batch 1 100 10000]``.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import time
 
 import numpy as np
@@ -53,6 +57,9 @@ def solve_ivp_rate(params: qt.QuadrotorParams, duration: float, dt: float) -> fl
     ref = (0.0,) * 9 + (1.0,) + (0.0,) * 8
     x = _initial_states(1)[0]
     n_steps = round(duration / dt)
+    # Compiled (or loaded) before the clock starts: the baseline pays for solve_ivp only.
+    u, _ = pd_law(0.0, tuple(x), ref, gains, qt.controllers.ZERO_MEMORY)
+    coupled(tuple(x), u, coef)
     start = time.perf_counter()
     for n in range(n_steps):
         u, _ = pd_law(n * dt, tuple(x), ref, gains, qt.controllers.ZERO_MEMORY)
@@ -76,29 +83,35 @@ def main() -> None:
                         help="simulated seconds for the (slow) solve_ivp baseline")  # fmt: skip
     args = parser.parse_args()
     params = qt.QuadrotorParams.preset("os4")
+    vehicles = {"euler": params, "rigid-body": dataclasses.replace(params, tau_m=0.02)}
     reference = qt.Reference.constant(z=1.0)
     dt = 1e-3
     n_steps = round(args.duration / dt)
 
-    def single() -> None:
-        qt.simulate(PD(), params=params, initial_state=_initial_states(1)[0], reference=reference,
-                    duration=args.duration, dt=dt, record_every=100)  # fmt: skip
+    def rates(n: int) -> dict[str, float]:
+        """Vehicle-steps/s of ``n`` runs on each plant (a single run for n = 1)."""
+        x0 = _initial_states(n) if n > 1 else _initial_states(1)[0]
+        out = {}
+        for plant, vehicle in vehicles.items():
 
-    single_rate = n_steps / _best(single, args.repeat)
+            def job(plant: str = plant, vehicle: qt.QuadrotorParams = vehicle) -> None:
+                qt.simulate(PD(), params=vehicle, initial_state=x0, reference=reference,
+                            n_runs=n if n > 1 else None, duration=args.duration, dt=dt,
+                            record_every=100, plant=plant)  # fmt: skip
+
+            out[plant] = n * n_steps / _best(job, args.repeat)
+        return out
+
     baseline = solve_ivp_rate(params, args.baseline_seconds, dt)
-    print(f"solve_ivp per control period : {baseline:14,.0f} steps/s (baseline)")
-    print(f"quadtrack single run         : {single_rate:14,.0f} steps/s "
-          f"({single_rate / baseline:,.0f}x baseline)")  # fmt: skip
-    for n in args.batch:
-        x0 = _initial_states(n)
-
-        def batch(x0: np.ndarray = x0) -> None:
-            qt.simulate(PD(), params=params, initial_state=x0, reference=reference, n_runs=len(x0),
-                        duration=args.duration, dt=dt, record_every=100)  # fmt: skip
-
-        rate = n * n_steps / _best(batch, args.repeat)
-        print(f"quadtrack batch N={n:<6}      : {rate:14,.0f} vehicle-steps/s "
-              f"({rate / baseline:,.0f}x baseline)")  # fmt: skip
+    print(f"solve_ivp per control period : {baseline:14,.0f} steps/s (baseline, Euler plant)")
+    print(f"{'':29}   {'euler':>14}   {'rigid-body':>14}   rigid/euler")
+    for n in [1, *(k for k in args.batch if k != 1)]:
+        r = rates(n)
+        label = "single run" if n == 1 else f"batch N={n}"
+        print(
+            f"quadtrack {label:<19} : {r['euler']:14,.0f}   {r['rigid-body']:14,.0f}   "
+            f"{r['rigid-body'] / r['euler']:.2f}  ({r['euler'] / baseline:,.0f}x baseline)"
+        )
 
 
 if __name__ == "__main__":
