@@ -165,7 +165,8 @@ def atan2(y: float, x: float) -> float:  # pragma: no cover - compiled
         p = p * u + _ATAN[k]
     a = v * p
     a = (0.5 * _PIO2_HI + a) + 0.5 * _PIO2_LO if far else a
-    return _octant(a, y, x)
+    angle: float = _octant(a, y, x)
+    return angle
 
 
 @inline
