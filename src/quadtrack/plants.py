@@ -46,34 +46,29 @@ def check_motors(plant: str, vehicles: Sequence[QuadrotorParams], dt: float, sch
     """Refuse motor lag on the Euler plant, and a lag too fast for the integration step."""
     fastest = min(p.tau_m for p in vehicles)
     slowest = max(p.tau_m for p in vehicles)
-    if plant == "euler" and slowest > 0.0:
+    if slowest == 0.0:
+        return
+    if plant == "euler":
         raise ConfigurationError(
             f"tau_m = {slowest:g} s needs plant 'rigid-body': the euler plant is the paper's "
             "model, with instant rotors (tau_m = 0)"
         )
-    lagged = [p.tau_m for p in vehicles if p.tau_m > 0.0]
-    if lagged and (fastest == 0.0) != (slowest == 0.0):
+    if fastest == 0.0:
         raise ConfigurationError(
             "tau_m: either every vehicle of a batch has a motor lag or none has"
         )
-    if lagged and dt > LAG_STABILITY[scheme] * min(lagged):
+    if dt > LAG_STABILITY[scheme] * fastest:
         raise ParameterError(
-            f"tau_m = {min(lagged):g} s is too short for dt = {dt:g} s: {scheme} is stable on "
+            f"tau_m = {fastest:g} s is too short for dt = {dt:g} s: {scheme} is stable on "
             f"the motor lag only for dt <= {LAG_STABILITY[scheme]:g} tau_m; lower dt, or set "
             "tau_m = 0 for instant rotors"
         )
 
 
-def width(plant: str) -> int:
-    """Number of values in the plant's state."""
-    return N_STATES if plant == "euler" else len(RIGID_BODY_STATE_NAMES)
-
-
-def state_names(plant: str) -> tuple[str, ...]:
-    """Names of the plant's state values, in order."""
-    from quadtrack.dynamics import STATE_NAMES
-
-    return STATE_NAMES if plant == "euler" else RIGID_BODY_STATE_NAMES
+def own_state_width(plant: str) -> int:
+    """Values of the plant's own state that ``SimResult.plant_state`` records: none for the
+    Euler plant, whose state is the measured one (``SimResult.state``)."""
+    return 0 if plant == "euler" else len(RIGID_BODY_STATE_NAMES)
 
 
 def quaternion(phi: np.ndarray, theta: np.ndarray, psi: np.ndarray) -> np.ndarray:

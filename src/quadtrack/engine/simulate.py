@@ -320,7 +320,7 @@ def _check(controller: Controller | Callable[..., Any], **kw: Any) -> _Job:
     bound_ctrl = _controller(law_source).bind(design, variant)
 
     n_rec = n_steps // record_every + 1
-    plant_rows = 0 if plant == "euler" else plants.width(plant)
+    plant_rows = plants.own_state_width(plant)
     out_bytes = n_runs * n_rec * (12 + 6 + 4 + MEMORY_SIZE + plant_rows) * 8
     out_bytes += (n_steps + 1) * codes.MAX_STAGES * 18 * 8  # the reference at every stage
     noise_bytes = n_runs * n_steps * 12 * 8 if kw["noise"] is not None else 0
@@ -450,8 +450,7 @@ def _prepare(job: _Job) -> _Layout:
         if np.any(m0):
             rec_m[:] = _padded(m0, 1, pad).T[:, None, :]
     # The plant's own state where it differs from the measured one (a zero-width page else).
-    plant_rows = 0 if job.plant == "euler" else plants.width(job.plant)
-    rec_p = np.empty((n_pad, n_rec, plant_rows))
+    rec_p = np.empty((n_pad, n_rec, plants.own_state_width(job.plant)))
     out = (
         rec_x, rec_u, rec_w, rec_m, rec_p,
         np.zeros(n_pad, dtype=np.int64),  # status

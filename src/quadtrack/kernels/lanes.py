@@ -36,14 +36,6 @@ def lane6(w, row, j, B):  # type: ignore[no-untyped-def]  # pragma: no cover - c
 
 
 @internal
-def lane8(w, row, j, B):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
-    """Rows ``[row, row + 8)`` of lane ``j``."""
-    a = lane6(w, row, j, B)
-    o = at(row + 6, j, B)
-    return (*a, w[o], w[o + np.uint64(B)])
-
-
-@internal
 def lane12(w, row, j, B):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
     """Rows ``[row, row + 12)`` of lane ``j``."""
     a = lane6(w, row, j, B)

@@ -65,8 +65,6 @@ from quadtrack.dynamics import (
     C_INV_M,
     C_INV_TAU,
     C_LAG,
-    C_WMAX,
-    C_WMIN,
 )
 from quadtrack.engine.codes import EULER_COS_FLOOR, EULER_SINGULAR
 from quadtrack.kernels import entry, inline
@@ -117,14 +115,13 @@ def derivative(y, u, c, limited):  # type: ignore[no-untyped-def]  # pragma: no 
         What the rotors realise: applied ``(U1, U2, U3, U4)`` and rotor speeds [rad/s].
     """
     cmd = actuate(u, c, limited)
-    # The lagged rotors' commanded speeds: signed, so that unlimited rotors realise any command.
-    q1, q2, q3, q4 = rotor_squares(u, c)
+    # The lagged rotors' commanded speeds: with limits, the clipped ones `actuate` realises;
+    # without, signed, so that unlimited rotors realise any command.
     if limited:
-        q1 = min(max(q1, c[C_WMIN]), c[C_WMAX])
-        q2 = min(max(q2, c[C_WMIN]), c[C_WMAX])
-        q3 = min(max(q3, c[C_WMIN]), c[C_WMAX])
-        q4 = min(max(q4, c[C_WMIN]), c[C_WMAX])
-    g1, g2, g3, g4 = _signed_root(q1), _signed_root(q2), _signed_root(q3), _signed_root(q4)
+        g1, g2, g3, g4 = cmd[4], cmd[5], cmd[6], cmd[7]
+    else:
+        q1, q2, q3, q4 = rotor_squares(u, c)
+        g1, g2, g3, g4 = _signed_root(q1), _signed_root(q2), _signed_root(q3), _signed_root(q4)
     lag = c[C_LAG]
     now = 1.0 - lag  # exact 0/1 weights: instant rotors or the rotor states
     w1, w2, w3, w4 = y[13], y[14], y[15], y[16]
