@@ -1001,26 +1001,13 @@ def run_mismatched(scenario: Scenario, name: str, setting: MismatchSetting) -> S
     Everything else (vehicle, gains, initial state, reference, integrator, step, duration,
     recording) is the scenario's; the controller is still designed for the vehicle without lag.
     """
-    from quadtrack.engine.simulate import simulate
-
-    case = scenario.cases[0]
-    options = {
-        **scenario.timing(),
-        "control_period": setting.control_period,
-        "measurement_delay": setting.delay,
-        "plant": setting.plant,
-    }
-    return simulate(
-        scenario.controller(name),
-        params=dataclasses.replace(scenario.params, tau_m=setting.tau_m),
-        nominal=scenario.params,
-        initial_state=scenario.initial_state,
-        reference=scenario.reference,
-        disturbance=case.disturbance,
-        noise=case.noise,
-        seed=scenario.seed,
-        **options,
+    sampled = dataclasses.replace(
+        scenario,
+        plant=setting.plant,
+        control_period=setting.control_period,
+        measurement_delay=setting.delay,
     )
+    return sampled.run(name, vehicle=dataclasses.replace(scenario.params, tau_m=setting.tau_m))
 
 
 def _mismatch_task(scenario: Scenario, name: str, mismatched: bool) -> SimResult:

@@ -79,15 +79,27 @@ class Scenario:
         """Whether the reference is a path (tracking metrics apply), not per-channel segments."""
         return isinstance(self.reference, Trajectory)
 
-    def run(self, name: str, case: Case | None = None, *, variant: str | None = None) -> SimResult:
-        """Simulate controller ``name`` in ``case`` (default: the first case)."""
+    def run(
+        self,
+        name: str,
+        case: Case | None = None,
+        *,
+        variant: str | None = None,
+        vehicle: QuadrotorParams | None = None,
+    ) -> SimResult:
+        """Simulate controller ``name`` in ``case`` (default: the first case).
+
+        ``vehicle`` flies instead of the scenario's own, which the controller is still
+        designed for (a model mismatch).
+        """
         chosen = case or self.cases[0]
         options = {**self.timing(), "variant": variant or self.variant}
         from quadtrack.engine.simulate import simulate
 
         return simulate(
             self.controller(name),
-            params=self.params,
+            params=vehicle or self.params,
+            nominal=self.params,
             initial_state=self.initial_state,
             reference=self.reference,
             disturbance=chosen.disturbance,
