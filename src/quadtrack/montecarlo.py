@@ -29,6 +29,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 import quadtrack
+from quadtrack import controllers
 from quadtrack._extras import require
 from quadtrack.engine import codes
 from quadtrack.engine.result import EVENTS, SimResult, Status
@@ -39,9 +40,9 @@ from quadtrack.metrics import (
     SIGNAL_CHANNEL,
     SIGNAL_INDEX,
     batch_effort,
-    batch_step_metrics,
+    batch_segments,
     batch_tracking,
-    moves,
+    measured_until,
 )
 from quadtrack.randomize import MOTOR_FIELDS, VEHICLE_FIELDS, Draw, delays, perturb_runs
 from quadtrack.scenarios import run_label
@@ -128,11 +129,16 @@ def metric_columns(
     params: list[Any],
     band: float = 0.02,
     tracking: Tracking | None = None,
+    position_loop: bool = False,
 ) -> dict[str, np.ndarray]:
     """One value per run of every campaign column; NaN marks a missing value (to null).
 
-    With ``tracking`` (a scenario that flies a path) the tracking metrics as well
-    (:func:`quadtrack.metrics.batch_tracking`, columns ``tracking_*``).
+    Step metrics per segment of each signal's reference, reduced to the worst
+    (:func:`quadtrack.metrics.batch_segments`; roll and pitch over
+    :func:`quadtrack.metrics.measured_until` with ``position_loop``), as a single run's
+    :func:`quadtrack.metrics.regulation_metrics`. With ``tracking`` (a scenario that flies a
+    path) the tracking metrics as well (:func:`quadtrack.metrics.batch_tracking`, columns
+    ``tracking_*``).
     """
     done = result.status == Status.COMPLETED
     n_runs = result.n_runs
@@ -152,13 +158,11 @@ def metric_columns(
     for i, name in enumerate(quadtrack.dynamics.STATE_NAMES):
         columns[f"x0_{name}"] = initial[:, i]
     for signal, i in SIGNAL_INDEX.items():
-        target = np.full(n_runs, result.reference[-1, SIGNAL_CHANNEL[signal], 0])
-        start = initial[:, i]
-        moved = moves(start, target)
-        ok = done & moved
-        # Every run in one pass over the recording in place; the values of runs that did not
-        # complete (NaN samples) or have no step to measure (a zero change) are dropped here.
-        got = batch_step_metrics(result.t, result.state[:, :, i], start, target, band)
+        n = measured_until(result.reference, signal, position_loop)
+        ref = result.reference[:n, SIGNAL_CHANNEL[signal], 0]
+        y = result.state[:, :n, i]
+        got = batch_segments(result.t[:n], y, ref, initial[:, i], band)
+        ok = done & got["moved"]
         missing = np.full(n_runs, np.nan)
         columns[f"{signal}_settling_time_s"] = np.where(
             ok & got["settled"], got["settling_time_s"], missing
@@ -167,7 +171,7 @@ def metric_columns(
         # A run with no step to measure still has its error: how far it strayed.
         columns[f"{signal}_iae"] = np.where(done, got["iae"], missing)
         columns[f"{signal}_max_abs_error"] = np.where(done, got["max_abs_error"], missing)
-        columns[f"{signal}_final_error"] = np.where(done, result.state[:, -1, i] - target, missing)
+        columns[f"{signal}_final_error"] = np.where(done, y[:, -1] - ref[-1], missing)
     effort = np.where(done[:, None], batch_effort(result.t, result.inputs[:, :, :4]), np.nan)
     peak = np.where(done, result.rotor_speeds.max(axis=(1, 2)), np.nan)
     for k in range(4):
@@ -200,6 +204,7 @@ def _table(task: ChunkTask, result: SimResult, drawn: list[Draw]) -> pa.Table:
     columns = metric_columns(
         result, np.stack([x for _, x, _ in drawn]), [p for p, _, _ in drawn],
         tracking=scenario.tracking if scenario.is_tracking else None,
+        position_loop=controllers.drives_position(scenario.controller(task.controller)),
     )  # fmt: skip
     arrays = {
         "run": pa.array(np.arange(task.start, task.stop, dtype=np.int64)),

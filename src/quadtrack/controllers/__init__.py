@@ -21,10 +21,13 @@ from typing import Any
 from quadtrack.controllers.backstepping import Backstepping, BacksteppingGains
 from quadtrack.controllers.base import (
     MEMORY_SIZE,
+    SIGNALS,
     ZERO_MEMORY,
     BoundController,
     Controller,
     FunctionController,
+    controlled_signals,
+    drives_position,
 )
 from quadtrack.controllers.geometric import Geometric, GeometricGains
 from quadtrack.controllers.lqr import LQR, LQRGains
@@ -46,6 +49,20 @@ REGISTRY: dict[str, tuple[type[Any], type[Any]]] = {
     "geometric": (Geometric, GeometricGains),
 }
 
+# Where each controller's default gains come from: the scenario a random search tuned them on
+# (scripts/tune_defaults.py, one procedure for all six), or None for a design rule that saw no
+# scenario. The leaderboard says which of its tables are in-sample for which defaults.
+DEFAULTS_TUNED_ON: dict[str, str | None] = {
+    "smc-bs": "I",
+    "lqr": None,  # Bryson's rule on acceptable deviations (controllers/lqr.py)
+    "backstepping": "I",
+    "pid": "I",
+    "pd": None,  # chosen poles: the engine's reference law
+    "sta-smc": "I",
+    "ntsmc": "I",
+    "geometric": "I",
+}
+
 
 def make(name: str, gains: dict[str, Any] | None = None, **options: Any) -> Controller:
     """Build a controller by name with gain overrides, e.g. ``make("smc-bs", {"k2": 9.0})``."""
@@ -63,12 +80,14 @@ def make(name: str, gains: dict[str, Any] | None = None, **options: Any) -> Cont
 
 
 __all__ = [
+    "DEFAULTS_TUNED_ON",
     "LQR",
     "MEMORY_SIZE",
     "NTSMC",
     "PD",
     "PID",
     "REGISTRY",
+    "SIGNALS",
     "SMCBS",
     "STASMC",
     "ZERO_MEMORY",
@@ -85,5 +104,7 @@ __all__ = [
     "PIDGains",
     "SMCBSGains",
     "STASMCGains",
+    "controlled_signals",
+    "drives_position",
     "make",
 ]

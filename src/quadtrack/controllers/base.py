@@ -43,6 +43,10 @@ from quadtrack.params import QuadrotorParams
 
 MEMORY_SIZE = 12
 ZERO_MEMORY = (0.0,) * MEMORY_SIZE
+# The six regulated signals (quadtrack.metrics.SIGNAL_INDEX), and those a law without a
+# position loop drives: the horizontal position then follows the attitude, uncontrolled.
+SIGNALS = frozenset({"roll", "pitch", "yaw", "z", "x", "y"})
+ATTITUDE_ALTITUDE = SIGNALS - {"x", "y"}
 
 
 @dataclass(frozen=True)
@@ -89,6 +93,27 @@ class Controller(Protocol):
     def bind(self, params: QuadrotorParams, variant: str) -> BoundController:
         """Pack the gains for the vehicle ``params`` and model ``variant``."""
         ...
+
+
+def controlled_signals(controller: object) -> frozenset[str]:
+    """The signals ``controller`` drives to their references.
+
+    A controller class declares them as ``controls`` (a frozenset of :data:`SIGNALS`);
+    without a declaration it drives all six, less x and y when its position loop is off
+    (``position_control = False``: the scenario's roll and pitch references are flown
+    instead).
+    """
+    declared = getattr(controller, "controls", None)
+    if declared is not None:
+        return frozenset(declared)
+    if getattr(controller, "position_control", True) is False:
+        return ATTITUDE_ALTITUDE
+    return SIGNALS
+
+
+def drives_position(controller: object) -> bool:
+    """Whether ``controller`` flies x and y (so roll and pitch are its position loop's)."""
+    return {"x", "y"} <= controlled_signals(controller)
 
 
 def is_compiled(law: object) -> bool:

@@ -15,11 +15,12 @@ with the tilt divisor floored at ``min_tilt_cos``. x and y are not controlled.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 
 from quadtrack._validate import positive
-from quadtrack.controllers.base import BoundController
+from quadtrack.controllers.base import ATTITUDE_ALTITUDE, BoundController
 from quadtrack.params import QuadrotorParams
 
 
@@ -44,6 +45,7 @@ class PD:
 
     gains: PDGains = PDGains()
     name: str = "pd"
+    controls: ClassVar[frozenset[str]] = ATTITUDE_ALTITUDE  # no x/y loop
 
     def bind(self, params: QuadrotorParams, variant: str) -> BoundController:
         """Pack gains with the vehicle's mass and inertias."""

@@ -48,3 +48,21 @@ def step_rows(t, y, y_initial, y_final, band, out):  # type: ignore[no-untyped-d
         out[k, 2] = max(0.0, (furthest - size) / size * 100.0)
         out[k, 3] = iae
         out[k, 4] = worst
+
+
+# The error from a reference that changes in time (a signal with several segments) in the same
+# single pass, summed as step_rows sums it: for a constant reference the two agree bit for bit.
+@entry
+def error_rows(t, y, reference, out):  # type: ignore[no-untyped-def]  # pragma: no cover
+    for k in range(y.shape[0]):
+        worst = 0.0
+        iae = 0.0
+        previous = 0.0
+        for i in range(t.size):
+            error = abs(y[k, i] - reference[i])
+            worst = max(worst, error)
+            if i > 0:
+                iae += (t[i] - t[i - 1]) * (error + previous) / 2.0
+            previous = error
+        out[k, 0] = iae
+        out[k, 1] = worst

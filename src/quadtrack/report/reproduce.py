@@ -17,7 +17,6 @@ from __future__ import annotations
 import base64
 import csv
 import dataclasses
-import itertools
 import math
 import multiprocessing
 import os
@@ -45,6 +44,7 @@ from quadtrack.metrics import (
     chattering_index,
     integral_errors,
     regulation_metrics,
+    signal_segments,
     step_info,
     tracking_metrics,
 )
@@ -317,29 +317,16 @@ def blocked_positions(initial: np.ndarray, target: np.ndarray, variant: str) -> 
 
 
 def segment_metrics(result: SimResult) -> dict[str, Any]:
-    """Per reference segment and axis: step metrics; per axis: tracking-error integrals."""
+    """Per reference segment and axis: step metrics (:func:`quadtrack.metrics.signal_segments`,
+    as every command measures them); per axis: tracking-error integrals."""
     out: dict[str, Any] = {}
     for signal in ("x", "y", "z", "yaw"):
         i, ch = SIGNAL_INDEX[signal], SIGNAL_CHANNEL[signal]
         ref = result.reference[:, ch, 0]
-        starts: list[int] = [0, *(int(k) + 1 for k in np.flatnonzero(np.diff(ref) != 0)), len(ref)]
-        segments = []
-        for a, b in itertools.pairwise(starts):
-            y0 = float(result.state[max(a - 1, 0), i])
-            if b - a < 2 or y0 == ref[a]:
-                continue
-            info = step_info(
-                result.t[a:b] - result.t[a],
-                result.state[a:b, i],
-                y_initial=y0,
-                y_final=float(ref[a]),
-            )
-            segments.append(
-                {"from_s": float(result.t[a]), "target": float(ref[a]), **info.as_dict()}
-            )
+        y = result.state[:, i]
         out[signal] = {
-            "segments": segments,
-            "tracking": integral_errors(result.t, result.state[:, i] - ref),
+            "segments": signal_segments(result.t, y, ref, float(y[0])),
+            "tracking": integral_errors(result.t, y - ref),
         }
     return out
 

@@ -108,6 +108,15 @@ class Scenario:
             **options,
         )
 
+    def step_metrics(self, result: SimResult, name: str) -> dict[str, dict[str, Any]]:
+        """The step metrics of a run of controller ``name`` (as every command measures it:
+        :func:`quadtrack.metrics.regulation_metrics`, roll and pitch as its position loop
+        flies them)."""
+        from quadtrack.metrics import regulation_metrics
+
+        flies_position = controllers.drives_position(self.controller(name))
+        return regulation_metrics(result, self.initial_state, flies_position)
+
     def timing(self) -> dict[str, Any]:
         """The ``simulate`` arguments of how this scenario is integrated and recorded."""
         return {
