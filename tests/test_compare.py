@@ -101,9 +101,26 @@ def test_cells_hold_the_metrics_quadtrack_run_prints(
     assert (tmp_path / "cmp" / "ranks.png").stat().st_size > 10_000
     csv_rows = (tmp_path / "cmp" / "leaderboard.csv").read_text().splitlines()
     assert len(csv_rows) == 1 + 6
-    # Ranks per metric, per table: each table of two completed cells ranks 1 and 1 or 2.
+    # Ranks per metric, per table, from the values as printed (3 significant figures, 0 below
+    # the 1e-3 % resolution): the smaller overshoot ranks 1, the other 2; equal ones tie.
+    tables: dict[tuple[str, str], list[dict[str, Any]]] = {}
     for c in board["cells"]:
-        assert c["ranks"]["settling_s"] in (1, 2) and c["ranks"]["tracking_rms_m"] is None
+        tables.setdefault((c["scenario"], c["case"]), []).append(c)
+        assert c["ranks"]["tracking_rms_m"] is None  # no path: no rank
+    assert len(tables) == 3
+    for pair in tables.values():
+        shown = [float(f"{v:.3g}") if v >= 1e-3 else 0.0
+                 for v in (c["values"]["overshoot_pct"] for c in pair)]  # fmt: skip
+        ranks = [c["ranks"]["overshoot_pct"] for c in pair]
+        done = [c["success"] for c in pair]
+        assert any(done)  # SMC-BS settles every one of these
+        if done[0] != done[1]:  # the task first, whatever the values
+            assert ranks == [1, 2] if done[0] else ranks == [2, 1]
+        elif shown[0] == shown[1]:
+            assert ranks == [None, None] and all("overshoot_pct" in c["ties"] for c in pair)
+        else:
+            better = int(shown[1] < shown[0])
+            assert ranks[better] == 1 and ranks[1 - better] == 2
 
 
 def test_a_rerun_computes_only_the_missing_and_the_changed_cells(
@@ -134,14 +151,22 @@ def test_a_rerun_computes_only_the_missing_and_the_changed_cells(
 
 def test_tuned_cells_use_one_budget_for_every_controller(files: list[Path], tmp_path: Path) -> None:
     out = tmp_path / "cmp"
-    board = _compare(files[:1], out, "--tuned", "--trials", "3", "--seed", "5")
+    argv = ("--tuned", "--trials-per-dimension", "1", "--seed", "5")
+    board = _compare(files[:1], out, *argv)
     budget = board["tuning_budget"]
-    assert budget["trials"] == 3 and budget["seed"] == 5 and budget["sampler"] == "tpe"
-    assert budget["objective"] == "settling+overshoot"
+    assert budget["trials_per_dimension"] == 1 and budget["seed"] == 5
+    assert budget["sampler"] == "tpe" and budget["objective"] == "settling+overshoot"
     assert set(board["tuning"]) == {"climb | pd", "climb | smc-bs"}
-    for entry in board["tuning"].values():
-        assert entry["trials"] == 3 and entry["identity"]["budget"] == budget
-        assert entry["best_value"] <= entry["default_value"]
+    scenario = scenarios.load(files[0])
+    for key, entry in board["tuning"].items():
+        name = key.split(" | ")[1]
+        dimensions = len(tuning.search_space(scenario, name))
+        assert entry["dimensions"] == dimensions and entry["trials"] == dimensions
+        assert entry["identity"]["budget"] == budget
+        # The recorded best value is the objective of the best gains, flown again.
+        again = dataclasses.replace(scenario, gains={name: entry["gains"]}).run(name)
+        value, _ = tuning.objective_value(again, scenario, name, entry["objective"], ())
+        assert value == pytest.approx(entry["best_value"], rel=1e-12)
     kinds = {(c["kind"], c["controller"]) for c in board["cells"]}
     assert kinds == {(k, c) for k in ("default", "tuned") for c in TWO.split(",")}
     tuned = compare.cell_path(out, "tuned", "climb", "nominal", "pd")
@@ -149,18 +174,93 @@ def test_tuned_cells_use_one_budget_for_every_controller(files: list[Path], tmp_
     assert {k: gains[k] for k in board["tuning"]["climb | pd"]["gains"]} == (
         board["tuning"]["climb | pd"]["gains"]
     )
+    md = (out / "leaderboard.md").read_text(encoding="utf-8")
+    assert "| climb / pd | 4 | 4 | 5 |" in md  # gains searched, trials, seed per controller
     # The same command again reads the studies' outcome back instead of tuning again.
-    assert _compare(files[:1], out, "--tuned", "--trials", "3", "--seed", "5")["cells_run"] == 0
+    assert _compare(files[:1], out, *argv)["cells_run"] == 0
 
 
 def test_ranks_share_ties_and_skip_cells_without_a_value() -> None:
     got = leaderboard.rank({"a": 1.0, "b": None, "c": math.inf, "d": 1.0004, "e": 0.5})
     assert got == {"a": 2, "b": None, "c": 4, "d": 2, "e": 1}
     assert leaderboard.rank({"a": 90.0, "b": 100.0}, higher_is_better=True) == {"a": 2, "b": 1}
-    assert leaderboard.rank({"a": 1e-9, "b": 3e-8}) == {"a": 1, "b": 1}  # both print "< 1e-06"
+    # Below a metric's resolution a value counts as 0: per unit, not one threshold for all.
+    assert leaderboard.rank({"a": 1e-9, "b": 3e-8}) == {"a": 1, "b": 1}
+    assert leaderboard.rank({"a": 1e-9, "b": 3e-8}, resolution=1e-9) == {"a": 1, "b": 2}
+    assert leaderboard.rank({"a": 2.0004, "b": 2.0}, resolution=1e-3) == {"a": 1, "b": 1}
 
 
-def test_a_cell_that_does_not_complete_is_marked_not_ranked(
+def test_a_cell_that_failed_the_task_ranks_after_every_cell_that_did_it() -> None:
+    values = {"good": 5.0, "better": 3.0, "failed": 0.1, "crashed": None, "lazy": 9.0}
+    done = {"good": True, "better": True, "failed": False, "crashed": False, "lazy": False}
+    got = leaderboard.rank(values, succeeded=done)
+    assert got == {"better": 1, "good": 2, "failed": 3, "lazy": 4, "crashed": 5}
+    # Higher is better: the order inside each group turns, the groups do not.
+    got = leaderboard.rank(values, higher_is_better=True, succeeded=done)
+    assert got == {"good": 1, "better": 2, "lazy": 3, "failed": 4, "crashed": 5}
+    # A metric no cell has ranks nobody, even the cell that ended early.
+    assert leaderboard.rank({"a": None, "b": None}, succeeded={"a": True, "b": False}) == {
+        "a": None,
+        "b": None,
+    }
+
+
+PD_ONLY_XY = """
+name = "sidestep"
+title = "a 0.5 m step in x"
+duration = 1.0
+record_every = 10
+controllers = ["pd"]
+[[reference]]
+channel = "x"
+segments = [{ start = 0.0, target = 0.5 }]
+"""
+
+
+def test_a_controller_without_the_loop_a_scenario_commands_is_not_applicable(
+    tmp_path: Path,
+) -> None:
+    path = tmp_path / "sidestep.toml"
+    path.write_text(PD_ONLY_XY, encoding="utf-8")
+    scenario = scenarios.load(path)
+    assert compare.applicability(scenario, "smc-bs") is None
+    assert "pd does not control x" in str(compare.applicability(scenario, "pd"))
+    found = compare.compare([scenario], tmp_path / "cmp", controllers_=("pd", "smc-bs"))
+    by_name = {c["controller"]: c for c in found.cells}
+    assert by_name["pd"]["status"] == compare.NOT_APPLICABLE
+    assert not (tmp_path / "cmp" / "cells" / "default" / "sidestep" / "nominal.pd.json").exists()
+    rows = {r["controller"]: r for r in leaderboard.rows(found)}
+    assert all(v is None for v in rows["pd"]["ranks"].values())
+    assert leaderboard.first_places(list(rows.values()), "default")["pd"] == dict.fromkeys(
+        compare.METRIC_KEYS, 0
+    )
+    leaderboard.write(found)
+    md = (tmp_path / "cmp" / "leaderboard.md").read_text(encoding="utf-8")
+    assert "| pd | not applicable: pd does not control x, which the scenario commands" in md
+
+
+def test_a_controller_that_does_not_settle_holds_no_first_place(
+    files: list[Path], tmp_path: Path
+) -> None:
+    # The climb is 1.5 s: PD with a tenth of its altitude stiffness does not settle in it,
+    # and it also uses less thrust than SMC-BS, which does settle.
+    slow = files[0].read_text(encoding="utf-8") + "[gains.pd]\nkp_z = 0.4\nkd_z = 1.3\n"
+    path = tmp_path / "slow.toml"
+    path.write_text(slow.replace('name = "climb"', 'name = "slow"'), encoding="utf-8")
+    found = compare.compare([scenarios.load(path)], tmp_path / "cmp", controllers_=("pd", "smc-bs"))
+    rows = {r["controller"]: r for r in leaderboard.rows(found)}
+    pd, smc = rows["pd"], rows["smc-bs"]
+    assert pd["status"] == "completed" and not pd["success"] and "not settled: z" in pd["failure"]
+    assert smc["success"]
+    assert pd["values"]["effort_u1"] < smc["values"]["effort_u1"]  # better, yet ranked after
+    for key in compare.METRIC_KEYS:
+        if smc["ranks"][key] is not None:
+            assert pd["ranks"][key] == 2 and smc["ranks"][key] == 1, key
+    places = leaderboard.first_places(list(rows.values()), "default")
+    assert sum(places["pd"].values()) == 0 and places["smc-bs"]["effort_u1"] == 1
+
+
+def test_a_cell_that_does_not_complete_keeps_its_row_and_ranks_last(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     # PD with an attitude gain far too high for a 0.01 s step diverges.
@@ -172,15 +272,17 @@ def test_a_cell_that_does_not_complete_is_marked_not_ranked(
     found = compare.compare([scenarios.load(path)], tmp_path / "cmp", controllers_=("pd", "smc-bs"))
     rows = leaderboard.rows(found)
     pd_row = next(r for r in rows if r["controller"] == "pd")
-    assert pd_row["status"] != "completed"
+    smc_row = next(r for r in rows if r["controller"] == "smc-bs")
+    assert pd_row["status"] != "completed" and not pd_row["success"]
     assert all(v is None for v in pd_row["values"].values())
-    assert all(r is None for r in pd_row["ranks"].values())
+    ranked = [k for k, v in smc_row["ranks"].items() if v is not None]
+    assert ranked and all(smc_row["ranks"][k] == 1 and pd_row["ranks"][k] == 2 for k in ranked)
     leaderboard.write(found)
     md = (tmp_path / "cmp" / "leaderboard.md").read_text(encoding="utf-8")
     shown = pd_row["message"].split(" (")[0]
     assert shown.startswith(pd_row["status"].split("_")[0])
     line = next(ln for ln in md.splitlines() if ln.startswith(f"| pd | {shown} |"))
-    assert "(" not in line  # no rank
+    assert line.count("— (2)") == len([m for m in compare.METRICS if m.key in ranked])
 
 
 def test_lqr_weights_are_sampled_log_uniform(tmp_path: Path) -> None:
@@ -208,7 +310,33 @@ def test_tune_help_lists_every_controllers_gains(capsys: pytest.CaptureFixture[s
         for key in tuning.gain_space(name):
             assert key.split("[")[0] in text, (name, key)
     assert "q[0..11], r[0..3]" in text and "r_literal" not in text
-    assert "ki_yaw" not in text  # 0 by default: not searched
+    assert "ki_yaw in [0, 4] (uniform; 0 = off)" in text  # off by default, yet searched
+
+
+def test_every_gain_field_is_searched_or_a_named_guard() -> None:
+    fields_anywhere = set()
+    for name, (_, gains_cls) in controllers.REGISTRY.items():
+        searched = {key.split("[")[0] for key in tuning.gain_space(name)}
+        for f in dataclasses.fields(gains_cls):
+            fields_anywhere.add(f.name)
+            named = (
+                f.name in tuning.GUARDS
+                or f.name in tuning.VARIANT_ONLY
+                or f.metadata.get("tune", True) is False
+            )
+            assert (f.name in searched) != named, (name, f.name)  # exactly one of the two
+    assert fields_anywhere >= tuning.GUARDS  # no guard names a field nobody has
+
+
+def test_an_option_that_is_off_at_zero_is_searched_from_zero(tmp_path: Path) -> None:
+    space = tuning.gain_space("smc-bs")
+    assert space["integral_z"] == (0.0, 4.0) and space["integral_xy"] == (0.0, 2.0)
+    scenario = dataclasses.replace(scenarios.load("I"), duration=0.5)
+    tuning.tune(scenario, "smc-bs", tmp_path, trials=4, seed=2)
+    study = optuna.load_study(study_name=None, storage=f"sqlite:///{tmp_path / 'study.db'}")
+    assert study.trials[0].params["integral_z"] == 0.0  # the defaults, enqueued: off
+    drawn = [t.params["integral_z"] for t in study.trials[1:]]
+    assert not study.trials[1].distributions["integral_z"].log and max(drawn) > 0.0
 
 
 def test_gain_space_follows_the_dataclass_field_metadata(monkeypatch: pytest.MonkeyPatch) -> None:
@@ -279,9 +407,10 @@ def test_a_controller_with_nothing_to_tune_runs_its_defaults_in_the_tuned_table(
         return real(scenario, controller)
 
     monkeypatch.setattr(tuning, "search_space", nothing_for_pd)
-    board = _compare(files[:1], tmp_path / "cmp", "--tuned", "--trials", "2")
+    board = _compare(files[:1], tmp_path / "cmp", "--tuned", "--trials-per-dimension", "1")
     assert board["tuning"]["climb | pd"]["trials"] == 0
-    assert board["tuning"]["climb | smc-bs"]["trials"] == 2
+    scenario = scenarios.load(files[0])
+    assert board["tuning"]["climb | smc-bs"]["trials"] == len(real(scenario, "smc-bs"))
     pd = {c["kind"]: c["values"] for c in board["cells"] if c["controller"] == "pd"}
     assert pd["tuned"] == pd["default"]
 
@@ -319,12 +448,12 @@ def test_a_path_scenario_has_the_tracking_metrics_quadtrack_run_prints(
         assert cli.main(["run", str(single), "--json"]) == 0
         run = json.loads(capsys.readouterr().out)[scenarios.run_label(name, "nominal")]
         file = compare.cell_path(tmp_path / "cmp", "default", "short-helix", "nominal", name)
-        stored = json.loads(file.read_text(encoding="utf-8"))
         cell = next(c for c in board["cells"] if c["controller"] == name)
-        assert stored["message"] == run["status"]
-        if "tracking" not in run:  # a run that did not complete has no metrics
-            assert cell["status"] != "completed" and stored["tracking"] is None
+        if name == "pd":  # no x/y loop: not applicable to a path, not run
+            assert cell["status"] == compare.NOT_APPLICABLE and not file.exists()
             continue
+        stored = json.loads(file.read_text(encoding="utf-8"))
+        assert stored["message"] == run["status"] and "tracking" in run
         assert stored["tracking"] == run["tracking"] and stored["signals"] is None
         values = cell["values"]
         assert values["tracking_rms_m"] == run["tracking"]["rms_position_error_m"]
@@ -377,8 +506,9 @@ def test_montecarlo_on_a_path_reports_the_campaign_success_and_the_rms_p95(
     expect = alone.summary[scenarios.run_label("smc-bs", "nominal")]
     assert cell["montecarlo"]["success_rate"] == expect["success_rate"]
     assert cell["values"]["mc_settling_p95_s"] is None
-    rms = expect["metrics"]["tracking_rms_position_error_m"]
+    # The 95th percentile of the six runs' RMS errors, an observed value (inverted CDF).
+    rows = montecarlo.read_rows(tmp_path / "mc")
+    rms = rows.column("tracking_rms_position_error_m").to_numpy(zero_copy_only=False)
+    assert expect["status"]["completed"] == 6 and np.isfinite(rms.astype(float)).all()
     p95 = compare.number(cell["values"]["mc_tracking_p95_m"])
-    assert p95 is not None
-    if expect["status"]["completed"] == 6:
-        assert rms["median"] <= p95 <= rms["max"]
+    assert p95 == float(np.sort(rms.astype(float))[math.ceil(0.95 * 6) - 1])

@@ -121,8 +121,8 @@ ARG_TRIGGERS = {
     "--scenarios: give at least one scenario": ["compare", "--scenarios", ","],
     "--scenarios: two scenarios are named 'X'; give each file its own name":
         ["compare", "--scenarios", "I,I", "--out", "cmp"],
-    "--trials: the tuning budget applies to --tuned only; add --tuned":
-        ["compare", "--trials", "5"],
+    "--trials-per-dimension: the tuning budget applies to --tuned only; add --tuned":
+        ["compare", "--trials-per-dimension", "5"],
     "a chunk of N runs would record N GiB; use a smaller --chunk (limit 4 GiB)":
         ["montecarlo", "I", "-n", "100000", "--chunk", "100000"],
     "DIR holds a different campaign (… differ); choose another --out, or delete the folder to "

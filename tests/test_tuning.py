@@ -28,16 +28,25 @@ def test_tpe_finds_smc_bs_gains_better_than_the_defaults_on_scenario_i(tmp_path:
     assert snippet.startswith("[gains.smc-bs]") and (tmp_path / "history.png").is_file()
 
 
-def test_objective_counts_an_unsettled_signal_as_the_whole_duration() -> None:
-    # Cut to 1 s, LQR has settled z only: five signals must count 1 s each.
+def test_objective_is_the_worst_signal_an_unsettled_one_counting_the_whole_duration() -> None:
+    # Cut to 1 s, LQR has settled z only: the worst signal is an unsettled one, 1 s.
     scenario = dataclasses.replace(scenarios.load("I"), duration=1.0)
     result = scenario.run("lqr")
-    value, metrics = tuning.objective_value(result, scenario, "settling", ())
+    value, metrics = tuning.objective_value(result, scenario, "lqr", "settling", ())
     unsettled = [s for s, m in metrics.items() if m["settling_time_s"] is None]
     settled = [m["settling_time_s"] for m in metrics.values() if m["settling_time_s"] is not None]
     assert unsettled and settled, "the cut must leave both settled and unsettled signals"
-    assert value == pytest.approx(scenario.duration * len(unsettled) + sum(settled))
+    assert value == scenario.duration
     assert set(metrics) == {"roll", "pitch", "yaw", "x", "y", "z"}
+    # At full length every signal settles: the objective is the slowest one, plus 0.1 s per
+    # percent of the largest overshoot for settling+overshoot (the leaderboard's reduction).
+    full = scenarios.load("I")
+    result = full.run("lqr")
+    value, metrics = tuning.objective_value(result, full, "lqr", "settling+overshoot", ())
+    slowest = max(m["settling_time_s"] for m in metrics.values())
+    largest = max(m["overshoot_pct"] for m in metrics.values())
+    assert value == pytest.approx(slowest + 0.1 * largest, rel=1e-12)
+    assert slowest < full.duration and largest > 0.0
 
 
 def test_lqr_is_tuned_by_its_diagonal_weights_on_a_log_scale(tmp_path: Path) -> None:

@@ -11,7 +11,7 @@ from pathlib import Path
 from typing import Any, NoReturn
 
 import quadtrack
-from quadtrack.errors import MissingExtraError, QuadtrackError
+from quadtrack.errors import ConfigurationError, MissingExtraError, QuadtrackError
 from quadtrack.io import check_writable
 
 
@@ -166,7 +166,8 @@ def _names(text: str | None) -> list[str] | None:
 def _compare(args: argparse.Namespace) -> int:
     from quadtrack import compare, scenarios
 
-    search = {"--trials": args.trials, "--objective": args.objective, "--sampler": args.sampler}
+    search = {"--trials-per-dimension": args.trials_per_dimension,
+              "--objective": args.objective, "--sampler": args.sampler}  # fmt: skip
     given = [flag for flag, value in search.items() if value is not None]
     if given and not args.tuned:
         raise compare.ConfigurationError(
@@ -179,7 +180,11 @@ def _compare(args: argparse.Namespace) -> int:
     out = Path(args.out)
     check_writable(out, f"--out {out}")
     budget = compare.Budget(
-        trials=50 if args.trials is None else args.trials,
+        trials_per_dimension=(
+            compare.TRIALS_PER_DIMENSION
+            if args.trials_per_dimension is None
+            else args.trials_per_dimension
+        ),
         objective=args.objective or "settling+overshoot",
         sampler=args.sampler or "tpe",
         seed=args.seed,
@@ -222,16 +227,17 @@ def _run(args: argparse.Namespace) -> int:
     scenario = scenarios.load(args.scenario)  # first: a bad file is refused at once
     if args.plant:
         scenario = scenarios.on_plant(scenario, args.plant)
-    from quadtrack.metrics import regulation_metrics, tracking_metrics
+    from quadtrack.metrics import tracking_metrics
 
     if args.save:
         _writable_file(args.save, "--save")
+    names = _controllers(args.controllers, scenario.controllers)  # refused before any work
     if args.mc_run is not None:
-        return _replay(args, scenario)
+        return _replay(args, scenario, names)
     report: dict[str, dict[str, object]] = {}
     results = {}
     for case in scenario.cases:
-        for name in scenario.controllers:
+        for name in names:
             result = scenario.run(name, case)
             key = scenarios.run_label(name, case.name)
             results[key] = result
@@ -243,7 +249,7 @@ def _run(args: argparse.Namespace) -> int:
                 settings = scenario.tracking
                 entry["tracking"] = tracking_metrics(result, settings.transient, settings.tolerance)
             else:
-                entry["metrics"] = regulation_metrics(result, scenario.initial_state)
+                entry["metrics"] = scenario.step_metrics(result, name)
             report[key] = entry
     if args.save:
         from quadtrack.storage import save
@@ -266,18 +272,34 @@ def _run(args: argparse.Namespace) -> int:
             )
             continue
         for signal, m in dict(entry.get("metrics", {})).items():  # type: ignore[call-overload]
-            if "settling_time_s" in m:
-                ts = m["settling_time_s"]
+            for k, step in enumerate(m.get("segments", ())):
+                ts = step["settling_time_s"]
                 shown = "not settled" if ts is None else f"{ts:.3f} s"
-                print(f"  {signal:<6} settling {shown:<12} overshoot {m['overshoot_pct']:.3g} %")
+                name = signal if k == 0 else ""
+                print(f"  {name:<6} step at {step['from_s']:<5g} s to {step['target']:<8.4g} "
+                      f"settling {shown:<12} overshoot {step['overshoot_pct']:.3g} %")  # fmt: skip
     return 0
 
 
-def _replay(args: argparse.Namespace, scenario: Any) -> int:
+def _controllers(text: str | None, default: tuple[str, ...]) -> tuple[str, ...]:
+    """The controllers of ``--controllers`` (``default`` if not given), each a known name."""
+    from quadtrack.controllers import REGISTRY
+
+    names = _names(text)
+    if names is None:
+        return default
+    if not names:
+        raise ConfigurationError("--controllers: give at least one controller name")
+    for name in names:
+        if name not in REGISTRY:
+            raise ConfigurationError(f"unknown controller {name!r}; allowed: {', '.join(REGISTRY)}")
+    return tuple(dict.fromkeys(names))
+
+
+def _replay(args: argparse.Namespace, scenario: Any, names: tuple[str, ...]) -> int:
     from quadtrack import montecarlo
     from quadtrack.scenarios import run_label
 
-    names = tuple(args.controllers.split(",")) if args.controllers else scenario.controllers
     seed = scenario.seed if args.seed is None else args.seed
     replays = {  # label -> (result, campaign row)
         run_label(name, chosen.name): montecarlo.replay(
@@ -431,7 +453,8 @@ def build_parser() -> argparse.ArgumentParser:
         help="replay run K of the scenario's Monte Carlo campaign, bit for bit",
     )
     run.add_argument("--seed", type=int, help="campaign seed for --mc-run (default: the file's)")
-    run.add_argument("--controllers", help="comma-separated controllers for --mc-run")
+    run.add_argument("--controllers", metavar="LIST",
+                     help="comma-separated controllers to run (default: the file's)")  # fmt: skip
     run.set_defaults(handler=_run)
     mc = commands.add_parser(
         "montecarlo", help="robustness campaign: perturbed vehicles, states, disturbances"
@@ -483,7 +506,11 @@ def build_parser() -> argparse.ArgumentParser:
         action="store_true",
         help="also tune each controller on each scenario by the same search",
     )
-    cmp.add_argument("--trials", type=int, help="trials of each --tuned search (default 50)")
+    cmp.add_argument(
+        "--trials-per-dimension", type=int, metavar="N",
+        help="trials of each --tuned search per gain it searches (default 3: a controller with "
+             "19 gains gets 57 trials, one with 8 gets 24)",
+    )  # fmt: skip
     cmp.add_argument(
         "--objective",
         choices=OBJECTIVES,

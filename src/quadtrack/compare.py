@@ -10,7 +10,7 @@ N-run robustness campaign (:func:`quadtrack.montecarlo.run_campaign`) with the s
 
 One cell is one controller, one gain set (``default`` or ``tuned``), one case of one scenario.
 Its numbers are those ``quadtrack run`` prints for the same case (the per-signal metrics of
-:func:`quadtrack.metrics.regulation_metrics`, or for a scenario that tracks a path
+:meth:`quadtrack.scenarios.Scenario.step_metrics`, or for a scenario that tracks a path
 :func:`quadtrack.metrics.tracking_metrics` with the scenario's transient and tolerance), reduced
 to one value per metric as :data:`METRICS` says; a run that does not complete has a status and
 no metrics. Each finished
@@ -52,6 +52,7 @@ if TYPE_CHECKING:
 
 FORMAT = "quadtrack-compare-1"
 KINDS = ("default", "tuned")
+NOT_APPLICABLE = "not_applicable"  # the status of a cell that is listed, never run
 PATH_OBJECTIVE = "tracking"  # what a path scenario is tuned on, where tuning offers it
 
 
@@ -64,60 +65,78 @@ class Metric:
     unit: str
     definition: str
     higher_is_better: bool = False
+    resolution: float = 1e-6  # [unit]: smaller values count as 0, closer ones as equal
 
 
 # The per-cell numbers and how they are reduced from a run's per-signal metrics. Reductions are
-# the worst signal (not a sum, and never a weighted score): a cell is as good as its slowest,
-# most overshooting signal. Inputs keep their own columns: U1 is a force, U4 a torque.
+# the worst signal and segment (quadtrack.metrics.worst_signal: not a sum, and never a weighted
+# score), the one the tuning objectives minimise: a cell is as good as its slowest, most
+# overshooting step. Inputs keep their own columns: U1 is a force, U4 a torque. A resolution
+# is one unit's threshold: smaller values print and rank as 0, values closer than it as equal.
 METRICS: tuple[Metric, ...] = (
     Metric("settling_s", "settling", "s",
-           "the largest 2 % settling time of the signals that move (the time by which every one "
-           "has settled); 'not settled' when one never does, ranked after every settled cell"),
+           "the longest 2 % settling time of the signals that move, each step of a reference "
+           "measured from its own start; 'not settled' when one never does", resolution=1e-3),
     Metric("overshoot_pct", "overshoot", "%",
-           "the largest overshoot of the signals that move, in % of the signal's step"),
+           "the largest overshoot of the signals that move, in % of the step", resolution=1e-3),
     Metric("steady_state_error_pct", "steady-state error", "%",
-           "the largest error at the end of the run of the signals that move, in % of the "
-           "signal's step"),
+           "the largest error at the end of a step (before the next one, or at the end of the "
+           "run) of the signals that move, in % of the step", resolution=1e-3),
     Metric("tracking_rms_m", "tracking RMS", "m",
            "RMS position error after the transient (tracking scenarios only: "
-           "quadtrack.metrics.tracking_metrics)"),
+           "quadtrack.metrics.tracking_metrics)", resolution=1e-5),
     Metric("tracking_max_m", "tracking max", "m",
-           "largest position error after the transient (tracking scenarios only)"),
+           "largest position error after the transient (tracking scenarios only)",
+           resolution=1e-5),
     Metric("tracking_within_pct", "on the path", "%",
            "share of the time after the transient with the position error within the scenario's "
-           "tolerance (tracking scenarios only)", higher_is_better=True),
+           "tolerance (tracking scenarios only)", higher_is_better=True, resolution=1e-2),
     Metric("effort_u1", "effort U1-mg", "N^2 s",
            "integral of (U1 - m g)^2 over the run: thrust beyond what hovering needs"),
     Metric("effort_u2", "effort U2", "N^2 s", "integral of U2^2 over the run"),
     Metric("effort_u3", "effort U3", "N^2 s", "integral of U3^2 over the run"),
-    Metric("effort_u4", "effort U4", "N^2 m^2 s", "integral of U4^2 over the run"),
+    Metric("effort_u4", "effort U4", "N^2 m^2 s", "integral of U4^2 over the run",
+           resolution=1e-9),
     Metric("chattering_u1", "chattering U1", "N/s",
            "total variation of U1 per second of run (quadtrack.metrics.chattering_index)"),
     Metric("chattering_u2", "chattering U2", "N/s", "total variation of U2 per second"),
     Metric("chattering_u3", "chattering U3", "N/s", "total variation of U3 per second"),
-    Metric("chattering_u4", "chattering U4", "N m/s", "total variation of U4 per second"),
+    Metric("chattering_u4", "chattering U4", "N m/s", "total variation of U4 per second",
+           resolution=1e-8),
     Metric("mc_success_pct", "MC success", "%",
            "Monte Carlo: runs that completed with every signal that moves settled, in % (on a "
            "path: that stayed within the tolerance after the transient)",
-           higher_is_better=True),
+           higher_is_better=True, resolution=1e-2),
     Metric("mc_settling_p95_s", "MC settling p95", "s",
            "Monte Carlo: 95th percentile over the runs of the cell's settling time (a run that "
-           "fails or does not settle counts as not settled; regulation scenarios only)"),
+           "fails or does not settle counts as not settled; regulation scenarios only)",
+           resolution=1e-3),
     Metric("mc_tracking_p95_m", "MC tracking RMS p95", "m",
            "Monte Carlo: 95th percentile over the runs of the RMS position error after the "
-           "transient (tracking scenarios only; a run that fails counts as infinite)"),
+           "transient (tracking scenarios only; a run that fails counts as infinite)",
+           resolution=1e-5),
 )  # fmt: skip
 METRIC_KEYS = tuple(m.key for m in METRICS)
 
 
+# Trials of a tuned comparison per searched gain: 19 gains (SMC-BS) get 57 trials, 8
+# (geometric) 24, so each controller's search samples its space about as densely.
+TRIALS_PER_DIMENSION = 3
+
+
 @dataclass(frozen=True)
 class Budget:
-    """The one search every controller is tuned by (``tuned`` comparisons)."""
+    """The one search every controller is tuned by (``tuned`` comparisons): the same
+    sampler, seed and objective, and trials in proportion to the gains searched."""
 
-    trials: int = 50
+    trials_per_dimension: int = TRIALS_PER_DIMENSION
     objective: str = "settling+overshoot"
     sampler: str = "tpe"
     seed: int = 0
+
+    def trials(self, dimensions: int) -> int:
+        """Trials of a search over ``dimensions`` gains."""
+        return self.trials_per_dimension * dimensions
 
     def objective_for(self, scenario: Scenario) -> str:
         """The objective a scenario is tuned on: ``objective`` for steps; for a path, the
@@ -137,7 +156,9 @@ class Budget:
     @property
     def slug(self) -> str:
         """Folder name of the studies run with this budget."""
-        return _slug(f"{self.objective}-{self.sampler}-{self.trials}-seed{self.seed}")
+        return _slug(
+            f"{self.objective}-{self.sampler}-{self.trials_per_dimension}perdim-seed{self.seed}"
+        )
 
 
 @dataclass
@@ -171,20 +192,21 @@ def _worst(values: list[float | None]) -> float | None:
     )
 
 
-def cell_metrics(result: SimResult, scenario: Scenario) -> dict[str, Any]:
+def cell_metrics(result: SimResult, scenario: Scenario, controller: str) -> dict[str, Any]:
     """The numbers of one completed run: per-signal metrics (as ``quadtrack run`` prints
     them), the cell's value of each metric of :data:`METRICS` (``None`` where it does not
-    apply; ``inf`` settling: not settled) and the tracking metrics where they apply."""
+    apply; ``inf`` settling: not settled), the tracking metrics where they apply, and whether
+    the run did the task (``success``, ``failure``: :func:`task_outcome`)."""
     tracking = scenario.is_tracking
     # A path has tracking metrics; step metrics of a moving reference would mislead (what
     # quadtrack run prints, too).
-    signals = None if tracking else metrics.regulation_metrics(result, scenario.initial_state)
-    moved = [m for m in (signals or {}).values() if m.get("moved", True)]
+    signals = None if tracking else scenario.step_metrics(result, controller)
+    worst = None if signals is None else metrics.worst_signal(signals)
     values: dict[str, Any] = dict.fromkeys(METRIC_KEYS)
-    values["settling_s"] = _worst([m["settling_time_s"] for m in moved])
-    if moved:
-        values["overshoot_pct"] = max(m["overshoot_pct"] for m in moved)
-        values["steady_state_error_pct"] = max(m["steady_state_error_pct"] for m in moved)
+    if worst is not None:
+        values["settling_s"] = worst["settling_time_s"]
+        values["overshoot_pct"] = worst["overshoot_pct"]
+        values["steady_state_error_pct"] = worst["steady_state_error_pct"]
     out: dict[str, Any] = {"signals": signals, "tracking": None}
     if tracking:
         settings = scenario.tracking
@@ -201,7 +223,42 @@ def cell_metrics(result: SimResult, scenario: Scenario) -> dict[str, Any]:
     for k, v in enumerate(metrics.chattering_index(result.t, u)):
         values[f"chattering_u{k + 1}"] = v
     out["values"] = values
+    out["failure"] = task_outcome(signals, out["tracking"])
+    out["success"] = out["failure"] is None
     return out
+
+
+def task_outcome(
+    signals: dict[str, dict[str, Any]] | None, tracking: dict[str, Any] | None
+) -> str | None:
+    """Why a completed run did not do its task, or None if it did.
+
+    The task of a step scenario: every signal that moves settles in its band, in every
+    segment of its reference. Of a path: the position stays within the scenario's tolerance
+    after the transient (as a Monte Carlo campaign counts success).
+    """
+    if tracking is not None:
+        worst, tolerance = tracking["max_position_error_m"], tracking["tolerance_m"]
+        if worst <= tolerance:
+            return None
+        return f"off the path: {worst:.3g} m from it, tolerance {tolerance:g} m"
+    missed = [name for name, m in (signals or {}).items() if m["moved"] and not m["settled"]]
+    return f"not settled: {', '.join(missed)}" if missed else None
+
+
+def applicability(scenario: Scenario, controller: str) -> str | None:
+    """Why ``controller`` cannot do ``scenario``'s task, or None if it can: the signals the
+    scenario commands (:func:`quadtrack.metrics.commanded_signals`) that the controller does
+    not drive (:func:`quadtrack.controllers.controlled_signals`)."""
+    commanded = metrics.commanded_signals(scenario.reference, scenario.initial_state)
+    driven = controllers.controlled_signals(scenario.controller(controller))
+    missing = [s for s in metrics.SIGNAL_INDEX if s in commanded - driven]
+    if not missing:
+        return None
+    return (
+        f"{controller} does not control {', '.join(missing)}, which the scenario commands "
+        f"(it drives {', '.join(s for s in metrics.SIGNAL_INDEX if s in driven)})"
+    )
 
 
 def _gains(controller: str, overrides: dict[str, Any] | None) -> dict[str, Any]:
@@ -237,12 +294,9 @@ def _check(chosen: tuple[str, ...], montecarlo: int | None, budget: Budget | Non
     ):
         raise ParameterError(f"montecarlo must be an integer >= 1, got {montecarlo!r}")
     if budget is not None:
-        if (
-            isinstance(budget.trials, bool)
-            or not isinstance(budget.trials, int)
-            or budget.trials < 1
-        ):
-            raise ParameterError(f"trials must be an integer >= 1, got {budget.trials!r}")
+        per = budget.trials_per_dimension
+        if isinstance(per, bool) or not isinstance(per, int) or per < 1:
+            raise ParameterError(f"trials_per_dimension must be an integer >= 1, got {per!r}")
         for name, value, known in (("objective", budget.objective, OBJECTIVES),
                                    ("sampler", budget.sampler, SAMPLERS)):  # fmt: skip
             if value not in known:
@@ -274,21 +328,22 @@ class _Tuner:
         from quadtrack import tuning
 
         try:
-            tuning.search_space(scenario, controller)
+            dimensions = len(tuning.search_space(scenario, controller))
         except ConfigurationError:  # nothing to tune: its tuned cells run its defaults
-            kept = {"identity": identity, "trials": 0, "objective": None, "default_value": None,
-                    "best_value": None, "first_better_trial": None, "seconds": 0.0,
-                    "gains": dict(scenario.gains.get(controller, {})),
+            kept = {"identity": identity, "dimensions": 0, "trials": 0, "objective": None,
+                    "default_value": None, "best_value": None, "first_better_trial": None,
+                    "seconds": 0.0, "gains": dict(scenario.gains.get(controller, {})),
                     "note": "nothing to tune: the defaults"}  # fmt: skip
         if kept is None or kept.get("identity") != identity:
             started = time.perf_counter()
             outcome = tuning.tune(
-                scenario, controller, folder, trials=self.budget.trials,
+                scenario, controller, folder, trials=self.budget.trials(dimensions),
                 objective=self.budget.objective_for(scenario), sampler=self.budget.sampler,
                 seed=self.budget.seed,
             )  # fmt: skip
             kept = {
                 "identity": identity,
+                "dimensions": dimensions,
                 "trials": outcome.trials,
                 "objective": self.budget.objective_for(scenario),
                 "default_value": outcome.default_value,
@@ -373,11 +428,23 @@ def _cell(scenario: Scenario, case: int, controller: str, gains: dict[str, Any])
         "event_times_s": {e.label: t for e, t in result.run_events()},
     }
     if status is Status.COMPLETED:
-        cell.update(cell_metrics(result, scenario))
+        cell.update(cell_metrics(result, scenario, controller))
     else:
-        cell.update({"signals": None, "tracking": None, "values": dict.fromkeys(METRIC_KEYS)})
+        cell.update({"signals": None, "tracking": None, "values": dict.fromkeys(METRIC_KEYS),
+                     "success": False, "failure": cell["message"]})  # fmt: skip
     cell["seconds"] = time.perf_counter() - started
     return cell
+
+
+def _not_applicable(
+    scenario: Scenario, case: int, controller: str, kind: str, reason: str
+) -> dict[str, Any]:
+    """The cell of a controller that cannot do the scenario's task (:func:`applicability`)."""
+    return {"scenario": scenario.name, "case": scenario.cases[case].name,
+            "controller": controller, "kind": kind, "status": NOT_APPLICABLE, "message": reason,
+            "events": [], "event_times_s": {}, "signals": None, "tracking": None,
+            "values": dict.fromkeys(METRIC_KEYS), "success": False, "failure": reason,
+            "seconds": 0.0}  # fmt: skip
 
 
 def cell_path(directory: Path, kind: str, scenario: str, case: str, controller: str) -> Path:
@@ -455,7 +522,14 @@ def compare(
         chosen, kinds, budget, montecarlo, [],
     )  # fmt: skip
     campaigns: dict[tuple[str, str, str], dict[str, Any]] = {}
+    reasons = {(s.name, c): applicability(s, c) for s in chosen_scenarios for c in chosen}
     for done, (kind, scenario, case, controller) in enumerate(plan, start=1):
+        reason = reasons[(scenario.name, controller)]
+        if reason is not None:  # listed, never run nor ranked
+            comparison.cells.append(_not_applicable(scenario, case, controller, kind, reason))
+            if progress is not None:
+                progress(done, len(plan))
+            continue
         if kind == "tuned" and tuner is not None:
             overrides = tuner.gains(scenario, hashes[scenario.name], controller)
         else:

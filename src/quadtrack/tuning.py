@@ -3,10 +3,12 @@
 The search space is every numeric gain of the controller's gains dataclass that shapes the
 response (guards such as tilt limits and thrust floors are left alone), log-uniform within
 ``[default / 4, default * 4]`` unless the scenario's ``[tune.<controller>]`` table gives
-``gain = [low, high]``. A gain that is a tuple of weights (LQR's diagonal ``q`` and ``r``) is
-tuned entry by entry, as ``q[0]`` … ``q[11]``, log-uniform within ``[default / 16, default *
-16]``: the LQR gain grows about as the square root of a weight ratio, so a factor 16 on a weight
-moves the closed loop about as far as a factor 4 on a scalar gain. A weight that only the other
+``gain = [low, high]``; an option that is off at 0 and marked searchable (bounds from 0,
+such as SMC-BS's ``integral_z``) is searched uniform, 0 included. A gain that is a tuple of
+weights (LQR's diagonal ``q`` and ``r``) is tuned entry by entry, as ``q[0]`` … ``q[11]``,
+log-uniform within ``[default / 16, default * 16]``: the LQR gain grows about as the square
+root of a weight ratio, so a factor 16 on a weight moves the closed loop about as far as a
+factor 4 on a scalar gain. A weight that only the other
 model variant reads (``r_literal`` in the coupled model) is left alone. Integer fields (an order,
 a count) are not searched. A gains dataclass can say more per field with
 ``dataclasses.field(metadata={"tune": ...})``: ``False`` leaves the field alone (a guard or a
@@ -17,11 +19,12 @@ scenario's ``[tune.<controller>]`` table still overrides. Every controller of
 enqueued as the first trial, so the study starts from the known-good point and its best is never
 worse than the defaults; the report says at which trial the search first beat them.
 
-An objective value is computed from the metrics of a simulation of the scenario's first case:
-``settling`` is the sum of the settling times of the signals that move (a signal that never
-settles counts the whole duration); ``settling+overshoot`` adds 0.1 s per percent of
-overshoot; ``settling+effort`` adds 1e-3 times the control effort. A run that does not
-complete costs ten durations per signal. A scenario that flies a path is tuned on
+An objective value is computed from the metrics of a simulation of the scenario's first case,
+reduced as the leaderboard reduces them (:func:`quadtrack.metrics.worst_signal`: the worst
+signal that moves, each measured per step of its reference): ``settling`` is the longest
+settling time (the whole duration if a step never settles); ``settling+overshoot`` adds 0.1 s
+per percent of the largest overshoot; ``settling+effort`` adds 1e-3 times the control effort.
+A run that does not complete costs ten durations. A scenario that flies a path is tuned on
 ``tracking``, its RMS position error after the transient [m]
 (:func:`quadtrack.metrics.tracking_metrics`; a run that does not complete costs
 :data:`FAILED_TRACKING`), and the step objectives are refused for it (and ``tracking`` for a
@@ -54,14 +57,20 @@ from quadtrack._extras import require
 from quadtrack.engine.result import Event, SimResult, Status
 from quadtrack.errors import ConfigurationError, ParameterError
 from quadtrack.io import write_json, write_text
-from quadtrack.metrics import SIGNAL_INDEX, regulation_metrics, tracking_metrics
+from quadtrack.metrics import tracking_metrics, worst_signal
 from quadtrack.objectives import CONSTRAINTS, OBJECTIVES, SAMPLERS, STEP_OBJECTIVES
 
 if TYPE_CHECKING:
     from quadtrack.scenarios import Scenario
 
-# Gains that are guards or modes, not tuning knobs.
-GUARDS = frozenset({"switching", "max_tilt_deg", "min_tilt_cos", "min_thrust", "filter_hz"})
+# Fields that are guards or modes, not tuning knobs: limits on what a law may command (tilt,
+# thrust floor, integral clamps), the rate filter's bandwidth and the switching function.
+# Every field of every gains dataclass is a tuned gain, one of these, or marked in its
+# metadata (the tests check it).
+GUARDS = frozenset({
+    "switching", "max_tilt_deg", "min_tilt_cos", "min_thrust", "derivative_filter",
+    "i_limit_att", "i_limit_z", "i_limit_xy",
+})  # fmt: skip
 FAILED_TRACKING = 1e3  # [m]: the tracking objective of a run that did not complete
 PENALTY = 100.0
 ZERO_OVERSHOOT_PCT = 0.05
@@ -165,7 +174,8 @@ def describe_spaces(variant: str = "coupled", width: int = 88) -> str:
             ):
                 scalars.append(key)
             else:
-                bounded.append(f"{key} in [{low:g}, {high:g}]")
+                uniform = " (uniform; 0 = off)" if low == 0.0 else ""
+                bounded.append(f"{key} in [{low:g}, {high:g}]{uniform}")
         parts = []
         if scalars:
             parts.append(
@@ -214,9 +224,13 @@ def trial_values(gains: object, space: dict[str, tuple[float, float]]) -> dict[s
 
 
 def objective_value(
-    result: SimResult, scenario: Scenario, objective: str, constraints: tuple[str, ...]
+    result: SimResult,
+    scenario: Scenario,
+    controller: str,
+    objective: str,
+    constraints: tuple[str, ...],
 ) -> tuple[float, dict[str, Any]]:
-    """The objective of one simulated candidate, and the metrics behind it."""
+    """The objective of one simulated candidate of ``controller``, and the metrics behind it."""
     if objective == "tracking":
         if result.statuses()[0] is not Status.COMPLETED:
             return FAILED_TRACKING, {"status": result.message()}
@@ -228,18 +242,22 @@ def objective_value(
         return total, metrics
     duration = scenario.duration
     if result.statuses()[0] is not Status.COMPLETED:
-        return 10.0 * duration * len(SIGNAL_INDEX), {"status": result.message()}
+        return 10.0 * duration, {"status": result.message()}
+    signals = scenario.step_metrics(result, controller)
     metrics = {
         signal: {"settling_time_s": m["settling_time_s"], "overshoot_pct": m["overshoot_pct"]}
-        for signal, m in regulation_metrics(result, scenario.initial_state).items()
-        if m.get("moved", True)
+        for signal, m in signals.items()
+        if m["moved"]
     }
-    total = sum(duration if m["settling_time_s"] is None else m["settling_time_s"]
-                for m in metrics.values())  # fmt: skip
-    overshoot = sum(m["overshoot_pct"] for m in metrics.values())
-    if objective == "settling+overshoot":
-        total += 0.1 * overshoot
-    elif objective == "settling+effort":
+    # The leaderboard's reduction: the worst signal and step (quadtrack.metrics.worst_signal).
+    worst = worst_signal(signals)
+    if worst is None:
+        total = 0.0
+    else:
+        total = worst["settling_time_s"] if worst["settled"] else duration
+        if objective == "settling+overshoot":
+            total += 0.1 * worst["overshoot_pct"]
+    if objective == "settling+effort":
         u = result.inputs[:, :4]
         total += 1e-3 * float(np.trapezoid((u**2).sum(axis=1), result.t))
     if "zero-overshoot" in constraints and any(
@@ -276,7 +294,7 @@ def _evaluate(
         result = candidate.run(controller)
     except ParameterError as error:  # gains outside what the controller accepts
         return math.inf, {"error": str(error)}
-    return objective_value(result, scenario, objective, constraints)
+    return objective_value(result, scenario, controller, objective, constraints)
 
 
 def tune(
@@ -345,8 +363,10 @@ def tune(
     if not study.get_trials(deepcopy=False):
         defaults = controllers.REGISTRY[controller][1](**scenario.gains.get(controller, {}))
         study.enqueue_trial(trial_values(defaults, space))
+    # Log-uniform, except an option that is off at 0 (bounds from 0): uniform, 0 included.
     distributions = {
-        k: optuna.distributions.FloatDistribution(lo, hi, log=True) for k, (lo, hi) in space.items()
+        k: optuna.distributions.FloatDistribution(lo, hi, log=lo > 0.0)
+        for k, (lo, hi) in space.items()
     }
     done = len(study.get_trials(deepcopy=False, states=(complete,)))
     if progress is not None:

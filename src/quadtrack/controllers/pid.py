@@ -19,7 +19,7 @@ same channels.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, field, fields
 
 import numpy as np
 
@@ -41,7 +41,9 @@ class PIDGains:
     ki_att: float = 25.0
     kd_att: float = 23.0
     kp_yaw: float = 12.0
-    ki_yaw: float = 0.0  # off: no steady yaw torque acts, and it only added 7 % overshoot
+    # Off by default (no steady yaw torque acts, and it only added 7 % overshoot); the search
+    # may switch it on, uniform from 0.
+    ki_yaw: float = field(default=0.0, metadata={"tune": (0.0, 4.0)})
     kd_yaw: float = 7.0
     kp_z: float = 18.0
     ki_z: float = 5.0

@@ -44,7 +44,7 @@ accelerations; the attitude channels have no steady load in hover.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, field, fields
 
 import numpy as np
 
@@ -90,8 +90,10 @@ class SMCBSGains:
     max_tilt_deg: float = 60.0  # limit of the tilt commanded by the position loop [deg]
     min_tilt_cos: float = 0.1  # floor of cos φ cos θ and cos φ_d in divisions [-]
     min_thrust: float = 0.05  # floor of the thrust command U1, as a fraction of m g [-]
-    integral_z: float = 0.0  # k0 of the z channel's integral surface [1/s]; 0: off
-    integral_xy: float = 0.0  # k0 of the x and y channels' integral surfaces [1/s]; 0: off
+    # k0 of the z channel's and of the x and y channels' integral surfaces [1/s]; 0: off. The
+    # search may switch them on (uniform from 0: twice the values the integral tests fly).
+    integral_z: float = field(default=0.0, metadata={"tune": (0.0, 4.0)})
+    integral_xy: float = field(default=0.0, metadata={"tune": (0.0, 2.0)})
 
     def __post_init__(self) -> None:
         for f in fields(self):

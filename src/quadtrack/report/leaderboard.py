@@ -1,13 +1,18 @@
 """The leaderboard of a comparison (:mod:`quadtrack.compare`): Markdown, CSV, JSON, HTML and a
 ranking heatmap.
 
-Controllers are ranked per metric within each table (one case of one scenario, one gain set):
-1 is best, equal values share a rank and the next rank counts them (1, 1, 3), values are
-compared as printed (three significant figures) so that a rank never separates two equal
-numbers (magnitudes below 1e-6 print as "< 1e-6" and count as equal). A cell whose run did not
-complete has its status instead of numbers and no rank; a cell that did not settle ranks after
-every cell that did. There is no overall score: the
-"first places" table only counts, per metric, the tables a controller ranks first in.
+Controllers are ranked per metric within each table (one case of one scenario, one gain set),
+and a rank is earned by doing the task first: ranking is lexicographic, first whether the cell
+did the scenario's task (:func:`quadtrack.compare.task_outcome`: completed, and every signal
+that moves settled, or on a path within its tolerance), then the metric. So a cell that failed
+ranks after every cell that succeeded, on every metric, and keeps its row and its status; a run
+that ended early, with no numbers, ranks last. A controller that does not control a signal the
+scenario commands is listed as "not applicable" and never ranked. 1 is best, equal values share
+a rank and the next rank counts them (1, 1, 3); values are compared as printed (three
+significant figures, on the metric's own resolution: below it a value prints as "< resolution"
+and counts as 0). A metric on which every cell that did the task ties gives none of them a
+rank, and the table says so. There is no overall score: the "first places" table only counts,
+per metric, the tables a controller ranks first in having done the task.
 """
 
 from __future__ import annotations
@@ -23,58 +28,84 @@ from typing import Any
 import numpy as np
 
 import quadtrack
-from quadtrack.compare import METRICS, Comparison, Metric, number
+from quadtrack.compare import METRICS, NOT_APPLICABLE, Comparison, Metric, number
 from quadtrack.io import write_json, write_text
 
-TINY = 1e-6
+TIE = "tie"  # what a rank reads when every cell that did the task ties on the metric
 
 
 def fmt(value: float | None, metric: Metric | None = None) -> str:
-    """A value as the tables print it: three significant figures, ``not settled`` for an
-    infinite settling time, ``—`` where the metric does not apply."""
+    """A value as the tables print it: three significant figures (``< resolution`` below the
+    metric's resolution), ``not settled`` for an infinite settling time, ``—`` where the
+    metric does not apply."""
     if value is None:
         return "—"
     if math.isinf(value):  # a settling time that never came, or a run that failed
         return "not settled" if metric is None or "settling" in metric.key else "failed runs"
     if value == 0.0:
         return "0"
-    if abs(value) < TINY:
-        return f"< {TINY:g}"
+    resolution = 1e-6 if metric is None else metric.resolution
+    if abs(value) < resolution:
+        return f"< {resolution:g}"
     return f"{value:.3g}"
 
 
-def _as_printed(value: float) -> float:
-    """The value :func:`fmt` prints (magnitudes below TINY all print alike: 0)."""
-    if math.isinf(value) or abs(value) < TINY:
-        return value if math.isinf(value) else 0.0
-    return float(f"{value:.3g}")
+def _as_printed(value: float, resolution: float) -> float:
+    """The value :func:`fmt` prints: 0 below ``resolution``, else on its grid to three
+    significant figures."""
+    if math.isinf(value):
+        return value
+    if abs(value) < resolution:
+        return 0.0
+    return float(f"{round(value / resolution) * resolution:.3g}")
 
 
-def rank(values: dict[str, float | None], higher_is_better: bool = False) -> dict[str, int | None]:
-    """Competition ranks (1 best; ties share a rank) of the values that exist.
+def rank(
+    values: dict[str, float | None],
+    higher_is_better: bool = False,
+    resolution: float = 1e-6,
+    succeeded: dict[str, bool] | None = None,
+) -> dict[str, int | None]:
+    """Competition ranks (1 best; ties share a rank), the task first, then the value.
 
     Parameters
     ----------
     values : dict
-        Controller -> value, None where the cell has none (not completed, not applicable).
+        Controller -> value, None where the cell has none.
     higher_is_better : bool
         Whether a larger value is better.
+    resolution : float
+        The metric's resolution (:attr:`quadtrack.compare.Metric.resolution`).
+    succeeded : dict, optional
+        Controller -> whether its cell did the task; default: every one did.
 
     Returns
     -------
     dict
-        Controller -> rank, None where the value is None.
+        Controller -> rank. Cells that did the task come first, by value; then the failed
+        cells with a value, by value; then the failed cells without one (runs that ended
+        early), sharing the last rank. None for a cell that did the task but has no value,
+        and for every cell when none has a value.
     """
+    done = succeeded or dict.fromkeys(values, True)
+    if all(v is None for v in values.values()):
+        return dict.fromkeys(values)
     sign = -1.0 if higher_is_better else 1.0
-    present = {k: sign * _as_printed(v) for k, v in values.items() if v is not None}
+    keys = {
+        k: (0 if done[k] else 1, 0, sign * _as_printed(v, resolution))
+        if v is not None
+        else (1, 1, 0.0)
+        for k, v in values.items()
+        if v is not None or not done[k]
+    }
     return {
-        k: (None if k not in present else 1 + sum(o < present[k] for o in present.values()))
-        for k in values
+        k: None if k not in keys else 1 + sum(o < keys[k] for o in keys.values()) for k in values
     }
 
 
 def rows(comparison: Comparison) -> list[dict[str, Any]]:
-    """One row per cell with its values and its ranks in its table."""
+    """One row per cell with its values, whether it did the task, and its ranks in its table
+    (``ties``: the metrics on which every cell that did the task ties)."""
     out = []
     for cell in comparison.cells:
         out.append({
@@ -84,17 +115,28 @@ def rows(comparison: Comparison) -> list[dict[str, Any]]:
             "controller": cell["controller"],
             "status": cell["status"],
             "message": cell["message"],
+            "success": bool(cell.get("success")),
+            "failure": cell.get("failure"),
             "events": list(cell["events"]),
             "values": {k: number(cell["values"].get(k)) for k in (m.key for m in METRICS)},
             "ranks": {},
             "seconds": cell["seconds"],
         })  # fmt: skip
     for table in _tables(out):
+        ranked = [r for r in table if r["status"] != NOT_APPLICABLE]
+        for r in table:
+            r["ties"] = []
+            r["ranks"] = {m.key: None for m in METRICS}
         for metric in METRICS:
-            got = rank({r["controller"]: r["values"][metric.key] for r in table},
-                       metric.higher_is_better)  # fmt: skip
-            for r in table:
-                r["ranks"][metric.key] = got[r["controller"]]
+            got = rank({r["controller"]: r["values"][metric.key] for r in ranked},
+                       metric.higher_is_better, metric.resolution,
+                       {r["controller"]: r["success"] for r in ranked})  # fmt: skip
+            winners = [r for r in ranked if r["success"] and got[r["controller"]] is not None]
+            tied = len(winners) >= 2 and all(got[r["controller"]] == 1 for r in winners)
+            for r in ranked:
+                r["ranks"][metric.key] = None if tied and r in winners else got[r["controller"]]
+                if tied:
+                    r["ties"].append(metric.key)
     return out
 
 
@@ -112,14 +154,16 @@ def _used(table: list[dict[str, Any]]) -> list[Metric]:
 
 
 def first_places(all_rows: list[dict[str, Any]], kind: str) -> dict[str, dict[str, int]]:
-    """Per controller and metric: in how many tables of ``kind`` it ranks first."""
+    """Per controller and metric: in how many tables of ``kind`` it ranks first having done
+    the task (a failed cell can rank 1 only in a table where no cell succeeded: it never
+    counts)."""
     out: dict[str, dict[str, int]] = {}
     for r in all_rows:
         if r["kind"] != kind:
             continue
         counts = out.setdefault(r["controller"], {})
         for key, got in r["ranks"].items():
-            counts[key] = counts.get(key, 0) + (got == 1)
+            counts[key] = counts.get(key, 0) + (got == 1 and r["success"])
     return out
 
 
@@ -136,13 +180,15 @@ def _settings_text(comparison: Comparison) -> list[str]:
         b = comparison.budget
         lines.append(
             f"Tuned gains: every controller tuned on every scenario by the same search, "
-            f"{b.trials} trials of the {b.sampler} sampler with seed {b.seed} on the objective "
-            f"{_objectives(comparison)} of the scenario's first case, no constraints, starting "
-            "from the controller's default gains (`quadtrack tune`); the tuned gains then run "
-            "every case."
+            f"{b.trials_per_dimension} trials per searched gain of the {b.sampler} sampler with "
+            f"seed {b.seed} on the objective {_objectives(comparison)} of the scenario's first "
+            "case, no constraints, starting from the controller's default gains (`quadtrack "
+            "tune`); the tuned gains then run every case. Each search's gains, trials and seed "
+            "are in the Tuning table."
         )
     else:
         lines.append("Default gains only (add `--tuned` to compare each tuned the same way).")
+    lines.append(_defaults_text(comparison))
     if comparison.montecarlo is not None:
         lines.append(
             f"Monte Carlo: {comparison.montecarlo} perturbed runs per cell, the scenario's "
@@ -151,13 +197,44 @@ def _settings_text(comparison: Comparison) -> list[str]:
     higher = " and ".join(m.label for m in METRICS if m.higher_is_better)
     lines.append(
         "Each cell is one run, as `quadtrack run` makes it; its numbers reduce the run's "
-        "per-signal metrics to one value per metric, the worst signal (never a sum or a "
-        "weighted score). Ranks are per metric within each table: 1 is best (lowest; highest "
-        f"for {higher}), equal values as printed (3 significant figures) share a rank, a run "
-        "that did not complete has its status and no rank, and 'not settled' ranks after every "
-        "settled cell."
+        "per-signal, per-step metrics to one value per metric, the worst signal and step "
+        "(never a sum or a weighted score; the tuning objectives minimise the same). A cell "
+        "did the task when its run completed and every signal that moves settled in its band "
+        "in every step (on a path: stayed within the tolerance after the transient). Ranks "
+        "are per metric within each table, the task first: every cell that did it ranks "
+        "before every cell that did not, which keeps its row, its status and a rank after "
+        "them (a run that ended early, without numbers, ranks last). 1 is best (lowest; "
+        f"highest for {higher}); values equal as printed (3 significant figures on the "
+        "metric's resolution) share a rank; a metric on which every cell that did the task "
+        f"ties ranks none of them ('{TIE}'). A controller that does not control a signal the "
+        "scenario commands (pd has no x/y loop) is listed as not applicable, never run nor "
+        "ranked. First places count only cells that did the task."
     )
     return lines
+
+
+def _defaults_text(comparison: Comparison) -> str:
+    """Where the compared controllers' default gains come from, and which tables that makes
+    in-sample for them."""
+    from quadtrack.controllers import DEFAULTS_TUNED_ON
+
+    shown = {s["name"] for s in comparison.scenarios}
+    tuned: dict[str, list[str]] = {}
+    for name in comparison.controllers:
+        scenario = DEFAULTS_TUNED_ON.get(name)
+        if scenario is not None:
+            tuned.setdefault(scenario, []).append(name)
+    untuned = [c for c in comparison.controllers if DEFAULTS_TUNED_ON.get(c) is None]
+    parts = []
+    for scenario, names in tuned.items():
+        where = "one of the tables below" if scenario in shown else "not compared here"
+        parts.append(
+            f"the defaults of {', '.join(names)} were found by one random search each on "
+            f"Scenario {scenario} (`scripts/tune_defaults.py`; {where}, so in-sample for them)"
+        )
+    if untuned:
+        parts.append(f"those of {', '.join(untuned)} by a design rule that saw no scenario")
+    return "Default gains: " + "; ".join(parts) + "."
 
 
 def _objectives(comparison: Comparison) -> str:
@@ -178,13 +255,19 @@ def _definitions(used: list[Metric]) -> list[str]:
 
 def _cell_text(r: dict[str, Any], metric: Metric) -> str:
     value, got = r["values"][metric.key], r["ranks"][metric.key]
+    if metric.key in r["ties"] and r["success"]:
+        return f"{fmt(value, metric)} ({TIE})"
     return fmt(value, metric) if got is None else f"{fmt(value, metric)} ({got})"
 
 
 def _status_text(r: dict[str, Any]) -> str:
-    """The status, and for a run that ended early how and when (its last state is in the
-    cell file)."""
-    return "completed" if r["status"] == "completed" else r["message"].split(" (")[0]
+    """The status; why a completed run did not do the task; for a run that ended early how
+    and when (its last state is in the cell file); why a controller is not applicable."""
+    if r["status"] == NOT_APPLICABLE:
+        return f"not applicable: {r['message']}"
+    if r["status"] == "completed":
+        return "completed" if r["success"] else f"completed, failed: {r['failure']}"
+    return str(r["message"]).split(" (")[0]
 
 
 def markdown(comparison: Comparison, all_rows: list[dict[str, Any]]) -> list[tuple[str, Any]]:
@@ -203,7 +286,8 @@ def markdown(comparison: Comparison, all_rows: list[dict[str, Any]]) -> list[tup
         blocks.append(("h2", f"First places per metric ({kind} gains)"))
         n_tables = len(_tables([r for r in all_rows if r["kind"] == kind]))
         blocks.append(("p", f"How many of the {n_tables} tables of {kind} gains each controller "
-                            "ranks first in, per metric (ties count for each)."))  # fmt: skip
+                            "ranks first in having done the task, per metric (shared first "
+                            "places count for each)."))  # fmt: skip
         blocks.append(("table", (head, body)))
     titles = {s["name"]: s["title"] for s in comparison.scenarios}
     for table in _tables(all_rows):
@@ -219,18 +303,26 @@ def markdown(comparison: Comparison, all_rows: list[dict[str, Any]]) -> list[tup
             for r in table
         ]  # fmt: skip
         blocks.append(("table", (head, body)))
+        tied = [m.label for m in used if any(m.key in r["ties"] for r in table)]
+        if tied:
+            blocks.append(("p", f"Every cell that did the task ties on {', '.join(tied)}: no "
+                                "first place there."))  # fmt: skip
     if comparison.tuning:
         blocks.append(("h2", "Tuning (the same budget for each)"))
         head = [
             "scenario / controller",
+            "gains searched",
             "trials",
+            "seed",
             "objective",
             "at defaults",
             "tuned",
             "first better at trial",
         ]
         body = [
-            [key, str(t["trials"]), str(t.get("objective") or "—"), _objective(t["default_value"]),
+            [key, str(t.get("dimensions", "—")), str(t["trials"]),
+             str(t["identity"]["budget"]["seed"]),
+             str(t.get("objective") or "—"), _objective(t["default_value"]),
              _objective(t["best_value"]),
              "never" if t["first_better_trial"] is None else str(t["first_better_trial"])]
             for key, t in comparison.tuning.items()
@@ -367,9 +459,24 @@ def summary(comparison: Comparison, all_rows: list[dict[str, Any]]) -> dict[str,
     }  # fmt: skip
 
 
+def _square(ax: Any, plt: Any, i: int, j: int, colour: str, text: str, ink: str) -> None:
+    """Fill the heatmap square (row ``i``, column ``j``) and label it."""
+    ax.add_patch(plt.Rectangle((j - 0.5, i - 0.5), 1, 1, color=colour))
+    ax.text(j, i, text, ha="center", va="center", fontsize=6, color=ink)
+
+
+FAILED_COLOUR = "#6a3d9a"  # a cell that did not do the task: outside the rank colours
+NOT_APPLICABLE_COLOUR = "#d9d9d9"
+
+
 def plot_ranks(comparison: Comparison, all_rows: list[dict[str, Any]], path: Path) -> list[Path]:
-    """The ranking heatmap: one panel per table, controllers by metrics, coloured by rank (1
-    green, last red), each square labelled with its rank; grey where a cell has no rank."""
+    """The ranking heatmap: one panel per table, controllers by metrics. A cell that did the
+    task is coloured by its rank (1 green, last red, on the colour bar); one that failed is
+    purple with its rank after them; a controller that is not applicable is grey ("n/a"); a
+    metric without a value is left white ("—", or "tie" where every cell that did the task
+    ties)."""
+    from matplotlib.patches import Patch
+
     from quadtrack.report import figures
 
     plt = figures.plt  # type: ignore[attr-defined]  # figures is the Matplotlib importer
@@ -379,33 +486,47 @@ def plot_ranks(comparison: Comparison, all_rows: list[dict[str, Any]], path: Pat
     )
     n_c = len(comparison.controllers)
     fig, axes = plt.subplots(
-        len(tables), 1, figsize=(1.0 + 0.75 * len(used), 0.6 + (0.32 * n_c + 0.55) * len(tables)),
+        len(tables), 1, figsize=(2.2 + 0.75 * len(used), 1.1 + (0.32 * n_c + 0.55) * len(tables)),
         squeeze=False,
     )  # fmt: skip
-    cmap = plt.get_cmap("RdYlGn_r").with_extremes(bad="#dddddd")
-    titles = {s["name"]: s["name"] for s in comparison.scenarios}
+    cmap = plt.get_cmap("RdYlGn_r").with_extremes(bad="white")
     for ax, table in zip(axes[:, 0], tables, strict=True):
         grid = np.full((len(table), len(used)), np.nan)
         for i, r in enumerate(table):
             for j, m in enumerate(used):
                 got = r["ranks"][m.key]
-                if got is not None:
+                if r["status"] == NOT_APPLICABLE:
+                    _square(ax, plt, i, j, NOT_APPLICABLE_COLOUR, "n/a", "black")
+                elif not r["success"] and got is not None:
+                    _square(ax, plt, i, j, FAILED_COLOUR, f"{got}", "white")
+                elif got is not None:
                     grid[i, j] = got
-        ax.imshow(np.ma.masked_invalid(grid), cmap=cmap, vmin=1, vmax=max(n_c, 2), aspect="auto")
-        for (i, j), value in np.ndenumerate(grid):
-            if np.isfinite(value):
-                ax.text(j, i, f"{value:.0f}", ha="center", va="center", fontsize=7)
+                    ax.text(j, i, f"{got}", ha="center", va="center", fontsize=7)
+                else:
+                    mark = TIE if m.key in r["ties"] else "—"
+                    ax.text(j, i, mark, ha="center", va="center", fontsize=6, color="#555555")
+        last = max(2, sum(r["status"] != NOT_APPLICABLE for r in table))
+        image = ax.imshow(np.ma.masked_invalid(grid), cmap=cmap, vmin=1, vmax=last,
+                          aspect="auto", zorder=0)  # fmt: skip
+        bar = fig.colorbar(image, ax=ax, fraction=0.03, pad=0.01, ticks=range(1, last + 1))
+        bar.set_label("rank", fontsize=7)
+        bar.ax.tick_params(labelsize=6)
         ax.set_yticks(range(len(table)), [r["controller"] for r in table], fontsize=7)
         ax.set_xticks(
             range(len(used)), [m.label for m in used], fontsize=7, rotation=35, ha="right"
         )
         first = table[0]
-        ax.set_title(f"{titles[first['scenario']]} — {first['case']} ({first['kind']} gains)",
-                     fontsize=8)  # fmt: skip
+        ax.set_title(f"{first['scenario']} — {first['case']} ({first['kind']} gains)", fontsize=8)
     # The figure's title goes on the first panel: a suptitle over the stacked panels collided
     # with the first panel's own title.
     top = axes[0, 0]
-    top.set_title(f"Rank per metric (1 = best)\n{top.get_title()}", fontsize=8)
+    top.set_title(f"Rank per metric (1 = best; colours rank the cells that did the task)\n"
+                  f"{top.get_title()}", fontsize=8)  # fmt: skip
+    axes[-1, 0].legend(
+        handles=[Patch(color=FAILED_COLOUR, label="did not do the task (ranked after)"),
+                 Patch(color=NOT_APPLICABLE_COLOUR, label="not applicable (not run)")],
+        loc="upper center", bbox_to_anchor=(0.5, -0.42), fontsize=7, frameon=False, ncol=2,
+    )  # fmt: skip
     return figures._save(fig, path, (".png", ".svg"))
 
 
