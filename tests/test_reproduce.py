@@ -236,14 +236,22 @@ def test_reproduce_writes_the_report_and_follows_its_rules(
     assert "## Model mismatch" in md and mismatch["overall"]["verdict"] in md
     for name, sc in mismatch["scenarios"].items():
         assert [r["controller"] for r in sc["rows"]] == list(rp.MISMATCH_CONTROLLERS)
+        scenario, setting = scenarios.load(name), sc["setting"]
+        delay = setting["delay"] * setting["control_period"]
+        if sc["kind"] == "tracking":  # delay × RMS path speed, here on a 100 times finer grid
+            fine = np.linspace(scenario.tracking.transient, scenario.duration, 100_001)
+            speed = np.linalg.norm(scenario.reference.position(fine)[:, 1], axis=1)
+            floor = delay * np.sqrt(np.mean(speed**2))
+        else:  # delay + motor lag, at least the recording interval
+            floor = max(delay + setting["tau_m"], scenario.dt * scenario.record_every)
+        assert sc["floor"]["value"] == pytest.approx(floor, rel=2e-3)
         for row in sc["rows"]:
             run = row["rigid_body"]
             assert run["completed"] == (run["metrics"] is not None)
             assert run["completed"] or row["rigid_fails"] or not row["ranked"]
-        scores = {r["controller"]: rp.row_score(r) for r in sc["rows"]}
-        flown = {r["controller"]: r["rigid_body"]["t_end_s"] for r in sc["rows"]}
-        assert sc["verdict"] == rp.scenario_ranking(scores, sc["ranked_by"], flown).text
+        _check_mismatch_verdict(sc)
         assert f"**Verdict, Scenario {name}.** {sc['verdict']}" in md
+    _check_overall_mismatch_verdict(mismatch)
     reused = results["model_mismatch"]["scenarios"]["I"]["rows"][0]["euler"]
     assert reused["metrics"]["signals"] == sets["default"]["scenarios"]["I"]["smc-bs"]
     html = (tmp_path / "report.html").read_text()
@@ -284,38 +292,181 @@ def test_relative_increase_is_unbounded_for_a_failed_run_and_unranked_without_a_
     assert rp.relative_increase(_run(None), _run(3.0), "m") is None
 
 
-def test_mismatch_verdict_names_the_largest_relative_increase_either_way() -> None:
-    scores: dict[str, float | None] = {"lqr": 0.1, "pid": 0.5, "smc-bs": -0.05}
-    ranked = rp.scenario_ranking(scores, "RMS error")
-    assert ranked.worst == ["pid"] and ranked.closest == ["smc-bs"]
-    assert "Degrades most" in ranked.text and "PID (+50 %)" in ranked.text
-    assert "stays closest: SMC-BS (-5 %)" in ranked.text
-    scores["lqr"] = 0.6  # now LQR rises most
-    assert rp.scenario_ranking(scores, "RMS error").worst == ["lqr"]
-    scores["pid"] = None  # no Euler value: not ranked, and said so
-    ranked = rp.scenario_ranking(scores, "RMS error")
-    assert "pid" not in ranked.worst + ranked.closest and "not ranked" in ranked.text
-    # A failed run is worse than any increase; of two failed, the one ending first is worst.
+def _changes_from_rows(sc: dict[str, Any]) -> dict[str, float | None]:
+    """Each controller's change of the main metric, rigid body − Euler, from the raw metrics:
+    ``None`` without an Euler value, ``inf`` where the rigid-body run fails or never settles."""
+    key, out = sc["main_metric"], {}
+    for row in sc["rows"]:
+        e, r = row["euler"]["metrics"], row["rigid_body"]["metrics"]
+        base = None if e is None else e.get(key)
+        value = None if r is None else r.get(key)
+        out[row["controller"]] = (
+            None if base is None else np.inf if value is None else float(value) - float(base)
+        )
+    return out
+
+
+def _expected_verdict(
+    changes: dict[str, float | None], floor: float, flown: dict[str, float]
+) -> tuple[list[str], list[str]]:
+    """(degrades most, degrades least) by the rule the report states, worked out here.
+
+    Changes within ``floor`` of each other are equal. A failed run is worse than any change,
+    the first to end worst of all; the least degraded are then the completed runs within the
+    floor of the smallest change. Otherwise no one is named unless the largest and smallest
+    changes are more than the floor apart; then the most degraded are within the floor of the
+    largest and more than it above the smallest, the least degraded the other way round.
+    """
+    done = {c: v for c, v in changes.items() if v is not None and np.isfinite(v)}
+    failed = [c for c, v in changes.items() if v is not None and not np.isfinite(v)]
+    low = min(done.values(), default=np.inf)
+    if failed:
+        first = min(flown[c] for c in failed)
+        return [c for c in failed if flown[c] == first], [
+            c for c, v in done.items() if v - low <= floor
+        ]
+    high = max(done.values(), default=-np.inf)
+    if high - low <= floor:
+        return [], []
+    worst = [c for c, v in done.items() if high - v <= floor and v - low > floor]
+    least = [c for c, v in done.items() if v - low <= floor and high - v > floor]
+    return worst, least
+
+
+def _check_mismatch_verdict(sc: dict[str, Any]) -> None:
+    """A scenario's stored verdict names whom :func:`_expected_verdict` names, and says why."""
+    flown = {r["controller"]: r["rigid_body"]["t_end_s"] for r in sc["rows"]}
+    floor = sc["floor"]["value"]
+    worst, least = _expected_verdict(_changes_from_rows(sc), floor, flown)
+    assert (sc["degrades_most"], sc["degrades_least"]) == (worst, least)
+    text = sc["verdict"]
+    assert f"floor of {rp._fmt(floor)} {sc['floor']['unit']}" in text
+    assert sc["floor"]["basis"] in text
+    if worst:
+        named = text.split("degrades most): ", 1)[1].split("; degrades least", 1)[0]
+        assert all(rp.LABELS[c] in named for c in worst)
+    else:
+        assert text.startswith("No controller differs")
+
+
+def _check_overall_mismatch_verdict(mismatch: dict[str, Any]) -> None:
+    """The overall verdict names whom the rule it states names, counted here from the rows:
+    most failures, then most scenarios naming it degrading most less those naming it least."""
+    count: dict[str, list[int]] = {}
+    for sc in mismatch["scenarios"].values():
+        flown = {r["controller"]: r["rigid_body"]["t_end_s"] for r in sc["rows"]}
+        changes = _changes_from_rows(sc)
+        worst, least = _expected_verdict(changes, sc["floor"]["value"], flown)
+        for c, v in changes.items():
+            if v is not None:
+                tally = count.setdefault(c, [0, 0])
+                tally[0] += int(np.isinf(v))
+                tally[1] += int(c in worst) - int(c in least)
+    top, bottom = max(count.values()), min(count.values())
+    expected = (
+        ([], [])
+        if top == bottom
+        else (
+            [c for c, k in count.items() if k == top],
+            [c for c, k in count.items() if k == bottom],
+        )
+    )
+    overall = mismatch["overall"]
+    assert (overall["degrades_most"], overall["degrades_least"]) == expected
+
+
+def test_mismatch_floor_is_the_delay_times_the_path_speed_or_the_added_dead_time() -> None:
+    setting = rp.mismatch_setting(1e-3)
+    helix = rp.verdict_floor(scenarios.load("helix"), setting)
+    # The helix's speed is constant: 1 m × 0.5 rad/s round the circle, 0.1 m/s up.
+    assert helix.value == pytest.approx(2e-3 * np.hypot(0.5, 0.1), rel=1e-12)
+    assert helix.unit == "m" and "0.51 m/s" in helix.basis
+    steps = rp.verdict_floor(scenarios.load("I"), setting)  # 2 ms delay + 20 ms motor lag
+    assert (steps.value, steps.unit) == (pytest.approx(0.022), "s")
+    sparse = dataclasses.replace(scenarios.load("I"), record_every=50)  # samples 50 ms apart
+    assert rp.verdict_floor(sparse, setting).value == pytest.approx(0.05)
+
+
+def test_mismatch_verdict_names_a_difference_beyond_the_floor_and_no_one_within_it() -> None:
+    floor = rp.Floor(0.001, "m", "a stated reason")
+    # Waypoint-like changes: SMC-BS degrades 5 mm more than the others.
+    changes: dict[str, float | None] = {"smc-bs": 0.0058, "lqr": 0.0009, "pid": 0.0007}
+    ranked = rp.scenario_ranking(changes, "RMS error [m]", floor)
+    assert ranked.worst == ["smc-bs"] and ranked.least == ["lqr", "pid"]
+    assert "Degrades most" in ranked.text and "): SMC-BS (+0.0058 m)" in ranked.text
+    assert "degrades least: LQR (+0.0009 m) and PID (+0.0007 m)" in ranked.text
+    assert "floor of 0.001 m apart (a stated reason)" in ranked.text
+    changes["smc-bs"] = 0.0017  # exactly one floor above PID: equal
+    ranked = rp.scenario_ranking(changes, "RMS error [m]", floor)
+    assert (ranked.worst, ranked.least) == ([], [])
+    assert ranked.text.startswith("No controller differs")
+    assert "from PID (+0.0007 m) to SMC-BS (+0.0017 m)" in ranked.text
+    changes["smc-bs"] = 0.00171  # just beyond it; LQR is within the floor of both ends
+    ranked = rp.scenario_ranking(changes, "RMS error [m]", floor)
+    assert ranked.worst == ["smc-bs"] and ranked.least == ["pid"]
+    changes["pid"] = -0.004  # an improvement beyond the floor is the least degradation
+    ranked = rp.scenario_ranking(changes, "RMS error [m]", floor)
+    assert ranked.worst == ["smc-bs", "lqr"] and ranked.least == ["pid"]
+    changes["pid"] = None  # no Euler value: not ranked, and said so
+    ranked = rp.scenario_ranking(changes, "RMS error [m]", floor)
+    assert "pid" not in ranked.worst + ranked.least and "not ranked" in ranked.text
+
+
+def test_mismatch_verdict_counts_a_failed_run_as_worse_than_any_change() -> None:
+    floor = rp.Floor(0.02, "s", "why")
     failing: dict[str, float | None] = {"lqr": np.inf, "pid": np.inf, "smc-bs": 9.0}
-    assert rp.scenario_ranking(failing, "m", {"lqr": 3.0, "pid": 1.0}).worst == ["pid"]
-    ranked = rp.scenario_ranking(failing, "m", {"lqr": 0.5, "pid": 1.0})
-    assert ranked.worst == ["lqr"] and ranked.closest == ["smc-bs"]
-    assert "failing too: PID" in ranked.text
-    everyone = rp.scenario_ranking({"lqr": np.inf, "pid": np.inf}, "m")
-    assert everyone.worst == ["lqr", "pid"] and everyone.closest == []
+    assert rp.scenario_ranking(failing, "m", floor, {"lqr": 3.0, "pid": 1.0}).worst == ["pid"]
+    ranked = rp.scenario_ranking(failing, "m", floor, {"lqr": 0.5, "pid": 1.0})
+    assert ranked.worst == ["lqr"] and ranked.least == ["smc-bs"]
+    assert "failing too: PID" in ranked.text and "ends first, after 0.5 s" in ranked.text
+    everyone = rp.scenario_ranking({"lqr": np.inf, "pid": np.inf}, "m", floor)
+    assert everyone.worst == ["lqr", "pid"] and everyone.least == []
 
 
-def test_overall_mismatch_verdict_counts_failures_before_the_mean_increase() -> None:
-    table: dict[str, dict[str, float | None]] = {
-        "a": {"lqr": 0.2, "pid": 3.0, "smc-bs": np.inf},
-        "b": {"lqr": 0.4, "pid": 1.0, "smc-bs": 0.1},
+def test_overall_mismatch_verdict_counts_failures_then_the_scenario_verdicts() -> None:
+    floor = rp.Floor(0.1, "m", "why")
+
+    def scenario(changes: dict[str, float | None]) -> tuple[dict[str, float | None], rp.Ranking]:
+        return changes, rp.scenario_ranking(changes, "m", floor, {c: 1.0 for c in changes})
+
+    table = {
+        "a": scenario({"lqr": 0.2, "pid": 3.0, "smc-bs": np.inf}),
+        "b": scenario({"lqr": 0.4, "pid": 1.0, "smc-bs": 0.1}),
     }
     ranked = rp.overall_ranking(table)
-    assert ranked.worst == ["smc-bs"] and ranked.closest == ["lqr"]
+    assert ranked.worst == ["smc-bs"] and ranked.least == ["lqr"]
     assert "SMC-BS (fails in 1 of 2 ranked scenarios" in ranked.text
-    table["a"]["smc-bs"] = 0.0  # no failures left: PID's mean increase (+200 %) is the largest
+    table["a"] = scenario({"lqr": 0.2, "pid": 3.0, "smc-bs": 0.0})  # PID worst in both
     ranked = rp.overall_ranking(table)
-    assert ranked.worst == ["pid"] and ranked.closest == ["smc-bs"]
+    assert ranked.worst == ["pid"] and ranked.least == ["smc-bs"]
+    assert "PID (fails in 0 of 2 ranked scenarios; named degrading most in 2, least in 0)" in (
+        ranked.text
+    )
+    even = {"a": scenario({"lqr": 0.2, "pid": 0.25}), "b": scenario({"lqr": 0.3, "pid": 0.3})}
+    ranked = rp.overall_ranking(even)
+    assert (ranked.worst, ranked.least) == ([], []) and "no controller differs" in ranked.text
+
+
+def test_helix_mismatch_names_no_controller_when_the_delay_alone_explains_every_change() -> None:
+    helix = scenarios.load("helix")
+    names = rp.MISMATCH_CONTROLLERS
+    euler = {("helix", c): helix.run(c) for c in names}
+    rigid = {
+        ("helix", c): rp.run_mismatched(helix, c, rp.mismatch_setting(helix.dt)) for c in names
+    }
+    sc = rp.model_mismatch({"helix": helix}, {"helix": names}, euler, rigid)["scenarios"]["helix"]
+    rows = {r["controller"]: r for r in sc["rows"]}
+    floor = 2e-3 * np.hypot(0.5, 0.1)  # delay × path speed: 1.02 mm
+    for c in ("smc-bs", "lqr", "backstepping"):
+        # On the rigid body these three end where the stale measurement puts them, from
+        # Euler-plant errors 10-30 times smaller: relative increases of +1000 to +2800 %.
+        assert rows[c]["rigid_body"]["metrics"]["rms_position_error_m"] == pytest.approx(
+            floor, rel=0.01
+        )
+        assert rp.row_score(rows[c]) > 9.0
+    _check_mismatch_verdict(sc)
+    assert (sc["degrades_most"], sc["degrades_least"]) == ([], [])
+    assert sc["verdict"].startswith("No controller differs") and "0.00102 m" in sc["verdict"]
 
 
 def test_model_mismatch_section_has_a_row_per_scenario_and_controller() -> None:
@@ -351,10 +502,7 @@ def test_model_mismatch_section_has_a_row_per_scenario_and_controller() -> None:
             else:  # a failed run is reported by its status, never as a NaN metric
                 assert run["metrics"] is None and row["rigid_fails"]
                 assert run["summary"].split(" at t")[0] in md
-        scores = {r["controller"]: rp.row_score(r) for r in sc["rows"]}
-        flown = {r["controller"]: r["rigid_body"]["t_end_s"] for r in sc["rows"]}
-        assert sc["verdict"] == rp.scenario_ranking(scores, sc["ranked_by"], flown).text
-        ranked = {c: v for c, v in scores.items() if v is not None}
-        assert ranked and max(ranked.values()) == ranked[sc["degrades_most"][0]]
+        _check_mismatch_verdict(sc)
         assert f"**Verdict, Scenario {name}.** {sc['verdict']}" in md
+    _check_overall_mismatch_verdict(section)
     assert section["overall"]["verdict"] in md

@@ -49,6 +49,7 @@ from quadtrack.metrics import (
     tracking_metrics,
 )
 from quadtrack.params import QuadrotorParams
+from quadtrack.references import Trajectory
 from quadtrack.report import figures
 from quadtrack.scenarios import Case, Scenario
 
@@ -1072,10 +1073,12 @@ def mismatch_metrics(scenario: Scenario, result: SimResult) -> dict[str, Any]:
 
 
 def relative_increase(euler: Mapping[str, Any], rigid: Mapping[str, Any], key: str) -> float | None:
-    """(rigid − Euler) / Euler of metric ``key``: the verdict's score of one row.
+    """(rigid − Euler) / Euler of metric ``key``: the table's relative change of one row.
 
     ``None`` (not ranked) where the Euler run gives no positive value to compare with;
-    ``inf`` where the rigid-body run does not complete or never settles.
+    ``inf`` where the rigid-body run does not complete or never settles. The verdict ranks the
+    absolute change instead (:func:`row_change`): divided by an Euler value near zero, a
+    change the delay alone explains would look like thousands of percent.
     """
     base = None if euler["metrics"] is None else euler["metrics"].get(key)
     if base is None or not math.isfinite(float(base)) or float(base) <= 0.0:
@@ -1093,12 +1096,69 @@ def row_score(row: Mapping[str, Any]) -> float | None:
     return math.inf if row["rigid_fails"] else float(row["relative_increase"])
 
 
+def row_change(row: Mapping[str, Any]) -> float | None:
+    """A stored row's change of the main metric, rigid body − Euler, as the verdict ranks it.
+
+    ``None`` (not ranked) where the Euler run gives no value; ``inf`` where the rigid-body run
+    does not complete or never settles.
+    """
+    if not row["ranked"]:
+        return None
+    return math.inf if row["rigid_fails"] else float(row["main_change"])
+
+
+@dataclass(frozen=True)
+class Floor:
+    """The change of a scenario's main metric below which two controllers count as equal."""
+
+    value: float  # in the main metric's unit
+    unit: str
+    basis: str  # where the value comes from, in words
+
+
+def path_speed_rms(path: Trajectory, times: np.ndarray) -> float:
+    """RMS speed [m/s] of ``path`` over the sample ``times`` [s], from its own velocity."""
+    velocity = path.position(times)[:, 1]
+    return float(np.sqrt(np.mean(np.sum(velocity**2, axis=1))))
+
+
+def verdict_floor(scenario: Scenario, setting: MismatchSetting) -> Floor:
+    """The verdict's floor for ``scenario`` flown with the mismatch ``setting``.
+
+    Tracking: measurement delay × the path's RMS speed over the tracking metrics' window (the
+    recorded sample times from the end of the transient), the position error a vehicle that
+    follows the measured position perfectly has from the stale measurement alone. Regulation
+    (settling time): measurement delay + motor time constant, the dead time the mismatch adds
+    to the loop (a first-order lag acts as a delay of its time constant at low frequency), and
+    at least the time between recorded samples, which the settling time is read to.
+    """
+    sample = scenario.dt * scenario.record_every
+    if isinstance(scenario.reference, Trajectory):
+        times = np.arange(round(scenario.duration / sample) + 1) * sample
+        speed = path_speed_rms(scenario.reference, times[times >= scenario.tracking.transient])
+        return Floor(
+            setting.delay_s * speed,
+            "m",
+            f"the {_ms(setting.delay_s)} measurement delay × the path's {_fmt(speed)} m/s RMS "
+            f"speed after the {_fmt(scenario.tracking.transient)} s transient, the error the "
+            "stale measurement alone explains",
+        )
+    lag = setting.delay_s + setting.tau_m
+    return Floor(
+        max(lag, sample),
+        "s",
+        f"the {_ms(setting.delay_s)} measurement delay + the {_ms(setting.tau_m)} motor time "
+        "constant, the dead time the mismatch alone adds to the loop, and at least the "
+        f"{_ms(sample)} between recorded samples, the settling time's resolution",
+    )
+
+
 @dataclass(frozen=True)
 class Ranking:
-    """Which controllers degrade most and which stay closest, by the section's rule."""
+    """Which controllers degrade most and which least, by the section's rule."""
 
     worst: list[str]
-    closest: list[str]
+    least: list[str]
     text: str
 
 
@@ -1113,94 +1173,128 @@ def _names(items: list[str]) -> str:
     return f"{', '.join(labels[:-1])} and {labels[-1]}"
 
 
-def scenario_ranking(
-    scores: Mapping[str, float | None], metric: str, flown: Mapping[str, float] | None = None
-) -> Ranking:
-    """The verdict of one scenario from each controller's score (:func:`relative_increase`).
+def _changes_text(items: list[str], changes: Mapping[str, float], unit: str) -> str:
+    return _names([f"{_label(c)} ({_signed(changes[c])} {unit})" for c in items])
 
-    Degrades most: the largest relative increase of ``metric``; a run that fails counts as an
-    unbounded increase, and of several that fail the one that ends first (``flown``: the time
-    each rigid-body run lasted [s]) degrades most; ties all named. Stays closest: the smallest
-    absolute relative change among the runs that do not fail. A controller without a score
-    is not ranked.
+
+def scenario_ranking(
+    changes: Mapping[str, float | None],
+    metric: str,
+    floor: Floor,
+    flown: Mapping[str, float] | None = None,
+) -> Ranking:
+    """The verdict of one scenario from each controller's change (:func:`row_change`).
+
+    Two changes of ``metric`` differ where they are more than ``floor`` apart. Degrades most:
+    the controllers whose change is within the floor of the largest and more than the floor
+    above the smallest; degrades least: those within the floor of the smallest and more than
+    the floor below the largest; no controller differs where the largest and the smallest are
+    within the floor. A rigid-body run that fails counts as an unbounded change: of several
+    that fail, the one that ends first (``flown``: the time each rigid-body run lasted [s])
+    degrades most, ties all named, and degrades least is found among the runs that complete.
+    A controller without a change is not ranked.
     """
-    ranked = {c: s for c, s in scores.items() if s is not None}
-    unranked = [c for c, s in scores.items() if s is None]
+    ranked = {c: s for c, s in changes.items() if s is not None}
+    unranked = [c for c, s in changes.items() if s is None]
+    unit = floor.unit
     rule = (
-        f"rule: largest relative increase of the {metric} from the Euler to the rigid-body run, "
-        "a rigid-body run that fails (does not complete, or never settles) counting as "
-        "unbounded"
+        f"rule: the change of the {metric} from the Euler to the rigid-body run; two changes "
+        f"differ only where more than the floor of {_fmt(floor.value)} {unit} apart "
+        f"({floor.basis}); a rigid-body run that fails (does not complete, or never settles) "
+        "counts as unbounded, and of several failing the first to end degrades most"
     )
+    tail = f"; not ranked (no Euler value to compare with): {_names(unranked)}" if unranked else ""
     if not ranked:
         return Ranking([], [], f"No controller can be ranked ({rule}): no Euler run to compare.")
-    lasted = flown or {}
+    finite = {c: s for c, s in ranked.items() if math.isfinite(s)}
+    failed = [c for c in ranked if c not in finite]
+    if failed:
+        lasted = flown or {}
+        first = min(lasted.get(c, 0.0) for c in failed)
+        worst = [c for c in failed if lasted.get(c, 0.0) == first]
+        how = f"fails: ends first, after {_fmt(first)} s" if first > 0 else "fails"
+        text = f"Degrades most ({rule}): {_names(worst)} ({how})"
+        if len(failed) > len(worst):
+            text += f"; failing too: {_names([c for c in failed if c not in worst])}"
+        least = [c for c, s in finite.items() if s <= min(finite.values()) + floor.value]
+        if least:
+            text += f"; degrades least: {_changes_text(least, finite, unit)}"
+        else:
+            text += "; none degrades least: every ranked rigid-body run fails"
+        return Ranking(worst, least, text + tail + ".")
+    high, low = max(finite.values()), min(finite.values())
+    if high - low <= floor.value:
+        order = sorted(finite, key=lambda c: finite[c])
+        return Ranking(
+            [],
+            [],
+            f"No controller differs ({rule}): every change lies within the floor of every "
+            f"other, from {_changes_text(order[:1], finite, unit)} to "
+            f"{_changes_text(order[-1:], finite, unit)}{tail}.",
+        )
+    worst = [c for c, s in finite.items() if s >= high - floor.value and s > low + floor.value]
+    least = [c for c, s in finite.items() if s <= low + floor.value and s < high - floor.value]
+    text = (
+        f"Degrades most ({rule}): {_changes_text(worst, finite, unit)}; degrades least: "
+        f"{_changes_text(least, finite, unit)}"
+    )
+    return Ranking(worst, least, text + tail + ".")
 
-    def key(c: str) -> tuple[float, float]:
-        return ranked[c], -lasted.get(c, 0.0) if math.isinf(ranked[c]) else 0.0
 
-    top = max(key(c) for c in ranked)
-    worst = [c for c in ranked if key(c) == top]
-    finite = {c: abs(s) for c, s in ranked.items() if math.isfinite(s)}
-    closest = [c for c, s in finite.items() if s == min(finite.values())] if finite else []
-    if math.isinf(top[0]) and flown is not None:
-        how = f"fails: ends first, after {_fmt(-top[1])} s" if -top[1] > 0 else "fails"
-    else:
-        how = _pct(top[0])
-    failed = [c for c, s in ranked.items() if math.isinf(s)]
-    text = f"Degrades most ({rule}; of several failing, the first to end): {_names(worst)} ({how})"
-    if len(failed) > len(worst):
-        text += f"; failing too: {_names([c for c in failed if c not in worst])}"
-    if closest:
-        text += f"; stays closest: {_names(closest)} ({_pct(ranked[closest[0]])})"
-    else:
-        text += "; none stays close: every ranked rigid-body run fails"
-    if unranked:
-        text += f"; not ranked (no Euler value to compare with): {_names(unranked)}"
-    return Ranking(worst, closest, text + ".")
-
-
-def overall_ranking(per_scenario: Mapping[str, Mapping[str, float | None]]) -> Ranking:
-    """The verdict over all scenarios.
+def overall_ranking(
+    per_scenario: Mapping[str, tuple[Mapping[str, float | None], Ranking]],
+) -> Ranking:
+    """The verdict over all scenarios, from each scenario's changes and verdict.
 
     Degrades most: the controller whose rigid-body runs fail in the most scenarios, ties broken
-    by the largest mean relative increase over the scenarios where it completes. Stays closest:
-    the fewest failures, ties broken by the smallest mean absolute relative change.
+    by the most scenarios whose verdict names it degrading most less those naming it degrading
+    least. Degrades least: the fewest failures, ties broken by the same count, lowest first.
+    No controller differs where every controller has the same failures and count.
     """
-    stats: dict[str, tuple[int, int, float, float]] = {}
-    names = list(dict.fromkeys(c for scores in per_scenario.values() for c in scores))
+    names = list(dict.fromkeys(c for changes, _ in per_scenario.values() for c in changes))
+    stats: dict[str, tuple[int, int, int, int]] = {}
     for c in names:
-        got = [s[c] for s in per_scenario.values() if s.get(c) is not None]
-        scores = [float(v) for v in got if v is not None]
-        finite = [v for v in scores if math.isfinite(v)]
-        mean = sum(finite) / len(finite) if finite else -math.inf
-        mean_abs = sum(abs(v) for v in finite) / len(finite) if finite else math.inf
-        stats[c] = (len(scores) - len(finite), len(scores), mean, mean_abs)
+        scored = [
+            (changes[c], r) for changes, r in per_scenario.values() if changes.get(c) is not None
+        ]
+        fails = sum(1 for v, _ in scored if v is not None and math.isinf(v))
+        named_most = sum(1 for _, r in scored if c in r.worst)
+        named_least = sum(1 for _, r in scored if c in r.least)
+        stats[c] = (fails, len(scored), named_most, named_least)
     ranked = {c: s for c, s in stats.items() if s[1] > 0}
+    rule = (
+        "rule: most scenarios whose rigid-body run fails, then the most scenarios whose verdict "
+        "names it degrading most less those naming it degrading least; degrades least: the "
+        "fewest failures, then the lowest such count"
+    )
     if not ranked:
-        return Ranking([], [], "No controller can be ranked overall.")
-    top = max((s[0], s[2]) for s in ranked.values())
-    worst = [c for c, s in ranked.items() if (s[0], s[2]) == top]
-    low = min((s[0], s[3]) for s in ranked.values())
-    closest = [c for c, s in ranked.items() if (s[0], s[3]) == low]
+        return Ranking([], [], f"Overall ({rule}): no controller can be ranked.")
 
-    def said(c: str, mean_abs: bool) -> str:
-        fails, n, mean, m_abs = stats[c]
-        tail = (
-            "no scenario completed"
-            if fails == n
-            else f"mean {'absolute ' if mean_abs else ''}relative change "
-            f"{f'{100.0 * m_abs:.3g} %' if mean_abs else _pct(mean)} over the other {n - fails}"
+    def key(c: str) -> tuple[int, int]:
+        fails, _, most, least = ranked[c]
+        return fails, most - least
+
+    def said(c: str) -> str:
+        fails, n, most, least = ranked[c]
+        return (
+            f"{_label(c)} (fails in {fails} of {n} ranked scenarios; named degrading most in "
+            f"{most}, least in {least})"
         )
-        return f"{_label(c)} (fails in {fails} of {n} ranked scenarios; {tail})"
 
+    top, bottom = max(key(c) for c in ranked), min(key(c) for c in ranked)
+    if top == bottom:
+        return Ranking(
+            [],
+            [],
+            f"Overall ({rule}): no controller differs: {' and '.join(said(c) for c in ranked)}.",
+        )
+    worst = [c for c in ranked if key(c) == top]
+    least = [c for c in ranked if key(c) == bottom]
     return Ranking(
         worst,
-        closest,
-        "Overall (rule: most scenarios whose rigid-body run fails, then the largest mean "
-        "relative increase of the main metric where it completes; closest: fewest failures, "
-        "then the smallest mean absolute relative change): degrades most "
-        f"{' and '.join(said(c, False) for c in worst)}; stays closest "
-        f"{' and '.join(said(c, True) for c in closest)}.",
+        least,
+        f"Overall ({rule}): degrades most {' and '.join(said(c) for c in worst)}; degrades "
+        f"least {' and '.join(said(c) for c in least)}.",
     )
 
 
@@ -1220,7 +1314,7 @@ def model_mismatch(
         The runs on the Euler plant and on the mismatched rigid body.
     """
     out: dict[str, Any] = {"scenarios": {}}
-    scores: dict[str, dict[str, float | None]] = {}
+    verdicts: dict[str, tuple[dict[str, float | None], Ranking]] = {}
     for name, scenario in chosen.items():
         kind = "tracking" if scenario.is_tracking else "regulation"
         (key, words, unit), (key2, _, _) = MISMATCH_METRICS[kind]
@@ -1239,9 +1333,11 @@ def model_mismatch(
             row["rigid_fails"] = score is not None and math.isinf(score)
             row["relative_increase"] = None if row["rigid_fails"] else score
             rows.append(row)
-        scores[name] = {row["controller"]: row_score(row) for row in rows}
+        changes = {row["controller"]: row_change(row) for row in rows}
         flown = {row["controller"]: float(row["rigid_body"]["t_end_s"]) for row in rows}
-        ranking = scenario_ranking(scores[name], f"{words} [{unit}]", flown)
+        floor = verdict_floor(scenario, setting)
+        ranking = scenario_ranking(changes, f"{words} [{unit}]", floor, flown)
+        verdicts[name] = changes, ranking
         out["scenarios"][name] = {
             "title": scenario.title,
             "kind": kind,
@@ -1253,14 +1349,15 @@ def model_mismatch(
             "short": short_setting_text(setting),
             "duration_s": scenario.duration,
             "rows": rows,
+            "floor": asdict(floor),
             "degrades_most": ranking.worst,
-            "stays_closest": ranking.closest,
+            "degrades_least": ranking.least,
             "verdict": ranking.text,
         }
-    overall = overall_ranking(scores)
+    overall = overall_ranking(verdicts)
     out["overall"] = {
         "degrades_most": overall.worst,
-        "stays_closest": overall.closest,
+        "degrades_least": overall.least,
         "verdict": overall.text,
     }
     return out
@@ -1703,6 +1800,7 @@ def summary_lines(rep: Reproduction) -> list[str]:
 __all__ = [
     "VERDICTS",
     "Claim",
+    "Floor",
     "Judgement",
     "MismatchSetting",
     "Ranking",
@@ -1717,10 +1815,12 @@ __all__ = [
     "overall_ranking",
     "relative_increase",
     "reproduce",
+    "row_change",
     "run_mismatched",
     "scenario_ranking",
     "summary_lines",
     "tracks_better",
     "verdict",
+    "verdict_floor",
     "zero_overshoot",
 ]
