@@ -1428,7 +1428,8 @@ def _mismatch_blocks(
                 "p",
                 f"Scenario {name}, {_fmt(float(sc['duration_s']))} s at dt = "
                 f"{_ms(float(sc['setting']['dt']))}; rigid-body runs: {sc['short']}. Change: "
-                "rigid body − Euler; relative: change / Euler value of the first metric; "
+                "rigid body − Euler; relative: change / Euler value of the first metric (not "
+                "what the verdict ranks: an Euler value near zero makes any change look large); "
                 "“fails”: the rigid-body run does not complete, or never settles.",
             ),
             ("table", _markdown_table(rows, list(rows[0]))),
