@@ -6,6 +6,10 @@ by the largest ratio of its 2 % settling time to the paper's Table 2 SMC-BS valu
 x, y or z overshoot. It prints the best samples; the defaults are the best one, rounded.
 
 Run: ``python scripts/tune_defaults.py smc-bs --samples 250 --seed 1``.
+
+Six controllers' defaults came from this search; LQR's weights (Bryson's rule) and PD's poles
+were set by a design rule that saw no scenario. ``quadtrack.controllers.DEFAULTS_TUNED_ON``
+records which, and every leaderboard says so: its Scenario I tables are in-sample for the six.
 """
 
 from __future__ import annotations
