@@ -76,3 +76,46 @@ def test_frozen() -> None:
     p = QuadrotorParams.preset("paper")
     with pytest.raises(dataclasses.FrozenInstanceError):
         p.m = 1.0  # type: ignore[misc]
+
+
+# Table 1's hover rotor speed, from its numbers: 4 b Omega^2 = m g [rad/s].
+PAPER_HOVER = math.sqrt(0.23 * 9.8 / (4 * 3.13e-5))
+
+
+def test_rotor_limits_leave_room_to_hover() -> None:
+    p = QuadrotorParams.preset("paper")
+    assert p.hover_rotor_speed == pytest.approx(PAPER_HOVER, rel=1e-15)
+    # At the limit itself every rotor is pinned there: refused, like anything beyond.
+    for high in (100.0, PAPER_HOVER, PAPER_HOVER * (1 - 1e-12)):
+        with pytest.raises(ParameterError, match=r"omega_max must be > the hover rotor speed"):
+            QuadrotorParams.preset("paper", omega_max=high)
+    for low in (150.0, PAPER_HOVER, PAPER_HOVER * (1 + 1e-12)):
+        with pytest.raises(ParameterError, match=r"omega_min must be < the hover rotor speed"):
+            QuadrotorParams.preset("paper", omega_min=low)
+    inside = QuadrotorParams.preset(
+        "paper", omega_min=PAPER_HOVER * (1 - 1e-9), omega_max=PAPER_HOVER * (1 + 1e-9)
+    )
+    assert inside.omega_min < inside.hover_rotor_speed < inside.omega_max
+
+
+def test_the_hover_message_gives_the_thrust_against_the_weight() -> None:
+    with pytest.raises(ParameterError) as refused:
+        QuadrotorParams.preset("paper", omega_max=100.0)
+    assert str(refused.value) == (
+        "QuadrotorParams.omega_max must be > the hover rotor speed sqrt(m g / (4 b)) = "
+        f"{PAPER_HOVER:.4g} rad/s, got 100 rad/s: the rotors' most thrust 4 b omega_max^2 = "
+        f"{4 * 3.13e-5 * 100.0**2:.4g} N does not exceed m g = {0.23 * 9.8:.4g} N"
+    )
+
+
+def test_a_heavier_vehicle_needs_faster_rotors() -> None:
+    # The OS4 (m = 0.65 kg) hovers at sqrt(0.65 / 0.23) times the paper's speed: 225.6 rad/s.
+    os4_hover = PAPER_HOVER * math.sqrt(0.65 / 0.23)
+    QuadrotorParams.preset("paper", omega_max=200.0)
+    with pytest.raises(ParameterError, match=f"= {os4_hover:.4g} rad/s, got 200 rad/s"):
+        QuadrotorParams.preset("os4", omega_max=200.0)
+    # Weaker rotors (b down) hover faster: b (134.2 / 200)^2 hovers at 200 rad/s.
+    weak_b = 3.13e-5 * (PAPER_HOVER / 200.0) ** 2
+    QuadrotorParams.preset("paper", omega_max=200.0, b=weak_b * 1.001)
+    with pytest.raises(ParameterError, match="omega_max must be > the hover rotor speed"):
+        QuadrotorParams.preset("paper", omega_max=200.0, b=weak_b * 0.999)

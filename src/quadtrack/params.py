@@ -45,7 +45,9 @@ class QuadrotorParams:
 
     Every Table 1 field must be finite and strictly positive. Rotor-speed limits are optional:
     ``None`` means unlimited; when either is set, the commanded inputs are realised through
-    rotor speeds clipped to ``[omega_min, omega_max]``. The motor time constant ``tau_m``
+    rotor speeds clipped to ``[omega_min, omega_max]``, and the hover rotor speed
+    ``sqrt(m g / (4 b))`` (thrust ``b Omega^2`` per rotor) must lie strictly inside them: a
+    vehicle that cannot hover is refused. The motor time constant ``tau_m``
     (finite, >= 0) lags each rotor behind its commanded speed on the rigid-body plant
     (:mod:`quadtrack.kernels.rigid_body`); the Euler plant is the paper's, with instant rotors.
     """
@@ -87,6 +89,22 @@ class QuadrotorParams:
             )
         if high == 0.0:
             raise ParameterError("QuadrotorParams.omega_max must be > 0, got 0.0")
+        # Limited rotors must be able to hold the vehicle up, and to let it down: the hover
+        # speed lies strictly inside the limits (at a limit every rotor is pinned there, with
+        # nothing left to control it by). Else a run falls or climbs away and still completes.
+        hover, weight = self.hover_rotor_speed, self.hover_thrust
+        if high is not None and not hover < high:
+            raise ParameterError(
+                f"QuadrotorParams.omega_max must be > the hover rotor speed sqrt(m g / (4 b)) = "
+                f"{hover:.4g} rad/s, got {high:g} rad/s: the rotors' most thrust 4 b omega_max^2 = "
+                f"{4.0 * self.b * high**2:.4g} N does not exceed m g = {weight:.4g} N"
+            )
+        if low is not None and not low < hover:
+            raise ParameterError(
+                f"QuadrotorParams.omega_min must be < the hover rotor speed sqrt(m g / (4 b)) = "
+                f"{hover:.4g} rad/s, got {low:g} rad/s: the rotors' least thrust 4 b "
+                f"omega_min^2 = {4.0 * self.b * low**2:.4g} N is not below m g = {weight:.4g} N"
+            )
 
     @classmethod
     def preset(cls, name: str, **overrides: Any) -> QuadrotorParams:
