@@ -26,9 +26,11 @@ RIGID_BODY_STATE_NAMES = (
     "x", "y", "z", "vx", "vy", "vz", "qw", "qx", "qy", "qz", "p", "q", "r",
     "omega1", "omega2", "omega3", "omega4", "psi_c",
 )  # fmt: skip
-# The RK4, RK2 and Euler schemes are stable on the motor lag's decay -1/tau_m only for
-# dt <= this many tau_m (the real-axis ends of their stability regions).
-LAG_STABILITY = {"rk4": 2.785, "rk2": 2.0, "euler": 2.0}
+# The RK4, RK2 and Euler schemes damp the motor lag's decay -1/tau_m only for dt < this many
+# tau_m: the real-axis ends -x of their stability regions, where |R(-x)| = 1 (Euler's and RK2's
+# R(-2) = -1 and 1, RK4's root of x^3/24 - x^2/6 + x/2 = 1). At the end itself the lag neither
+# decays nor grows (Euler: 1 - dt/tau_m = -1, an undamped oscillation), so the bound is strict.
+LAG_STABILITY = {"rk4": 2.785293563405282, "rk2": 2.0, "euler": 2.0}
 
 
 def check_plant(plant: str, variant: str) -> None:
@@ -43,7 +45,9 @@ def check_plant(plant: str, variant: str) -> None:
 
 
 def check_motors(plant: str, vehicles: Sequence[QuadrotorParams], dt: float, scheme: str) -> None:
-    """Refuse motor lag on the Euler plant, and a lag too fast for the integration step."""
+    """Refuse motor lag on the Euler plant, and a lag too fast for the integration step: the
+    scheme must damp the lag, ``dt < LAG_STABILITY[scheme] tau_m`` strictly, for the fastest
+    vehicle of the batch."""
     fastest = min(p.tau_m for p in vehicles)
     slowest = max(p.tau_m for p in vehicles)
     if slowest == 0.0:
@@ -57,10 +61,10 @@ def check_motors(plant: str, vehicles: Sequence[QuadrotorParams], dt: float, sch
         raise ConfigurationError(
             "tau_m: either every vehicle of a batch has a motor lag or none has"
         )
-    if dt > LAG_STABILITY[scheme] * fastest:
+    if not dt < LAG_STABILITY[scheme] * fastest:
         raise ParameterError(
             f"tau_m = {fastest:g} s is too short for dt = {dt:g} s: {scheme} is stable on "
-            f"the motor lag only for dt <= {LAG_STABILITY[scheme]:g} tau_m; lower dt, or set "
+            f"the motor lag only for dt < {LAG_STABILITY[scheme]:.4g} tau_m; lower dt, or set "
             "tau_m = 0 for instant rotors"
         )
 
