@@ -8,14 +8,20 @@ printed at the end of the test run (``conftest.py``).
 
 from __future__ import annotations
 
+import math
+import tomllib
 from pathlib import Path
 
+import numpy as np
 import pytest
 
-from quadtrack import cli
+from quadtrack import cli, scenarios
 from quadtrack.controllers import PD
 from quadtrack.engine.simulate import simulate
+from quadtrack.engine.tableau import scheme
+from quadtrack.errors import ParameterError
 from quadtrack.params import QuadrotorParams
+from quadtrack.plants import LAG_STABILITY, check_motors
 from quadtrack.storage import save
 
 BASE = """\
@@ -213,6 +219,58 @@ FILE_CASES += [
     ("toml-unclosed", '+title = "open', "TOML"),
 ]  # fmt: skip
 
+# Values no machine type or no vehicle can take, refused at load: integers beyond 64 bits,
+# rotor limits without room to hover, a motor lag at the integrator's stability bound, Monte
+# Carlo spreads whose extreme draws could not run, and [tracking] without a [path].
+HUGE = 10**30
+RIGID = '~seed = 1\n\n[vehicle]\npreset = "paper"~seed = 1\nplant = "rigid-body"\n'
+PAPER_HOVER = 134.2  # sqrt(m g / (4 b)) of Table 1 [rad/s], to the message's 4 digits
+FILE_CASES += [
+    ("int-record-every", f"@record_every = {HUGE}",
+     f"record_every: must be <= {2**63 - 1} (the largest 64-bit integer), got {HUGE}"),
+    ("int-seed", f"@seed = {HUGE}", f"seed: must be <= {2**63 - 1}"),
+    ("int-delay", f"@control_period = 0.01\nmeasurement_delay = {2**63}",
+     f"measurement_delay: must be <= {2**63 - 1}"),
+    ("int-mc-chunk", f"+[montecarlo]\nchunk = {HUGE}", "montecarlo.chunk: must be <= "),
+    ("int-mc-runs", "+[montecarlo]\nruns = 100000001",
+     "montecarlo.runs: must be <= 100000000 (the largest campaign), got 100000001"),
+    ("int-mc-delay", f"~seed = 1~seed = 1\ncontrol_period = 0.01\n[montecarlo]\ndelay = {HUGE}",
+     "montecarlo.delay: must be <= "),
+    ("hover-omega-max", "[vehicle]omega_max = 100.0",
+     f"vehicle.omega_max: must be > the hover rotor speed sqrt(m g / (4 b)) = {PAPER_HOVER} "
+     "rad/s, got 100 rad/s: the rotors' most thrust 4 b omega_max^2 = 1.252 N does not exceed "
+     "m g = 2.254 N"),
+    ("hover-omega-min", "[vehicle]omega_min = 150.0",
+     f"vehicle.omega_min: must be < the hover rotor speed sqrt(m g / (4 b)) = {PAPER_HOVER} "
+     "rad/s, got 150 rad/s"),
+    ("hover-heavy", "[vehicle]m = 0.4\nomega_max = 150.0",
+     "vehicle.omega_max: must be > the hover rotor speed sqrt(m g / (4 b)) = 176.9 rad/s"),
+    ("lag-euler-at-bound", RIGID + 'integrator = "euler"\n\n[vehicle]\ntau_m = 5e-4',
+     "vehicle.tau_m: tau_m = 0.0005 s is too short for dt = 0.001 s: euler is stable on the "
+     "motor lag only for dt < 2 tau_m"),
+    ("mc-lag-extreme", RIGID + "[montecarlo.vehicle]\ntau_m = 60\n\n[vehicle]\ntau_m = 4e-4",
+     "montecarlo.vehicle.tau_m: the spread reaches tau_m = 0.00016 s (-60 % of 0.0004 s), too "
+     "short for dt = 0.001 s: rk4 is stable on the motor lag only for dt < 2.785 tau_m"),
+    ("mc-lag-normal", RIGID + "[montecarlo.vehicle]\ntau_m = { normal = 20 }\n\n[vehicle]\n"
+     "tau_m = 4e-4", "montecarlo.vehicle.tau_m: the spread reaches tau_m = 0.00016 s (-60 %"),
+    ("mc-delay-extreme", "~seed = 1~seed = 1\ncontrol_period = 0.01\n[montecarlo]\ndelay = 50",
+     "montecarlo.delay: must keep measurement_delay + delay at most 21 (the control periods of "
+     "the run), got 0 + 50"),
+    ("mc-hover-heavy", '~preset = "paper"~preset = "paper"\nomega_max = 150.0\n\n'
+     "[montecarlo.vehicle]\nm = 10\nomega_max = { normal = 3 }",
+     "montecarlo.vehicle: the draw at the spreads' extremes (m +10 %, omega_max -9 %) cannot "
+     "hover: omega_max must be > the hover rotor speed sqrt(m g / (4 b)) = 140.7 rad/s, got "
+     "136.5 rad/s"),
+    ("mc-hover-light", '~preset = "paper"~preset = "paper"\nomega_min = 120.0\n\n'
+     "[montecarlo.vehicle]\nm = 30",
+     "montecarlo.vehicle: the draw at the spreads' extremes (m -30 %) cannot hover: omega_min "
+     "must be < the hover rotor speed sqrt(m g / (4 b)) = 112.3 rad/s, got 120 rad/s"),
+    ("mc-theta-extreme", RIGID + "[montecarlo.initial]\ntheta = { normal = 0.6 }\n",
+     "montecarlo.initial.theta: the spread reaches a pitch of 1.8 rad in magnitude"),
+    ("tracking-without-path", "+[tracking]\ntolerance = 0.2",
+     "tracking: sets the tracking metrics of a [path], and this scenario has none"),
+]  # fmt: skip
+
 
 def mutate(mutation: str) -> str:
     """``@key = v``: replace a top-level key; ``+text``: append; ``[table]k = v``: set in a
@@ -352,3 +410,41 @@ def test_every_table_edit_changes_the_file() -> None:
 
 
 N_BAD_INPUTS = len(FILE_CASES) + len(ARG_CASES)
+
+
+@pytest.mark.parametrize("name", sorted(LAG_STABILITY))
+def test_the_motor_lag_bound_is_the_end_of_the_stability_region(name: str) -> None:
+    """The bound is where the scheme's stability function on the lag's decay, from its own
+    Butcher tableau (``R(z) = 1 + z b (I - z A)^-1 1``, independent of the constant), reaches
+    ``|R| = 1``: below 1 everywhere short of it, above 1 beyond it."""
+    tableau = scheme(name)
+
+    def gain(x: float) -> float:  # |R(-x)|, x = dt / tau_m
+        ones = np.ones(tableau.b.size)
+        return float(
+            abs(1.0 - x * tableau.b @ np.linalg.solve(np.eye(ones.size) + x * tableau.a, ones))
+        )
+
+    bound = LAG_STABILITY[name]
+    assert gain(bound) == pytest.approx(1.0, abs=1e-12)
+    assert max(gain(x) for x in np.linspace(1e-3, 1.0 - 1e-6, 2000) * bound) < 1.0
+    assert gain(bound * (1.0 + 1e-6)) > 1.0
+
+
+@pytest.mark.parametrize("name", sorted(LAG_STABILITY))
+def test_a_motor_lag_at_the_bound_is_refused_and_one_just_inside_it_accepted(name: str) -> None:
+    dt = 1e-3
+    at_bound = dt / LAG_STABILITY[name]
+    if LAG_STABILITY[name] * at_bound < dt:  # rounding put the product below dt: step back up
+        at_bound = math.nextafter(at_bound, 1.0)
+    assert LAG_STABILITY[name] * at_bound >= dt
+    for tau in (at_bound, at_bound * (1.0 - 1e-9)):
+        with pytest.raises(ParameterError, match="stable on the motor lag only for dt < "):
+            check_motors("rigid-body", [QuadrotorParams.preset("paper", tau_m=tau)], dt, name)
+    check_motors("rigid-body", [QuadrotorParams.preset("paper", tau_m=at_bound * (1 + 1e-9))],
+                 dt, name)  # fmt: skip
+
+
+def test_a_file_just_inside_the_motor_lag_bound_loads() -> None:
+    inside = mutate(RIGID + 'integrator = "euler"\n\n[vehicle]\ntau_m = 5.0001e-4')
+    assert scenarios.parse(tomllib.loads(inside), "inside.toml").params.tau_m == 5.0001e-4

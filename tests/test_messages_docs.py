@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import json
 import re
+import tempfile
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -24,7 +25,7 @@ from quadtrack.controllers import PD
 from quadtrack.disturbances import Disturbance, Sinusoid
 from quadtrack.errors import QuadtrackError
 from quadtrack.references import Lemniscate, Waypoints, Yaw
-from test_bad_inputs import BASE, mutate
+from test_bad_inputs import BASE, RIGID, mutate
 
 DOC = Path(__file__).resolve().parents[1] / "docs" / "errors.md"
 PLACEHOLDERS = ("FILE", "KEY", "X", "N", "TYPE", "VALUE", "DIR", "NAME", "GAIN", "FIELD",
@@ -91,6 +92,31 @@ FILE_TRIGGERS = {
     "tracking.transient: must be shorter than the duration (… s), got … s":
         "+[tracking]\ntransient = 5.0",
 }  # fmt: skip
+# Values beyond the machine's integers or the vehicle's rotors, and spreads at their extremes.
+FILE_TRIGGERS.update({
+    "KEY: must be <= N (…), got VALUE": f"@record_every = {10**30}",
+    "vehicle.FIELD: must be … the hover rotor speed sqrt(m g / (4 b)) = N rad/s, got N rad/s: …":
+        "[vehicle]omega_max = 100.0",
+    "vehicle.tau_m: tau_m = N s is too short for dt = N s: X is stable on the motor lag only for "
+    "dt < N tau_m; lower dt, or set tau_m = 0 for instant rotors":
+        RIGID + 'integrator = "euler"\n\n[vehicle]\ntau_m = 5e-4',
+    "montecarlo.vehicle.tau_m: the spread reaches tau_m = N s (-N % of N s), too short for dt = "
+    "N s: X is stable on the motor lag only for dt < N tau_m; narrow the spread or lower dt":
+        RIGID + "[montecarlo.vehicle]\ntau_m = 60\n\n[vehicle]\ntau_m = 4e-4",
+    "montecarlo.vehicle: the draw at the spreads' extremes (…) cannot hover: FIELD must be … the "
+    "hover rotor speed sqrt(m g / (4 b)) = N rad/s, got N rad/s: …":
+        '~preset = "paper"~preset = "paper"\nomega_max = 150.0\n\n[montecarlo.vehicle]\nm = 30',
+    "montecarlo.delay: counts control periods: it needs control_period (sampled control)":
+        "+[montecarlo]\ndelay = 1",
+    "montecarlo.delay: must keep measurement_delay + delay at most N (the control periods of the "
+    "run), got N + N": "~seed = 1~seed = 1\ncontrol_period = 0.01\n[montecarlo]\ndelay = 50",
+    "montecarlo.initial.theta: the spread reaches a pitch of N rad in magnitude, at or beyond "
+    "pi/2, where the rigid-body plant's ZYX Euler angles are singular; keep abs(theta) + spread "
+    "< pi/2": RIGID + "[montecarlo.initial]\ntheta = 1.6\n",
+    "tracking: sets the tracking metrics of a [path], and this scenario has none (its "
+    "[[reference]] steps have the step metrics): remove [tracking], or fly a [path]":
+        "+[tracking]\ntolerance = 0.2",
+})  # fmt: skip
 
 # Command lines, run in a folder holding notes.toml (text), runs.npz (results), broken.npz
 # (damaged results) and camp/ (another campaign's folder).
@@ -148,6 +174,10 @@ ARG_TRIGGERS = {
     "the animation would have N frames, more than N; raise --speed or lower --fps":
         ["animate", "runs.npz", "--out", "f.gif", "--fps", "400000"],
 }  # fmt: skip
+ARG_TRIGGERS.update({
+    "--mc-run must be < 1e+08 (a campaign has at most that many runs), got N":
+        ["run", "I", "--mc-run", "100000000"],
+})  # fmt: skip
 
 
 def _two_structures() -> None:
@@ -173,6 +203,15 @@ def _ended_early() -> object:
     x0[0] = 1.2  # beyond the 60 degree envelope below: the run ends at once
     run = qt.simulate(PD(), initial_state=x0, duration=1.0, envelope_deg=60.0)
     return qt.tracking_metrics(run, 0.0)
+
+
+def _default_spreads_cannot_hover() -> object:
+    from quadtrack import montecarlo, scenarios
+
+    # Loads (no spreads of its own); the default +-10 % on m and b hovers up to 148.3 rad/s.
+    tight = scenarios.parse({"name": "t", "duration": 1.0, "vehicle": {"omega_max": 145.0}}, "t")
+    with tempfile.TemporaryDirectory() as folder:
+        return montecarlo.run_campaign(tight, Path(folder) / "campaign", n=16)
 
 
 PYTHON_TRIGGERS: dict[str, Callable[[], object]] = {
@@ -204,6 +243,17 @@ PYTHON_TRIGGERS: dict[str, Callable[[], object]] = {
         lambda: qt.tracking_metrics(qt.simulate(PD(), duration=0.5), 3.0),
     "tracking metrics need a completed run; this one ended early": _ended_early,
 }  # fmt: skip
+PYTHON_TRIGGERS.update({
+    "QuadrotorParams.FIELD must be … the hover rotor speed sqrt(m g / (4 b)) = N rad/s, got N "
+    "rad/s: …": lambda: qt.QuadrotorParams.preset("paper", omega_max=100.0),
+    "NAME must be <= N (the engine counts in 64-bit integers), got VALUE":
+        lambda: qt.simulate(PD(), record_every=10**30),
+    "tau_m = N s is too short for dt = N s: X is stable on the motor lag only for dt < N tau_m; …":
+        lambda: qt.simulate(PD(), params=qt.QuadrotorParams.preset("paper", tau_m=5e-4),
+                            plant="rigid-body", integrator="euler"),
+    "montecarlo.vehicle: the draw at the spreads' extremes (…) cannot hover: … (the default "
+    "spreads: the scenario gives no [montecarlo] spreads)": _default_spreads_cannot_hover,
+})  # fmt: skip
 
 
 def documented(section: str) -> list[str]:

@@ -17,6 +17,7 @@ import pytest
 
 import quadtrack as qt
 from quadtrack import montecarlo, scenarios
+from quadtrack.errors import ParameterError
 from quadtrack.metrics import (
     batch_effort,
     batch_step_metrics,
@@ -24,11 +25,13 @@ from quadtrack.metrics import (
     integral_errors,
     step_info,
 )
+from quadtrack.plants import LAG_STABILITY
 from quadtrack.randomize import (
     DEFAULT_SPREAD,
     VEHICLE_FIELDS,
     FieldSpread,
     Spread,
+    check_reach,
     perturb,
     perturb_runs,
 )
@@ -412,3 +415,98 @@ def test_motor_spreads_leave_earlier_draws_unchanged() -> None:
         plain, moved = perturb(only_m, 3, k, p, x0, None)[0], perturb(motors, 3, k, p, x0, None)[0]
         assert plain.m == moved.m
         assert moved.tau_m != p.tau_m and moved.omega_max != p.omega_max
+
+
+# Spreads at their extremes, checked before a campaign starts: a value just inside the bound
+# passes, one just beyond is refused naming the key. Uniform spreads reach +-size, normal ones
+# +-3 SD (their truncation).
+def _reach(spread: Spread, params: qt.QuadrotorParams, **timing: object) -> None:
+    settings: dict[str, object] = {
+        "plant": "rigid-body", "dt": 1e-3, "integrator": "rk4", "initial_state": np.zeros(12),
+        "measurement_delay": 0, "control_samples": 0,
+    }  # fmt: skip
+    check_reach(spread, params, **{**settings, **timing})  # type: ignore[arg-type]
+
+
+def test_the_lowest_motor_lag_drawn_is_checked_against_the_step() -> None:
+    # dt < 2.7853 tau_m at tau_m (1 - reach): reach < 1 - 1e-3 / (2.7853 * 4e-4) = 10.24 %.
+    lagged = qt.QuadrotorParams.preset("paper", tau_m=4e-4)
+    limit = 1.0 - 1e-3 / (LAG_STABILITY["rk4"] * 4e-4)
+    assert limit == pytest.approx(0.1024, abs=1e-4)
+    for spread in (
+        FieldSpread(100 * limit - 0.01),
+        FieldSpread((100 * limit - 0.01) / 3, "normal"),
+    ):
+        _reach(Spread(vehicle={"tau_m": spread}), lagged)
+    for spread in (
+        FieldSpread(100 * limit + 0.01),
+        FieldSpread((100 * limit + 0.01) / 3, "normal"),
+    ):
+        with pytest.raises(
+            ParameterError, match=r"^montecarlo\.vehicle\.tau_m: the spread reaches"
+        ):
+            _reach(Spread(vehicle={"tau_m": spread}), lagged)
+    _reach(Spread(vehicle={"tau_m": FieldSpread(60.0)}), lagged, plant="euler", dt=1e-3)
+
+
+def test_the_extreme_vehicles_drawn_must_hover() -> None:
+    # omega_max = 150 rad/s hovers m up to (150 / 134.18)^2 = 1.2498 times Table 1's.
+    limited = qt.QuadrotorParams.preset("paper", omega_max=150.0)
+    grow = (150.0 / limited.hover_rotor_speed) ** 2 - 1.0
+    _reach(Spread(vehicle={"m": FieldSpread(100 * grow - 0.01)}), limited)
+    with pytest.raises(ParameterError, match=r"^montecarlo\.vehicle: the draw at the spreads' "
+                       r"extremes \(m \+25 %\) cannot hover: omega_max must be >"):  # fmt: skip
+        _reach(Spread(vehicle={"m": FieldSpread(25.0)}), limited)
+    # b down and omega_max down push the same way, m down does not.
+    with pytest.raises(ParameterError, match=r"\(m \+10 %, b -10 %, omega_max -3 %\)"):
+        _reach(Spread(vehicle={"m": FieldSpread(10.0), "b": FieldSpread(10.0),
+                               "omega_max": FieldSpread(1.0, "normal")}), limited)  # fmt: skip
+    floor = qt.QuadrotorParams.preset("paper", omega_min=120.0)  # the light end climbs away
+    shrink = 1.0 - (120.0 / floor.hover_rotor_speed) ** 2
+    _reach(Spread(vehicle={"m": FieldSpread(100 * shrink - 0.01)}), floor)
+    with pytest.raises(ParameterError, match=r"\(m -21 %\) cannot hover: omega_min must be <"):
+        _reach(Spread(vehicle={"m": FieldSpread(21.0)}), floor)
+    _reach(Spread(vehicle={"m": FieldSpread(90.0)}), qt.QuadrotorParams.preset("paper"))
+
+
+def test_the_longest_delay_and_the_largest_pitch_drawn_are_checked() -> None:
+    p = qt.QuadrotorParams.preset("paper")
+    _reach(Spread(delay=19), p, measurement_delay=2, control_samples=21)
+    with pytest.raises(
+        ParameterError,
+        match=r"^montecarlo\.delay: must keep measurement_delay "
+        r"\+ delay at most 21 \(the control periods of the run\), got 2 \+ 20",
+    ):
+        _reach(Spread(delay=20), p, measurement_delay=2, control_samples=21)  # fmt: skip
+    with pytest.raises(ParameterError, match=r"^montecarlo\.delay: counts control periods"):
+        _reach(Spread(delay=1), p)
+    x0 = np.zeros(12)
+    x0[2] = -0.5  # theta [rad]
+    _reach(Spread(initial={"theta": FieldSpread(1.07)}), p, initial_state=x0)
+    with pytest.raises(ParameterError, match=r"^montecarlo\.initial\.theta: the spread reaches "
+                       r"a pitch of 1\.571 rad"):  # fmt: skip
+        _reach(Spread(initial={"theta": FieldSpread(1.071)}), p, initial_state=x0)
+    _reach(Spread(initial={"theta": FieldSpread(1.071)}), p, initial_state=x0, plant="euler")
+
+
+def test_no_draw_reaches_beyond_the_reach_checked() -> None:
+    ends = np.array([0.0, 1e-300, 0.5, 1.0 - 2**-53])  # Generator.random() lies in [0, 1)
+    for spread in (FieldSpread(20.0), FieldSpread(20.0, "normal")):
+        # To rounding: the normal's inverse ndtri(ndtr(-3)) is -3 - 4e-16, one ulp beyond.
+        assert np.all(np.abs(spread.sample(ends)) <= np.nextafter(spread.reach, np.inf))
+        assert np.abs(spread.sample(ends[:1]))[0] == pytest.approx(spread.reach, rel=1e-15)
+
+
+def test_a_campaign_on_the_default_spreads_is_checked_before_it_starts(tmp_path: Path) -> None:
+    # No [montecarlo] spreads: the file loads, and the campaign, whose default +-10 % on m and
+    # b hovers up to 148.3 rad/s, is refused before it writes anything.
+    path = tmp_path / "tight.toml"
+    path.write_text('name = "tight"\nduration = 1.0\n[vehicle]\nomega_max = 145.0\n')
+    scenario = scenarios.load(path)
+    with pytest.raises(ParameterError, match=r"\(m \+10 %, b -10 %\) cannot hover: .* 148\.3 "
+                       r"rad/s, got 145 rad/s: .* \(the default spreads: the scenario gives "
+                       r"no \[montecarlo\] spreads\)$"):  # fmt: skip
+        montecarlo.run_campaign(scenario, tmp_path / "out", n=16)
+    assert not (tmp_path / "out").exists()
+    with pytest.raises(ParameterError, match="the default spreads"):
+        montecarlo.replay(scenario, "smc-bs", 0)

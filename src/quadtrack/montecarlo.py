@@ -43,8 +43,9 @@ from quadtrack.metrics import (
     batch_tracking,
     moves,
 )
-from quadtrack.randomize import MOTOR_FIELDS, VEHICLE_FIELDS, Draw, delays, perturb_runs
+from quadtrack.randomize import MAX_RUNS, MOTOR_FIELDS, VEHICLE_FIELDS, Draw, delays, perturb_runs
 from quadtrack.scenarios import run_label
+from quadtrack.scenarios.model import check_spread
 
 if TYPE_CHECKING:
     import pyarrow as pa
@@ -61,7 +62,6 @@ TRACKING_COLUMNS = (
     "tracking_rms_attitude_error_rad",
     "tracking_time_within_tolerance",
 )
-MAX_RUNS = 10**8
 SIGNAL_UNITS = {"roll": "rad", "pitch": "rad", "yaw": "rad", "x": "m", "y": "m", "z": "m"}
 # A signal is named a systematic failure of a controller when it misses its settling band in
 # at least SYSTEMATIC_SHARE of the completed runs. Its final errors are said to have one sign
@@ -265,6 +265,7 @@ def _check_arguments(
             raise ParameterError(f"{name} must be an integer >= {low}, got {value!r}")
     if n > MAX_RUNS:
         raise ParameterError(f"runs must be <= {MAX_RUNS:g}, got {n}")
+    check_spread(scenario)  # the file's spreads were checked at load; the default ones here
     allowed = tuple(quadtrack.controllers.REGISTRY)
     for name in controllers:
         if name not in allowed:
@@ -626,6 +627,11 @@ def replay(
     seed = scenario.seed if seed is None else seed
     if isinstance(run, bool) or not isinstance(run, int) or run < 0:
         raise ParameterError(f"--mc-run must be an integer >= 0, got {run!r}")
+    if run >= MAX_RUNS:
+        raise ParameterError(
+            f"--mc-run must be < {MAX_RUNS:g} (a campaign has at most that many runs), got {run}"
+        )
+    check_spread(scenario)
     if not 0 <= case < len(scenario.cases):
         raise ParameterError(f"case must be in [0, {len(scenario.cases)}), got {case}")
     task = ChunkTask(scenario, controller, case, seed, run, run + 1)

@@ -23,6 +23,7 @@ from quadtrack.disturbances import Disturbance, Sinusoid
 from quadtrack.dynamics import N_STATES, STATE_NAMES
 from quadtrack.errors import ConfigurationError, ParameterError
 from quadtrack.params import QuadrotorParams
+from quadtrack.plants import LAG_STABILITY
 
 # Vehicle fields a campaign may perturb (relative spreads); Jr, l and g are left to the file.
 # The motors' fields draw from a stream of their own (MOTOR_STREAM), so that adding them left
@@ -34,6 +35,9 @@ DISTRIBUTIONS = ("uniform", "normal")
 STREAM = 0x4D43  # spawn-key word of the campaign draws, apart from the noise streams
 MOTOR_STREAM = 0x4D44  # the motors' fields and the measurement delay (4 slots a run)
 MAX_SINUSOIDS = 16
+# The most runs a campaign has (and the highest run index + 1): run k's draws start at Philox
+# counter block k N_SLOTS / 4, far inside the counter's 64-bit word.
+MAX_RUNS = 10**8
 TRUNCATION = 3.0  # normal spreads are truncated at this many standard deviations
 # Slots of the per-run draw vectors: vehicle fields, initial states, then per sinusoid.
 _VEHICLE_SLOT = 0
@@ -129,6 +133,98 @@ DEFAULT_SPREAD = Spread(
     amplitude_pct=FieldSpread(20.0),
     phase=FieldSpread(math.pi),
 )  # a scenario file without a [montecarlo] table: +-10 % vehicle, +-20 % and any phase
+
+
+def check_reach(
+    spread: Spread,
+    params: QuadrotorParams,
+    *,
+    plant: str,
+    dt: float,
+    integrator: str,
+    initial_state: np.ndarray,
+    measurement_delay: int,
+    control_samples: int,
+) -> None:
+    """Refuse a spread whose extreme draws give a run that cannot fly or be simulated, so that
+    a campaign is refused before it starts, not part-way through.
+
+    Each spread is taken at its ends: ``±size`` for a uniform spread, ``±3 SD`` for a normal
+    one (its truncation, :data:`TRUNCATION`; no draw reaches further, but for rounding).
+    Checked there: the lowest ``tau_m`` against the integrator's stability on the motor lag
+    (:data:`quadtrack.plants.LAG_STABILITY`); the heaviest, weakest vehicle (``m`` up, ``b``
+    and ``omega_max`` down) and the lightest, strongest one (``m`` down, ``b`` up) against
+    hovering within the rotor limits (:class:`QuadrotorParams`); the largest ``|theta|`` of
+    the initial state on the rigid-body plant (below 90 deg); and the longest measurement
+    delay against the run's control samples (``control_samples``; 0 for continuous control).
+    That a relative spread stays below 100 % (no field reaches 0) is :class:`Spread`'s check.
+
+    Raises
+    ------
+    ParameterError
+        Its message starts with the ``[montecarlo]`` key refused: ``montecarlo.KEY: …``.
+    """
+
+    def reach(name: str) -> float:
+        """The spread's largest relative change of vehicle field ``name`` (0: none)."""
+        found = spread.vehicle.get(name)
+        return 0.0 if found is None else 0.01 * found.reach
+
+    if plant == "rigid-body" and params.tau_m > 0.0 and reach("tau_m") > 0.0:
+        lowest = params.tau_m * (1.0 - reach("tau_m"))
+        bound = LAG_STABILITY[integrator]
+        if not dt < bound * lowest:
+            raise ParameterError(
+                f"montecarlo.vehicle.tau_m: the spread reaches tau_m = {lowest:.3g} s "
+                f"(-{100 * reach('tau_m'):g} % of {params.tau_m:g} s), too short for dt = "
+                f"{dt:g} s: {integrator} is stable on the motor lag only for dt < {bound:.4g} "
+                "tau_m; narrow the spread or lower dt"
+            )
+    # The corner vehicles that hover nearest omega_max (heavy, weak rotors) and nearest
+    # omega_min (light, strong rotors): the hover speed sqrt(m g / (4 b)) is monotonic in each.
+    corners = []
+    if params.omega_max is not None:
+        corners.append({"m": +1.0, "b": -1.0, "omega_max": -1.0})
+    if params.omega_min is not None:
+        corners.append({"m": -1.0, "b": +1.0})
+    for corner in corners:
+        moved = {name: sign for name, sign in corner.items() if reach(name) > 0.0}
+        if not moved:
+            continue
+        changes = {
+            name: getattr(params, name) * (1.0 + sign * reach(name)) for name, sign in moved.items()
+        }
+        try:
+            dataclasses.replace(params, **changes)
+        except ParameterError as error:
+            where = ", ".join(
+                f"{name} {'+' if sign > 0 else '-'}{100 * reach(name):g} %"
+                for name, sign in moved.items()
+            )
+            detail = str(error).removeprefix("QuadrotorParams.")
+            raise ParameterError(
+                f"montecarlo.vehicle: the draw at the spreads' extremes ({where}) cannot hover: "
+                f"{detail}; narrow the spreads"
+            ) from None
+    theta = spread.initial.get("theta")
+    if plant == "rigid-body" and theta is not None and theta.reach > 0.0:
+        top = abs(float(initial_state[STATE_NAMES.index("theta")])) + theta.reach
+        if top >= math.pi / 2:
+            raise ParameterError(
+                f"montecarlo.initial.theta: the spread reaches a pitch of {top:.4g} rad in "
+                "magnitude, at or beyond pi/2, where the rigid-body plant's ZYX Euler angles "
+                "are singular; keep abs(theta) + spread < pi/2"
+            )
+    if spread.delay and control_samples == 0:
+        raise ParameterError(
+            "montecarlo.delay: counts control periods: it needs control_period (sampled control)"
+        )
+    longest = measurement_delay + spread.delay
+    if spread.delay and longest > control_samples:
+        raise ParameterError(
+            f"montecarlo.delay: must keep measurement_delay + delay at most {control_samples} "
+            f"(the control periods of the run), got {measurement_delay} + {spread.delay}"
+        )
 
 
 @functools.lru_cache(maxsize=64)

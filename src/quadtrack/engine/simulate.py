@@ -57,9 +57,17 @@ def _per_run(name: str, value: Any, n_runs: int) -> list[Any]:
     return [value] * n_runs
 
 
+# The compiled loop counts steps, samples and delays in int64: a larger count would overflow.
+INT64_MAX = int(np.iinfo(np.int64).max)
+
+
 def _count(name: str, value: object, least: int) -> int:
     if isinstance(value, bool) or not isinstance(value, int) or value < least:
         raise ParameterError(f"{name} must be an integer >= {least}, got {value!r}")
+    if value > INT64_MAX:
+        raise ParameterError(
+            f"{name} must be <= {INT64_MAX} (the engine counts in 64-bit integers), got {value}"
+        )
     return value
 
 

@@ -12,8 +12,9 @@ from quadtrack import controllers
 from quadtrack.controllers import Controller
 from quadtrack.disturbances import Disturbance, MeasurementNoise
 from quadtrack.engine.result import SimResult
+from quadtrack.errors import ParameterError
 from quadtrack.params import QuadrotorParams
-from quadtrack.randomize import DEFAULT_SPREAD, Spread
+from quadtrack.randomize import DEFAULT_SPREAD, Spread, check_reach
 from quadtrack.references import Reference, Trajectory
 
 
@@ -129,7 +130,37 @@ def on_plant(scenario: Scenario, plant: str) -> Scenario:
 
     plants.check_plant(plant, scenario.variant)
     plants.check_motors(plant, [scenario.params], scenario.dt, scenario.integrator)
-    return dataclasses.replace(scenario, plant=plant)
+    moved = dataclasses.replace(scenario, plant=plant)
+    if scenario.spread is not DEFAULT_SPREAD:  # the default spread: when a campaign starts
+        check_spread(moved)
+    return moved
+
+
+def check_spread(scenario: Scenario) -> None:
+    """Refuse a Monte Carlo spread of ``scenario`` whose extreme draws give a run that cannot
+    fly or be simulated (:func:`quadtrack.randomize.check_reach`): a ``ParameterError``
+    ``montecarlo.KEY: …``."""
+    samples = 0  # control samples of the run (0: continuous control)
+    if scenario.control_period is not None:
+        steps = round(scenario.duration / scenario.dt)
+        samples = steps // round(scenario.control_period / scenario.dt) + 1
+    try:
+        check_reach(
+            scenario.spread,
+            scenario.params,
+            plant=scenario.plant,
+            dt=scenario.dt,
+            integrator=scenario.integrator,
+            initial_state=scenario.initial_state,
+            measurement_delay=scenario.measurement_delay,
+            control_samples=samples,
+        )
+    except ParameterError as error:
+        if scenario.spread is not DEFAULT_SPREAD:
+            raise
+        raise ParameterError(
+            f"{error} (the default spreads: the scenario gives no [montecarlo] spreads)"
+        ) from None
 
 
 def run_label(controller: str, case: str) -> str:

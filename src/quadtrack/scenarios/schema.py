@@ -15,12 +15,14 @@ from quadtrack import controllers, dynamics, plants
 from quadtrack._validate import whole_multiple
 from quadtrack.disturbances import Disturbance, MeasurementNoise, Sinusoid
 from quadtrack.engine.codes import MAX_OUTPUT_BYTES
+from quadtrack.engine.simulate import INT64_MAX
 from quadtrack.engine.tableau import SCHEMES
 from quadtrack.errors import QuadtrackError, ScenarioError
 from quadtrack.params import QuadrotorParams
 from quadtrack.randomize import (
     DEFAULT_SPREAD,
     DISTRIBUTIONS,
+    MAX_RUNS,
     PERTURBABLE,
     FieldSpread,
     Spread,
@@ -39,7 +41,7 @@ from quadtrack.references import (
     Yaw,
 )
 from quadtrack.scenarios.builtins import BUILTIN, builtin_text
-from quadtrack.scenarios.model import Case, Scenario, Tracking
+from quadtrack.scenarios.model import Case, Scenario, Tracking, check_spread
 
 
 class _Reader:
@@ -89,8 +91,16 @@ class _Reader:
         return number
 
     def integer(
-        self, table: dict[str, Any], key: str, where: str, default: int, minimum: int
+        self,
+        table: dict[str, Any],
+        key: str,
+        where: str,
+        default: int,
+        minimum: int,
+        maximum: tuple[int, str] = (INT64_MAX, "the largest 64-bit integer"),
     ) -> int:
+        """An integer in ``[minimum, maximum[0]]``; ``maximum[1]`` says where the bound comes
+        from. TOML integers may be any size; the engine and the draws count in 64 bits."""
         value = table.get(key, default)
         if isinstance(value, bool) or not isinstance(value, int):
             raise self.fail(
@@ -98,6 +108,9 @@ class _Reader:
             )
         if value < minimum:
             raise self.fail(f"{where}{key}", f"must be >= {minimum}, got {value}")
+        most, why = maximum
+        if value > most:
+            raise self.fail(f"{where}{key}", f"must be <= {most} ({why}), got {value}")
         return value
 
     def text(
@@ -423,7 +436,9 @@ def _spread_value(r: _Reader, table: dict[str, Any], key: str, where: str) -> Fi
 def _montecarlo(r: _Reader, table: dict[str, Any]) -> tuple[Spread, int, int]:
     where = "montecarlo."
     r.keys(table, ("runs", "chunk", "vehicle", "initial", "disturbance", "delay"), where)
-    runs = r.integer(table, "runs", where, default=1000, minimum=1)
+    runs = r.integer(
+        table, "runs", where, default=1000, minimum=1, maximum=(MAX_RUNS, "the largest campaign")
+    )
     chunk = r.integer(table, "chunk", where, default=500, minimum=1)
     if not table.keys() - {"runs", "chunk"}:
         return DEFAULT_SPREAD, runs, chunk
@@ -583,10 +598,12 @@ def parse(data: dict[str, Any], source: str) -> Scenario:
             )
         )
     spread, mc_runs, mc_chunk = _montecarlo(r, r.table(data, "montecarlo", ""))
-    if spread.delay and control_period is None:
+    tracking = _tracking(r, r.table(data, "tracking", ""), duration)
+    if "tracking" in data and "path" not in data:
         raise r.fail(
-            "montecarlo.delay",
-            "counts control periods: it needs control_period (sampled control)",
+            "tracking",
+            "sets the tracking metrics of a [path], and this scenario has none (its "
+            "[[reference]] steps have the step metrics): remove [tracking], or fly a [path]",
         )
     scenario = Scenario(
         name=names,
@@ -608,7 +625,7 @@ def parse(data: dict[str, Any], source: str) -> Scenario:
         options=options,
         position_control=position,
         feedforward=feedforward,
-        tracking=_tracking(r, r.table(data, "tracking", ""), duration),
+        tracking=tracking,
         cases=tuple(cases) or (Case(disturbance=base_disturbance, noise=base_noise),),
         spread=spread,
         mc_runs=mc_runs,
@@ -624,6 +641,14 @@ def parse(data: dict[str, Any], source: str) -> Scenario:
         plants.check_motors(scenario.plant, [scenario.params], dt, scenario.integrator)
     except QuadtrackError as error:
         raise r.fail("vehicle.tau_m", str(error)) from None
+    if spread is not DEFAULT_SPREAD:
+        # The file's own spreads, at their extremes; the default spread (no [montecarlo]
+        # spreads given) is checked when a campaign starts (quadtrack.montecarlo).
+        try:
+            check_spread(scenario)
+        except QuadtrackError as error:
+            key, _, rest = str(error).partition(": ")
+            raise r.fail(key, rest) from None
     return scenario
 
 
