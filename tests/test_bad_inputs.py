@@ -448,3 +448,27 @@ def test_a_motor_lag_at_the_bound_is_refused_and_one_just_inside_it_accepted(nam
 def test_a_file_just_inside_the_motor_lag_bound_loads() -> None:
     inside = mutate(RIGID + 'integrator = "euler"\n\n[vehicle]\ntau_m = 5.0001e-4')
     assert scenarios.parse(tomllib.loads(inside), "inside.toml").params.tau_m == 5.0001e-4
+
+
+@pytest.mark.parametrize(
+    ("change", "message"),
+    [
+        ({"record_every": 2**63}, f"record_every must be <= {2**63 - 1} (the engine counts in "
+         f"64-bit integers), got {2**63}"),
+        ({"first_run": 10**30}, f"first_run must be <= {2**63 - 1}"),
+        ({"seed": -1}, "seed must be an integer >= 0, got -1"),
+        ({"seed": 2**64}, f"seed must be <= {2**63 - 1}"),
+    ],
+)  # fmt: skip
+def test_simulate_refuses_counts_beyond_its_integers(change: dict[str, int], message: str) -> None:
+    with pytest.raises(ParameterError) as refused:
+        simulate(PD(), duration=0.01, **change)  # type: ignore[arg-type]
+    assert str(refused.value) == message or str(refused.value).startswith(message)
+
+
+def test_simulate_takes_the_largest_counts() -> None:
+    # One sample (t = 0) every 2^63 - 1 steps: the final state is still the run's end.
+    run = simulate(PD(), duration=0.01, record_every=2**63 - 1, seed=np.int64(3))
+    assert run.t.tolist() == [0.0] and run.t_end == pytest.approx(0.01)
+    assert run.final_state.shape == (12,) and run.metadata["seed"] == 3
+    assert type(run.metadata["seed"]) is int

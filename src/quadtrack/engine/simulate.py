@@ -248,6 +248,8 @@ def _check(controller: Controller | Callable[..., Any], **kw: Any) -> _Job:
         threads = default_threads()
     threads = _count("threads", threads, 1)
     first_run = _count("first_run", kw["first_run"], 0)
+    seed = kw["seed"]  # a NumPy integer is a seed as well (metadata keeps a plain int)
+    seed = _count("seed", int(seed) if isinstance(seed, np.integer) else seed, 0)
 
     initial_state, params, disturbance = kw["initial_state"], kw["params"], kw["disturbance"]
     x0 = np.zeros(dynamics.N_STATES) if initial_state is None else np.asarray(initial_state, float)
@@ -351,7 +353,7 @@ def _check(controller: Controller | Callable[..., Any], **kw: Any) -> _Job:
         plant=plant, variant=variant, tableau=tableau, dt=dt, duration=duration,
         n_steps=n_steps, control_period=period, hold=hold, delays=delays,
         record_every=record_every,
-        envelope=math.radians(envelope_deg), runaway=runaway, seed=kw["seed"],
+        envelope=math.radians(envelope_deg), runaway=runaway, seed=seed,
         first_run=first_run, threads=threads, block=block, batch=batch,
     )  # fmt: skip
 
