@@ -57,9 +57,17 @@ def _per_run(name: str, value: Any, n_runs: int) -> list[Any]:
     return [value] * n_runs
 
 
+# The compiled loop counts steps, samples and delays in int64: a larger count would overflow.
+INT64_MAX = int(np.iinfo(np.int64).max)
+
+
 def _count(name: str, value: object, least: int) -> int:
     if isinstance(value, bool) or not isinstance(value, int) or value < least:
         raise ParameterError(f"{name} must be an integer >= {least}, got {value!r}")
+    if value > INT64_MAX:
+        raise ParameterError(
+            f"{name} must be <= {INT64_MAX} (the engine counts in 64-bit integers), got {value}"
+        )
     return value
 
 
@@ -240,6 +248,8 @@ def _check(controller: Controller | Callable[..., Any], **kw: Any) -> _Job:
         threads = default_threads()
     threads = _count("threads", threads, 1)
     first_run = _count("first_run", kw["first_run"], 0)
+    seed = kw["seed"]  # a NumPy integer is a seed as well (metadata keeps a plain int)
+    seed = _count("seed", int(seed) if isinstance(seed, np.integer) else seed, 0)
 
     initial_state, params, disturbance = kw["initial_state"], kw["params"], kw["disturbance"]
     x0 = np.zeros(dynamics.N_STATES) if initial_state is None else np.asarray(initial_state, float)
@@ -343,7 +353,7 @@ def _check(controller: Controller | Callable[..., Any], **kw: Any) -> _Job:
         plant=plant, variant=variant, tableau=tableau, dt=dt, duration=duration,
         n_steps=n_steps, control_period=period, hold=hold, delays=delays,
         record_every=record_every,
-        envelope=math.radians(envelope_deg), runaway=runaway, seed=kw["seed"],
+        envelope=math.radians(envelope_deg), runaway=runaway, seed=seed,
         first_run=first_run, threads=threads, block=block, batch=batch,
     )  # fmt: skip
 
