@@ -1,7 +1,12 @@
 """Explicit Runge-Kutta schemes as data (Butcher tableaux).
 
-One stepper in :mod:`quadtrack.engine.kernel` runs any explicit tableau, so Euler, RK2 and RK4
-share every line of the integration code.
+The tableaux name and describe the schemes; they do not drive the integration.
+:mod:`quadtrack.engine.kernel` has one hand-written compiled stepper per scheme (``euler``,
+``rk2``, ``rk4`` in its ``INTEGRATORS``, picked by the tableau's ``name``), each spelling out
+its scheme's ``A`` and ``b``. Of a tableau the engine reads only ``name`` and the nodes ``c``
+(the stage times at which the references are evaluated); ``A`` and ``b`` are read by the tests,
+which check them for consistency and the steppers' convergence order. A new tableau therefore
+needs a stepper of its own in the kernel.
 """
 
 from __future__ import annotations
@@ -17,8 +22,9 @@ from quadtrack.errors import ConfigurationError
 class ButcherTableau:
     """An explicit Runge-Kutta scheme ``(A, b, c)`` of a given order.
 
-    ``A`` must be strictly lower triangular (explicit), ``sum(b) == 1`` and
-    ``sum(A, axis=1) == c`` (the consistency conditions SciPy also tests).
+    Construction checks the shapes and that ``A`` is strictly lower triangular (explicit). The
+    consistency conditions ``sum(b) == 1`` and ``sum(A, axis=1) == c`` (which SciPy also tests)
+    are not checked here: ``tests/test_engine.py`` checks them for the built-in schemes.
     """
 
     name: str

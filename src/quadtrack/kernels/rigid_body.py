@@ -13,7 +13,7 @@ the yaw turns by far less than pi).
 
 Equations, with the vehicle coefficients of :func:`quadtrack.dynamics.coefficients`::
 
-    m dv/dt = R (0, 0, U1) - m g e3 - diag(K4, K5, K6) l v       (earth frame)
+    m dv/dt = R (0, 0, U1) - m g e3 - diag(K5, K6, K4) l v       (earth frame)
     dq/dt   = q (0, omega) / 2
     I domega/dt = tau - omega x (I omega) - omega x (0, 0, Jr Omega_r) - diag(K1, K2, K3) l omega
     dOmega_i/dt = (Omega_cmd,i - Omega_i) / tau_m
@@ -21,8 +21,10 @@ Equations, with the vehicle coefficients of :func:`quadtrack.dynamics.coefficien
 The torques come from the rotors in the paper's "+" layout: ``tau = (l U2, l U3, U4)`` with
 ``U1 = b sum(Omega_i^2)``, ``U2 = b (Omega4^2 - Omega2^2)``, ``U3 = b (Omega3^2 - Omega1^2)``,
 ``U4 = d (Omega1^2 - Omega2^2 + Omega3^2 - Omega4^2)``, and ``Omega_r = -Omega1 + Omega2 -
-Omega3 + Omega4``. The rotational equations are the Euler model's with body rates in place of
-Euler-angle rates: the two plants differ exactly by the kinematics the paper's model omits.
+Omega3 + Omega4``. The drag on ``v = (vx, vy, vz)`` is the Euler model's: ``K5`` along x, ``K6``
+along y, ``K4`` along z (:class:`quadtrack.params.QuadrotorParams`). The rotational equations
+are the Euler model's with body rates in place of Euler-angle rates: the two plants differ
+exactly by the kinematics the paper's model omits.
 
 With ``tau_m = 0`` the rotors follow the command instantly: the inputs are realised as on the
 Euler plant (:func:`quadtrack.kernels.model.actuate`) and the rotor states are unused. With a
