@@ -33,6 +33,8 @@ SECTIONS = ("Scenario files", "Command-line arguments", "Python API")
 
 # Scenario files: a mutation of test_bad_inputs.BASE (see its ``mutate``).
 REFERENCE = BASE[BASE.index("[[reference]]") :].rstrip("\n")  # its reference entry, to replace
+_WAYPOINTS = '[path]\ntype = "waypoints"\npoints = [[0, 0, 0], [1, 0, 0], '  # + the last point
+_CIRCLE = '[path]\ntype = "circle"\nradius = 1.0\nangular_rate = 1.0'
 FILE_TRIGGERS = {
     "TOML syntax error: … (at line N, column N)": "+duration = = 3",
     "KEY: unknown key (did you mean 'X'?); allowed: …": "@durration = 1",
@@ -86,6 +88,26 @@ FILE_TRIGGERS = {
     "path: Waypoints.points[N] repeats points[N]":
         f'~{REFERENCE}~[path]\ntype = "waypoints"\npoints = [[0, 0, 0], [0, 0, 0]]\n'
         "max_speed = 1.0",
+    # Paths that cannot be solved accurately or flown.
+    "path: Waypoints.times: the shortest leg (times[N] to times[N], X s) is less than 1/100 of "
+    "the longest (X s); space the times more evenly":
+        f"~{REFERENCE}~{_WAYPOINTS}[2, 0, 0]]\ntimes = [0.0, 1e-6, 1.0]",
+    "path: Waypoints.points: the shortest leg (points[N] to points[N], X m) is less than 1/100 "
+    "of the longest (X m); with max_speed the leg times follow the lengths: drop a waypoint or "
+    "give times": f"~{REFERENCE}~{_WAYPOINTS}[1.001, 0, 0]]\nmax_speed = 1.0",
+    "path: Waypoints.times: leg times[N] to times[N] lasts X s; each leg lasts 0.001 s to 1e+06 "
+    "s": f"~{REFERENCE}~{_WAYPOINTS}[2, 0, 0]]\ntimes = [0.0, 2e6, 4e6]",
+    "path: Waypoints.max_speed = X m/s: leg points[N] to points[N] lasts X s; each leg lasts "
+    "0.001 s to 1e+06 s": f"~{REFERENCE}~{_WAYPOINTS}[2, 0, 0]]\nmax_speed = 1e300",
+    "path.takeoff.duration: must be in [0.001, 1e+06] s, got VALUE":
+        f"~{REFERENCE}~{_CIRCLE}\ntakeoff = {{ duration = 1e-80 }}",
+    "path: the take-off needs downward thrust at t = X s (vertical acceleration plus drag X "
+    "m/s^2 <= -g = X m/s^2); lengthen it":
+        f"~{REFERENCE}~{_CIRCLE}\ntakeoff = {{ duration = 0.5, start = [1.0, 0.0, 5.0] }}",
+    "path: the path needs downward thrust at t = X s (vertical acceleration plus drag X m/s^2 "
+    "<= -g = X m/s^2); slow it down":
+        f'~{REFERENCE}~[path]\ntype = "lemniscate"\nlength = 1.0\nwidth = 4.0\nperiod = 2.0\n'
+        "tilt = 1.5707963",
     "KEY: expected an array of N finite numbers, got TYPE VALUE":
         f'~{REFERENCE}~[path]\ntype = "circle"\nradius = 1.0\nangular_rate = 1.0\ncenter = [0, 0]',
     "tracking.transient: must be shorter than the duration (… s), got … s":
@@ -161,6 +183,12 @@ def _falling() -> object:
     return flatness.attitude(falling, np.zeros((1, 3)), qt.QuadrotorParams.preset("paper"))
 
 
+def _downward_thrust() -> object:
+    sinking = np.zeros((1, 5, 3))
+    sinking[0, 2, 2] = -12.0  # p̈ below −g at rest: the thrust would have to point down
+    return flatness.attitude(sinking, np.zeros((1, 3)), qt.QuadrotorParams.preset("paper"))
+
+
 def _stopped_rotor() -> object:
     path = qt.Trajectory(Lemniscate(4.0, 2.0, 4.5), Yaw("velocity"))
     t = np.arange(0.0, 4.0, 5e-4)
@@ -198,6 +226,8 @@ PYTHON_TRIGGERS: dict[str, Callable[[], object]] = {
     "Waypoints takes exactly one of times and max_speed":
         lambda: Waypoints([[0, 0, 0], [1, 0, 0]]),
     "the path needs zero thrust (free fall) at some time; slow it down": _falling,
+    "the path needs downward thrust at sample N (vertical acceleration plus drag X m/s^2 <= -g "
+    "= X m/s^2); slow it down": _downward_thrust,
     "the path needs a rotor to (nearly) stop at sample N, where its inputs are not unique; slow "
     "it down or turn less sharply": _stopped_rotor,
     "transient_s must be in [0, …) s (the run's length), got VALUE":

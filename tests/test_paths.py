@@ -24,12 +24,18 @@ PAPER = QuadrotorParams.preset("paper")
 SQUARE = [[0.0, 0.0, 2.0], [2.0, 0.0, 2.0], [2.0, 2.0, 2.0], [0.0, 2.0, 2.0], [0.0, 0.0, 2.0]]
 H = 1e-4  # finite-difference step [s]
 
+DEGREE = Waypoints.DEGREE
+WAYPOINTS = {
+    "waypoints": Waypoints(SQUARE, max_speed=1.0),
+    "timed-waypoints": Waypoints([[0, 0, 0], [1, 2, 1], [3, 1, 0]], times=[0.0, 2.0, 5.0]),
+    "stops": Waypoints(SQUARE, max_speed=1.0, stop=True),
+    "one-leg": Waypoints([[0, 0, 1], [2, 1, 3]], times=[0.0, 1.5]),
+}
 PATHS = {
     "helix": Helix(1.0, 0.5, 0.1, center=(-1.0, 0.0, 1.0), phase=0.3),
     "circle": Helix(2.0, -1.5),
     "lemniscate": Lemniscate(4.0, 2.0, 4.5, center=(0.0, 0.0, 1.0), tilt=0.4),
-    "waypoints": Waypoints(SQUARE, max_speed=1.0),
-    "timed-waypoints": Waypoints([[0, 0, 0], [1, 2, 1], [3, 1, 0]], times=[0.0, 2.0, 5.0]),
+    **WAYPOINTS,
 }
 
 
@@ -73,64 +79,88 @@ def test_lemniscate_peak_speed_is_through_the_centre() -> None:
 
 
 def _leg_derivative(w: Waypoints, leg: int, order: int, tau: float) -> np.ndarray:
+    """``d^order p/dt^order`` of one leg's own polynomial at ``tau`` (0 or 1: its ends)."""
     duration = w.knots[leg + 1] - w.knots[leg]
-    return np.asarray(_row(7, order, tau) @ w.coefficients[leg] / duration**order)
+    return np.asarray(_row(DEGREE, order, tau) @ w.coefficients[leg] / duration**order)
 
 
-@pytest.mark.parametrize("name", ["waypoints", "timed-waypoints"])
+@pytest.mark.parametrize("name", WAYPOINTS)
 def test_waypoints_pass_through_the_points_and_are_continuous_through_snap(name: str) -> None:
-    w = PATHS[name]
-    assert isinstance(w, Waypoints)
-    for k, point in enumerate(w.points[:-1]):
-        np.testing.assert_allclose(_leg_derivative(w, k, 0, 0.0), point, atol=1e-9)
-        np.testing.assert_allclose(_leg_derivative(w, k, 0, 1.0), w.points[k + 1], atol=1e-9)
-    for k in range(len(w.points) - 2):
+    """At every waypoint, both legs that meet there reach the point and agree in velocity
+    through snap (with stops: both are at rest through snap); at both ends the path comes to
+    rest through snap, matching the hold before its start and after its end."""
+    w = WAYPOINTS[name]
+    legs = len(w.points) - 1
+    assert w.knots.size == legs + 1 and w.knots[0] == 0.0
+    if w.times is not None:
+        np.testing.assert_array_equal(w.knots, w.times)
+    # The path as flown, at the knots: the waypoints, each at its time.
+    np.testing.assert_allclose(w.derivatives(w.knots)[:, 0], w.points, rtol=0, atol=1e-9)
+    for k in range(legs):
+        np.testing.assert_allclose(_leg_derivative(w, k, 0, 0.0), w.points[k], rtol=0, atol=1e-9)
+        np.testing.assert_allclose(
+            _leg_derivative(w, k, 0, 1.0), w.points[k + 1], rtol=0, atol=1e-9
+        )
+    for k in range(legs - 1):
         for order in range(1, 5):
-            jump = _leg_derivative(w, k, order, 1.0) - _leg_derivative(w, k + 1, order, 0.0)
-            assert np.abs(jump).max() <= 1e-9, (k, order, jump)
-        # Not imposed: the optimum is smooth in the 5th and 6th derivatives as well.
-        for order in (5, 6):
             size = 1.0 + np.abs(_leg_derivative(w, k, order, 1.0)).max()
             jump = _leg_derivative(w, k, order, 1.0) - _leg_derivative(w, k + 1, order, 0.0)
-            assert np.abs(jump).max() <= 1e-7 * size, (k, order, jump)
-    for order in (1, 2, 3):  # at rest at both ends
-        assert np.abs(_leg_derivative(w, 0, order, 0.0)).max() <= 1e-9
-        assert np.abs(_leg_derivative(w, len(w.points) - 2, order, 1.0)).max() <= 1e-9
+            assert np.abs(jump).max() <= 1e-9 * size, (k, order, jump)
+            if w.stop:
+                assert np.abs(_leg_derivative(w, k, order, 1.0)).max() <= 1e-9, (k, order)
+    # Just before and after each end the path's derivatives agree (it holds at rest outside),
+    # to 1e-6 of each derivative's largest size on the path (a jump would be of that size).
+    largest = np.abs(w.derivatives(w.sample_times())).max(axis=(0, 2))
+    step = 1e-9 * w.duration
+    for end in (0.0, w.duration):
+        near = w.derivatives(np.array([end - step, end, end + step]))
+        np.testing.assert_allclose(near[:, 0], np.broadcast_to(near[1, 0], (3, 3)), atol=1e-12)
+        for order in range(1, 5):
+            assert np.abs(near[:, order]).max() <= 1e-6 * largest[order], (end, order, near)
+    for order in range(1, 5):  # the polynomials themselves are at rest at the ends
+        assert np.abs(_leg_derivative(w, 0, order, 0.0)).max() <= 1e-9, order
+        assert np.abs(_leg_derivative(w, legs - 1, order, 1.0)).max() <= 1e-9, order
+    # The path is not trivially at rest: it moves along each leg.
+    middles = (w.knots[:-1] + w.knots[1:]) / 2
+    assert np.linalg.norm(w.derivatives(middles)[:, 1], axis=1).min() > 0.1
 
 
 def test_waypoints_are_the_minimum_of_the_snap_cost() -> None:
     """No feasible perturbation (in the null space of the constraints) lowers the cost."""
     w = Waypoints([[0, 0, 0], [1, 2, 1], [3, 1, 0], [4, 4, 2]], times=[0.0, 2.0, 3.5, 6.0])
     durations = np.diff(w.knots)
-    width = 8
+    width = DEGREE + 1
 
     def cost(c: np.ndarray) -> float:
         legs = c.reshape(-1, width)
         return float(
-            sum(leg @ _snap_cost(7) @ leg / T**7 for leg, T in zip(legs, durations, strict=True))
+            sum(
+                leg @ _snap_cost(DEGREE) @ leg / T**7
+                for leg, T in zip(legs, durations, strict=True)
+            )
         )
 
     rows = []
     for i in range(3):
         for tau in (0.0, 1.0):
             row = np.zeros(3 * width)
-            row[i * width : (i + 1) * width] = _row(7, 0, tau)
+            row[i * width : (i + 1) * width] = _row(DEGREE, 0, tau)
             rows.append(row)
-    for order in (1, 2, 3):
+    for order in (1, 2, 3, 4):
         for leg, tau in ((0, 0.0), (2, 1.0)):
             row = np.zeros(3 * width)
-            row[leg * width : (leg + 1) * width] = _row(7, order, tau)
+            row[leg * width : (leg + 1) * width] = _row(DEGREE, order, tau)
             rows.append(row)
     for i in range(2):
         for order in range(1, 5):
             row = np.zeros(3 * width)
-            row[i * width : (i + 1) * width] = _row(7, order, 1.0) / durations[i] ** order
+            row[i * width : (i + 1) * width] = _row(DEGREE, order, 1.0) / durations[i] ** order
             row[(i + 1) * width : (i + 2) * width] = (
-                -_row(7, order, 0.0) / durations[i + 1] ** order
+                -_row(DEGREE, order, 0.0) / durations[i + 1] ** order
             )
             rows.append(row)
     directions = null_space(np.array(rows))
-    assert directions.shape[1] == 3 * width - len(rows) == 4
+    assert directions.shape[1] == 3 * width - len(rows) == 8
     rng = np.random.default_rng(1)
     for axis in range(3):
         best = w.coefficients[:, :, axis].ravel()
@@ -292,7 +322,7 @@ def test_waypoints_with_stops_fly_straight_legs_and_rest_at_each_point() -> None
         fixed = 1 if k % 2 == 0 else 0
         np.testing.assert_allclose(p[inside, 0, fixed], SQUARE[k][fixed], atol=1e-12)
     for k in range(1, 4):
-        for order in (1, 2, 3):
+        for order in (1, 2, 3, 4):
             assert np.abs(_leg_derivative(w, k - 1, order, 1.0)).max() <= 1e-9
             assert np.abs(_leg_derivative(w, k, order, 0.0)).max() <= 1e-9
     assert np.linalg.norm(p[:, 1], axis=1).max() == pytest.approx(1.0, rel=1e-4)

@@ -8,7 +8,8 @@ equations, ``p̈ = (U1/m) b3(φ, θ, ψ) − g e3 − D ṗ`` with the thrust di
     a = p̈ + D ṗ + g e3,   U1 = m |a|,   b3 = a / |a|,
     φ = asin(b3x sψ − b3y cψ),   θ = atan2(b3x cψ + b3y sψ, b3z),
 
-(the tilt inversion of the position loops, exact here), and the attitude equations solved for
+(the tilt inversion of the position loops, exact here; ``a_z > 0``, thrust pointing up, is
+required, else the pitch would pass 90°), and the attitude equations solved for
 the inputs,
 
     U2 = (φ̈ − a1 θ̇ψ̇ + a2 θ̇ Ω_r + f1 φ̇) / bx,   U3 = (θ̈ − a3 φ̇ψ̇ − a4 φ̇ Ω_r + f2 θ̇) / by,
@@ -17,7 +18,8 @@ the inputs,
 with ``Ω_r`` the residual rotor speed of the same inputs (a fixed point, solved by iteration:
 the gyroscopic term is small, so it contracts fast). Drag is included throughout. The
 derivatives of φ and θ come from :class:`quadtrack.jets.Jet` (exact chain rule): they need the
-path's jerk and snap. Valid while ``|a| > 0`` (the thrust never has to vanish) and ``|φ| < 90°``.
+path's jerk and snap. Valid while ``a_z > 0`` (the thrust points up, so ``|a| > 0`` too) and
+``|φ| < 90°``.
 """
 
 from __future__ import annotations
@@ -55,6 +57,28 @@ def _drag_and_gravity(params: QuadrotorParams) -> tuple[np.ndarray, float]:
     return np.array([c[dynamics.C_F5], c[dynamics.C_F6], c[dynamics.C_F4]]), float(c[dynamics.C_G])
 
 
+def vertical_need(position: np.ndarray, params: QuadrotorParams) -> tuple[np.ndarray, float]:
+    """``z̈ + f4 ż`` [m/s²], the vertical acceleration the thrust works against, and ``g``.
+
+    The thrust points up where ``z̈ + f4 ż > −g`` (``a_z > 0`` in the module docstring).
+
+    Parameters
+    ----------
+    position : ndarray, shape (n, 5, 3)
+        As for :func:`attitude`.
+    params : QuadrotorParams
+        The vehicle (its vertical drag ``f4`` and gravity).
+
+    Returns
+    -------
+    need : ndarray, shape (n,)
+    g : float
+        [m/s²].
+    """
+    drag, g = _drag_and_gravity(params)
+    return position[:, 2, 2] + drag[2] * position[:, 1, 2], g
+
+
 def attitude(position: np.ndarray, yaw: np.ndarray, params: QuadrotorParams) -> np.ndarray:
     """Nominal roll and pitch with their rates and accelerations.
 
@@ -75,7 +99,8 @@ def attitude(position: np.ndarray, yaw: np.ndarray, params: QuadrotorParams) -> 
     Raises
     ------
     ParameterError
-        Where the path needs zero thrust (free fall, ``|a| = 0``) or a roll of 90°.
+        Where the path needs zero thrust (free fall, ``|a| = 0``), thrust pointing down
+        (``a_z <= 0``: a pitch beyond 90°) or a roll of 90°.
     """
     drag, g = _drag_and_gravity(params)
     lift = np.array([0.0, 0.0, g])
@@ -85,6 +110,12 @@ def attitude(position: np.ndarray, yaw: np.ndarray, params: QuadrotorParams) -> 
     dda = position[:, 4] + drag * position[:, 3]
     if np.any(np.linalg.norm(a, axis=1) <= 1e-9 * g):
         raise ParameterError("the path needs zero thrust (free fall) at some time; slow it down")
+    if np.any(a[:, 2] <= 0.0):
+        k = int(np.argmin(a[:, 2]))
+        raise ParameterError(
+            f"the path needs downward thrust at sample {k} (vertical acceleration plus drag "
+            f"{a[k, 2] - g:.3g} m/s^2 <= -g = {-g:.3g} m/s^2); slow it down"
+        )
     ax, ay, az = (jets.Jet(a[:, i], da[:, i], dda[:, i]) for i in range(3))
     norm = jets.sqrt(ax * ax + ay * ay + az * az)
     bx, by, bz = ax / norm, ay / norm, az / norm

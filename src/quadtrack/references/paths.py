@@ -10,6 +10,7 @@ for the nominal roll and pitch rates and accelerations. Paths start at ``t = 0``
 from __future__ import annotations
 
 import math
+import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Protocol
@@ -22,6 +23,18 @@ from quadtrack.errors import ConfigurationError, ParameterError
 
 ORDERS = 5  # value, velocity, acceleration, jerk, snap
 SNAP = 4  # the derivative a minimum-snap path minimises
+# A waypoint leg (and a take-off) lasts at least a millisecond, the default step, and at most
+# 1e6 s (11.6 days): outside, its snap (∝ T⁻⁴) describes nothing a vehicle flies.
+LEG_TIMES = (1e-3, 1e6)  # [s]
+# The shortest waypoint leg lasts at least this fraction of the longest: the scaled KKT
+# system's condition grows like (longest / shortest)^7 (its reciprocal, in the 1-norm, about
+# 1e-15 at 1/10, 1e-22 at 1/100, 1e-29 at 1/1000), and beyond 1/100 the solved path misses its
+# waypoints by more than about 1e-9 of the path's extent (1e-6 at 1/1000, metres at 1e-6).
+LEG_RATIO = 1e-2
+# Samples per period, leg or take-off where a path is searched for its extremes: over a period,
+# a sinusoid's sampled minimum misses the true one by at most (π/1024)²/2 = 5e-6 of its amplitude
+# (2e-5 for the figure-8's vertical motion, two periods per figure).
+SAMPLES = 1025
 
 
 class Path(Protocol):
@@ -30,6 +43,13 @@ class Path(Protocol):
     @property
     def duration(self) -> float:
         """Time the path takes [s]; ``inf`` for a periodic path that never ends."""
+        ...
+
+    def sample_times(self) -> np.ndarray:
+        """Times [s] dense enough to find the extremes of the path's derivatives.
+
+        One period of a periodic path, or every leg of a path that ends.
+        """
         ...
 
     def derivatives(self, t: np.ndarray) -> np.ndarray:
@@ -87,6 +107,11 @@ class Helix:
     def duration(self) -> float:
         return math.inf
 
+    def sample_times(self) -> np.ndarray:
+        # Its vertical motion is the constant climb: any times do; one turn for the rest.
+        period = 2.0 * math.pi / abs(self.angular_rate) if self.angular_rate else 1.0
+        return np.linspace(0.0, period, SAMPLES)
+
     def derivatives(self, t: np.ndarray) -> np.ndarray:
         out = np.zeros((t.size, ORDERS, 3))
         cos_k, sin_k = _harmonic(t, self.angular_rate, self.phase)
@@ -129,6 +154,9 @@ class Lemniscate:
         """Speed through the centre, the highest [m/s]."""
         omega = 2.0 * math.pi / self.period
         return omega * math.hypot(self.length / 2.0, self.width)
+
+    def sample_times(self) -> np.ndarray:
+        return np.linspace(0.0, self.period, SAMPLES)
 
     def derivatives(self, t: np.ndarray) -> np.ndarray:
         omega = 2.0 * math.pi / self.period
@@ -199,14 +227,20 @@ def polynomial_derivatives(
 class Waypoints:
     """A minimum-snap path through waypoints, at rest at the first and the last.
 
-    One polynomial of degree 7 per leg, in normalised time ``τ = (t − t_i)/T_i``. The path
+    One polynomial of degree 9 per leg, in normalised time ``τ = (t − t_i)/T_i``. The path
     minimises ``∫ |p⁗|² dt`` subject to: passing through every waypoint at its time, zero
-    velocity, acceleration and jerk at both ends, and continuity of velocity through snap at
-    each interior waypoint (or, with ``stop``, rest there). This equality-constrained
-    quadratic programme is solved exactly from its KKT system with ``scipy.linalg.solve`` (one
-    factorisation for the three axes).
-    Its optimum is continuous in the 5th and 6th derivatives as well (a property of the
-    optimum, checked by the tests, not imposed).
+    velocity, acceleration, jerk and snap at both ends, and continuity of velocity through snap
+    at each interior waypoint (or, with ``stop``, rest there through snap). The path is thus
+    continuous through snap everywhere, also where it comes to rest (it holds still before its
+    start and after its end). This equality-constrained quadratic programme is solved exactly
+    from its KKT system with ``scipy.linalg.solve`` (one factorisation for the three axes), in
+    units of the shortest leg's time, so that its accuracy does not depend on the time scale.
+
+    Degree 7 would be the unconstrained optimum's degree, but it cannot also bring the snap to
+    0 at an end (a single leg from rest to rest through jerk already takes its 8 coefficients);
+    degree 9 can, at the price of a higher snap cost than a path whose snap jumps at its ends
+    (a quarter more on a 2 m square in legs of 2 s), and of the 5th and 6th derivatives, which
+    jump at the interior waypoints.
 
     Parameters
     ----------
@@ -214,26 +248,27 @@ class Waypoints:
         At least two waypoints [m]; consecutive points must differ.
     times : sequence of float, optional
         Arrival time at each waypoint [s], increasing from 0. Exactly one of ``times`` and
-        ``max_speed`` is given.
+        ``max_speed`` is given. Each leg lasts 1 ms to 1e6 s (:data:`LEG_TIMES`), and the
+        shortest at least 1/100 of the longest (:data:`LEG_RATIO`).
     max_speed : float, optional
         Highest speed of the path [m/s]: legs get times proportional to their length, then all
         times are scaled together (which keeps the minimum-snap shape) so that the peak speed,
-        found on a grid of 400 points per leg, equals ``max_speed``.
+        found on a grid of 400 points per leg, equals ``max_speed``. The leg times are bounded as
+        for ``times``, so the shortest leg is at least 1/100 of the longest in length.
     stop : bool
-        Come to rest at every waypoint (velocity, acceleration and jerk zero there): each leg is
-        then a straight line, continuous through jerk, its snap jumping at a stop. Without stops
-        the path keeps moving through the interior waypoints, continuous through snap, and
-        rounds, and overshoots, sharp corners.
+        Come to rest at every waypoint (velocity, acceleration, jerk and snap zero there): each
+        leg is then a straight line. Without stops the path keeps moving through the interior
+        waypoints, and rounds, and overshoots, sharp corners.
     """
 
     points: Sequence[Sequence[float]]
     times: Sequence[float] | None = None
     max_speed: float | None = None
     stop: bool = False
-    coefficients: np.ndarray = field(init=False, repr=False, compare=False)  # (legs, 8, 3)
+    coefficients: np.ndarray = field(init=False, repr=False, compare=False)  # (legs, 10, 3)
     knots: np.ndarray = field(init=False, repr=False, compare=False)  # (legs + 1,) [s]
 
-    DEGREE = 7
+    DEGREE = 9
 
     def __post_init__(self) -> None:
         pts = [_point("Waypoints", f"points[{i}]", p) for i, p in enumerate(self.points)]
@@ -257,10 +292,20 @@ class Waypoints:
             if times[0] != 0.0 or np.any(np.diff(times) <= 0.0):
                 raise ParameterError("Waypoints.times must start at 0 and increase")
             durations = np.diff(times)
+            _check_leg_spread(durations, "times", "s", "space the times more evenly")
+            _check_leg_times(durations, "Waypoints.times:", "times")
             object.__setattr__(self, "times", tuple(float(v) for v in times))
         else:
-            speed = positive("Waypoints", "max_speed", self.max_speed)
-            durations = legs / speed
+            object.__setattr__(
+                self, "max_speed", positive("Waypoints", "max_speed", self.max_speed)
+            )
+            _check_leg_spread(
+                legs,
+                "points",
+                "m",
+                "with max_speed the leg times follow the lengths: drop a waypoint or give times",
+            )
+            durations = legs / legs.max()  # scaled to max_speed below
         object.__setattr__(self, "points", tuple(pts))
         if not isinstance(self.stop, bool):
             raise ConfigurationError(f"Waypoints.stop must be true or false, got {self.stop!r}")
@@ -268,7 +313,8 @@ class Waypoints:
         if self.max_speed is not None:
             # Scaling every leg's time by s keeps the τ-coefficients (the constraints and the
             # cost scale alike) and divides every speed by s.
-            durations = durations * self._peak_speed(coefficients, durations) / self.max_speed
+            durations = durations * (self._peak_speed(coefficients, durations) / self.max_speed)
+            _check_leg_times(durations, f"Waypoints.max_speed = {self.max_speed:g} m/s:", "points")
         object.__setattr__(self, "coefficients", coefficients)
         object.__setattr__(self, "knots", np.concatenate([[0.0], np.cumsum(durations)]))
 
@@ -289,32 +335,41 @@ class Waypoints:
             rhs.append(value)
 
         zero = np.zeros(3)
-        for i, T in enumerate(durations):
-            # ∫ snap² dt = T^-7 ∫ (d⁴p/dτ⁴)² dτ; scaled by T^7 of the longest leg for balance.
+        # Time is measured in units of the shortest leg, which makes the system independent of
+        # the time scale: ∫ snap² dt = T^-7 ∫ (d⁴p/dτ⁴)² dτ, and d^r/dt^r = T^-r d^r/dτ^r.
+        relative = durations.min() / durations
+        rest = range(1, SNAP + 1)  # velocity through snap
+        for i in range(n_legs):
             sl = slice(i * width, (i + 1) * width)
-            cost[sl, sl] = block * (durations.max() / T) ** 7
+            cost[sl, sl] = block * relative[i] ** 7
             constraint([(i, _row(cls.DEGREE, 0, 0.0))], points[i])
             constraint([(i, _row(cls.DEGREE, 0, 1.0))], points[i + 1])
-        for order in (1, 2, 3):  # at rest at both ends
+        for order in rest:  # at rest at both ends
             constraint([(0, _row(cls.DEGREE, order, 0.0))], zero)
-            last = _row(cls.DEGREE, order, 1.0)
-            constraint([(n_legs - 1, last)], zero)
+            constraint([(n_legs - 1, _row(cls.DEGREE, order, 1.0))], zero)
         for i in range(n_legs - 1):
-            for order in range(1, SNAP if stop else 1):  # at rest on both sides of a stop
+            for order in rest if stop else ():  # at rest on both sides of a stop
                 constraint([(i, _row(cls.DEGREE, order, 1.0))], zero)
                 constraint([(i + 1, _row(cls.DEGREE, order, 0.0))], zero)
-            # d^r/dt^r = T^-r d^r/dτ^r, continuous; a leg from rest to rest has no freedom
-            # left (8 conditions on 8 coefficients), so its snap jumps at a stop.
-            for order in range(1, 1 if stop else SNAP + 1):
+            # A leg from rest to rest has no freedom left (10 conditions on 10 coefficients).
+            for order in () if stop else rest:
                 constraint(
-                    [(i, _row(cls.DEGREE, order, 1.0) / durations[i] ** order),
-                     (i + 1, -_row(cls.DEGREE, order, 0.0) / durations[i + 1] ** order)],
+                    [(i, _row(cls.DEGREE, order, 1.0) * relative[i] ** order),
+                     (i + 1, -_row(cls.DEGREE, order, 0.0) * relative[i + 1] ** order)],
                     zero,
                 )  # fmt: skip
-        a = np.array(rows)
+        a, b = np.array(rows), np.array(rhs)
+        # Each constraint row scaled to a largest entry of 1 and the cost to one of 1: the same
+        # solution, the multipliers rescaled (it halves the error at the waypoints).
+        row_scale = 1.0 / np.abs(a).max(axis=1, keepdims=True)
+        a, b = a * row_scale, b * row_scale
         m = a.shape[0]
-        kkt = np.block([[2.0 * cost, a.T], [a, np.zeros((m, m))]])
-        solution = linalg.solve(kkt, np.concatenate([np.zeros((n, 3)), np.array(rhs)]))
+        kkt = np.block([[2.0 * cost / np.abs(cost).max(), a.T], [a, np.zeros((m, m))]])
+        with warnings.catch_warnings():
+            # scipy warns below rcond = eps; the leg-time ratio bound keeps the solution accurate
+            # to about 1e-9 of the path's extent there (LEG_RATIO), which the tests check.
+            warnings.simplefilter("ignore", linalg.LinAlgWarning)
+            solution = linalg.solve(kkt, np.concatenate([np.zeros((n, 3)), b]))
         return np.asarray(solution[:n].reshape(n_legs, width, 3))
 
     @classmethod
@@ -330,6 +385,9 @@ class Waypoints:
     def duration(self) -> float:
         return float(self.knots[-1])
 
+    def sample_times(self) -> np.ndarray:
+        return np.linspace(self.knots[:-1], self.knots[1:], SAMPLES, axis=1).ravel()
+
     def derivatives(self, t: np.ndarray) -> np.ndarray:
         """Position and four derivatives; before 0 and after the end, at rest at the ends."""
         clamped = np.clip(t, 0.0, self.duration)
@@ -340,3 +398,26 @@ class Waypoints:
         out = polynomial_derivatives(self.coefficients[leg], tau, durations)
         out[(t < 0.0) | (t > self.duration), 1:] = 0.0
         return out
+
+
+def _check_leg_spread(sizes: np.ndarray, key: str, unit: str, remedy: str) -> None:
+    """Refuse legs (times or lengths) whose shortest is below LEG_RATIO of the longest."""
+    k = int(np.argmin(sizes))
+    if sizes[k] < LEG_RATIO * sizes.max():
+        raise ParameterError(
+            f"Waypoints.{key}: the shortest leg ({key}[{k}] to {key}[{k + 1}], {sizes[k]:.3g} "
+            f"{unit}) is less than 1/{1 / LEG_RATIO:g} of the longest ({sizes.max():.3g} {unit}); "
+            f"{remedy}"
+        )
+
+
+def _check_leg_times(durations: np.ndarray, what: str, key: str) -> None:
+    """Refuse leg times [s] outside LEG_TIMES; ``what`` heads the message."""
+    low, high = LEG_TIMES
+    outside = (durations < low) | (durations > high)
+    if np.any(outside):
+        k = int(np.flatnonzero(outside)[0])
+        raise ParameterError(
+            f"{what} leg {key}[{k}] to {key}[{k + 1}] lasts {durations[k]:.3g} s; each leg lasts "
+            f"{low:g} s to {high:g} s"
+        )

@@ -15,9 +15,17 @@ import numpy as np
 
 from quadtrack import flatness, jets
 from quadtrack._validate import finite, positive
-from quadtrack.errors import ConfigurationError
+from quadtrack.errors import ConfigurationError, ParameterError
 from quadtrack.params import QuadrotorParams
-from quadtrack.references.paths import ORDERS, Path, _point, _row, polynomial_derivatives
+from quadtrack.references.paths import (
+    LEG_TIMES,
+    ORDERS,
+    SAMPLES,
+    Path,
+    _point,
+    _row,
+    polynomial_derivatives,
+)
 
 YAW_MODES = ("constant", "rate", "velocity")
 
@@ -88,11 +96,17 @@ class Takeoff:
     it begins at the path's first point: a smooth start from hover onto a moving path.
     """
 
-    duration: float  # [s]
+    duration: float  # [s], 1 ms to 1e6 s (paths.LEG_TIMES, as a waypoint leg)
     start: tuple[float, float, float] | None = None  # [m]; None: the path's first point
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "duration", positive("Takeoff", "duration", self.duration))
+        duration = positive("Takeoff", "duration", self.duration)
+        low, high = LEG_TIMES
+        if not low <= duration <= high:
+            raise ParameterError(
+                f"Takeoff.duration must be in [{low:g}, {high:g}] s, got {duration!r}"
+            )
+        object.__setattr__(self, "duration", duration)
         if self.start is not None:
             object.__setattr__(self, "start", _point("Takeoff", "start", self.start))
 
@@ -136,6 +150,39 @@ class Trajectory:
                 f"{type(self.path).__name__}"
             )
 
+    def check_thrust(self, params: QuadrotorParams) -> None:
+        """Refuse a trajectory that needs the thrust to point down (a tilt beyond 90°).
+
+        The take-off and one period (or every leg) of the path are sampled densely
+        (:data:`~quadtrack.references.paths.SAMPLES` per period, leg or take-off).
+
+        Raises
+        ------
+        ParameterError
+            Naming the worst time and its vertical acceleration.
+        """
+        times = self.path.sample_times() + self.path_start
+        if self.takeoff is not None:
+            times = np.concatenate([np.linspace(0.0, self.takeoff.duration, SAMPLES), times])
+        self._refuse_downward_thrust(times, self.position(times), params)
+
+    def _refuse_downward_thrust(
+        self, times: np.ndarray, position: np.ndarray, params: QuadrotorParams
+    ) -> None:
+        need, g = flatness.vertical_need(position, params)
+        k = int(np.argmin(need))
+        if need[k] > -g:
+            return
+        part, remedy = (
+            ("the take-off", "lengthen it")
+            if times[k] < self.path_start
+            else ("the path", "slow it down")
+        )
+        raise ParameterError(
+            f"{part} needs downward thrust at t = {times[k]:.3g} s (vertical acceleration plus "
+            f"drag {need[k]:.3g} m/s^2 <= -g = {-g:.3g} m/s^2); {remedy}"
+        )
+
     @property
     def path_start(self) -> float:
         """Time the path begins [s] (the take-off's duration, or 0)."""
@@ -178,12 +225,20 @@ class Trajectory:
         -------
         ndarray, shape (n, 6, 3)
             Channels (φ, θ, ψ, z, x, y) × (value, rate, acceleration).
+
+        Raises
+        ------
+        ParameterError
+            Where, at one of the times, the trajectory needs the thrust to point down (see
+            :meth:`check_thrust`).
         """
         times = np.atleast_1d(np.asarray(t, dtype=float))
+        vehicle = params or QuadrotorParams.preset("paper")
         position = self.position(times)
+        self._refuse_downward_thrust(times, position, vehicle)
         yaw = self.yaw.evaluate(times, position)
         out = np.empty((times.size, 6, 3))
-        out[:, 0:2] = flatness.attitude(position, yaw, params or QuadrotorParams.preset("paper"))
+        out[:, 0:2] = flatness.attitude(position, yaw, vehicle)
         out[:, 2] = yaw
         out[:, 3] = position[:, :3, 2].reshape(-1, 3)
         out[:, 4] = position[:, :3, 0]

@@ -322,10 +322,13 @@ def _path(r: _Reader, table: dict[str, Any]) -> Trajectory:
         lead = r.table(table, "takeoff", "path.")
         r.keys(lead, ("duration", "start"), "path.takeoff.")
         start = r.numbers(lead, "start", "path.takeoff.", length=3) if "start" in lead else None
-        takeoff = Takeoff(
-            r.number(lead, "duration", "path.takeoff.", positive=True),
-            None if start is None else (start[0], start[1], start[2]),
-        )
+        try:
+            takeoff = Takeoff(
+                r.number(lead, "duration", "path.takeoff.", positive=True),
+                None if start is None else (start[0], start[1], start[2]),
+            )
+        except QuadtrackError as error:
+            raise r.rekeyed("path.takeoff", Takeoff, error) from None
     return Trajectory(shape, yaw, takeoff)
 
 
@@ -616,6 +619,11 @@ def parse(data: dict[str, Any], source: str) -> Scenario:
         bounds=_bounds(r, r.table(data, "tune", "")),
         source=source,
     )
+    if isinstance(reference, Trajectory):
+        try:
+            reference.check_thrust(scenario.params)
+        except QuadtrackError as error:
+            raise r.fail("path", str(error)) from None
     try:
         plants.check_plant(scenario.plant, scenario.variant)
     except QuadtrackError as error:
