@@ -144,7 +144,7 @@ class Trajectory:
     takeoff: Takeoff | None = None
 
     def __post_init__(self) -> None:
-        if not hasattr(self.path, "derivatives"):
+        if not all(hasattr(self.path, name) for name in ("derivatives", "sample_times")):
             raise ConfigurationError(
                 f"Trajectory.path must be a Helix, Lemniscate or Waypoints, got "
                 f"{type(self.path).__name__}"
