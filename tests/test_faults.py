@@ -136,12 +136,14 @@ def test_rotor_limit_event_and_its_first_time(params: qt.QuadrotorParams) -> Non
 
 
 def test_rotor_limit_event_with_rotor_limits(params: qt.QuadrotorParams) -> None:
-    # A vehicle whose top speed cannot hover: every command is beyond omega_max.
+    # Rotors with 10 % of speed to spare above hover: a 1 m climb at once asks for more.
     hover_speed = math.sqrt(params.m * params.g / (4 * params.b))
-    weak = qt.QuadrotorParams.preset("os4", omega_min=0.0, omega_max=0.9 * hover_speed)
-    r = qt.simulate(make("lqr"), params=weak, duration=0.05)
+    weak = qt.QuadrotorParams.preset("os4", omega_min=0.0, omega_max=1.1 * hover_speed)
+    climb = qt.Reference(initial={"z": 1.0})
+    r = qt.simulate(make("lqr"), params=weak, reference=climb, duration=0.05)
     assert dict(r.run_events())[qt.Event.ROTOR_LIMIT] == 0.0
-    assert np.all(r.rotor_speeds <= 0.9 * hover_speed * (1 + 1e-12))
+    assert np.all(r.rotor_speeds <= 1.1 * hover_speed * (1 + 1e-12))
+    assert np.max(r.rotor_speeds) == pytest.approx(1.1 * hover_speed, rel=1e-12)
 
 
 def test_event_state_is_the_true_state_at_the_event(params: qt.QuadrotorParams) -> None:

@@ -82,12 +82,13 @@ def test_the_template_as_it_is_holds_only_the_required_keys() -> None:
 def test_every_default_of_the_template_is_the_loaders_default() -> None:
     text = uncommented(template_text(), examples=False)
     data = tomllib.loads(text)
-    # everything but the tables without defaults (reference, path, disturbance, noise) is
-    # written out
+    # everything but the tables without defaults (reference, path, disturbance, noise) and
+    # [tracking] (which needs a [path]) is written out
     assert set(schema.TOP_KEYS) - set(data) == {
         "control_period",
         "reference",
         "path",
+        "tracking",
         "disturbance",
         "noise",
     }
