@@ -169,6 +169,8 @@ ARG_TRIGGERS = {
     "--scenarios: give at least one scenario": ["compare", "--scenarios", ","],
     "--scenarios: two scenarios are named 'X'; give each file its own name":
         ["compare", "--scenarios", "I,I", "--out", "cmp"],
+    "seed: the samplers take an integer in [0, 4294967295], got VALUE":
+        ["tune", "I", "--controller", "pd", "--seed", str(10**30)],
     "--trials-per-dimension: the tuning budget applies to --tuned only; add --tuned":
         ["compare", "--trials-per-dimension", "5"],
     "a chunk of N runs would record N GiB; use a smaller --chunk (limit 4 GiB)":

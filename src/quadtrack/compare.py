@@ -1,10 +1,10 @@
 """Every controller on every scenario: the cells of a leaderboard, computed once and kept.
 
 A comparison runs each controller of :data:`quadtrack.controllers.REGISTRY` (or a chosen few)
-on each case of each chosen scenario (by default every built-in scenario ``quadtrack list``
-shows), at its default gains and, with ``tuned``, again with its gains tuned by one search
-shared by all: the same sampler, number of trials, seed and objective on the scenario's first
-case (:func:`quadtrack.tuning.tune`, starting from the defaults), so that no controller is
+that can do a scenario's task (:func:`applicability`: the others are listed, not run) on each
+case of each chosen scenario (by default every built-in scenario ``quadtrack list`` shows), at
+its default gains and, with ``tuned``, again with its gains tuned by one search shared by all:
+the same sampler, seed, objective and trials per searched gain on the scenario's first case (:func:`quadtrack.tuning.tune`, starting from the defaults), so that no controller is
 compared at gains tuned harder than another's. With ``montecarlo = N`` each cell also runs an
 N-run robustness campaign (:func:`quadtrack.montecarlo.run_campaign`) with the same gains.
 
@@ -294,6 +294,9 @@ def _check(chosen: tuple[str, ...], montecarlo: int | None, budget: Budget | Non
     ):
         raise ParameterError(f"montecarlo must be an integer >= 1, got {montecarlo!r}")
     if budget is not None:
+        from quadtrack.tuning import check_seed
+
+        check_seed(budget.seed)
         per = budget.trials_per_dimension
         if isinstance(per, bool) or not isinstance(per, int) or per < 1:
             raise ParameterError(f"trials_per_dimension must be an integer >= 1, got {per!r}")

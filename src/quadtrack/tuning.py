@@ -297,6 +297,16 @@ def _evaluate(
     return objective_value(result, scenario, controller, objective, constraints)
 
 
+# The samplers' random generators take 32-bit seeds.
+MAX_SEED = 2**32 - 1
+
+
+def check_seed(seed: object) -> None:
+    """Refuse a sampler seed outside ``[0, MAX_SEED]`` (Optuna's samplers take 32 bits)."""
+    if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed <= MAX_SEED:
+        raise ParameterError(f"seed: the samplers take an integer in [0, {MAX_SEED}], got {seed!r}")
+
+
 def tune(
     scenario: Scenario,
     controller: str,
@@ -342,6 +352,7 @@ def tune(
     for label, count in (("trials", trials), ("batch", batch)):
         if isinstance(count, bool) or not isinstance(count, int) or count < 1:
             raise ParameterError(f"{label} must be an integer >= 1, got {count!r}")
+    check_seed(seed)
     space = search_space(scenario, controller)
     out = Path(directory)
     out.mkdir(parents=True, exist_ok=True)
