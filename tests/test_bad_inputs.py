@@ -355,8 +355,16 @@ ARG_CASES: list[tuple[str, list[str], str]] = [
     ("compare-mc-zero", ["compare", "--montecarlo", "0"], "montecarlo must be an integer >= 1"),
     ("compare-mc-negative", ["compare", "--montecarlo", "-3"], "montecarlo"),
     ("compare-mc-text", ["compare", "--montecarlo", "many"], "--montecarlo"),
-    ("compare-trials-zero", ["compare", "--tuned", "--trials", "0"], "trials must be"),
-    ("compare-trials-untuned", ["compare", "--trials", "5"], "--trials: the tuning budget"),
+    (
+        "compare-trials-zero",
+        ["compare", "--tuned", "--trials-per-dimension", "0"],
+        "trials_per_dimension must be",
+    ),
+    (
+        "compare-trials-untuned",
+        ["compare", "--trials-per-dimension", "5"],
+        "--trials-per-dimension: the tuning budget",
+    ),
     ("compare-objective", ["compare", "--tuned", "--objective", "fast"], "--objective"),
     ("compare-out", ["compare", "--out", "notes.toml/x"], "--out notes.toml/x: cannot write"),
 ]

@@ -102,7 +102,7 @@ def test_nothing_heavy_is_imported_at_start(code: str) -> None:
 def test_cache_folder_is_named_after_version_and_compiled_sources(
     monkeypatch: pytest.MonkeyPatch,
 ) -> None:
-    from quadtrack.engine import compile_cache
+    from quadtrack import compile_cache
 
     monkeypatch.delenv("NUMBA_CACHE_DIR", raising=False)
     monkeypatch.setenv("XDG_CACHE_HOME", "/cache-root")

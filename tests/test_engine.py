@@ -12,10 +12,9 @@ from scipy.integrate import solve_ivp
 
 import quadtrack as qt
 from conftest import open_loop_law, zero_law
-from quadtrack import dynamics
+from quadtrack import codes, dynamics
 from quadtrack.controllers import PD, ZERO_MEMORY, BoundController
 from quadtrack.disturbances import Disturbance, MeasurementNoise, Sinusoid
-from quadtrack.engine import codes
 from quadtrack.engine.tableau import SCHEMES, ButcherTableau
 from quadtrack.errors import ConfigurationError, ParameterError
 

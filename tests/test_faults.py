@@ -15,8 +15,8 @@ import pytest
 from numba import njit
 
 import quadtrack as qt
+from quadtrack import codes
 from quadtrack.controllers import SMCBS, ZERO_MEMORY, make
-from quadtrack.engine import codes
 from quadtrack.errors import ParameterError
 
 

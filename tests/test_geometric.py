@@ -12,7 +12,7 @@ from scipy.spatial.transform import Rotation
 
 import quadtrack as qt
 from law_checks import assert_batch_equals_single, assert_compiled_equals_python, command
-from quadtrack import dynamics, scenarios
+from quadtrack import dynamics, layout, scenarios
 from quadtrack.controllers import Geometric, GeometricGains
 from quadtrack.errors import ParameterError
 from quadtrack.kernels.laws.geometric import (
@@ -175,10 +175,10 @@ def test_hover_gains_give_the_textbook_linearisation(paper: qt.QuadrotorParams) 
     # are PDs on the angle error with the desired tilt θ_d = a_x/g, φ_d = −a_y/g of the PD
     # position loop; yaw a PD. Numerical Jacobian of the compiled law against these entries.
     k = GeometricGains()
-    c = dynamics.coefficients(paper)
+    c = layout.coefficients(paper)
     g, m = paper.g, paper.m
-    bx, by, bz = c[dynamics.C_BX], c[dynamics.C_BY], c[dynamics.C_BZ]
-    f = [c[dynamics.C_F1 + i] for i in range(6)]  # f1..f6
+    bx, by, bz = c[layout.C_BX], c[layout.C_BY], c[layout.C_BZ]
+    f = [c[layout.C_F1 + i] for i in range(6)]  # f1..f6
     expected = np.zeros((4, 12))
     expected[0, 6], expected[0, 7] = -m * k.kx_z, -m * (k.kv_z - f[3])
     expected[1, 0], expected[1, 1] = -k.kr_att / bx, -(k.komega_att - f[0]) / bx

@@ -14,15 +14,15 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from quadtrack import cli, dynamics, flatness
+from quadtrack import cli, flatness, layout
 from quadtrack.errors import ParameterError
 from quadtrack.params import QuadrotorParams
 from quadtrack.references import Helix, Lemniscate, Takeoff, Trajectory, Waypoints
 from quadtrack.references.paths import _row
 
 PAPER = QuadrotorParams.preset("paper")
-G = float(dynamics.coefficients(PAPER)[dynamics.C_G])
-F4 = float(dynamics.coefficients(PAPER)[dynamics.C_F4])  # vertical drag [1/s]
+G = float(layout.coefficients(PAPER)[layout.C_G])
+F4 = float(layout.coefficients(PAPER)[layout.C_F4])  # vertical drag [1/s]
 # The unique degree-9 polynomial from 0 to 1 at rest through snap at both ends.
 SMOOTHSTEP = np.polynomial.Polynomial([0, 0, 0, 0, 0, 126, -420, 540, -315, 70])
 

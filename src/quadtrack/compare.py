@@ -4,8 +4,9 @@ A comparison runs each controller of :data:`quadtrack.controllers.REGISTRY` (or 
 that can do a scenario's task (:func:`applicability`: the others are listed, not run) on each
 case of each chosen scenario (by default every built-in scenario ``quadtrack list`` shows), at
 its default gains and, with ``tuned``, again with its gains tuned by one search shared by all:
-the same sampler, seed, objective and trials per searched gain on the scenario's first case (:func:`quadtrack.tuning.tune`, starting from the defaults), so that no controller is
-compared at gains tuned harder than another's. With ``montecarlo = N`` each cell also runs an
+the same sampler, seed, objective and trials per searched gain on the scenario's first case
+(:func:`quadtrack.tuning.tune`, starting from the defaults), so that no controller is compared
+at gains tuned harder than another's. With ``montecarlo = N`` each cell also runs an
 N-run robustness campaign (:func:`quadtrack.montecarlo.run_campaign`) with the same gains.
 
 One cell is one controller, one gain set (``default`` or ``tuned``), one case of one scenario.

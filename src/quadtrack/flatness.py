@@ -28,7 +28,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from quadtrack import dynamics, jets
+from quadtrack import jets, layout
 from quadtrack.errors import ParameterError
 from quadtrack.params import QuadrotorParams
 
@@ -53,8 +53,8 @@ class Nominal:
 
 
 def _drag_and_gravity(params: QuadrotorParams) -> tuple[np.ndarray, float]:
-    c = dynamics.coefficients(params)
-    return np.array([c[dynamics.C_F5], c[dynamics.C_F6], c[dynamics.C_F4]]), float(c[dynamics.C_G])
+    c = layout.coefficients(params)
+    return np.array([c[layout.C_F5], c[layout.C_F6], c[layout.C_F4]]), float(c[layout.C_G])
 
 
 def vertical_need(position: np.ndarray, params: QuadrotorParams) -> tuple[np.ndarray, float]:
@@ -151,22 +151,20 @@ def nominal(position: np.ndarray, yaw: np.ndarray, params: QuadrotorParams) -> N
     Nominal
     """
     att = attitude(position, yaw, params)
-    c = dynamics.coefficients(params)
+    c = layout.coefficients(params)
     drag, g = _drag_and_gravity(params)
     a = position[:, 2] + drag * position[:, 1] + np.array([0.0, 0.0, g])
     (phi, dphi, ddphi), (theta, dtheta, ddtheta) = att[:, 0].T, att[:, 1].T
     psi, dpsi, ddpsi = yaw.T
     u = np.zeros((position.shape[0], 4))
     u[:, 0] = params.m * np.linalg.norm(a, axis=1)
-    u[:, 3] = (ddpsi - c[dynamics.C_A5] * dphi * dtheta + c[dynamics.C_F3] * dpsi) / c[
-        dynamics.C_BZ
-    ]
-    roll_rest = ddphi - c[dynamics.C_A1] * dtheta * dpsi + c[dynamics.C_F1] * dphi
-    pitch_rest = ddtheta - c[dynamics.C_A3] * dphi * dpsi + c[dynamics.C_F2] * dtheta
+    u[:, 3] = (ddpsi - c[layout.C_A5] * dphi * dtheta + c[layout.C_F3] * dpsi) / c[layout.C_BZ]
+    roll_rest = ddphi - c[layout.C_A1] * dtheta * dpsi + c[layout.C_F1] * dphi
+    pitch_rest = ddtheta - c[layout.C_A3] * dphi * dpsi + c[layout.C_F2] * dtheta
     omega_r = np.zeros(position.shape[0])
     for _ in range(50):
-        u[:, 1] = (roll_rest + c[dynamics.C_A2] * dtheta * omega_r) / c[dynamics.C_BX]
-        u[:, 2] = (pitch_rest - c[dynamics.C_A4] * dphi * omega_r) / c[dynamics.C_BY]
+        u[:, 1] = (roll_rest + c[layout.C_A2] * dtheta * omega_r) / c[layout.C_BX]
+        u[:, 2] = (pitch_rest - c[layout.C_A4] * dphi * omega_r) / c[layout.C_BY]
         updated = _residual_rotor_speed(u, params)
         change = np.abs(updated - omega_r)
         omega_r = updated
@@ -180,8 +178,8 @@ def nominal(position: np.ndarray, yaw: np.ndarray, params: QuadrotorParams) -> N
             f"the path needs a rotor to (nearly) stop at sample {k}, where its inputs are not "
             "unique; slow it down or turn less sharply"
         )
-    u[:, 1] = (roll_rest + c[dynamics.C_A2] * dtheta * omega_r) / c[dynamics.C_BX]
-    u[:, 2] = (pitch_rest - c[dynamics.C_A4] * dphi * omega_r) / c[dynamics.C_BY]
+    u[:, 1] = (roll_rest + c[layout.C_A2] * dtheta * omega_r) / c[layout.C_BX]
+    u[:, 2] = (pitch_rest - c[layout.C_A4] * dphi * omega_r) / c[layout.C_BY]
     state = np.stack(
         [phi, dphi, theta, dtheta, psi, dpsi, position[:, 0, 2], position[:, 1, 2],
          position[:, 0, 0], position[:, 1, 0], position[:, 0, 1], position[:, 1, 1]],

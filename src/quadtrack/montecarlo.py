@@ -29,9 +29,8 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 import quadtrack
-from quadtrack import controllers
+from quadtrack import codes, controllers
 from quadtrack._extras import require
-from quadtrack.engine import codes
 from quadtrack.engine.result import EVENTS, SimResult, Status
 from quadtrack.engine.simulate import simulate
 from quadtrack.errors import ConfigurationError, ParameterError

@@ -163,8 +163,8 @@ def rigid_body_derivative(states: object, inputs: object, params: QuadrotorParam
     -------
     ndarray, shape (n, 18)
     """
-    from quadtrack.dynamics import coefficients
     from quadtrack.kernels import rigid_body
+    from quadtrack.layout import coefficients
 
     xs = _rows("states", states, len(RIGID_BODY_STATE_NAMES))
     us = _rows("inputs", inputs, 4)

@@ -1,6 +1,6 @@
 """``quadtrack warmup``: compile the built-in kernels once, so that no later command waits.
 
-Every compiled loop lands in numba's on-disk cache (:mod:`quadtrack.engine.compile_cache`). The
+Every compiled loop lands in numba's on-disk cache (:mod:`quadtrack.compile_cache`). The
 default set is what the built-in scenarios run: each scenario's controllers in each of its cases
 and both model readings, as single runs (``run``, ``reproduce``, ``tune``) and as Monte Carlo
 batches (``montecarlo``), and the rigid-body runs of the reproduction's model-mismatch
@@ -116,6 +116,6 @@ def warm(everything: bool = False) -> list[tuple[str, float]]:
 
 def cache_folder() -> str:
     """Where the compiled kernels are kept."""
-    from quadtrack.engine.compile_cache import cache_dir
+    from quadtrack.compile_cache import cache_dir
 
     return str(cache_dir())

@@ -19,7 +19,7 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 
-from quadtrack import dynamics
+from quadtrack import layout
 from quadtrack._validate import positive
 from quadtrack.controllers.base import BoundController
 from quadtrack.errors import ParameterError
@@ -80,7 +80,7 @@ class Backstepping:
     def bind(self, params: QuadrotorParams, variant: str) -> BoundController:
         """Pack the gains with the nominal vehicle's coefficients."""
         k = self.gains
-        vector = np.zeros(G_MODEL + dynamics.N_COEFFICIENTS)
+        vector = np.zeros(G_MODEL + layout.N_COEFFICIENTS)
         vector[:12] = [getattr(k, f"a{i}") for i in range(1, 13)]
         vector[G_POSITION] = 1.0 if self.position_control else 0.0
         vector[G_LITERAL] = 1.0 if variant == "paper-literal" else 0.0
@@ -88,7 +88,7 @@ class Backstepping:
         vector[G_MIN_COS] = k.min_tilt_cos
         vector[G_MIN_U1] = k.min_thrust
         vector[G_FEEDFORWARD] = 1.0 if self.feedforward else 0.0
-        vector[G_MODEL:] = dynamics.coefficients(params)
+        vector[G_MODEL:] = layout.coefficients(params)
         from quadtrack.kernels.laws.backstepping import backstepping_law
 
         return BoundController(self.name, backstepping_law, vector)

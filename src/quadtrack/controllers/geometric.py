@@ -63,7 +63,7 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 
-from quadtrack import dynamics
+from quadtrack import layout
 from quadtrack._validate import positive
 from quadtrack.controllers.base import BoundController
 from quadtrack.errors import ParameterError
@@ -140,7 +140,7 @@ class Geometric:
     def bind(self, params: QuadrotorParams, variant: str) -> BoundController:
         """Pack the gains with the nominal vehicle's coefficients."""
         k = self.gains
-        vector = np.zeros(G_MODEL + dynamics.N_COEFFICIENTS)
+        vector = np.zeros(G_MODEL + layout.N_COEFFICIENTS)
         vector[G_KX : G_KX + 2] = [k.kx_xy, k.kx_z]
         vector[G_KV : G_KV + 2] = [k.kv_xy, k.kv_z]
         vector[G_KR : G_KR + 2] = [k.kr_att, k.kr_yaw]
@@ -151,7 +151,7 @@ class Geometric:
         vector[G_MIN_COS] = k.min_tilt_cos
         vector[G_MIN_U1] = k.min_thrust
         vector[G_FEEDFORWARD] = 1.0 if self.feedforward else 0.0
-        vector[G_MODEL:] = dynamics.coefficients(params)
+        vector[G_MODEL:] = layout.coefficients(params)
         from quadtrack.kernels.laws.geometric import geometric_law
 
         return BoundController(

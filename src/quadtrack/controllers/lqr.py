@@ -24,7 +24,7 @@ from functools import lru_cache
 
 import numpy as np
 
-from quadtrack import dynamics
+from quadtrack import dynamics, layout
 from quadtrack._validate import positive
 from quadtrack.controllers.base import BoundController
 from quadtrack.errors import ConfigurationError
@@ -109,7 +109,7 @@ class LQR:
         feedforward = self.feedforward and variant == "coupled"
         vector = np.concatenate(
             [[params.m * params.g], full.ravel(), [float(feedforward)],
-             dynamics.coefficients(params)]
+             layout.coefficients(params)]
         )  # fmt: skip
         from quadtrack.kernels.laws.lqr import lqr_law
 

@@ -37,7 +37,7 @@ from dataclasses import dataclass, field, fields
 
 import numpy as np
 
-from quadtrack import dynamics
+from quadtrack import layout
 from quadtrack._validate import positive
 from quadtrack.controllers.base import BoundController
 from quadtrack.errors import ConfigurationError, ParameterError
@@ -179,7 +179,7 @@ class NTSMC:
     def bind(self, params: QuadrotorParams, variant: str) -> BoundController:
         """Pack the gains with the nominal vehicle's coefficients."""
         k = self.gains
-        vector = np.zeros(G_MODEL + dynamics.N_COEFFICIENTS)
+        vector = np.zeros(G_MODEL + layout.N_COEFFICIENTS)
         vector[G_BETA : G_BETA + 6] = [
             k.beta_att, k.beta_att, k.beta_yaw, k.beta_z, k.beta_xy, k.beta_xy,
         ]  # fmt: skip
@@ -194,7 +194,7 @@ class NTSMC:
         vector[G_MIN_COS] = k.min_tilt_cos
         vector[G_MIN_U1] = k.min_thrust
         vector[G_FEEDFORWARD] = 1.0 if self.feedforward else 0.0
-        vector[G_MODEL:] = dynamics.coefficients(params)
+        vector[G_MODEL:] = layout.coefficients(params)
         from quadtrack.kernels.laws.ntsmc import ntsmc_law
 
         return BoundController(

@@ -48,7 +48,7 @@ from dataclasses import dataclass, field, fields
 
 import numpy as np
 
-from quadtrack import dynamics
+from quadtrack import layout
 from quadtrack._validate import non_negative, positive
 from quadtrack.controllers.base import BoundController
 from quadtrack.errors import ConfigurationError, ParameterError
@@ -154,7 +154,7 @@ class SMCBS:
     def bind(self, params: QuadrotorParams, variant: str) -> BoundController:
         """Pack the gains with the nominal vehicle's coefficients."""
         k = self.gains
-        vector = np.zeros(G_MODEL + dynamics.N_COEFFICIENTS)
+        vector = np.zeros(G_MODEL + layout.N_COEFFICIENTS)
         vector[G_ALPHA : G_ALPHA + 6] = [
             k.alpha_phi, k.alpha_theta, k.alpha_psi, k.alpha_z, k.alpha_x, k.alpha_y,
         ]  # fmt: skip
@@ -170,7 +170,7 @@ class SMCBS:
         vector[G_MIN_U1] = k.min_thrust
         vector[G_FEEDFORWARD] = 1.0 if self.feedforward else 0.0
         vector[G_INTEGRAL : G_INTEGRAL + 2] = [k.integral_z, k.integral_xy]
-        vector[G_MODEL:] = dynamics.coefficients(params)
+        vector[G_MODEL:] = layout.coefficients(params)
         from quadtrack.kernels.laws.smc_bs import smc_bs_law
 
         # The integral states σ_z, σ_x, σ_y (memory slots 0-2) exist only with integral action.

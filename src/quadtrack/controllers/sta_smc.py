@@ -35,7 +35,7 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 
-from quadtrack import dynamics
+from quadtrack import layout
 from quadtrack._validate import positive
 from quadtrack.controllers.base import BoundController
 from quadtrack.errors import ParameterError
@@ -151,7 +151,7 @@ class STASMC:
     def bind(self, params: QuadrotorParams, variant: str) -> BoundController:
         """Pack the gains with the nominal vehicle's coefficients."""
         k = self.gains
-        vector = np.zeros(G_MODEL + dynamics.N_COEFFICIENTS)
+        vector = np.zeros(G_MODEL + layout.N_COEFFICIENTS)
         vector[G_ALPHA : G_ALPHA + 6] = [
             k.alpha_att, k.alpha_att, k.alpha_yaw, k.alpha_z, k.alpha_xy, k.alpha_xy,
         ]  # fmt: skip
@@ -163,7 +163,7 @@ class STASMC:
         vector[G_MIN_COS] = k.min_tilt_cos
         vector[G_MIN_U1] = k.min_thrust
         vector[G_FEEDFORWARD] = 1.0 if self.feedforward else 0.0
-        vector[G_MODEL:] = dynamics.coefficients(params)
+        vector[G_MODEL:] = layout.coefficients(params)
         from quadtrack.kernels.laws.sta_smc import sta_smc_law
 
         return BoundController(

@@ -3,7 +3,7 @@
 Runs (vehicles) are processed in blocks of ``B`` lanes held in structure-of-arrays layout in one
 work buffer (row ``r`` of lane ``j`` at ``w[r * B + j]``). ``B`` is a compile-time constant (one
 entry point per block size: :func:`run_single` with 1 lane, :func:`run_batch` with
-:data:`~quadtrack.engine.codes.BLOCK`), so LLVM vectorises every loop over lanes; the model and
+:data:`~quadtrack.codes.BLOCK`), so LLVM vectorises every loop over lanes; the model and
 the laws are branch-free and free of libm calls (:mod:`quadtrack.kernels.trig`), so those loops
 run four vehicles per AVX2 instruction.
 
@@ -30,7 +30,7 @@ Per integration step ``n`` (time ``t_n = n dt``):
 3. one Runge-Kutta step of the plant and the law's memory, then the plant's state is settled
    onto its manifold (the rigid body's quaternion normalised); in continuous mode the law
    runs at every stage, and its stage-0 command is the command at ``t_n``. The command's
-   events (:data:`~quadtrack.engine.codes.THRUST_SINGULAR`, ``TILT_DOMAIN``, ``ROTOR_LIMIT``,
+   events (:data:`~quadtrack.codes.THRUST_SINGULAR`, ``TILT_DOMAIN``, ``ROTOR_LIMIT``,
    the plant's ``EULER_SINGULAR``) are noted with the time and state of their first
    occurrence;
 4. recorded samples are written (the measured state, the plant's own state where it differs,
@@ -50,7 +50,7 @@ from typing import Any
 
 import numpy as np
 
-from quadtrack.engine.codes import (
+from quadtrack.codes import (
     COMPLETED,
     DIVERGED,
     LEFT_ENVELOPE,

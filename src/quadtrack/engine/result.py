@@ -9,8 +9,8 @@ from typing import Any
 
 import numpy as np
 
+from quadtrack import codes
 from quadtrack.dynamics import STATE_NAMES
-from quadtrack.engine import codes
 
 
 def _state_text(state: np.ndarray) -> str:

@@ -19,11 +19,10 @@ from typing import Any
 
 import numpy as np
 
-from quadtrack import dynamics, plants
+from quadtrack import codes, dynamics, layout, plants
 from quadtrack._validate import positive, whole_multiple
 from quadtrack.controllers.base import MEMORY_SIZE, BoundController, Controller, FunctionController
 from quadtrack.disturbances import Disturbance, MeasurementNoise, lane_table
-from quadtrack.engine import codes
 from quadtrack.engine.result import SimResult
 from quadtrack.engine.tableau import ButcherTableau, scheme
 from quadtrack.errors import ConfigurationError, ParameterError
@@ -410,10 +409,10 @@ def _prepare(job: _Job) -> _Layout:
     pad = n_pad - n_runs
     own_vehicles = any(p != job.vehicles[0] for p in job.vehicles[1:])
     if own_vehicles:
-        coef = np.stack([dynamics.coefficients(p) for p in job.vehicles], axis=1)
+        coef = np.stack([layout.coefficients(p) for p in job.vehicles], axis=1)
         coef = _padded(coef, 1, pad)
     else:
-        coef = dynamics.coefficients(job.vehicles[0])[:, None]
+        coef = layout.coefficients(job.vehicles[0])[:, None]
     x0 = job.initial_state
     m0 = np.stack([np.asarray(ctrl.initial_memory(x0[k]), float) for k in range(n_runs)], 1)
     start = plants.initial_state(job.plant, x0, job.vehicles)
@@ -476,7 +475,8 @@ def _prepare(job: _Job) -> _Layout:
 def _entry(job: _Job, layout: _Layout) -> Callable[..., Any]:
     """The compiled loop for this job (:func:`quadtrack.engine.kernel.loop`), compiled or
     loaded from the cache now, before the threads start."""
-    from quadtrack.engine import compile_cache, kernel
+    from quadtrack import compile_cache
+    from quadtrack.engine import kernel
     from quadtrack.kernels.plants import PLANTS
 
     ctrl = job.controller

@@ -16,7 +16,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import Any
 
-from quadtrack.engine import compile_cache
+from quadtrack import compile_cache
 
 compile_cache.configure()  # before numba is imported: it reads NUMBA_CACHE_DIR then
 

@@ -1,6 +1,6 @@
 """The quadrotor model of :mod:`quadtrack.dynamics`, compiled: mixer, rotors, state derivative.
 
-The vehicle arrives as the coefficient tuple of :func:`quadtrack.dynamics.coefficients`. The
+The vehicle arrives as the coefficient tuple of :func:`quadtrack.layout.coefficients`. The
 model variant and whether the rotors are limited are compile-time choices: each combination is
 a function of its own (:data:`DERIVATIVES`), so a compiled loop evaluates only the branch it runs
 instead of both sides of a per-vehicle flag.
@@ -10,7 +10,9 @@ from __future__ import annotations
 
 import math
 
-from quadtrack.dynamics import (
+from quadtrack.kernels import entry, inline
+from quadtrack.kernels.trig import sincos
+from quadtrack.layout import (
     C_A1,
     C_A2,
     C_A3,
@@ -34,8 +36,6 @@ from quadtrack.dynamics import (
     C_WMAX,
     C_WMIN,
 )
-from quadtrack.kernels import entry, inline
-from quadtrack.kernels.trig import sincos
 
 
 @inline

@@ -25,7 +25,7 @@ class Plant(NamedTuple):
     disturb: object  # (d state/dt, six disturbance accelerations) -> d state/dt
     measure: object  # state -> the 12 states in eq. (5) order a controller sees
     settle: object  # state after a step -> (the same on its manifold, what it measures)
-    events: object  # state -> plant event bits (quadtrack.engine.codes)
+    events: object  # state -> plant event bits (quadtrack.codes)
     state: object  # (work buffer, row, lane, lanes) -> the lane's state tuple
     # What a state measures is computed once, when the state is made (`settle`): the loop keeps
     # it in the work buffer (buffer, measured row, lane, lanes, measured) and recalls it

@@ -11,7 +11,7 @@ position and velocity in the earth frame (z up) [m, m/s]; the attitude as the un
 measurement which turn the yaw is on (the quaternion knows the yaw modulo 2 pi; within one step
 the yaw turns by far less than pi).
 
-Equations, with the vehicle coefficients of :func:`quadtrack.dynamics.coefficients`::
+Equations, with the vehicle coefficients of :func:`quadtrack.layout.coefficients`::
 
     m dv/dt = R (0, 0, U1) - m g e3 - diag(K5, K6, K4) l v       (earth frame)
     dq/dt   = q (0, omega) / 2
@@ -46,7 +46,11 @@ import math
 
 import numpy as np
 
-from quadtrack.dynamics import (
+from quadtrack.codes import EULER_COS_FLOOR, EULER_SINGULAR
+from quadtrack.kernels import entry, inline
+from quadtrack.kernels.model import actuate, rotor_squares, vehicle_tuple
+from quadtrack.kernels.trig import atan2
+from quadtrack.layout import (
     C_A1,
     C_A2,
     C_A3,
@@ -68,10 +72,6 @@ from quadtrack.dynamics import (
     C_INV_TAU,
     C_LAG,
 )
-from quadtrack.engine.codes import EULER_COS_FLOOR, EULER_SINGULAR
-from quadtrack.kernels import entry, inline
-from quadtrack.kernels.model import actuate, rotor_squares, vehicle_tuple
-from quadtrack.kernels.trig import atan2
 
 _TWO_PI = 2.0 * math.pi
 _INV_TWO_PI = 1.0 / _TWO_PI
@@ -200,7 +200,7 @@ def measure(y):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
     ``theta`` is in [-pi/2, pi/2]; ``psi`` is on the turn ``psi_c`` tells. The Euler-angle
     rates ``dphi = p + (q sin phi + r cos phi) tan theta``, ``dtheta = q cos phi - r sin phi``,
     ``dpsi = (q sin phi + r cos phi) / cos theta`` are singular at ``theta = ±pi/2``; there
-    ``cos theta`` is floored at :data:`~quadtrack.engine.codes.EULER_COS_FLOOR` (and
+    ``cos theta`` is floored at :data:`~quadtrack.codes.EULER_COS_FLOOR` (and
     :func:`events` reports it), so the measurement stays finite.
     """
     qw, qx, qy, qz = y[6], y[7], y[8], y[9]
@@ -242,7 +242,7 @@ def settle(y):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
 
 @inline
 def events(y):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
-    """:data:`~quadtrack.engine.codes.EULER_SINGULAR` where the Euler-angle rates are singular
+    """:data:`~quadtrack.codes.EULER_SINGULAR` where the Euler-angle rates are singular
     (``cos theta`` below the floor), else 0."""
     return EULER_SINGULAR if _cos_theta(y)[2] < EULER_COS_FLOOR else 0
 

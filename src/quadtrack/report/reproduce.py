@@ -34,8 +34,8 @@ import numpy as np
 
 import quadtrack
 from quadtrack import scenarios
+from quadtrack.codes import THRUST_COS_FLOOR
 from quadtrack.controllers import SMCBSGains
-from quadtrack.engine.codes import THRUST_COS_FLOOR
 from quadtrack.engine.result import Event, SimResult, Status
 from quadtrack.io import atomic_path, write_json, write_text
 from quadtrack.metrics import (

@@ -13,8 +13,8 @@ import numpy as np
 
 from quadtrack import controllers, dynamics, plants
 from quadtrack._validate import whole_multiple
+from quadtrack.codes import MAX_OUTPUT_BYTES
 from quadtrack.disturbances import Disturbance, MeasurementNoise, Sinusoid
-from quadtrack.engine.codes import MAX_OUTPUT_BYTES
 from quadtrack.engine.simulate import INT64_MAX
 from quadtrack.engine.tableau import SCHEMES
 from quadtrack.errors import QuadtrackError, ScenarioError

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 
-from quadtrack import dynamics
+from quadtrack import layout
 from quadtrack.kernels import inline
 from quadtrack.kernels.trig import asin, sincos
 
@@ -78,13 +78,13 @@ def roll_pitch_inputs(v_phi, v_theta, u1, u4, dphi, dtheta, g, c):  # type: igno
     ``-(Jr/Iy) dphi Omega_r`` are cancelled.
     """
     # Reciprocals of gain constants: loop-invariant, so the compiled loop divides once.
-    inv_bx = 1.0 / g[c + dynamics.C_BX]
-    inv_by = 1.0 / g[c + dynamics.C_BY]
+    inv_bx = 1.0 / g[c + layout.C_BX]
+    inv_by = 1.0 / g[c + layout.C_BY]
     omega_r = residual_rotor_speed(
-        u1, v_phi * inv_bx, v_theta * inv_by, u4, g[c + dynamics.C_INV_B], g[c + dynamics.C_INV_D]
+        u1, v_phi * inv_bx, v_theta * inv_by, u4, g[c + layout.C_INV_B], g[c + layout.C_INV_D]
     )
-    u2 = (v_phi + g[c + dynamics.C_A2] * dtheta * omega_r) * inv_bx
-    u3 = (v_theta - g[c + dynamics.C_A4] * dphi * omega_r) * inv_by
+    u2 = (v_phi + g[c + layout.C_A2] * dtheta * omega_r) * inv_bx
+    u3 = (v_theta - g[c + layout.C_A4] * dphi * omega_r) * inv_by
     return u2, u3
 
 

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from quadtrack import dynamics
+from quadtrack import layout
 from quadtrack.controllers.backstepping import (
     G_FEEDFORWARD,
     G_LITERAL,
@@ -30,26 +30,23 @@ def backstepping_law(t, x, ref, gains, memory):  # type: ignore[no-untyped-def] 
     """Classical backstepping (signature of :mod:`quadtrack.controllers.base`)."""
     g = gains
     c = G_MODEL
-    m = 1.0 / g[c + dynamics.C_INV_M]
-    grav = g[c + dynamics.C_G]
+    m = 1.0 / g[c + layout.C_INV_M]
+    grav = g[c + layout.C_G]
     position = g[G_POSITION] != 0.0
     literal = g[G_LITERAL] != 0.0
     _, c_phi = sincos(x[0])
     _, c_theta = sincos(x[2])
     tilt = max(c_phi * c_theta, g[G_MIN_COS])
     acc_z = (
-        grav
-        + g[c + dynamics.C_F4] * x[7]
-        + _step(ref[9] - x[6], x[7] - ref[10], ref[11], g[6], g[7])
+        grav + g[c + layout.C_F4] * x[7] + _step(ref[9] - x[6], x[7] - ref[10], ref[11], g[6], g[7])
     )
     u1 = max(m * acc_z / tilt, g[G_MIN_U1] * m * grav)  # rotors cannot pull
     m_over_u1 = m / u1
     u_x = m_over_u1 * (
-        g[c + dynamics.C_F5] * x[9] + _step(ref[12] - x[8], x[9] - ref[13], ref[14], g[8], g[9])
+        g[c + layout.C_F5] * x[9] + _step(ref[12] - x[8], x[9] - ref[13], ref[14], g[8], g[9])
     )
     u_y = m_over_u1 * (
-        g[c + dynamics.C_F6] * x[11]
-        + _step(ref[15] - x[10], x[11] - ref[16], ref[17], g[10], g[11])
+        g[c + layout.C_F6] * x[11] + _step(ref[15] - x[10], x[11] - ref[16], ref[17], g[10], g[11])
     )
     phi_d, dphi_d, ddphi_d, theta_d, dtheta_d, ddtheta_d = attitude_reference(
         u_x,
@@ -61,24 +58,24 @@ def backstepping_law(t, x, ref, gains, memory):  # type: ignore[no-untyped-def] 
         g[G_SIN_TILT],
         g[G_MIN_COS],
     )
-    a1, a3, a5 = g[c + dynamics.C_A1], g[c + dynamics.C_A3], g[c + dynamics.C_A5]
+    a1, a3, a5 = g[c + layout.C_A1], g[c + layout.C_A3], g[c + layout.C_A5]
     v_phi = (
         -a1 * x[3] * x[5]
-        + g[c + dynamics.C_F1] * x[1]
+        + g[c + layout.C_F1] * x[1]
         + _step(phi_d - x[0], x[1] - dphi_d, ddphi_d, g[0], g[1])
     )
     v_theta = (
         -a3 * x[1] * x[5]
-        + g[c + dynamics.C_F2] * x[3]
+        + g[c + layout.C_F2] * x[3]
         + _step(theta_d - x[2], x[3] - dtheta_d, ddtheta_d, g[2], g[3])
     )
     v_psi = (
         -a5 * x[1] * x[3]
-        + g[c + dynamics.C_F3] * x[5]
+        + g[c + layout.C_F3] * x[5]
         + _step(ref[6] - x[4], x[5] - ref[7], ref[8], g[4], g[5])
     )
     u4 = v_psi * (
-        1.0 / g[c + dynamics.C_BZ]
+        1.0 / g[c + layout.C_BZ]
     )  # loop-invariant reciprocal: hoisted, one division per run
     u2, u3 = roll_pitch_inputs(v_phi, v_theta, u1, u4, x[1], x[3], g, c)
     out_x = u_x if position else 0.0

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import math
 
-from quadtrack import dynamics
+from quadtrack import layout
 from quadtrack.controllers.base import ZERO_MEMORY
 from quadtrack.controllers.geometric import (
     G_FEEDFORWARD,
@@ -141,8 +141,8 @@ def geometric_law(t, x, ref, gains, memory):  # type: ignore[no-untyped-def]  # 
     feedforward = g[G_FEEDFORWARD] != 0.0
     min_cos = g[G_MIN_COS]
     c = G_MODEL
-    m = 1.0 / g[c + dynamics.C_INV_M]
-    grav = g[c + dynamics.C_G]
+    m = 1.0 / g[c + layout.C_INV_M]
+    grav = g[c + layout.C_G]
     phi, dphi, theta, dtheta, psi, dpsi = x[0], x[1], x[2], x[3], x[4], x[5]
     r = rotation_zyx(phi, theta, psi)
     omega = body_rates(phi, theta, dphi, dtheta, dpsi)
@@ -150,10 +150,10 @@ def geometric_law(t, x, ref, gains, memory):  # type: ignore[no-untyped-def]  # 
     # Translational: the acceleration asked of the thrust, per unit mass, with gravity and the
     # nominal drag compensated (the plant's −f ż, −f ẋ, −f ẏ).
     kx, kx_z, kv, kv_z = g[G_KX], g[G_KX + 1], g[G_KV], g[G_KV + 1]
-    a_x = -kx * (x[8] - ref[12]) - kv * (x[9] - ref[13]) + ref[14] + g[c + dynamics.C_F5] * x[9]
-    a_y = -kx * (x[10] - ref[15]) - kv * (x[11] - ref[16]) + ref[17] + g[c + dynamics.C_F6] * x[11]
+    a_x = -kx * (x[8] - ref[12]) - kv * (x[9] - ref[13]) + ref[14] + g[c + layout.C_F5] * x[9]
+    a_y = -kx * (x[10] - ref[15]) - kv * (x[11] - ref[16]) + ref[17] + g[c + layout.C_F6] * x[11]
     a_z = (
-        -kx_z * (x[6] - ref[9]) - kv_z * (x[7] - ref[10]) + ref[11] + g[c + dynamics.C_F4] * x[7]
+        -kx_z * (x[6] - ref[9]) - kv_z * (x[7] - ref[10]) + ref[11] + g[c + layout.C_F4] * x[7]
         + grav
     )  # fmt: skip
     # Rotors cannot pull: the vertical part is floored; the tilt of the asked thrust is limited
@@ -206,11 +206,11 @@ def geometric_law(t, x, ref, gains, memory):  # type: ignore[no-untyped-def]  # 
     )
     # The plant's Euler-angle equations solved for the inputs (drift cancelled; roll_pitch_inputs
     # adds the rotors' gyroscopic term).
-    a1, a3, a5 = g[c + dynamics.C_A1], g[c + dynamics.C_A3], g[c + dynamics.C_A5]
-    v_phi = dd_phi - a1 * dtheta * dpsi + g[c + dynamics.C_F1] * dphi
-    v_theta = dd_theta - a3 * dphi * dpsi + g[c + dynamics.C_F2] * dtheta
-    v_psi = dd_psi - a5 * dphi * dtheta + g[c + dynamics.C_F3] * dpsi
-    u4 = v_psi * (1.0 / g[c + dynamics.C_BZ])
+    a1, a3, a5 = g[c + layout.C_A1], g[c + layout.C_A3], g[c + layout.C_A5]
+    v_phi = dd_phi - a1 * dtheta * dpsi + g[c + layout.C_F1] * dphi
+    v_theta = dd_theta - a3 * dphi * dpsi + g[c + layout.C_F2] * dtheta
+    v_psi = dd_psi - a5 * dphi * dtheta + g[c + layout.C_F3] * dpsi
+    u4 = v_psi * (1.0 / g[c + layout.C_BZ])
     u2, u3 = roll_pitch_inputs(v_phi, v_theta, u1, u4, dphi, dtheta, g, c)
     # Paper-literal model: the position loop sends the thrust direction itself.
     send = position and literal

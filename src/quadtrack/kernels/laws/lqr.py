@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 
-from quadtrack import dynamics
+from quadtrack import layout
 from quadtrack.controllers.base import ZERO_MEMORY
 from quadtrack.kernels import inline
 from quadtrack.kernels.laws._common import roll_pitch_inputs
@@ -31,15 +31,15 @@ def nominal_inputs(ref, mg, g, c):  # type: ignore[no-untyped-def]  # pragma: no
     exactly ``mg``); U2-U4 invert the attitude equations at the reference's angles, rates and
     accelerations (roll and pitch: a path's nominal attitude, :mod:`quadtrack.flatness`).
     """
-    grav = g[c + dynamics.C_G]
-    a_x = ref[14] + g[c + dynamics.C_F5] * ref[13]
-    a_y = ref[17] + g[c + dynamics.C_F6] * ref[16]
-    a_z = ref[11] + grav + g[c + dynamics.C_F4] * ref[10]
+    grav = g[c + layout.C_G]
+    a_x = ref[14] + g[c + layout.C_F5] * ref[13]
+    a_y = ref[17] + g[c + layout.C_F6] * ref[16]
+    a_z = ref[11] + grav + g[c + layout.C_F4] * ref[10]
     u1 = mg * math.sqrt(a_x * a_x + a_y * a_y + a_z * a_z) / grav
-    v_phi = ref[2] - g[c + dynamics.C_A1] * ref[4] * ref[7] + g[c + dynamics.C_F1] * ref[1]
-    v_theta = ref[5] - g[c + dynamics.C_A3] * ref[1] * ref[7] + g[c + dynamics.C_F2] * ref[4]
-    v_psi = ref[8] - g[c + dynamics.C_A5] * ref[1] * ref[4] + g[c + dynamics.C_F3] * ref[7]
-    u4 = v_psi * (1.0 / g[c + dynamics.C_BZ])
+    v_phi = ref[2] - g[c + layout.C_A1] * ref[4] * ref[7] + g[c + layout.C_F1] * ref[1]
+    v_theta = ref[5] - g[c + layout.C_A3] * ref[1] * ref[7] + g[c + layout.C_F2] * ref[4]
+    v_psi = ref[8] - g[c + layout.C_A5] * ref[1] * ref[4] + g[c + layout.C_F3] * ref[7]
+    u4 = v_psi * (1.0 / g[c + layout.C_BZ])
     u2, u3 = roll_pitch_inputs(v_phi, v_theta, u1, u4, ref[1], ref[4], g, c)
     return u1, u2, u3, u4
 

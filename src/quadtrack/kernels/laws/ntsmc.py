@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from quadtrack import dynamics
+from quadtrack import layout
 from quadtrack.controllers.base import ZERO_MEMORY
 from quadtrack.controllers.ntsmc import (
     G_BETA,
@@ -38,8 +38,8 @@ def ntsmc_law(t, x, ref, gains, memory):  # type: ignore[no-untyped-def]  # prag
     position = g[G_POSITION] != 0.0
     literal = g[G_LITERAL] != 0.0
     c = G_MODEL
-    m = 1.0 / g[c + dynamics.C_INV_M]
-    grav = g[c + dynamics.C_G]
+    m = 1.0 / g[c + layout.C_INV_M]
+    grav = g[c + layout.C_G]
 
     # Altitude: z̈ = cφ cθ U1/m − g − f4 ż asked for z̈_d + ë.
     acc_ez, _ = ntsmc_acceleration(
@@ -48,7 +48,7 @@ def ntsmc_law(t, x, ref, gains, memory):  # type: ignore[no-untyped-def]  # prag
     _, c_phi = sincos(x[0])
     _, c_theta = sincos(x[2])
     tilt = max(c_phi * c_theta, g[G_MIN_COS])
-    acc_z = grav + g[c + dynamics.C_F4] * x[7] + ref[11] + acc_ez
+    acc_z = grav + g[c + layout.C_F4] * x[7] + ref[11] + acc_ez
     # Rotors cannot pull: the thrust is floored, and u_x, u_y below divide by the same U1.
     u1 = max(m * acc_z / tilt, g[G_MIN_U1] * m * grav)
 
@@ -57,12 +57,12 @@ def ntsmc_law(t, x, ref, gains, memory):  # type: ignore[no-untyped-def]  # prag
     acc_ex, _ = ntsmc_acceleration(
         x[8] - ref[12], x[9] - ref[13], g[G_BETA + 4], r, g[G_K + 4], g[G_LAM + 4], width, use_sign
     )
-    u_x = m_over_u1 * (g[c + dynamics.C_F5] * x[9] + ref[14] + acc_ex)
+    u_x = m_over_u1 * (g[c + layout.C_F5] * x[9] + ref[14] + acc_ex)
     acc_ey, _ = ntsmc_acceleration(
         x[10] - ref[15], x[11] - ref[16], g[G_BETA + 5], r, g[G_K + 5], g[G_LAM + 5], width,
         use_sign,
     )  # fmt: skip
-    u_y = m_over_u1 * (g[c + dynamics.C_F6] * x[11] + ref[17] + acc_ey)
+    u_y = m_over_u1 * (g[c + layout.C_F6] * x[11] + ref[17] + acc_ey)
 
     phi_d, dphi_d, ddphi_d, theta_d, dtheta_d, ddtheta_d = attitude_reference(
         u_x,
@@ -76,22 +76,22 @@ def ntsmc_law(t, x, ref, gains, memory):  # type: ignore[no-untyped-def]  # prag
     )
 
     # Attitude, first without the gyroscopic term (roll_pitch_inputs adds it).
-    a1, a3, a5 = g[c + dynamics.C_A1], g[c + dynamics.C_A3], g[c + dynamics.C_A5]
+    a1, a3, a5 = g[c + layout.C_A1], g[c + layout.C_A3], g[c + layout.C_A5]
     acc_ephi, _ = ntsmc_acceleration(
         x[0] - phi_d, x[1] - dphi_d, g[G_BETA], r, g[G_K], g[G_LAM], width, use_sign
     )
-    v_phi = -a1 * x[3] * x[5] + g[c + dynamics.C_F1] * x[1] + ddphi_d + acc_ephi
+    v_phi = -a1 * x[3] * x[5] + g[c + layout.C_F1] * x[1] + ddphi_d + acc_ephi
     acc_etheta, _ = ntsmc_acceleration(
         x[2] - theta_d, x[3] - dtheta_d, g[G_BETA + 1], r, g[G_K + 1], g[G_LAM + 1], width,
         use_sign,
     )  # fmt: skip
-    v_theta = -a3 * x[1] * x[5] + g[c + dynamics.C_F2] * x[3] + ddtheta_d + acc_etheta
+    v_theta = -a3 * x[1] * x[5] + g[c + layout.C_F2] * x[3] + ddtheta_d + acc_etheta
     acc_epsi, _ = ntsmc_acceleration(
         x[4] - ref[6], x[5] - ref[7], g[G_BETA + 2], r, g[G_K + 2], g[G_LAM + 2], width, use_sign
     )
-    v_psi = -a5 * x[1] * x[3] + g[c + dynamics.C_F3] * x[5] + ref[8] + acc_epsi
+    v_psi = -a5 * x[1] * x[3] + g[c + layout.C_F3] * x[5] + ref[8] + acc_epsi
     # Reciprocal of a gain constant: hoisted out of the compiled loop.
-    u4 = v_psi * (1.0 / g[c + dynamics.C_BZ])
+    u4 = v_psi * (1.0 / g[c + layout.C_BZ])
     u2, u3 = roll_pitch_inputs(v_phi, v_theta, u1, u4, x[1], x[3], g, c)
     out_x = u_x if position else 0.0
     out_y = u_y if position else 0.0

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from quadtrack import dynamics
+from quadtrack import layout
 from quadtrack.controllers.sta_smc import (
     G_ALPHA,
     G_FEEDFORWARD,
@@ -27,8 +27,8 @@ def sta_smc_law(t, x, ref, gains, memory):  # type: ignore[no-untyped-def]  # pr
     position = g[G_POSITION] != 0.0
     literal = g[G_LITERAL] != 0.0
     c = G_MODEL
-    m = 1.0 / g[c + dynamics.C_INV_M]
-    grav = g[c + dynamics.C_G]
+    m = 1.0 / g[c + layout.C_INV_M]
+    grav = g[c + layout.C_G]
 
     # Altitude: ṡ = −k1 |s|^½ sign(s) + v asked of z̈ = cφ cθ U1/m − g − f4 ż.
     az = g[G_ALPHA + 3]
@@ -38,7 +38,7 @@ def sta_smc_law(t, x, ref, gains, memory):  # type: ignore[no-untyped-def]  # pr
     _, c_phi = sincos(x[0])
     _, c_theta = sincos(x[2])
     tilt = max(c_phi * c_theta, g[G_MIN_COS])
-    acc_z = grav + g[c + dynamics.C_F4] * x[7] + ref[11] - az * sz - az * az * ez + wz
+    acc_z = grav + g[c + layout.C_F4] * x[7] + ref[11] - az * sz - az * az * ez + wz
     # Rotors cannot pull: the thrust is floored, and u_x, u_y below divide by the same U1.
     u1 = max(m * acc_z / tilt, g[G_MIN_U1] * m * grav)
 
@@ -48,12 +48,12 @@ def sta_smc_law(t, x, ref, gains, memory):  # type: ignore[no-untyped-def]  # pr
     ex = ref[12] - x[8]
     sx = x[9] - ref[13] - ax * ex
     wx, vx_rate = super_twisting(sx, memory[4], g[G_K1 + 4], g[G_K2 + 4])
-    u_x = m_over_u1 * (g[c + dynamics.C_F5] * x[9] + ref[14] - ax * sx - ax * ax * ex + wx)
+    u_x = m_over_u1 * (g[c + layout.C_F5] * x[9] + ref[14] - ax * sx - ax * ax * ex + wx)
     ay = g[G_ALPHA + 5]
     ey = ref[15] - x[10]
     sy = x[11] - ref[16] - ay * ey
     wy, vy_rate = super_twisting(sy, memory[5], g[G_K1 + 5], g[G_K2 + 5])
-    u_y = m_over_u1 * (g[c + dynamics.C_F6] * x[11] + ref[17] - ay * sy - ay * ay * ey + wy)
+    u_y = m_over_u1 * (g[c + layout.C_F6] * x[11] + ref[17] - ay * sy - ay * ay * ey + wy)
 
     phi_d, dphi_d, ddphi_d, theta_d, dtheta_d, ddtheta_d = attitude_reference(
         u_x,
@@ -67,13 +67,13 @@ def sta_smc_law(t, x, ref, gains, memory):  # type: ignore[no-untyped-def]  # pr
     )
 
     # Attitude, first without the gyroscopic term (roll_pitch_inputs adds it).
-    a1, a3, a5 = g[c + dynamics.C_A1], g[c + dynamics.C_A3], g[c + dynamics.C_A5]
+    a1, a3, a5 = g[c + layout.C_A1], g[c + layout.C_A3], g[c + layout.C_A5]
     ap = g[G_ALPHA]
     e_phi = phi_d - x[0]
     s_phi = x[1] - dphi_d - ap * e_phi
     w_phi, vphi_rate = super_twisting(s_phi, memory[0], g[G_K1], g[G_K2])
     v_phi = (
-        -a1 * x[3] * x[5] + g[c + dynamics.C_F1] * x[1] + ddphi_d - ap * s_phi
+        -a1 * x[3] * x[5] + g[c + layout.C_F1] * x[1] + ddphi_d - ap * s_phi
         - ap * ap * e_phi + w_phi
     )  # fmt: skip
     at = g[G_ALPHA + 1]
@@ -81,7 +81,7 @@ def sta_smc_law(t, x, ref, gains, memory):  # type: ignore[no-untyped-def]  # pr
     s_theta = x[3] - dtheta_d - at * e_theta
     w_theta, vtheta_rate = super_twisting(s_theta, memory[1], g[G_K1 + 1], g[G_K2 + 1])
     v_theta = (
-        -a3 * x[1] * x[5] + g[c + dynamics.C_F2] * x[3] + ddtheta_d - at * s_theta
+        -a3 * x[1] * x[5] + g[c + layout.C_F2] * x[3] + ddtheta_d - at * s_theta
         - at * at * e_theta + w_theta
     )  # fmt: skip
     aps = g[G_ALPHA + 2]
@@ -89,11 +89,11 @@ def sta_smc_law(t, x, ref, gains, memory):  # type: ignore[no-untyped-def]  # pr
     s_psi = x[5] - ref[7] - aps * e_psi
     w_psi, vpsi_rate = super_twisting(s_psi, memory[2], g[G_K1 + 2], g[G_K2 + 2])
     v_psi = (
-        -a5 * x[1] * x[3] + g[c + dynamics.C_F3] * x[5] + ref[8] - aps * s_psi
+        -a5 * x[1] * x[3] + g[c + layout.C_F3] * x[5] + ref[8] - aps * s_psi
         - aps * aps * e_psi + w_psi
     )  # fmt: skip
     # Reciprocal of a gain constant: hoisted out of the compiled loop.
-    u4 = v_psi * (1.0 / g[c + dynamics.C_BZ])
+    u4 = v_psi * (1.0 / g[c + layout.C_BZ])
     u2, u3 = roll_pitch_inputs(v_phi, v_theta, u1, u4, x[1], x[3], g, c)
     out_x = u_x if position else 0.0
     out_y = u_y if position else 0.0

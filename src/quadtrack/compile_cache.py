@@ -18,12 +18,13 @@ import time
 from pathlib import Path
 from typing import Any
 
-PACKAGE = Path(__file__).resolve().parent.parent
+PACKAGE = Path(__file__).resolve().parent
 # Sources whose code or constants end up in compiled loops.
 COMPILED_SOURCES = (
     "kernels",
     "engine/kernel.py",
-    "engine/codes.py",
+    "codes.py",
+    "layout.py",
     "dynamics.py",
     "metrics.py",
     "controllers",
