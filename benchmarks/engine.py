@@ -23,7 +23,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 import quadtrack as qt
-from quadtrack import dynamics
+from quadtrack import layout
 from quadtrack.controllers import PD
 from quadtrack.kernels.laws.pd import pd_law
 from quadtrack.kernels.model import coupled
@@ -53,7 +53,7 @@ def solve_ivp_rate(params: qt.QuadrotorParams, duration: float, dt: float) -> fl
     gains = tuple(bound.gains)
     # The compiled model itself as right-hand side: the baseline pays for solve_ivp, not for
     # a slow model.
-    coef = tuple(dynamics.coefficients(params))
+    coef = tuple(layout.coefficients(params))
     ref = (0.0,) * 9 + (1.0,) + (0.0,) * 8
     x = _initial_states(1)[0]
     n_steps = round(duration / dt)
