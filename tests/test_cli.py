@@ -225,3 +225,22 @@ def test_run_on_the_rigid_body(tmp_path: Path, capsys: pytest.CaptureFixture[str
     # The same controller on the two plants: close (small angles), not identical.
     gap = np.abs(result.state - euler.state).max()
     assert 0.0 < gap < 0.05
+
+
+@pytest.mark.parametrize("extra", [[], ["--mc-run", "5"]])
+def test_run_controllers_are_checked_before_any_run(
+    extra: list[str], monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    def no_work(*args: object, **kwargs: object) -> None:
+        raise AssertionError("a run started before the names were checked")
+
+    monkeypatch.setattr(scenarios.Scenario, "run", no_work)
+    monkeypatch.setattr("quadtrack.montecarlo.replay", no_work)
+    assert main(["run", "helix", *extra, "--controllers", "smc-bs,nosuch"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "unknown controller 'nosuch'; allowed: smc-bs, lqr" in err[0]
+
+
+def test_run_controllers_runs_only_those_named(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["run", "I", "--controllers", "lqr", "--json"]) == 0
+    assert list(json.loads(capsys.readouterr().out)) == ["lqr | nominal"]
