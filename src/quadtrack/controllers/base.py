@@ -32,6 +32,7 @@ which returns a :class:`BoundController` for a given vehicle and model variant.
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any, Protocol
@@ -55,6 +56,12 @@ class BoundController:
     ``law`` is a numba-compiled function or a plain Python callable with the signature in the
     module docstring. ``initial_memory`` maps the initial state (12,) to the initial memory
     (:data:`MEMORY_SIZE`,).
+
+    ``plant_slot`` is the index of the gain that tells the law which plant it flies, for a law
+    whose inputs depend on it (the rotational equations it solves for U2-U4 are the Euler
+    plant's in Euler angles, or the rigid body's in body rates): 0.0 on the Euler plant, as
+    ``bind`` packs it, and 1.0 on the rigid body, which :meth:`for_plant` sets. ``None``: the
+    law flies every plant alike.
     """
 
     name: str
@@ -65,11 +72,21 @@ class BoundController:
         default=lambda state: np.zeros(MEMORY_SIZE)
     )
     description: dict[str, Any] = field(default_factory=dict)
+    plant_slot: int | None = None
 
     @property
     def compiled(self) -> bool:
         """Whether ``law`` is a numba dispatcher (fast path)."""
         return is_compiled(self.law)
+
+    def for_plant(self, plant: str) -> BoundController:
+        """This law told that it flies ``plant`` (:mod:`quadtrack.plants`): its ``plant_slot``
+        gain set to 1.0 on the rigid body; itself where that changes nothing."""
+        if self.plant_slot is None or plant != "rigid-body":
+            return self
+        gains = np.array(self.gains, dtype=float)
+        gains[self.plant_slot] = 1.0
+        return dataclasses.replace(self, gains=gains)
 
     def __post_init__(self) -> None:
         if not 0 <= self.memory_size <= MEMORY_SIZE:

@@ -1,5 +1,5 @@
 """Geometric tracking control on SE(3) (Lee, Leok and McClamroch, 2010), on quadtrack's
-Euler-angle plant.
+Euler-angle plant and on the rigid body.
 
 Translation (earth frame, z up; per unit mass)::
 
@@ -29,26 +29,29 @@ exact rate of ``b3d`` needs the jerk of the position error, i.e. the reference's
 quadtrack's references do not carry: the attitude loop is taken to be much faster than the
 position loop, the assumption the other cascades make.
 
-On the Euler-angle plant. quadtrack's model (``quadtrack.dynamics``) writes the rotational
-equations directly in Euler angles, ``φ̈ = a1 θ̇ψ̇ − a2 θ̇Ω_r + bx U2 − f1 φ̇`` etc.; there is no
-rigid body with body rates. The law therefore
+On either plant. quadtrack's Euler model (``quadtrack.dynamics``) writes the rotational
+equations directly in Euler angles, ``φ̈ = a1 θ̇ψ̇ − a2 θ̇Ω_r + bx U2 − f1 φ̇`` etc.; the rigid
+body (``quadtrack.kernels.rigid_body``) has the same equations in body rates,
+``ṗ = a1 q r − a2 q Ω_r + bx U2 − f1 p`` etc., i.e. ``J Ω̇ = τ − Ω × JΩ − Ω × (0, 0, Jr Ω_r) −
+drag``. Both are seen through the 12 measured states. The law
 
 1. builds ``R = Rz(ψ) Ry(θ) Rx(φ)`` from the measured angles (its third column is the model's
    thrust direction) and the body rates ``Ω = W(φ, θ) η̇`` of that ``R``
    (``p = φ̇ − sθ ψ̇``, ``q = cφ θ̇ + sφ cθ ψ̇``, ``r = −sφ θ̇ + cφ cθ ψ̇``), the rates with which
    ``Ṙ = R [Ω]×`` holds exactly, so ``e_R`` and ``e_Ω`` obey the kinematics the geometric
-   proof uses;
-2. converts the commanded ``Ω̇_c`` to Euler accelerations, ``η̈_c = W⁻¹ (Ω̇_c − Ẇ η̇)``
-   (the derivative of ``Ω = W η̇``), with ``cos θ`` floored at ``min_tilt_cos``;
-3. solves the plant's Euler equations for the inputs: ``bx U2 = η̈_c,φ − a1 θ̇ψ̇ + f1 φ̇``
-   (+ the rotors' gyroscopic term, as SMC-BS), likewise U3, and
-   ``U4 = (η̈_c,ψ − a5 φ̇θ̇ + f3 ψ̇)/bz``.
+   proof uses (on the rigid body: its attitude and body rates);
+2. on the rigid body (gain ``G_RIGID_BODY`` = 1, set by
+   :meth:`~quadtrack.controllers.base.BoundController.for_plant`), solves the body equations for
+   the torque that gives ``Ω̇_c``: ``M = J Ω̇_c + Ω × JΩ`` (+ the rotors' gyroscopic term and
+   the drag), Lee et al.'s moment;
+3. on the Euler plant, converts ``Ω̇_c`` to Euler accelerations, ``η̈_c = W⁻¹ (Ω̇_c − Ẇ η̇)``
+   (the derivative of ``Ω = W η̇``), with ``cos θ`` floored at ``min_tilt_cos``, and solves the
+   plant's Euler equations for the inputs: ``bx U2 = η̈_c,φ − a1 θ̇ψ̇ + f1 φ̇`` (+ the rotors'
+   gyroscopic term, as SMC-BS), likewise U3, and ``U4 = (η̈_c,ψ − a5 φ̇θ̇ + f3 ψ̇)/bz``.
 
-With the nominal vehicle the closed loop then has ``Ω̇ = Ω̇_c`` exactly on this plant: the
-attitude error evolves as Lee et al.'s rigid body with unit inertia. The plant's own
-inertial coupling terms (``a1 θ̇ψ̇``, which treat Euler rates as body rates) are cancelled as
-model terms, like every other law here does. When a rigid-body plant exists the law would take
-``R`` and ``Ω`` from it and apply ``M = J Ω̇_c + Ω × JΩ`` instead of steps 2-3.
+With the nominal vehicle the closed loop then has ``Ω̇ = Ω̇_c`` exactly on either plant: the
+attitude error evolves as Lee et al.'s rigid body with unit inertia. The model's inertial
+coupling terms are cancelled as model terms, like every other law here does.
 
 Without position control (or in the ``paper-literal`` model, whose x, y are driven by
 ``u_x, u_y`` directly) ``R_d`` is built from the reference's roll, pitch and yaw with
@@ -113,7 +116,8 @@ class GeometricGains:
 # Layout of the packed gain vector: (xy, z) pairs, (att, yaw) pairs, then flags and guards.
 G_KX, G_KV, G_KR, G_KOMEGA = 0, 2, 4, 6
 G_POSITION, G_LITERAL, G_TAN_TILT, G_MIN_COS, G_MIN_U1, G_FEEDFORWARD = range(8, 14)
-G_MODEL = 14  # the nominal vehicle's coefficient vector (quadtrack.dynamics.coefficients)
+G_RIGID_BODY = 14  # 1.0 on the rigid-body plant (BoundController.for_plant), else 0.0
+G_MODEL = 15  # the nominal vehicle's coefficient vector (quadtrack.dynamics.coefficients)
 
 
 @dataclass(frozen=True)
@@ -162,4 +166,5 @@ class Geometric:
                 "position_control": self.position_control,
                 "feedforward": self.feedforward,
             },
+            plant_slot=G_RIGID_BODY,
         )

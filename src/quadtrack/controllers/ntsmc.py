@@ -27,7 +27,10 @@ bound holds until ``|s| = Φ``).
 The cascade and the guards are SMC-BS's: U1 from the altitude channel, ``u_x, u_y`` from the
 position channels through the tilt inversion (desired angle rates taken as zero, or the
 reference's with ``feedforward``), U2-U4 from the
-attitude channels with the gyroscopic compensation.
+attitude channels with the gyroscopic compensation. On the rigid-body plant the attitude
+channels' Euler accelerations ``η̈_c`` are realised exactly through the body rates,
+``Ω̇_c = W η̈_c + Ẇ η̇``, and the body-frame torque that gives it
+(``docs/derivations/ntsmc.md``).
 """
 
 from __future__ import annotations
@@ -100,7 +103,8 @@ class NTSMCGains:
 G_BETA, G_K, G_LAM = 0, 6, 12
 G_POWER, G_WIDTH, G_SIGN, G_POSITION, G_LITERAL, G_SIN_TILT, G_MIN_COS, G_MIN_U1 = range(18, 26)
 G_FEEDFORWARD = 26
-G_MODEL = 27  # the nominal vehicle's coefficient vector (quadtrack.dynamics.coefficients)
+G_RIGID_BODY = 27  # 1.0 on the rigid-body plant (BoundController.for_plant), else 0.0
+G_MODEL = 28  # the nominal vehicle's coefficient vector (quadtrack.dynamics.coefficients)
 
 
 def sliding_time_bound(e: float, beta: float, power: float) -> float:
@@ -205,4 +209,5 @@ class NTSMC:
                 "position_control": self.position_control,
                 "feedforward": self.feedforward,
             },
+            plant_slot=G_RIGID_BODY,
         )

@@ -26,6 +26,9 @@ turned into desired roll and pitch by the tilt inversion (their rates taken as z
 the reference's with ``feedforward``), U2-U4
 from the attitude channels with the gyroscopic compensation. Divisions are guarded as in
 SMC-BS (``min_tilt_cos``, ``min_thrust``).
+
+On the rigid-body plant the attitude channels' Euler accelerations ``η̈_c`` are realised exactly
+through the body rates, ``Ω̇_c = W η̈_c + Ẇ η̇``, and the body-frame torque that gives it.
 """
 
 from __future__ import annotations
@@ -84,7 +87,8 @@ class STASMCGains:
 # Layout of the packed gain vector: per channel (φ, θ, ψ, z, x, y) α, k1, k2, then flags.
 G_ALPHA, G_K1, G_K2 = 0, 6, 12
 G_POSITION, G_LITERAL, G_SIN_TILT, G_MIN_COS, G_MIN_U1, G_FEEDFORWARD = range(18, 24)
-G_MODEL = 24  # the nominal vehicle's coefficient vector (quadtrack.dynamics.coefficients)
+G_RIGID_BODY = 24  # 1.0 on the rigid-body plant (BoundController.for_plant), else 0.0
+G_MODEL = 25  # the nominal vehicle's coefficient vector (quadtrack.dynamics.coefficients)
 MEMORY = 6  # v of φ, θ, ψ, z, x, y
 
 
@@ -175,4 +179,5 @@ class STASMC:
                 "position_control": self.position_control,
                 "feedforward": self.feedforward,
             },
+            plant_slot=G_RIGID_BODY,
         )

@@ -317,7 +317,7 @@ def _check(controller: Controller | Callable[..., Any], **kw: Any) -> _Job:
     if nominal is not None and not isinstance(nominal, QuadrotorParams):
         raise ConfigurationError(f"nominal must be a QuadrotorParams, got {type(nominal).__name__}")
     design = vehicles[0] if nominal is None else nominal
-    bound_ctrl = _controller(law_source).bind(design, variant)
+    bound_ctrl = _controller(law_source).bind(design, variant).for_plant(plant)
 
     n_rec = n_steps // record_every + 1
     plant_rows = plants.own_state_width(plant)

@@ -374,7 +374,7 @@ def commands(scenario: Scenario, name: str, result: SimResult, variant: str) -> 
     -------
     ndarray, shape (n_samples, 6)
     """
-    bound = scenario.controller(name).bind(scenario.params, variant)
+    bound = scenario.controller(name).bind(scenario.params, variant).for_plant(scenario.plant)
     gains = tuple(float(v) for v in bound.gains)
     rows = [
         bound.law(

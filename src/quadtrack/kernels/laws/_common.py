@@ -1,4 +1,5 @@
-"""Compiled helpers shared by the control laws (switching functions, tilt inversion, rotors)."""
+"""Compiled helpers shared by the control laws (switching functions, tilt inversion, rotors,
+Euler-angle kinematics and the rotational inputs on either plant)."""
 
 from __future__ import annotations
 
@@ -86,6 +87,69 @@ def roll_pitch_inputs(v_phi, v_theta, u1, u4, dphi, dtheta, g, c):  # type: igno
     u2 = (v_phi + g[c + dynamics.C_A2] * dtheta * omega_r) * inv_bx
     u3 = (v_theta - g[c + dynamics.C_A4] * dphi * omega_r) * inv_by
     return u2, u3
+
+
+@inline
+def body_rates(phi, theta, dphi, dtheta, dpsi):  # type: ignore[no-untyped-def]  # pragma: no cover
+    """``Ω = W(φ, θ) η̇`` [rad/s]: the body rates of ``R(φ, θ, ψ)`` moving at Euler rates ``η̇``,
+    the ones with ``Ṙ = R [Ω]×`` exactly."""
+    sf, cf = sincos(phi)
+    st, ct = sincos(theta)
+    return dphi - st * dpsi, cf * dtheta + sf * ct * dpsi, -sf * dtheta + cf * ct * dpsi
+
+
+@inline
+def body_acceleration(phi, theta, dphi, dtheta, dpsi, ddphi, ddtheta, ddpsi):  # type: ignore[no-untyped-def]  # pragma: no cover
+    """``Ω̇ = W(φ, θ) η̈ + Ẇ η̇`` [rad/s²]: the body angular acceleration of Euler angles moving
+    at rates ``η̇`` with accelerations ``η̈`` (the time derivative of :func:`body_rates`)."""
+    sf, cf = sincos(phi)
+    st, ct = sincos(theta)
+    return (
+        ddphi - st * ddpsi - ct * dtheta * dpsi,
+        cf * ddtheta + sf * ct * ddpsi - sf * dphi * dtheta
+        + (cf * ct * dphi - sf * st * dtheta) * dpsi,
+        -sf * ddtheta + cf * ct * ddpsi - cf * dphi * dtheta
+        - (sf * ct * dphi + cf * st * dtheta) * dpsi,
+    )  # fmt: skip
+
+
+@inline
+def drift_cancelled(acc0, acc1, acc2, w0, w1, w2, g, c):  # type: ignore[no-untyped-def]  # pragma: no cover
+    """The accelerations the inputs must give, ``bx U2``, ``by U3``, ``bz U4`` before the
+    gyroscopic term, for the angular accelerations ``acc`` at the angular rates ``w``.
+
+    The nominal rotational equations ``ẇ0 = a1 w1 w2 − a2 w1 Ω_r + bx U2 − f1 w0``,
+    ``ẇ1 = a3 w0 w2 + a4 w0 Ω_r + by U3 − f2 w1``, ``ẇ2 = a5 w0 w1 + bz U4 − f3 w2`` with their
+    drift moved to the other side. They are the Euler plant's with ``w = η̇``, ``acc = η̈``, and
+    the rigid body's with body rates, ``w = Ω``, ``acc = Ω̇``: there they are
+    ``J Ω̇ = τ − Ω × JΩ − Ω × (0, 0, Jr Ω_r) − drag`` divided by ``J``, so that the inputs
+    (:func:`rotational_inputs`) are the torque ``τ = J Ω̇ + Ω × JΩ + Ω × (0, 0, Jr Ω_r) + drag``.
+    """
+    return (
+        acc0 - g[c + dynamics.C_A1] * w1 * w2 + g[c + dynamics.C_F1] * w0,
+        acc1 - g[c + dynamics.C_A3] * w0 * w2 + g[c + dynamics.C_F2] * w1,
+        acc2 - g[c + dynamics.C_A5] * w0 * w1 + g[c + dynamics.C_F3] * w2,
+    )
+
+
+@inline
+def rotational_inputs(v0, v1, v2, w0, w1, u1, g, c):  # type: ignore[no-untyped-def]  # pragma: no cover
+    """U2, U3, U4 from the accelerations ``v`` of :func:`drift_cancelled` at the rates ``w``,
+    the rotors' gyroscopic term added by :func:`roll_pitch_inputs`."""
+    # Reciprocal of a gain constant: hoisted out of the compiled loop.
+    u4 = v2 * (1.0 / g[c + dynamics.C_BZ])
+    u2, u3 = roll_pitch_inputs(v0, v1, u1, u4, w0, w1, g, c)
+    return u2, u3, u4
+
+
+@inline
+def on_plant(rigid, on_rigid_body, on_euler):  # type: ignore[no-untyped-def]  # pragma: no cover
+    """``on_rigid_body`` where ``rigid`` is 1.0, ``on_euler`` where it is 0.0: the law's plant
+    flag. Weights of exactly 0 and 1 round nothing, so either value comes through unchanged;
+    a branch instead would split the law into blocks, within which alone LLVM fuses
+    multiply-adds (``fastmath`` contract), and the Euler plant's results would move in their
+    last bits. Both values must be finite (``0 · inf`` is NaN)."""
+    return rigid * on_rigid_body + (1.0 - rigid) * on_euler
 
 
 @inline

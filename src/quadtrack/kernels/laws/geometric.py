@@ -20,10 +20,17 @@ from quadtrack.controllers.geometric import (
     G_MIN_U1,
     G_MODEL,
     G_POSITION,
+    G_RIGID_BODY,
     G_TAN_TILT,
 )
 from quadtrack.kernels import inline
-from quadtrack.kernels.laws._common import roll_pitch_inputs
+from quadtrack.kernels.laws._common import (
+    body_acceleration,
+    body_rates,
+    drift_cancelled,
+    on_plant,
+    rotational_inputs,
+)
 from quadtrack.kernels.trig import sincos
 
 
@@ -41,15 +48,6 @@ def rotation_zyx(phi, theta, psi):  # type: ignore[no-untyped-def]  # pragma: no
         sp * ct, sp * st * sf + cp * cf, sp * st * cf - cp * sf,
         -st, ct * sf, ct * cf,
     )  # fmt: skip
-
-
-@inline
-def body_rates(phi, theta, dphi, dtheta, dpsi):  # type: ignore[no-untyped-def]  # pragma: no cover
-    """``Ω = W(φ, θ) η̇`` [rad/s]: the body rates of ``R(φ, θ, ψ)`` moving at Euler rates ``η̇``,
-    the ones with ``Ṙ = R [Ω]×`` exactly."""
-    sf, cf = sincos(phi)
-    st, ct = sincos(theta)
-    return dphi - st * dpsi, cf * dtheta + sf * ct * dpsi, -sf * dtheta + cf * ct * dpsi
 
 
 @inline
@@ -185,33 +183,26 @@ def geometric_law(t, x, ref, gains, memory):  # type: ignore[no-untyped-def]  # 
         # (without a position loop: the attitude it tracks; with one and feed-forward: a path's
         # nominal attitude, whose angles the position loop replaces by its own).
         omega_d = body_rates(ref[0], ref[3], ref[1], ref[4], ref[7])
-        sf, cf = sincos(ref[0])
-        st, ct = sincos(ref[3])
-        dd0, dd1, dd2 = ref[1], ref[4], ref[7]
-        domega_d = (
-            ref[2] - st * ref[8] - ct * dd1 * dd2,
-            cf * ref[5] + sf * ct * ref[8] - sf * dd0 * dd1 + (cf * ct * dd0 - sf * st * dd1) * dd2,
-            -sf * ref[5]
-            + cf * ct * ref[8]
-            - cf * dd0 * dd1
-            - (sf * ct * dd0 + cf * st * dd1) * dd2,
-        )
+        domega_d = body_acceleration(ref[0], ref[3], ref[1], ref[4], ref[7], ref[2], ref[5], ref[8])
     u1 = max(m * thrust, g[G_MIN_U1] * m * grav)
 
     acc, _, _ = so3_acceleration(
         r, omega, rd, omega_d, domega_d, g[G_KR], g[G_KR + 1], g[G_KOMEGA], g[G_KOMEGA + 1]
     )
-    dd_phi, dd_theta, dd_psi = euler_accelerations(
-        phi, theta, dphi, dtheta, dpsi, acc[0], acc[1], acc[2], min_cos
-    )
-    # The plant's Euler-angle equations solved for the inputs (drift cancelled; roll_pitch_inputs
-    # adds the rotors' gyroscopic term).
-    a1, a3, a5 = g[c + dynamics.C_A1], g[c + dynamics.C_A3], g[c + dynamics.C_A5]
-    v_phi = dd_phi - a1 * dtheta * dpsi + g[c + dynamics.C_F1] * dphi
-    v_theta = dd_theta - a3 * dphi * dpsi + g[c + dynamics.C_F2] * dtheta
-    v_psi = dd_psi - a5 * dphi * dtheta + g[c + dynamics.C_F3] * dpsi
-    u4 = v_psi * (1.0 / g[c + dynamics.C_BZ])
-    u2, u3 = roll_pitch_inputs(v_phi, v_theta, u1, u4, dphi, dtheta, g, c)
+    # The plant's rotational equations solved for the inputs: on the rigid body, in body rates,
+    # for Ω̇_c itself (the torque J Ω̇_c + Ω × JΩ + gyroscopic and drag terms); on the Euler
+    # plant, whose equations are written in Euler angles, for the Euler accelerations that
+    # realise Ω̇_c.
+    rigid = g[G_RIGID_BODY]
+    euler = euler_accelerations(phi, theta, dphi, dtheta, dpsi, acc[0], acc[1], acc[2], min_cos)
+    w0 = on_plant(rigid, omega[0], dphi)
+    w1 = on_plant(rigid, omega[1], dtheta)
+    w2 = on_plant(rigid, omega[2], dpsi)
+    v = drift_cancelled(
+        on_plant(rigid, acc[0], euler[0]), on_plant(rigid, acc[1], euler[1]),
+        on_plant(rigid, acc[2], euler[2]), w0, w1, w2, g, c,
+    )  # fmt: skip
+    u2, u3, u4 = rotational_inputs(v[0], v[1], v[2], w0, w1, u1, g, c)
     # Paper-literal model: the position loop sends the thrust direction itself.
     send = position and literal
     m_over_u1 = m / u1

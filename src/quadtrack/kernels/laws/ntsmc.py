@@ -15,6 +15,7 @@ from quadtrack.controllers.ntsmc import (
     G_MODEL,
     G_POSITION,
     G_POWER,
+    G_RIGID_BODY,
     G_SIGN,
     G_SIN_TILT,
     G_WIDTH,
@@ -22,8 +23,12 @@ from quadtrack.controllers.ntsmc import (
 from quadtrack.kernels import inline
 from quadtrack.kernels.laws._common import (
     attitude_reference,
+    body_acceleration,
+    body_rates,
+    drift_cancelled,
     ntsmc_acceleration,
-    roll_pitch_inputs,
+    on_plant,
+    rotational_inputs,
 )
 from quadtrack.kernels.trig import sincos
 
@@ -90,9 +95,20 @@ def ntsmc_law(t, x, ref, gains, memory):  # type: ignore[no-untyped-def]  # prag
         x[4] - ref[6], x[5] - ref[7], g[G_BETA + 2], r, g[G_K + 2], g[G_LAM + 2], width, use_sign
     )
     v_psi = -a5 * x[1] * x[3] + g[c + dynamics.C_F3] * x[5] + ref[8] + acc_epsi
-    # Reciprocal of a gain constant: hoisted out of the compiled loop.
-    u4 = v_psi * (1.0 / g[c + dynamics.C_BZ])
-    u2, u3 = roll_pitch_inputs(v_phi, v_theta, u1, u4, x[1], x[3], g, c)
+    # On the rigid body, whose equations are in body rates, the Euler accelerations asked for,
+    # η̈_c = v − (the Euler model's terms), are realised exactly by Ω̇ = W η̈_c + Ẇ η̇.
+    rigid = g[G_RIGID_BODY]
+    omega = body_rates(x[0], x[2], x[1], x[3], x[5])
+    acc = body_acceleration(
+        x[0], x[2], x[1], x[3], x[5],
+        ddphi_d + acc_ephi, ddtheta_d + acc_etheta, ref[8] + acc_epsi,
+    )  # fmt: skip
+    body = drift_cancelled(acc[0], acc[1], acc[2], omega[0], omega[1], omega[2], g, c)
+    u2, u3, u4 = rotational_inputs(
+        on_plant(rigid, body[0], v_phi), on_plant(rigid, body[1], v_theta),
+        on_plant(rigid, body[2], v_psi), on_plant(rigid, omega[0], x[1]),
+        on_plant(rigid, omega[1], x[3]), u1, g, c,
+    )  # fmt: skip
     out_x = u_x if position else 0.0
     out_y = u_y if position else 0.0
     return (u1, u2, u3, u4, out_x, out_y), ZERO_MEMORY

@@ -13,10 +13,19 @@ from quadtrack.controllers.sta_smc import (
     G_MIN_U1,
     G_MODEL,
     G_POSITION,
+    G_RIGID_BODY,
     G_SIN_TILT,
 )
 from quadtrack.kernels import inline
-from quadtrack.kernels.laws._common import attitude_reference, roll_pitch_inputs, super_twisting
+from quadtrack.kernels.laws._common import (
+    attitude_reference,
+    body_acceleration,
+    body_rates,
+    drift_cancelled,
+    on_plant,
+    rotational_inputs,
+    super_twisting,
+)
 from quadtrack.kernels.trig import sincos
 
 
@@ -92,9 +101,22 @@ def sta_smc_law(t, x, ref, gains, memory):  # type: ignore[no-untyped-def]  # pr
         -a5 * x[1] * x[3] + g[c + dynamics.C_F3] * x[5] + ref[8] - aps * s_psi
         - aps * aps * e_psi + w_psi
     )  # fmt: skip
-    # Reciprocal of a gain constant: hoisted out of the compiled loop.
-    u4 = v_psi * (1.0 / g[c + dynamics.C_BZ])
-    u2, u3 = roll_pitch_inputs(v_phi, v_theta, u1, u4, x[1], x[3], g, c)
+    # On the rigid body, whose equations are in body rates, the Euler accelerations asked for,
+    # η̈_c = v − (the Euler model's terms), are realised exactly by Ω̇ = W η̈_c + Ẇ η̇.
+    rigid = g[G_RIGID_BODY]
+    omega = body_rates(x[0], x[2], x[1], x[3], x[5])
+    acc = body_acceleration(
+        x[0], x[2], x[1], x[3], x[5],
+        ddphi_d - ap * s_phi - ap * ap * e_phi + w_phi,
+        ddtheta_d - at * s_theta - at * at * e_theta + w_theta,
+        ref[8] - aps * s_psi - aps * aps * e_psi + w_psi,
+    )  # fmt: skip
+    body = drift_cancelled(acc[0], acc[1], acc[2], omega[0], omega[1], omega[2], g, c)
+    u2, u3, u4 = rotational_inputs(
+        on_plant(rigid, body[0], v_phi), on_plant(rigid, body[1], v_theta),
+        on_plant(rigid, body[2], v_psi), on_plant(rigid, omega[0], x[1]),
+        on_plant(rigid, omega[1], x[3]), u1, g, c,
+    )  # fmt: skip
     out_x = u_x if position else 0.0
     out_y = u_y if position else 0.0
     rates = (
