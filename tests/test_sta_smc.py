@@ -3,6 +3,7 @@ Lyapunov bound of docs/derivations/sta-smc.md, the law by hand, and the quadroto
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 import math
 
@@ -17,7 +18,7 @@ from quadtrack.controllers import SMCBS, STASMC, SMCBSGains, STASMCGains
 from quadtrack.controllers.sta_smc import convergence_time_bound, gains_suffice
 from quadtrack.errors import ParameterError
 from quadtrack.kernels.laws._common import super_twisting
-from quadtrack.metrics import chattering_index
+from quadtrack.metrics import chattering_index, step_info
 
 # The perturbed double integrator: ẍ = u + d(t), d = A sin(ω t) + B, so |ḋ| ≤ L = A ω.
 # Sliding variable s = ẋ + c x, u = −c ẋ + w with w the super-twisting term: ṡ = w + d.
@@ -223,3 +224,28 @@ def test_chattering_does_not_grow_with_the_sampling_rate_unlike_sign(
     assert index["smc-bs", 1e-3] / index["smc-bs", 2e-3] == pytest.approx(2.0, rel=0.1)
     assert index["sta-smc", 1e-3] / index["sta-smc", 2e-3] == pytest.approx(1.0, abs=0.05)
     assert index["sta-smc", 1e-3] < index["smc-bs", 1e-3] / 10
+
+
+def step_overshoot(distance: float, **gains: float) -> float:
+    """Overshoot [%] of x in a step of ``distance`` [m] from hover at the origin."""
+    r = qt.simulate(STASMC(STASMCGains(**gains)), reference=qt.Reference.constant(x=distance),
+                    duration=20.0, record_every=10)  # fmt: skip
+    assert r.statuses() == [qt.Status.COMPLETED]
+    return step_info(r.t, r.state[:, 8], y_initial=0.0, y_final=distance).overshoot_pct
+
+
+def test_a_long_move_overshoots_no_more_than_a_short_one() -> None:
+    # Without anti-wind-up the x integral ran through the 20 m step's reaching phase (about 5 s
+    # with |s| up to 56 m/s, the tilt clipped for 0.4 s of it) into v = 2.6 m/s² and the step
+    # overshot by 1.65 %, against 0.009 % for 1 m.
+    short, long = step_overshoot(1.0), step_overshoot(20.0)
+    assert long <= short
+    assert step_overshoot(20.0, integral_band_xy=1e9) > 100 * short  # the wind-up it prevents
+
+
+def test_the_integral_band_leaves_scenario_one_alone() -> None:
+    # Scenario I's |s_x|, |s_y| stay below 2.97 m/s, inside the 5 m/s band: bit for bit the run
+    # without the band.
+    scenario = scenarios.load("I")
+    wide = dataclasses.replace(scenario, gains={"sta-smc": {"integral_band_xy": 1e9}})
+    np.testing.assert_array_equal(scenario.run("sta-smc").state, wide.run("sta-smc").state)

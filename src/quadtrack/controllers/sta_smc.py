@@ -27,6 +27,11 @@ the reference's with ``feedforward``), U2-U4
 from the attitude channels with the gyroscopic compensation. Divisions are guarded as in
 SMC-BS (``min_tilt_cos``, ``min_thrust``).
 
+Anti-wind-up: the x and y integrals ``v`` run only while ``|s| <= integral_band_xy``. On a long
+move the reaching phase lasts seconds at large ``|s|``, and ``v`` would integrate ``−k2 sign(s)``
+into a bias the vehicle then overshoots to unwind (a 20 m step: 1.65 % against 0.009 % for
+1 m); clipping the command plays only a small part in it (``docs/derivations/sta-smc.md``).
+
 On the rigid-body plant the attitude channels' Euler accelerations ``η̈_c`` are realised exactly
 through the body rates, ``Ω̇_c = W η̈_c + Ẇ η̇``, and the body-frame torque that gives it.
 """
@@ -34,7 +39,7 @@ through the body rates, ``Ω̇_c = W η̈_c + Ẇ η̇``, and the body-frame tor
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, field, fields
 
 import numpy as np
 
@@ -73,6 +78,9 @@ class STASMCGains:
     max_tilt_deg: float = 60.0  # limit of the tilt commanded by the position loop [deg]
     min_tilt_cos: float = 0.1  # floor of cos φ cos θ and cos φ_d in divisions [-]
     min_thrust: float = 0.05  # floor of the thrust command U1, as a fraction of m g [-]
+    # |s| of x, y within which their integrals v run (anti-wind-up) [m/s]; above Scenario I's
+    # largest |s| (2.97 m/s), so it acts on longer moves only
+    integral_band_xy: float = field(default=4.0, metadata={"tune": False})
 
     def __post_init__(self) -> None:
         for f in fields(self):
@@ -88,7 +96,8 @@ class STASMCGains:
 G_ALPHA, G_K1, G_K2 = 0, 6, 12
 G_POSITION, G_LITERAL, G_SIN_TILT, G_MIN_COS, G_MIN_U1, G_FEEDFORWARD = range(18, 24)
 G_RIGID_BODY = 24  # 1.0 on the rigid-body plant (BoundController.for_plant), else 0.0
-G_MODEL = 25  # the nominal vehicle's coefficient vector (quadtrack.dynamics.coefficients)
+G_BAND_XY = 25
+G_MODEL = 26  # the nominal vehicle's coefficient vector (quadtrack.dynamics.coefficients)
 MEMORY = 6  # v of φ, θ, ψ, z, x, y
 
 
@@ -167,6 +176,7 @@ class STASMC:
         vector[G_MIN_COS] = k.min_tilt_cos
         vector[G_MIN_U1] = k.min_thrust
         vector[G_FEEDFORWARD] = 1.0 if self.feedforward else 0.0
+        vector[G_BAND_XY] = k.integral_band_xy
         vector[G_MODEL:] = dynamics.coefficients(params)
         from quadtrack.kernels.laws.sta_smc import sta_smc_law
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 from quadtrack import dynamics
 from quadtrack.controllers.sta_smc import (
     G_ALPHA,
+    G_BAND_XY,
     G_FEEDFORWARD,
     G_K1,
     G_K2,
@@ -63,6 +64,13 @@ def sta_smc_law(t, x, ref, gains, memory):  # type: ignore[no-untyped-def]  # pr
     sy = x[11] - ref[16] - ay * ey
     wy, vy_rate = super_twisting(sy, memory[5], g[G_K1 + 5], g[G_K2 + 5])
     u_y = m_over_u1 * (g[c + dynamics.C_F6] * x[11] + ref[17] - ay * sy - ay * ay * ey + wy)
+
+    # Anti-wind-up (docs/derivations/sta-smc.md): the x, y integrals run only within a band
+    # about their sliding surface. Far from it (a long move) the reaching phase lasts seconds,
+    # in which v would integrate k2 sign(s) into a bias that the vehicle overshoots to unwind.
+    band = g[G_BAND_XY]
+    vx_rate *= 1.0 if abs(sx) <= band else 0.0
+    vy_rate *= 1.0 if abs(sy) <= band else 0.0
 
     phi_d, dphi_d, ddphi_d, theta_d, dtheta_d, ddtheta_d = attitude_reference(
         u_x,
