@@ -111,17 +111,34 @@ def test_smc_bs_with_feedforward_tracks_the_helix_within_a_centimetre() -> None:
     assert off["rms_position_error_m"] > 5 * on["rms_position_error_m"]
 
 
+# The controllers that do not complete a tracking scenario, how their run ends, and why; every
+# other controller of the scenario's list must complete it.
+NOT_COMPLETING = {
+    # Its attitude gains ask for more than rotors limited to 200 rad/s give: they sit at 0 or
+    # 200 rad/s from t = 0 and the attitude swings up into a tumble, θ → −90° at 1.19 s. With
+    # unlimited rotors, or on the rigid body with the same limit, it completes.
+    ("figure8-fast", "geometric"): "LEFT_ENVELOPE",
+    # The hover LQR is linearised at ψ = 0: facing the velocity on the second leg (ψ = 90° from
+    # t = 8 s) its x, y feedback tilts about the wrong axes, and φ reaches 90° at 10.8 s.
+    ("waypoints", "lqr"): "LEFT_ENVELOPE",
+}
+
+
 @pytest.mark.parametrize("name", TRACKING)
 def test_every_controller_completes_every_tracking_scenario_or_says_why(name: str) -> None:
     s = scenarios.load(name)
     assert s.is_tracking
     for controller in s.controllers:
         r = s.run(controller)
-        if r.statuses()[0].name == "COMPLETED":
+        status = r.statuses()[0].name
+        expected = NOT_COMPLETING.get((name, controller), "COMPLETED")
+        assert status == expected, f"{controller} on {name}: {r.message()}"
+        if status == "COMPLETED":
             m = tracking_metrics(r, s.tracking.transient, s.tracking.tolerance)
             assert all(math.isfinite(v) for v in m.values() if isinstance(v, float))
         else:
             assert math.isfinite(float(r.t_end)) and "after t =" in r.message()
+    assert {n for n, _ in NOT_COMPLETING} <= set(TRACKING)
 
 
 def test_run_json_reports_tracking_per_controller(capsys: pytest.CaptureFixture[str]) -> None:
