@@ -24,9 +24,10 @@ from quadtrack.metrics import tracking_metrics
 from quadtrack.scenarios import on_plant
 
 # The laws compensate the rotors' gyroscopic torque with Ω_r estimated from the command before
-# that compensation (kernels.laws._common.roll_pitch_inputs); with the paper's Jr the estimate
-# moves the body acceleration by about 1e-5 of itself. A negligible rotor inertia leaves the
-# equations the laws solve exact, which is what is checked here.
+# that compensation (kernels.laws._common.roll_pitch_inputs), on either plant; with the paper's
+# Jr that estimate misses the realised acceleration by up to 1.7 % at these states (0.5 % for
+# geometric). A negligible rotor inertia leaves the equations the laws solve exact, which is
+# what is checked here.
 PARAMS = qt.QuadrotorParams.preset("paper", Jr=1e-12)
 RNG = np.random.default_rng(20)
 N_STATES = 20
