@@ -134,8 +134,11 @@ def test_every_controller_completes_every_tracking_scenario_or_says_why(name: st
         expected = NOT_COMPLETING.get((name, controller), "COMPLETED")
         assert status == expected, f"{controller} on {name}: {r.message()}"
         if status == "COMPLETED":
+            # Completing is not enough: a loop can run off kilometres within the runaway bound.
+            # The largest RMS error of a completing run is PID's 0.14 m on figure8-fast.
             m = tracking_metrics(r, s.tracking.transient, s.tracking.tolerance)
             assert all(math.isfinite(v) for v in m.values() if isinstance(v, float))
+            assert m["rms_position_error_m"] < 2 * s.tracking.tolerance, controller
         else:
             assert math.isfinite(float(r.t_end)) and "after t =" in r.message()
     assert {n for n, _ in NOT_COMPLETING} <= set(TRACKING)
