@@ -118,7 +118,7 @@ G_ALPHA, G_KSAT, G_KLIN = 0, 6, 12
 G_WIDTH, G_SIGN, G_DERIVED, G_POSITION, G_LITERAL, G_SIN_TILT, G_MIN_COS, G_MIN_U1 = range(18, 26)
 G_FEEDFORWARD = 26
 G_INTEGRAL = 27  # k0 of z, then of x and y (the integral surfaces)
-G_MODEL = 29  # the nominal vehicle's coefficient vector (quadtrack.dynamics.coefficients)
+G_MODEL = 29  # the nominal vehicle's coefficient vector (quadtrack.layout.coefficients)
 
 
 @dataclass(frozen=True)
