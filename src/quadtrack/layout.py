@@ -87,3 +87,60 @@ def coefficients(params: QuadrotorParams) -> np.ndarray:
     c[C_INV_TAU] = 1.0 / p.tau_m if p.tau_m > 0.0 else 0.0
     c[C_LAG] = 1.0 if p.tau_m > 0.0 else 0.0
     return c
+
+
+# Memory slots a law integrates (its continuous states), and the rate of a law without any.
+MEMORY_SIZE = 12
+ZERO_MEMORY = (0.0,) * MEMORY_SIZE
+
+
+def gain_layout(*parts: tuple[str, int]) -> dict[str, int]:
+    """Offsets of the consecutive named parts of a law's gain vector.
+
+    Parameters
+    ----------
+    *parts : (str, int)
+        Each part's name and number of entries, in vector order. The nominal vehicle's
+        coefficients (:func:`coefficients`) follow as ``"model"``.
+
+    Returns
+    -------
+    dict
+        Part name -> offset, ``"model"`` -> where the coefficients start and ``"size"`` -> the
+        vector's length.
+    """
+    offsets, at = {}, 0
+    for name, width in (*parts, ("model", N_COEFFICIENTS)):
+        if name in offsets:
+            raise ValueError(f"gain layout part {name!r} named twice")
+        offsets[name], at = at, at + width
+    offsets["size"] = at
+    return offsets
+
+
+# What every law with a position loop packs alike (quadtrack.controllers.base.pack_cascade):
+# whether the loop is on, the paper-literal reading, the tilt limit (its sine, or its tangent
+# for the geometric law), the floors of cos(phi) cos(theta) and of U1, the feed-forward flag.
+CASCADE = (
+    ("position", 1),
+    ("literal", 1),
+    ("tilt", 1),
+    ("min_cos", 1),
+    ("min_u1", 1),
+    ("feedforward", 1),
+)
+# 1.0 on the rigid-body plant (quadtrack.controllers.base.BoundController.for_plant), else 0.0.
+PLANT = (("rigid_body", 1),)
+
+# The gain vectors of the laws with a cascade, each read by its compiled law
+# (quadtrack.kernels.laws) and packed by its controller (quadtrack.controllers).
+SMC_BS = gain_layout(
+    ("alpha", 6), ("ksat", 6), ("klin", 6), ("width", 1), ("sign", 1), ("derived", 1),
+    *CASCADE, ("integral", 2),
+)  # fmt: skip
+STA_SMC = gain_layout(("alpha", 6), ("k1", 6), ("k2", 6), *CASCADE, *PLANT, ("band_xy", 1))
+NTSMC = gain_layout(
+    ("beta", 6), ("k", 6), ("lam", 6), ("power", 1), ("width", 1), ("sign", 1), *CASCADE, *PLANT,
+)  # fmt: skip
+GEOMETRIC = gain_layout(("kx", 2), ("kv", 2), ("kr", 2), ("komega", 2), *CASCADE, *PLANT)
+BACKSTEPPING = gain_layout(("a", 12), *CASCADE)

@@ -20,9 +20,7 @@ from typing import Any
 
 from quadtrack.controllers.backstepping import Backstepping, BacksteppingGains
 from quadtrack.controllers.base import (
-    MEMORY_SIZE,
     SIGNALS,
-    ZERO_MEMORY,
     BoundController,
     Controller,
     FunctionController,
@@ -37,6 +35,7 @@ from quadtrack.controllers.pid import PID, PIDGains
 from quadtrack.controllers.smc_bs import SMCBS, SMCBSGains
 from quadtrack.controllers.sta_smc import STASMC, STASMCGains
 from quadtrack.errors import ConfigurationError
+from quadtrack.layout import MEMORY_SIZE, ZERO_MEMORY
 
 REGISTRY: dict[str, tuple[type[Any], type[Any]]] = {
     "smc-bs": (SMCBS, SMCBSGains),

@@ -14,14 +14,13 @@ SMC-BS. There is no switching term: this is the law SMC-BS is compared with in S
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, fields
 
 import numpy as np
 
 from quadtrack import layout
 from quadtrack._validate import positive
-from quadtrack.controllers.base import BoundController
+from quadtrack.controllers.base import BoundController, pack_cascade
 from quadtrack.errors import ParameterError
 from quadtrack.params import QuadrotorParams
 
@@ -63,11 +62,6 @@ class BacksteppingGains:
                 )
 
 
-G_A = 0  # 12 alphas
-G_POSITION, G_LITERAL, G_SIN_TILT, G_MIN_COS, G_MIN_U1, G_FEEDFORWARD = range(12, 18)
-G_MODEL = 18
-
-
 @dataclass(frozen=True)
 class Backstepping:
     """Classical backstepping (module docstring)."""
@@ -79,16 +73,10 @@ class Backstepping:
 
     def bind(self, params: QuadrotorParams, variant: str) -> BoundController:
         """Pack the gains with the nominal vehicle's coefficients."""
-        k = self.gains
-        vector = np.zeros(G_MODEL + layout.N_COEFFICIENTS)
-        vector[:12] = [getattr(k, f"a{i}") for i in range(1, 13)]
-        vector[G_POSITION] = 1.0 if self.position_control else 0.0
-        vector[G_LITERAL] = 1.0 if variant == "paper-literal" else 0.0
-        vector[G_SIN_TILT] = math.sin(math.radians(k.max_tilt_deg))
-        vector[G_MIN_COS] = k.min_tilt_cos
-        vector[G_MIN_U1] = k.min_thrust
-        vector[G_FEEDFORWARD] = 1.0 if self.feedforward else 0.0
-        vector[G_MODEL:] = layout.coefficients(params)
+        k, at = self.gains, layout.BACKSTEPPING
+        vector = np.zeros(at["size"])
+        vector[at["a"] : at["a"] + 12] = [getattr(k, f"a{i}") for i in range(1, 13)]
+        pack_cascade(vector, at, self, params, variant)
         from quadtrack.kernels.laws.backstepping import backstepping_law
 
         return BoundController(self.name, backstepping_law, vector)

@@ -33,17 +33,18 @@ which returns a :class:`BoundController` for a given vehicle and model variant.
 from __future__ import annotations
 
 import dataclasses
+import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any, Protocol
 
 import numpy as np
 
+from quadtrack import layout
 from quadtrack.errors import ConfigurationError
+from quadtrack.layout import MEMORY_SIZE, ZERO_MEMORY
 from quadtrack.params import QuadrotorParams
 
-MEMORY_SIZE = 12
-ZERO_MEMORY = (0.0,) * MEMORY_SIZE
 # The six regulated signals (quadtrack.metrics.SIGNAL_INDEX), and those a law without a
 # position loop drives: the horizontal position then follows the attitude, uncontrolled.
 SIGNALS = frozenset({"roll", "pitch", "yaw", "z", "x", "y"})
@@ -110,6 +111,49 @@ class Controller(Protocol):
     def bind(self, params: QuadrotorParams, variant: str) -> BoundController:
         """Pack the gains for the vehicle ``params`` and model ``variant``."""
         ...
+
+
+def pack_cascade(
+    vector: np.ndarray,
+    at: dict[str, int],
+    controller: Any,
+    params: QuadrotorParams,
+    variant: str,
+    tilt: Callable[[float], float] = math.sin,
+) -> np.ndarray:
+    """Pack into ``vector`` what every law with a position loop packs alike
+    (:data:`quadtrack.layout.CASCADE`), and the nominal vehicle's coefficients.
+
+    Parameters
+    ----------
+    vector : ndarray
+        The law's gain vector, laid out as ``at`` (a :func:`quadtrack.layout.gain_layout`).
+    at : dict
+        Its offsets.
+    controller : dataclass
+        The controller: ``position_control``, ``feedforward`` and ``gains`` with
+        ``max_tilt_deg`` [deg], ``min_tilt_cos`` [-] and ``min_thrust`` [fraction of m g].
+    params : QuadrotorParams
+        The vehicle the law is designed for.
+    variant : str
+        Model variant (``"paper-literal"`` sets the literal flag).
+    tilt : callable
+        What the law reads of the tilt limit: its sine (default) or its tangent.
+
+    Returns
+    -------
+    ndarray
+        ``vector``, filled in place.
+    """
+    k = controller.gains
+    vector[at["position"]] = 1.0 if controller.position_control else 0.0
+    vector[at["literal"]] = 1.0 if variant == "paper-literal" else 0.0
+    vector[at["tilt"]] = tilt(math.radians(k.max_tilt_deg))
+    vector[at["min_cos"]] = k.min_tilt_cos
+    vector[at["min_u1"]] = k.min_thrust
+    vector[at["feedforward"]] = 1.0 if controller.feedforward else 0.0
+    vector[at["model"] :] = layout.coefficients(params)
+    return vector
 
 
 def controlled_signals(controller: object) -> frozenset[str]:

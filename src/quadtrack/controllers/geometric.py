@@ -40,7 +40,7 @@ drag``. Both are seen through the 12 measured states. The law
    (``p = φ̇ − sθ ψ̇``, ``q = cφ θ̇ + sφ cθ ψ̇``, ``r = −sφ θ̇ + cφ cθ ψ̇``), the rates with which
    ``Ṙ = R [Ω]×`` holds exactly, so ``e_R`` and ``e_Ω`` obey the kinematics the geometric
    proof uses (on the rigid body: its attitude and body rates);
-2. on the rigid body (gain ``G_RIGID_BODY`` = 1, set by
+2. on the rigid body (gain ``rigid_body`` of :data:`quadtrack.layout.GEOMETRIC` = 1, set by
    :meth:`~quadtrack.controllers.base.BoundController.for_plant`), solves the body equations for
    the torque that gives ``Ω̇_c``: ``M = J Ω̇_c + Ω × JΩ`` (+ the rotors' gyroscopic term and
    the drag), Lee et al.'s moment;
@@ -68,7 +68,7 @@ import numpy as np
 
 from quadtrack import layout
 from quadtrack._validate import positive
-from quadtrack.controllers.base import BoundController
+from quadtrack.controllers.base import BoundController, pack_cascade
 from quadtrack.errors import ParameterError
 from quadtrack.params import QuadrotorParams
 
@@ -114,10 +114,6 @@ class GeometricGains:
 
 
 # Layout of the packed gain vector: (xy, z) pairs, (att, yaw) pairs, then flags and guards.
-G_KX, G_KV, G_KR, G_KOMEGA = 0, 2, 4, 6
-G_POSITION, G_LITERAL, G_TAN_TILT, G_MIN_COS, G_MIN_U1, G_FEEDFORWARD = range(8, 14)
-G_RIGID_BODY = 14  # 1.0 on the rigid-body plant (BoundController.for_plant), else 0.0
-G_MODEL = 15  # the nominal vehicle's coefficient vector (quadtrack.layout.coefficients)
 
 
 @dataclass(frozen=True)
@@ -143,19 +139,13 @@ class Geometric:
 
     def bind(self, params: QuadrotorParams, variant: str) -> BoundController:
         """Pack the gains with the nominal vehicle's coefficients."""
-        k = self.gains
-        vector = np.zeros(G_MODEL + layout.N_COEFFICIENTS)
-        vector[G_KX : G_KX + 2] = [k.kx_xy, k.kx_z]
-        vector[G_KV : G_KV + 2] = [k.kv_xy, k.kv_z]
-        vector[G_KR : G_KR + 2] = [k.kr_att, k.kr_yaw]
-        vector[G_KOMEGA : G_KOMEGA + 2] = [k.komega_att, k.komega_yaw]
-        vector[G_POSITION] = 1.0 if self.position_control else 0.0
-        vector[G_LITERAL] = 1.0 if variant == "paper-literal" else 0.0
-        vector[G_TAN_TILT] = math.tan(math.radians(k.max_tilt_deg))
-        vector[G_MIN_COS] = k.min_tilt_cos
-        vector[G_MIN_U1] = k.min_thrust
-        vector[G_FEEDFORWARD] = 1.0 if self.feedforward else 0.0
-        vector[G_MODEL:] = layout.coefficients(params)
+        k, at = self.gains, layout.GEOMETRIC
+        vector = np.zeros(at["size"])
+        vector[at["kx"] : at["kx"] + 2] = [k.kx_xy, k.kx_z]
+        vector[at["kv"] : at["kv"] + 2] = [k.kv_xy, k.kv_z]
+        vector[at["kr"] : at["kr"] + 2] = [k.kr_att, k.kr_yaw]
+        vector[at["komega"] : at["komega"] + 2] = [k.komega_att, k.komega_yaw]
+        pack_cascade(vector, at, self, params, variant, tilt=math.tan)  # reads tan of the limit
         from quadtrack.kernels.laws.geometric import geometric_law
 
         return BoundController(
@@ -166,5 +156,5 @@ class Geometric:
                 "position_control": self.position_control,
                 "feedforward": self.feedforward,
             },
-            plant_slot=G_RIGID_BODY,
+            plant_slot=at["rigid_body"],
         )

@@ -42,7 +42,7 @@ import numpy as np
 
 from quadtrack import layout
 from quadtrack._validate import positive
-from quadtrack.controllers.base import BoundController
+from quadtrack.controllers.base import BoundController, pack_cascade
 from quadtrack.errors import ConfigurationError, ParameterError
 from quadtrack.params import QuadrotorParams
 
@@ -100,11 +100,6 @@ class NTSMCGains:
 
 
 # Layout of the packed gain vector: per channel (φ, θ, ψ, z, x, y) β, k, λ, then the rest.
-G_BETA, G_K, G_LAM = 0, 6, 12
-G_POWER, G_WIDTH, G_SIGN, G_POSITION, G_LITERAL, G_SIN_TILT, G_MIN_COS, G_MIN_U1 = range(18, 26)
-G_FEEDFORWARD = 26
-G_RIGID_BODY = 27  # 1.0 on the rigid-body plant (BoundController.for_plant), else 0.0
-G_MODEL = 28  # the nominal vehicle's coefficient vector (quadtrack.layout.coefficients)
 
 
 def sliding_time_bound(e: float, beta: float, power: float) -> float:
@@ -182,23 +177,19 @@ class NTSMC:
 
     def bind(self, params: QuadrotorParams, variant: str) -> BoundController:
         """Pack the gains with the nominal vehicle's coefficients."""
-        k = self.gains
-        vector = np.zeros(G_MODEL + layout.N_COEFFICIENTS)
-        vector[G_BETA : G_BETA + 6] = [
+        k, at = self.gains, layout.NTSMC
+        vector = np.zeros(at["size"])
+        vector[at["beta"] : at["beta"] + 6] = [
             k.beta_att, k.beta_att, k.beta_yaw, k.beta_z, k.beta_xy, k.beta_xy,
         ]  # fmt: skip
-        vector[G_K : G_K + 6] = [k.k_att, k.k_att, k.k_yaw, k.k_z, k.k_xy, k.k_xy]
-        vector[G_LAM : G_LAM + 6] = [k.lam_att, k.lam_att, k.lam_yaw, k.lam_z, k.lam_xy, k.lam_xy]
-        vector[G_POWER] = k.power
-        vector[G_WIDTH] = k.boundary_layer
-        vector[G_SIGN] = 1.0 if k.switching == "sign" else 0.0
-        vector[G_POSITION] = 1.0 if self.position_control else 0.0
-        vector[G_LITERAL] = 1.0 if variant == "paper-literal" else 0.0
-        vector[G_SIN_TILT] = math.sin(math.radians(k.max_tilt_deg))
-        vector[G_MIN_COS] = k.min_tilt_cos
-        vector[G_MIN_U1] = k.min_thrust
-        vector[G_FEEDFORWARD] = 1.0 if self.feedforward else 0.0
-        vector[G_MODEL:] = layout.coefficients(params)
+        vector[at["k"] : at["k"] + 6] = [k.k_att, k.k_att, k.k_yaw, k.k_z, k.k_xy, k.k_xy]
+        vector[at["lam"] : at["lam"] + 6] = [
+            k.lam_att, k.lam_att, k.lam_yaw, k.lam_z, k.lam_xy, k.lam_xy,
+        ]  # fmt: skip
+        vector[at["power"]] = k.power
+        vector[at["width"]] = k.boundary_layer
+        vector[at["sign"]] = 1.0 if k.switching == "sign" else 0.0
+        pack_cascade(vector, at, self, params, variant)
         from quadtrack.kernels.laws.ntsmc import ntsmc_law
 
         return BoundController(
@@ -209,5 +200,5 @@ class NTSMC:
                 "position_control": self.position_control,
                 "feedforward": self.feedforward,
             },
-            plant_slot=G_RIGID_BODY,
+            plant_slot=at["rigid_body"],
         )

@@ -43,14 +43,13 @@ accelerations; the attitude channels have no steady load in hover.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field, fields
 
 import numpy as np
 
 from quadtrack import layout
 from quadtrack._validate import non_negative, positive
-from quadtrack.controllers.base import BoundController
+from quadtrack.controllers.base import BoundController, pack_cascade
 from quadtrack.errors import ConfigurationError, ParameterError
 from quadtrack.params import QuadrotorParams
 
@@ -114,11 +113,6 @@ class SMCBSGains:
 
 
 # Layout of the packed gain vector.
-G_ALPHA, G_KSAT, G_KLIN = 0, 6, 12
-G_WIDTH, G_SIGN, G_DERIVED, G_POSITION, G_LITERAL, G_SIN_TILT, G_MIN_COS, G_MIN_U1 = range(18, 26)
-G_FEEDFORWARD = 26
-G_INTEGRAL = 27  # k0 of z, then of x and y (the integral surfaces)
-G_MODEL = 29  # the nominal vehicle's coefficient vector (quadtrack.layout.coefficients)
 
 
 @dataclass(frozen=True)
@@ -153,24 +147,18 @@ class SMCBS:
 
     def bind(self, params: QuadrotorParams, variant: str) -> BoundController:
         """Pack the gains with the nominal vehicle's coefficients."""
-        k = self.gains
-        vector = np.zeros(G_MODEL + layout.N_COEFFICIENTS)
-        vector[G_ALPHA : G_ALPHA + 6] = [
+        k, at = self.gains, layout.SMC_BS
+        vector = np.zeros(at["size"])
+        vector[at["alpha"] : at["alpha"] + 6] = [
             k.alpha_phi, k.alpha_theta, k.alpha_psi, k.alpha_z, k.alpha_x, k.alpha_y,
         ]  # fmt: skip
-        vector[G_KSAT : G_KSAT + 6] = [k.k1, k.k3, k.k5, k.k7, k.k9, k.k11]
-        vector[G_KLIN : G_KLIN + 6] = [k.k2, k.k4, k.k6, k.k8, k.k10, k.k12]
-        vector[G_WIDTH] = k.boundary_layer
-        vector[G_SIGN] = 1.0 if k.switching == "sign" else 0.0
-        vector[G_DERIVED] = 1.0 if self.law == "derived" else 0.0
-        vector[G_POSITION] = 1.0 if self.position_control else 0.0
-        vector[G_LITERAL] = 1.0 if variant == "paper-literal" else 0.0
-        vector[G_SIN_TILT] = math.sin(math.radians(k.max_tilt_deg))
-        vector[G_MIN_COS] = k.min_tilt_cos
-        vector[G_MIN_U1] = k.min_thrust
-        vector[G_FEEDFORWARD] = 1.0 if self.feedforward else 0.0
-        vector[G_INTEGRAL : G_INTEGRAL + 2] = [k.integral_z, k.integral_xy]
-        vector[G_MODEL:] = layout.coefficients(params)
+        vector[at["ksat"] : at["ksat"] + 6] = [k.k1, k.k3, k.k5, k.k7, k.k9, k.k11]
+        vector[at["klin"] : at["klin"] + 6] = [k.k2, k.k4, k.k6, k.k8, k.k10, k.k12]
+        vector[at["width"]] = k.boundary_layer
+        vector[at["sign"]] = 1.0 if k.switching == "sign" else 0.0
+        vector[at["derived"]] = 1.0 if self.law == "derived" else 0.0
+        vector[at["integral"] : at["integral"] + 2] = [k.integral_z, k.integral_xy]
+        pack_cascade(vector, at, self, params, variant)
         from quadtrack.kernels.laws.smc_bs import smc_bs_law
 
         # The integral states σ_z, σ_x, σ_y (memory slots 0-2) exist only with integral action.

@@ -45,7 +45,7 @@ import numpy as np
 
 from quadtrack import layout
 from quadtrack._validate import positive
-from quadtrack.controllers.base import BoundController
+from quadtrack.controllers.base import BoundController, pack_cascade
 from quadtrack.errors import ParameterError
 from quadtrack.params import QuadrotorParams
 
@@ -93,11 +93,6 @@ class STASMCGains:
 
 
 # Layout of the packed gain vector: per channel (φ, θ, ψ, z, x, y) α, k1, k2, then flags.
-G_ALPHA, G_K1, G_K2 = 0, 6, 12
-G_POSITION, G_LITERAL, G_SIN_TILT, G_MIN_COS, G_MIN_U1, G_FEEDFORWARD = range(18, 24)
-G_RIGID_BODY = 24  # 1.0 on the rigid-body plant (BoundController.for_plant), else 0.0
-G_BAND_XY = 25
-G_MODEL = 26  # the nominal vehicle's coefficient vector (quadtrack.layout.coefficients)
 MEMORY = 6  # v of φ, θ, ψ, z, x, y
 
 
@@ -163,21 +158,15 @@ class STASMC:
 
     def bind(self, params: QuadrotorParams, variant: str) -> BoundController:
         """Pack the gains with the nominal vehicle's coefficients."""
-        k = self.gains
-        vector = np.zeros(G_MODEL + layout.N_COEFFICIENTS)
-        vector[G_ALPHA : G_ALPHA + 6] = [
+        k, at = self.gains, layout.STA_SMC
+        vector = np.zeros(at["size"])
+        vector[at["alpha"] : at["alpha"] + 6] = [
             k.alpha_att, k.alpha_att, k.alpha_yaw, k.alpha_z, k.alpha_xy, k.alpha_xy,
         ]  # fmt: skip
-        vector[G_K1 : G_K1 + 6] = [k.k1_att, k.k1_att, k.k1_yaw, k.k1_z, k.k1_xy, k.k1_xy]
-        vector[G_K2 : G_K2 + 6] = [k.k2_att, k.k2_att, k.k2_yaw, k.k2_z, k.k2_xy, k.k2_xy]
-        vector[G_POSITION] = 1.0 if self.position_control else 0.0
-        vector[G_LITERAL] = 1.0 if variant == "paper-literal" else 0.0
-        vector[G_SIN_TILT] = math.sin(math.radians(k.max_tilt_deg))
-        vector[G_MIN_COS] = k.min_tilt_cos
-        vector[G_MIN_U1] = k.min_thrust
-        vector[G_FEEDFORWARD] = 1.0 if self.feedforward else 0.0
-        vector[G_BAND_XY] = k.integral_band_xy
-        vector[G_MODEL:] = layout.coefficients(params)
+        vector[at["k1"] : at["k1"] + 6] = [k.k1_att, k.k1_att, k.k1_yaw, k.k1_z, k.k1_xy, k.k1_xy]
+        vector[at["k2"] : at["k2"] + 6] = [k.k2_att, k.k2_att, k.k2_yaw, k.k2_z, k.k2_xy, k.k2_xy]
+        vector[at["band_xy"]] = k.integral_band_xy
+        pack_cascade(vector, at, self, params, variant)
         from quadtrack.kernels.laws.sta_smc import sta_smc_law
 
         return BoundController(
@@ -189,5 +178,5 @@ class STASMC:
                 "position_control": self.position_control,
                 "feedforward": self.feedforward,
             },
-            plant_slot=G_RIGID_BODY,
+            plant_slot=at["rigid_body"],
         )

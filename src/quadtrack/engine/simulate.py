@@ -21,11 +21,12 @@ import numpy as np
 
 from quadtrack import codes, dynamics, layout, plants
 from quadtrack._validate import positive, whole_multiple
-from quadtrack.controllers.base import MEMORY_SIZE, BoundController, Controller, FunctionController
+from quadtrack.controllers.base import BoundController, Controller, FunctionController
 from quadtrack.disturbances import Disturbance, MeasurementNoise, lane_table
 from quadtrack.engine.result import SimResult
 from quadtrack.engine.tableau import ButcherTableau, scheme
 from quadtrack.errors import ConfigurationError, ParameterError
+from quadtrack.layout import MEMORY_SIZE
 from quadtrack.params import QuadrotorParams
 from quadtrack.references import Reference, Trajectory
 

@@ -3,19 +3,19 @@
 from __future__ import annotations
 
 from quadtrack import layout
-from quadtrack.controllers.backstepping import (
-    G_FEEDFORWARD,
-    G_LITERAL,
-    G_MIN_COS,
-    G_MIN_U1,
-    G_MODEL,
-    G_POSITION,
-    G_SIN_TILT,
-)
-from quadtrack.controllers.base import ZERO_MEMORY
 from quadtrack.kernels import inline
 from quadtrack.kernels.laws._common import attitude_reference, roll_pitch_inputs
 from quadtrack.kernels.trig import sincos
+from quadtrack.layout import BACKSTEPPING, ZERO_MEMORY
+
+# Offsets in the gain vector (quadtrack.layout.BACKSTEPPING), module constants numba folds in.
+G_FEEDFORWARD = BACKSTEPPING["feedforward"]
+G_LITERAL = BACKSTEPPING["literal"]
+G_MIN_COS = BACKSTEPPING["min_cos"]
+G_MIN_U1 = BACKSTEPPING["min_u1"]
+G_MODEL = BACKSTEPPING["model"]
+G_POSITION = BACKSTEPPING["position"]
+G_SIN_TILT = BACKSTEPPING["tilt"]
 
 
 @inline

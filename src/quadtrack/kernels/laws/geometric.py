@@ -8,21 +8,6 @@ from __future__ import annotations
 import math
 
 from quadtrack import layout
-from quadtrack.controllers.base import ZERO_MEMORY
-from quadtrack.controllers.geometric import (
-    G_FEEDFORWARD,
-    G_KOMEGA,
-    G_KR,
-    G_KV,
-    G_KX,
-    G_LITERAL,
-    G_MIN_COS,
-    G_MIN_U1,
-    G_MODEL,
-    G_POSITION,
-    G_RIGID_BODY,
-    G_TAN_TILT,
-)
 from quadtrack.kernels import inline
 from quadtrack.kernels.laws._common import (
     body_acceleration,
@@ -32,6 +17,21 @@ from quadtrack.kernels.laws._common import (
     rotational_inputs,
 )
 from quadtrack.kernels.trig import sincos
+from quadtrack.layout import GEOMETRIC, ZERO_MEMORY
+
+# Offsets in the gain vector (quadtrack.layout.GEOMETRIC), module constants numba folds in.
+G_FEEDFORWARD = GEOMETRIC["feedforward"]
+G_KOMEGA = GEOMETRIC["komega"]
+G_KR = GEOMETRIC["kr"]
+G_KV = GEOMETRIC["kv"]
+G_KX = GEOMETRIC["kx"]
+G_LITERAL = GEOMETRIC["literal"]
+G_MIN_COS = GEOMETRIC["min_cos"]
+G_MIN_U1 = GEOMETRIC["min_u1"]
+G_MODEL = GEOMETRIC["model"]
+G_POSITION = GEOMETRIC["position"]
+G_RIGID_BODY = GEOMETRIC["rigid_body"]
+G_TAN_TILT = GEOMETRIC["tilt"]
 
 
 @inline

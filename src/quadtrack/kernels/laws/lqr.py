@@ -5,9 +5,9 @@ from __future__ import annotations
 import math
 
 from quadtrack import layout
-from quadtrack.controllers.base import ZERO_MEMORY
 from quadtrack.kernels import inline
 from quadtrack.kernels.laws._common import roll_pitch_inputs
+from quadtrack.layout import ZERO_MEMORY
 
 G_FEEDFORWARD = 73  # after m g and K (6 x 12)
 G_MODEL = 74  # the nominal vehicle's coefficient vector

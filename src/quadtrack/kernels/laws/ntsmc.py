@@ -3,23 +3,6 @@
 from __future__ import annotations
 
 from quadtrack import layout
-from quadtrack.controllers.base import ZERO_MEMORY
-from quadtrack.controllers.ntsmc import (
-    G_BETA,
-    G_FEEDFORWARD,
-    G_K,
-    G_LAM,
-    G_LITERAL,
-    G_MIN_COS,
-    G_MIN_U1,
-    G_MODEL,
-    G_POSITION,
-    G_POWER,
-    G_RIGID_BODY,
-    G_SIGN,
-    G_SIN_TILT,
-    G_WIDTH,
-)
 from quadtrack.kernels import inline
 from quadtrack.kernels.laws._common import (
     attitude_reference,
@@ -31,6 +14,23 @@ from quadtrack.kernels.laws._common import (
     rotational_inputs,
 )
 from quadtrack.kernels.trig import sincos
+from quadtrack.layout import NTSMC, ZERO_MEMORY
+
+# Offsets in the gain vector (quadtrack.layout.NTSMC), module constants numba folds in.
+G_BETA = NTSMC["beta"]
+G_FEEDFORWARD = NTSMC["feedforward"]
+G_K = NTSMC["k"]
+G_LAM = NTSMC["lam"]
+G_LITERAL = NTSMC["literal"]
+G_MIN_COS = NTSMC["min_cos"]
+G_MIN_U1 = NTSMC["min_u1"]
+G_MODEL = NTSMC["model"]
+G_POSITION = NTSMC["position"]
+G_POWER = NTSMC["power"]
+G_RIGID_BODY = NTSMC["rigid_body"]
+G_SIGN = NTSMC["sign"]
+G_SIN_TILT = NTSMC["tilt"]
+G_WIDTH = NTSMC["width"]
 
 
 @inline

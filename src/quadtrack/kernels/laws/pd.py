@@ -2,9 +2,9 @@
 
 from __future__ import annotations
 
-from quadtrack.controllers.base import ZERO_MEMORY
 from quadtrack.kernels import inline
 from quadtrack.kernels.trig import sincos
+from quadtrack.layout import ZERO_MEMORY
 
 
 @inline

@@ -3,25 +3,26 @@
 from __future__ import annotations
 
 from quadtrack import layout
-from quadtrack.controllers.smc_bs import (
-    G_ALPHA,
-    G_DERIVED,
-    G_FEEDFORWARD,
-    G_INTEGRAL,
-    G_KLIN,
-    G_KSAT,
-    G_LITERAL,
-    G_MIN_COS,
-    G_MIN_U1,
-    G_MODEL,
-    G_POSITION,
-    G_SIGN,
-    G_SIN_TILT,
-    G_WIDTH,
-)
 from quadtrack.kernels import inline
 from quadtrack.kernels.laws._common import attitude_reference, roll_pitch_inputs, switch
 from quadtrack.kernels.trig import sincos
+from quadtrack.layout import SMC_BS
+
+# Offsets in the gain vector (quadtrack.layout.SMC_BS), module constants numba folds in.
+G_ALPHA = SMC_BS["alpha"]
+G_DERIVED = SMC_BS["derived"]
+G_FEEDFORWARD = SMC_BS["feedforward"]
+G_INTEGRAL = SMC_BS["integral"]
+G_KLIN = SMC_BS["klin"]
+G_KSAT = SMC_BS["ksat"]
+G_LITERAL = SMC_BS["literal"]
+G_MIN_COS = SMC_BS["min_cos"]
+G_MIN_U1 = SMC_BS["min_u1"]
+G_MODEL = SMC_BS["model"]
+G_POSITION = SMC_BS["position"]
+G_SIGN = SMC_BS["sign"]
+G_SIN_TILT = SMC_BS["tilt"]
+G_WIDTH = SMC_BS["width"]
 
 
 @inline

@@ -3,20 +3,6 @@
 from __future__ import annotations
 
 from quadtrack import layout
-from quadtrack.controllers.sta_smc import (
-    G_ALPHA,
-    G_BAND_XY,
-    G_FEEDFORWARD,
-    G_K1,
-    G_K2,
-    G_LITERAL,
-    G_MIN_COS,
-    G_MIN_U1,
-    G_MODEL,
-    G_POSITION,
-    G_RIGID_BODY,
-    G_SIN_TILT,
-)
 from quadtrack.kernels import inline
 from quadtrack.kernels.laws._common import (
     attitude_reference,
@@ -28,6 +14,21 @@ from quadtrack.kernels.laws._common import (
     super_twisting,
 )
 from quadtrack.kernels.trig import sincos
+from quadtrack.layout import STA_SMC
+
+# Offsets in the gain vector (quadtrack.layout.STA_SMC), module constants numba folds in.
+G_ALPHA = STA_SMC["alpha"]
+G_BAND_XY = STA_SMC["band_xy"]
+G_FEEDFORWARD = STA_SMC["feedforward"]
+G_K1 = STA_SMC["k1"]
+G_K2 = STA_SMC["k2"]
+G_LITERAL = STA_SMC["literal"]
+G_MIN_COS = STA_SMC["min_cos"]
+G_MIN_U1 = STA_SMC["min_u1"]
+G_MODEL = STA_SMC["model"]
+G_POSITION = STA_SMC["position"]
+G_RIGID_BODY = STA_SMC["rigid_body"]
+G_SIN_TILT = STA_SMC["tilt"]
 
 
 @inline
