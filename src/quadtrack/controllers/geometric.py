@@ -113,9 +113,6 @@ class GeometricGains:
                 )
 
 
-# Layout of the packed gain vector: (xy, z) pairs, (att, yaw) pairs, then flags and guards.
-
-
 @dataclass(frozen=True)
 class Geometric:
     """Geometric SE(3) tracking controller (module docstring).

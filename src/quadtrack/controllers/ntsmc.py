@@ -99,9 +99,6 @@ class NTSMCGains:
                 raise ParameterError(f"NTSMCGains.{name} must be < 1, got {getattr(self, name)}")
 
 
-# Layout of the packed gain vector: per channel (φ, θ, ψ, z, x, y) β, k, λ, then the rest.
-
-
 def sliding_time_bound(e: float, beta: float, power: float) -> float:
     """Time [s] to reach ``e = 0`` on ``s = 0`` from the error ``e``:
     ``β^(1/r) |e|^(1 − 1/r) / (1 − 1/r)`` (exact, not just a bound, without disturbance)."""

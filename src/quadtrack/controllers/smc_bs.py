@@ -112,9 +112,6 @@ class SMCBSGains:
                 raise ParameterError(f"SMCBSGains.{name} must be < 1, got {getattr(self, name)}")
 
 
-# Layout of the packed gain vector.
-
-
 @dataclass(frozen=True)
 class SMCBS:
     """The paper's SMC-BS controller (module docstring).

@@ -92,7 +92,6 @@ class STASMCGains:
                 raise ParameterError(f"STASMCGains.{name} must be < 1, got {getattr(self, name)}")
 
 
-# Layout of the packed gain vector: per channel (φ, θ, ψ, z, x, y) α, k1, k2, then flags.
 MEMORY = 6  # v of φ, θ, ψ, z, x, y
 
 
