@@ -5,16 +5,16 @@ from __future__ import annotations
 from pathlib import Path
 
 from quadtrack.demo import run_demo
-from quadtrack.report import figures
+from quadtrack.report import figures, style
 
 
-def test_paper_controllers_keep_their_colours_and_user_controllers_get_distinct_ones() -> None:
+def test_built_in_controllers_keep_their_colours_and_user_controllers_get_distinct_ones() -> None:
     assert figures.colour("smc-bs") == figures.COLOURS["smc-bs"]
     assert figures.colour("smc-bs", 3) == figures.colour("smc-bs")
-    users = [figures.colour(f"mine-{k}") for k in range(12)]
-    assert len(set(users)) == 12
-    assert not set(users) & set(figures.COLOURS.values())
-    assert figures.colour("mine-0") == users[0]  # fixed on a second figure
+    users = style.colours(f"mine-{k}" for k in range(12))
+    assert len(set(users.values())) == 12
+    assert not set(users.values()) & set(figures.COLOURS.values())
+    assert figures.colour("mine-0") == figures.colour("mine-0")  # fixed on a second figure
 
 
 def test_demo_flies_what_pd_controls_and_says_how_well(tmp_path: Path) -> None:

@@ -328,21 +328,22 @@ def _replay(args: argparse.Namespace, scenario: Any, names: tuple[str, ...]) -> 
 
 
 def _plot(args: argparse.Namespace) -> int:
-    from quadtrack.report.figures import plot_inputs, plot_responses
+    from quadtrack.report.figures import figure_title, match_scenario, plot_inputs, plot_responses
     from quadtrack.storage import load
 
     results = load(args.file)
     stem = Path(args.out) if args.out else Path(args.file).with_suffix("")
     check_writable(stem.parent, f"--out {args.out}" if args.out else f"the folder of {args.file}")
-    written = plot_responses(
-        results, stem.with_name(stem.name + "_responses"), title=Path(args.file).name
-    )
+    scenario = match_scenario(results)
+    title = figure_title(results, scenario, Path(args.file).name)
+    params = scenario.params if scenario is not None else None
+    written = plot_responses(results, stem.with_name(stem.name + "_responses"), title=title)
     written += plot_inputs(
-        results, stem.with_name(stem.name + "_inputs"), title=Path(args.file).name
+        results, stem.with_name(stem.name + "_inputs"), title=title, params=params
     )
     from quadtrack.report.paths import plot_path_figures
 
-    written += plot_path_figures(results, stem, title=Path(args.file).name)
+    written += plot_path_figures(results, stem, title=title)
     for path in written:
         print(path.resolve())
     return 0
@@ -350,6 +351,7 @@ def _plot(args: argparse.Namespace) -> int:
 
 def _animate(args: argparse.Namespace) -> int:
     from quadtrack.report import animation
+    from quadtrack.report.figures import figure_title, match_scenario, vehicle_of
     from quadtrack.storage import load
 
     out = Path(args.out)
@@ -357,10 +359,13 @@ def _animate(args: argparse.Namespace) -> int:
     results = load(args.file)
     label, result = animation.choose_run(results, args.run, args.file)
     _writable_file(args.out, "--out")
-    title = f"{Path(args.file).name}: {label}"
+    scenario = match_scenario({label: result})
+    vehicle = vehicle_of(result) or (scenario.params if scenario is not None else None)
+    title = f"{figure_title({label: result}, scenario, Path(args.file).name)}\n{label}"
     written = animation.animate(
-        result, out, fps=args.fps, speed=args.speed, name=label, title=title
-    )
+        result, out, fps=args.fps, speed=args.speed, name=label, title=title,
+        arm_length=None if vehicle is None else vehicle.l,
+    )  # fmt: skip
     for path in written:
         print(path.resolve())
     return 0

@@ -405,9 +405,22 @@ def _report(
     files = [write_text(out / "best_gains.toml", snippet)]
     values = np.array([t.value for t in finished])
     finite = np.where(np.isfinite(values), values, np.nan)
+    # Why a trial's value is not a plain measurement: its run failed (the objective's failure
+    # value), or a constraint added PENALTY.
+    notes = [
+        "failed"
+        if "status" in (t.user_attrs.get("metrics") or {})
+        else "penalised"
+        if constraints and t.value >= PENALTY
+        else ""
+        for t in finished
+    ]
     files += plot_history(
-        finite, out / "history", ylabel=objective, title=f"tune {controller} on {scenario.name}"
-    )
+        finite, out / "history", ylabel=f"objective: {objective}", notes=notes,
+        title=f"tune {controller} on {scenario.title or scenario.name}"
+        + (f"\nconstraints: {', '.join(constraints)} (+{PENALTY:g} each broken)"
+           if constraints else ""),
+    )  # fmt: skip
     comparison = {
         "objective": objective,
         "constraints": list(constraints),

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import math
 import os
+import textwrap
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -32,7 +33,7 @@ from quadtrack.errors import ConfigurationError, ParameterError
 from quadtrack.io import atomic_path
 from quadtrack.metrics import rotation
 from quadtrack.params import QuadrotorParams
-from quadtrack.report.figures import colour
+from quadtrack.report import style
 from quadtrack.report.paths import (
     _box,
     _ending,
@@ -44,7 +45,7 @@ from quadtrack.report.paths import (
 
 # Unit arm directions of rotors 1..4 in the body frame (front, right, back, left; z up).
 ROTOR_DIRECTIONS = np.array([[1.0, 0.0, 0.0], [0.0, -1.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
-ARM_LENGTH = QuadrotorParams.preset("paper").l  # [m], both presets
+ARM_LENGTH = QuadrotorParams.preset("paper").l  # [m], both presets; where the vehicle is unknown
 SUFFIXES = (".gif", ".mp4")
 TRAIL = 3.0  # seconds of path behind the vehicle, fading out [s]
 DPI = 100
@@ -52,6 +53,8 @@ DPI = 100
 # 0.13 s each to draw): beyond this many the animation is refused.
 MAX_FRAMES = 3000
 FIGSIZE = (6.4, 5.6)  # [in]
+TITLE_WIDTH = 80  # characters of the title on one line of a frame
+FRAME_ZOOM = 0.92  # the 3-D box's zoom in a frame (paths.ZOOM in a still figure)
 
 
 @dataclass(frozen=True)
@@ -262,7 +265,7 @@ def animate(
     *,
     fps: int = 15,
     speed: float = 1.0,
-    arm_length: float = ARM_LENGTH,
+    arm_length: float | None = None,
     trail: float = TRAIL,
     name: str = "",
     title: str = "",
@@ -279,8 +282,10 @@ def animate(
         Frames per second of the animation.
     speed : float
         Seconds of flight per second of animation (2 plays twice as fast).
-    arm_length : float
-        Drawn arm length [m]; the paper's vehicle by default (0.23 m).
+    arm_length : float, optional
+        The vehicle's arm length [m] (``QuadrotorParams.l``), drawn to scale. Default: the
+        run's recorded vehicle (``metadata["params"]``) where it has one, else the paper's
+        0.23 m, and the legend says the size is not the vehicle's.
     trail : float
         Length of the fading trail behind the vehicle [s of flight].
     name : str
@@ -316,8 +321,17 @@ def animate(
             f"the animation would have {len(frames)} frames, more than {MAX_FRAMES}; "
             "raise --speed or lower --fps"
         )
-    controller = str(result.metadata.get("controller", name or "run"))
-    c = colour(controller)
+    controller = style.controller_of(name or "run", result)
+    c = style.colour(controller)
+    recorded = result.metadata.get("params")
+    known = arm_length is not None or (isinstance(recorded, Mapping) and "l" in recorded)
+    if arm_length is None:
+        arm_length = float(recorded["l"]) if known else ARM_LENGTH  # type: ignore[index]
+    size = (
+        f"vehicle to scale: arm {1e3 * arm_length:.3g} mm"
+        if known
+        else f"vehicle not recorded: drawn with the paper's {1e3 * arm_length:.3g} mm arms"
+    )
     ending = _ending(result)
 
     fig = plt.figure(figsize=FIGSIZE, dpi=DPI)
@@ -325,27 +339,33 @@ def animate(
     ax.computed_zorder = False
     centre, span = _spans([ref, p])
     span = span + 3.0 * arm_length  # room for the arms at the edge of the path
-    _box(ax, centre, span)
+    # The box a little smaller than its axes: the tick and axis labels (z's, at the right)
+    # stay inside the frame.
+    _box(ax, centre, span, zoom=FRAME_ZOOM)
     ax.set_xlabel("x [m]", labelpad=8)
     ax.set_ylabel("y [m]", labelpad=8)
     ax.set_zlabel("z [m]")
-    static = ax.plot(ref[:, 0], ref[:, 1], ref[:, 2], "--", color="#666666", lw=0.9,
-                     label="reference", zorder=1)  # fmt: skip
+    static = [style.reference_line(ax, ref[:, 0], ref[:, 1], ref[:, 2], zorder=1, lw=0.9)]
     trail_lines = Line3DCollection(np.zeros((1, 2, 3)) + p[:1], linewidths=3.2, zorder=2)
     ax.add_collection3d(trail_lines, autolim=False)
     static += ax.plot([], [], color=c, lw=3.2, label=f"{name or controller}: trail ({trail:g} s)")
     arms = [ax.plot([], [], [], color="#222222", lw=2.2, zorder=4)[0] for _ in range(2)]
+    static += ax.plot([], [], color="#222222", lw=2.2, label=f"arms ({size})")
+    static += ax.plot([], [], color="#d62728", lw=1.2, label="front rotor (1)")
     discs = [
         ax.plot([], [], [], color="#d62728" if k == 0 else "#444444", lw=1.2, zorder=5)[0]
         for k in range(4)
     ]
     z_axis = ax.plot([], [], [], color="#2ca02c", lw=1.6, zorder=5, label="body z axis")[0]
     end_mark = ax.plot([], [], [], "x", color=c, ms=10, mew=2.5, zorder=6)[0]
-    clock = ax.text2D(0.02, 0.95, "", transform=ax.transAxes, fontsize=9)
-    legend = ax.legend(loc="upper right", fontsize=7)
+    clock = ax.text2D(0.02, 0.97, "", transform=ax.transAxes, fontsize=9)
+    if ending is not None:
+        static += ax.plot([], [], "x", color=c, ms=8, mew=2, label=f"× {ending}")
     heading = title or name or controller
-    suptitle = fig.suptitle(heading if ending is None else f"{heading} (× {ending})", fontsize=10)
-    fig.tight_layout()
+    # Wrapped to the frame's width: a scenario's title is often longer than a frame is wide.
+    wrapped = "\n".join(textwrap.fill(line, TITLE_WIDTH) for line in heading.splitlines())
+    suptitle = fig.suptitle(wrapped, fontsize=9)
+    legend = style.finish(fig, columns=2)
     _freeze_background(fig, ax, [*static, legend, suptitle])
     rgba = np.array(matplotlib.colors.to_rgba(c))
     trail_samples = (

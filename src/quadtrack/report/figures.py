@@ -7,16 +7,23 @@ import os
 from collections.abc import Callable, Collection, Mapping, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.patches import Patch
+from matplotlib.ticker import MaxNLocator
 
+from quadtrack.dynamics import unmix
 from quadtrack.engine.result import SimResult
-from quadtrack.io import atomic_path
+from quadtrack.params import QuadrotorParams
+from quadtrack.report import style
+
+if TYPE_CHECKING:
+    from quadtrack.scenarios import Scenario
 
 # (state index, reference channel, label, unit) of the six plotted signals, paper Fig. 2 order.
 SIGNALS = (
@@ -27,37 +34,78 @@ SIGNALS = (
     (10, 5, "y", "m"),
     (6, 3, "z", "m"),
 )
-# One colour per controller name in every figure: the paper's four are fixed; any other name
-# (a user's controller, a case) takes the next colour of USER_COLOURS the first time it is drawn
-# and keeps it for the rest of the process.
-COLOURS = {"smc-bs": "#1f77b4", "lqr": "#d62728", "backstepping": "#2ca02c", "pid": "#ff7f0e"}
-USER_COLOURS = ("#9467bd", "#8c564b", "#e377c2", "#17becf", "#bcbd22", "#7f7f7f", "#000000")
-_assigned: dict[str, str] = {}
-HATCHES = {"rotor saturated": "////", "tilt clamp": "...."}
+HATCHES = style.EVENT_HATCHES
 # An input axis is cut to the 0.5-99.5 percentile range only where the full range is this many
 # times wider (a spike at t = 0); the cut is then marked on the axis and in the panel.
 CLIP_RATIO = 4.0
+# Height of an event strip under a panel, per run, relative to the panel's height.
+STRIP_ROW = 0.06
+# The applied input differs from the command where they differ by more than this fraction of
+# the command's range (the rotors clip it, or lag behind it).
+APPLIED_TOLERANCE = 1e-6
+COLOURS = style.COLOURS
 
 
 def colour(name: str, position: int = 0) -> str:
-    """The colour ``name`` has in every figure.
-
-    The paper's controllers have fixed colours; other names get distinct colours in the order
-    they are first drawn (``position`` is kept for callers that pass one; it is not used: a
-    colour depends on the name alone).
-    """
+    """The colour controller ``name`` has in every figure (:func:`quadtrack.report.style.colour`;
+    ``position`` is ignored: a colour depends on the name alone)."""
     del position
-    if name in COLOURS:
-        return COLOURS[name]
-    if name not in _assigned:
-        k = len(_assigned)
-        if k < len(USER_COLOURS):
-            _assigned[name] = USER_COLOURS[k]
-        else:  # beyond the palette: hues spread by the golden angle, never a paper colour
-            hue = (0.13 + 0.618034 * k) % 1.0
-            r, g, b = (float(v) for v in matplotlib.colors.hsv_to_rgb((hue, 0.8, 0.6)))
-            _assigned[name] = matplotlib.colors.to_hex((r, g, b))
-    return _assigned[name]
+    return style.colour(name)
+
+
+def vehicle_of(result: SimResult) -> QuadrotorParams | None:
+    """The vehicle a run flew, where its metadata records it (``metadata["params"]``)."""
+    recorded = result.metadata.get("params")
+    if not isinstance(recorded, Mapping):
+        return None
+    try:
+        return QuadrotorParams(**recorded)
+    except (TypeError, ValueError):
+        return None
+
+
+def match_scenario(results: Mapping[str, SimResult]) -> Scenario | None:
+    """The built-in scenario the runs of a saved file flew, or None.
+
+    A built-in matches when every run starts from its initial state, lasts its duration and
+    follows its reference at every recorded sample (to 1e-9): a saved file records neither
+    the scenario's name nor its vehicle, but these identify a built-in one.
+    """
+    from quadtrack import scenarios
+
+    runs = [r for r in results.values() if not r.is_batch and r.t.size]
+    if not runs:
+        return None
+    for name in scenarios.BUILTIN:
+        scenario = scenarios.load(name)
+        if all(_flies(scenario, r) for r in runs):
+            return scenario
+    return None
+
+
+def figure_title(results: Mapping[str, SimResult], scenario: Scenario | None, fallback: str) -> str:
+    """The title of the figures of saved runs: the scenario's title where the runs are a
+    built-in scenario's (:func:`match_scenario`), else ``fallback`` (the file's name), with
+    the model variant and plant the runs record."""
+    first = next(iter(results.values()), None)
+    meta = first.metadata if first is not None else {}
+    how = ", ".join(
+        f"{meta[k]} {word}" for k, word in (("variant", "model"), ("plant", "plant")) if meta.get(k)
+    )
+    head = scenario.title if scenario is not None and scenario.title else fallback
+    return f"{head} ({how})" if how else head
+
+
+def _flies(scenario: Scenario, result: SimResult) -> bool:
+    duration = result.metadata.get("duration")
+    if duration is not None and abs(float(duration) - scenario.duration) > 1e-9:
+        return False
+    if not np.allclose(result.state[0], scenario.initial_state, atol=1e-9, rtol=0.0):
+        return False
+    expected = np.asarray(scenario.reference.evaluate(result.t, scenario.params))
+    return expected.shape == result.reference.shape and bool(
+        np.allclose(expected, result.reference, atol=1e-9, rtol=0.0)
+    )
 
 
 # A figure to draw: a plotting function of this module, its arguments and keyword arguments.
@@ -85,42 +133,56 @@ def draw_all(drawings: Sequence[Drawing], processes: int | None = None) -> list[
 
 
 def _save(
-    fig: Any, path: Path, suffixes: tuple[str, ...] = (".png", ".svg"), *, title: str = ""
+    fig: Any,
+    path: Path,
+    suffixes: tuple[str, ...] = (".png", ".svg"),
+    *,
+    title: str = "",
+    extra: Sequence[Any] = (),
 ) -> list[Path]:
-    """Title ``fig`` (if ``title``), lay it out, write it as PNG and SVG (or ``suffixes``) next
-    to ``path``, atomically, and close it."""
-    if title:
-        fig.suptitle(title)
-    fig.tight_layout()
-    written = []
-    for suffix in suffixes:
-        target = path.with_suffix(suffix)
-        with atomic_path(target) as tmp:
-            fig.savefig(tmp, dpi=130, format=suffix[1:])
-        written.append(target)
-    plt.close(fig)
-    return written
+    """Give ``fig`` its one legend (:func:`quadtrack.report.style.finish`) and title, write it
+    as PNG and SVG (or ``suffixes``) next to ``path``, atomically, and close it."""
+    style.finish(fig, title=title, extra=extra)
+    return style.save(fig, path, suffixes)
 
 
-def _intervals(t: np.ndarray, mask: np.ndarray) -> list[tuple[float, float]]:
-    """Time intervals [s] over which ``mask`` holds (each sample covers one sample period)."""
-    step = float(t[1] - t[0]) if t.size > 1 else 0.0
-    edges = np.flatnonzero(np.diff(np.concatenate([[0], mask.astype(np.int8), [0]])))
-    return [
-        (float(t[a]), float(t[b - 1]) + step) for a, b in zip(edges[::2], edges[1::2], strict=True)
-    ]
+def _panels(
+    n: int, cols: int, strip_rows: int, width: float, height: float
+) -> tuple[Any, list[Any], list[Any | None]]:
+    """A figure of ``n`` panels in ``cols`` columns; under each, a strip of ``strip_rows`` event
+    rows sharing its time axis (none for 0). Returns the figure, the panels and the strips."""
+    rows = -(-n // cols)
+    strip = STRIP_ROW * strip_rows + 0.04 if strip_rows else 0.0
+    fig, grid = plt.subplots(rows, cols, figsize=(width * cols, height * rows * (1.0 + strip)),
+                             squeeze=False)  # fmt: skip
+    panels, strips = [], []
+    for k, ax in enumerate(grid.flat):
+        if k >= n:
+            ax.set_visible(False)
+            continue
+        below = None
+        if strip_rows:
+            # A child of the panel, just under it: tight_layout keeps room for it and its
+            # labels (an axes' tight box includes its children).
+            below = ax.inset_axes((0.0, -0.03 - strip, 1.0, strip), sharex=ax)
+            ax.tick_params(labelbottom=False)
+            below.set_xlabel("time [s]")
+        else:
+            ax.set_xlabel("time [s]")
+        panels.append(ax)
+        strips.append(below)
+    return fig, panels, strips
 
 
-def _shade(
-    ax: Any, t: np.ndarray, masks: Mapping[str, np.ndarray], color: str, run: str, seen: set[str]
-) -> None:
-    """Shade the intervals of each named mask, hatched by kind, in the run's colour."""
-    for kind, mask in masks.items():
-        for k, (a, b) in enumerate(_intervals(t, mask)):
-            label = f"{run}: {kind}" if k == 0 and f"{run}:{kind}" not in seen else None
-            seen.add(f"{run}:{kind}")
-            ax.axvspan(a, b, facecolor=color, alpha=0.12, hatch=HATCHES.get(kind, "xx"),
-                       edgecolor=color, lw=0.0, label=label)  # fmt: skip
+def _masks(
+    shading: Mapping[str, Mapping[str, np.ndarray]] | None, labels: Sequence[str]
+) -> dict[str, dict[str, np.ndarray]]:
+    """The event masks of each run that has an event at some sample."""
+    return {
+        label: {k: np.asarray(m) for k, m in (shading or {}).get(label, {}).items() if np.any(m)}
+        for label in labels
+        if any(np.any(m) for m in (shading or {}).get(label, {}).values())
+    }
 
 
 def plot_responses(
@@ -137,8 +199,9 @@ def plot_responses(
 
     Parameters
     ----------
-    results : mapping of controller name to SimResult
-        Single-run results on the same time grid.
+    results : mapping of run label to SimResult
+        Single-run results on the same time grid; each is drawn in its controller's colour
+        (:func:`quadtrack.report.style.run_styles`).
     path : Path
         Output path without suffix; ``.png`` and ``.svg`` are written atomically.
     title : str
@@ -152,39 +215,43 @@ def plot_responses(
         What a run's own loop commanded for a signal (φ_d, θ_d set by the position loop)
         [rad]; drawn dotted in the run's colour.
     shading : mapping of run name to {kind: bool ndarray (n_samples,)}, optional
-        Intervals to shade in every panel, e.g. ``"rotor saturated"``, ``"tilt clamp"``.
+        Intervals of events, e.g. ``"rotor saturated"``, ``"tilt clamp"``: drawn as bars in a
+        strip under each panel, one row per run that has one.
 
     Returns
     -------
     list of Path
         The files written.
     """
+    styles = style.run_styles(results)
+    masks = _masks(shading, list(results))
     n = len(signals)
     cols = 3 if n > 3 else n
-    rows = -(-n // cols)
-    fig, axes = plt.subplots(rows, cols, figsize=(4.4 * cols, 3.1 * rows), squeeze=False)
-    for ax, (index, channel, label, unit) in zip(axes.flat, signals, strict=False):
-        seen: set[str] = set()
+    fig, panels, strips = _panels(n, cols, len(masks), 4.4, 3.0)
+    kinds: set[str] = set()
+    extra: list[Any] = []
+    for ax, below, (index, channel, label, unit) in zip(panels, strips, signals, strict=True):
         for name, result in results.items():
-            c = colour(name)
-            _shade(ax, result.t, (shading or {}).get(name, {}), c, name, seen)
-            ax.plot(result.t, result.state[:, index], color=c, lw=1.6, label=name)
+            s = styles[name]
+            ax.plot(result.t, result.state[:, index], **s, label=name)
             series = (commanded or {}).get(name, {}).get(index)
             if series is not None:
-                ax.plot(result.t, series, color=c, lw=1.1, ls=":", label=f"{name}: commanded")
+                ax.plot(result.t, series, color=s["color"], lw=1.0, ls=":")
+                extra = [style.line_handle("dotted: roll/pitch the position loop commands",
+                                           color="#555555", lw=1.0, ls=":")]  # fmt: skip
         if index not in untracked:
             first = next(iter(results.values()))
-            ax.plot(first.t, first.reference[:, channel, 0], "k--", lw=1.0, label="reference")
+            style.reference_line(ax, first.t, first.reference[:, channel, 0])
         else:
             ax.text(0.98, 0.97, "no reference: the position loop sets it", transform=ax.transAxes,
                     ha="right", va="top", fontsize=7, color="#555555")  # fmt: skip
-        ax.set_xlabel("time [s]")
         ax.set_ylabel(f"{label} [{unit}]")
         ax.grid(True, alpha=0.3)
-        ax.legend(loc="best", fontsize=7)
-    for ax in list(axes.flat)[n:]:
-        ax.set_visible(False)
-    return _save(fig, path, title=title)
+        if below is not None:
+            kinds |= style.event_strip(
+                below, {k: results[k].t for k in masks}, masks, {k: styles[k] for k in masks}
+            )
+    return _save(fig, path, title=title, extra=[*extra, *style.event_handles(kinds)])
 
 
 def _clip_limits(values: np.ndarray) -> tuple[float, float, bool]:
@@ -199,45 +266,98 @@ def _clip_limits(values: np.ndarray) -> tuple[float, float, bool]:
     return lo_all - pad, hi_all + pad, False
 
 
+def applied_inputs(result: SimResult, params: QuadrotorParams) -> np.ndarray:
+    """The inputs ``(U1..U4)`` the rotors produced, ``(n_samples, 4)`` [N, N, N, N m]: the
+    mixer (:func:`quadtrack.dynamics.unmix`) of the recorded rotor speeds."""
+    return np.asarray(unmix(result.rotor_speeds, params))
+
+
 def plot_inputs(
     results: Mapping[str, SimResult],
     path: Path,
     *,
     title: str = "",
     shading: Mapping[str, Mapping[str, np.ndarray]] | None = None,
+    params: QuadrotorParams | Mapping[str, QuadrotorParams] | None = None,
 ) -> list[Path]:
     """Plot the four inputs U1..U4 of several controllers; write PNG and SVG.
 
-    An axis cut short of a spike is marked: triangles at the edge where the curve leaves it,
-    and the full range written in the panel. ``shading`` as in :func:`plot_responses`.
+    Where the vehicle is known (``params``, one for all runs or one per run label, or the
+    run's recorded ``metadata["params"]``), the solid line is the *applied* input, the mixer
+    of the recorded rotor speeds, and the law's *command* is drawn dashed where it differs
+    (the rotors clip it at a speed limit, or lag behind it). Without the vehicle only the
+    command is drawn, and the axes say so. An axis cut short of a spike is marked: triangles
+    at the edge where the curve leaves it, and the full range written in the panel.
+    ``shading`` as in :func:`plot_responses`.
     """
-    fig, axes = plt.subplots(2, 2, figsize=(10, 6.2), squeeze=False)
-    labels = (("U1", "N"), ("U2", "N"), ("U3", "N"), ("U4", "N m"))
-    for k, ax in enumerate(axes.flat):
-        seen: set[str] = set()
+    styles = style.run_styles(results)
+    masks = _masks(shading, list(results))
+    fig, panels, strips = _panels(4, 2, len(masks), 5.0, 3.0)
+    labels = (("U1 thrust", "N"), ("U2 roll", "N"), ("U3 pitch", "N"), ("U4 yaw torque", "N m"))
+    applied: dict[str, np.ndarray | None] = {}
+    for name, result in results.items():
+        vehicle = params.get(name) if isinstance(params, Mapping) else params
+        vehicle = vehicle or vehicle_of(result)
+        applied[name] = None if vehicle is None else applied_inputs(result, vehicle)
+    known = all(a is not None for a in applied.values())
+    differs = False
+    kinds: set[str] = set()
+    for k, (ax, below) in enumerate(zip(panels, strips, strict=True)):
+        drawn = []
         for name, result in results.items():
-            _shade(ax, result.t, (shading or {}).get(name, {}), colour(name), name, seen)
-            ax.plot(result.t, result.inputs[:, k], color=colour(name), lw=1.2, label=name)
-        ax.set_xlabel("time [s]")
-        ax.set_ylabel(f"{labels[k][0]} [{labels[k][1]}]")
+            s = styles[name]
+            command = result.inputs[:, k]
+            real = applied[name]
+            if real is None:
+                ax.plot(result.t, command, **s, label=name)
+                drawn.append(command)
+                continue
+            ax.plot(result.t, real[:, k], **s, label=name)
+            drawn.append(real[:, k])
+            scale = float(np.nanmax(np.abs(command))) if command.size else 0.0
+            if np.nanmax(np.abs(command - real[:, k]), initial=0.0) > APPLIED_TOLERANCE * (
+                scale + 1e-12
+            ):
+                ax.plot(result.t, command, color=s["color"], lw=0.8, ls=(0, (3, 2)), alpha=0.8,
+                        zorder=s["zorder"] - 0.5)  # fmt: skip
+                drawn.append(command)
+                differs = True
+        word = "applied" if known else "command"
+        ax.set_ylabel(f"{labels[k][0]} {word} [{labels[k][1]}]")
         ax.grid(True, alpha=0.3)
-        finite = np.concatenate([r.inputs[:, k] for r in results.values()])
+        finite = np.concatenate(drawn)
         finite = finite[np.isfinite(finite)]
         if finite.size:
             lo, hi, clipped = _clip_limits(finite)
             ax.set_ylim(lo, hi)
             if clipped:
                 for name, result in results.items():
-                    u = result.inputs[:, k]
+                    real = applied[name]
+                    u = result.inputs[:, k] if real is None else real[:, k]
                     for mask, edge, marker in ((u > hi, hi, "^"), (u < lo, lo, "v")):
                         if mask.any():
                             ax.plot(result.t[mask], np.full(mask.sum(), edge), marker,
-                                    color=colour(name), ms=5, clip_on=False)  # fmt: skip
-                ax.text(0.02, 0.03, f"axis cut (▲▼ beyond it); full range {finite.min():.3g} to "
-                        f"{finite.max():.3g} {labels[k][1]}", transform=ax.transAxes,
-                        fontsize=7, color="#aa0000")  # fmt: skip
-        ax.legend(loc="best", fontsize=7)
-    return _save(fig, path, title=title)
+                                    color=styles[name]["color"], ms=5, clip_on=False)  # fmt: skip
+                # Above the panel, not in it: the note would cover the curves.
+                ax.set_title(f"axis cut (▲▼ beyond it); full range {finite.min():.3g} to "
+                             f"{finite.max():.3g} {labels[k][1]}", loc="left", fontsize=7,
+                             color="#aa0000")  # fmt: skip
+        if below is not None:
+            kinds |= style.event_strip(
+                below, {n: results[n].t for n in masks}, masks, {n: styles[n] for n in masks}
+            )
+    extra: list[Any] = []
+    if known:
+        extra.append(style.line_handle("solid: applied (mixer of the rotor speeds)",
+                                       color="#555555", lw=1.3))  # fmt: skip
+        if differs:
+            extra.append(style.line_handle("dashed: the law's command, where the rotors "
+                                           "do not deliver it", color="#555555", lw=0.9,
+                                           ls=(0, (3, 2))))  # fmt: skip
+    else:
+        extra.append(style.line_handle("the law's command (vehicle unknown: applied not drawn)",
+                                       color="#555555", lw=1.2))  # fmt: skip
+    return _save(fig, path, title=title, extra=[*extra, *style.event_handles(kinds)])
 
 
 def plot_difference(
@@ -252,15 +372,18 @@ def plot_difference(
 ) -> list[Path]:
     """Runs of one controller in several cases and, below, each case minus ``baseline``.
 
-    Top row: every run, the baseline drawn last and dashed so that neither hides the other,
-    and the reference. Bottom row: the difference from the baseline, with the band
+    Top row: every run, the baseline on top, the others thinner and in a darker shade of the
+    controller's colour underneath, and the reference (dotted).
+    Bottom row: the difference from the baseline, with the band
     ``±bands[index]`` shaded from ``after[index]`` on (the signal's settling band after the
-    baseline's transient: a difference inside it does not show in the settling metrics).
+    baseline's transient: a difference inside it does not show in the settling metrics), its
+    start marked by a vertical line.
 
     Parameters
     ----------
     results : mapping of case name to SimResult
-        Single runs on the same time grid; ``baseline`` is one of the names.
+        Single runs on the same time grid; ``baseline`` is one of the names. The controller
+        is the runs' ``metadata["controller"]``: its colour, the cases' shades.
     path : Path
         Output path without suffix.
     baseline : str
@@ -278,61 +401,91 @@ def plot_difference(
         The files written.
     """
     n = len(signals)
-    fig, axes = plt.subplots(2, n, figsize=(4.4 * n, 5.6), squeeze=False, sharex=True)
+    fig, axes = plt.subplots(2, n, figsize=(4.6 * n, 5.8), squeeze=False, sharex=True)
     base = results[baseline]
     others = [k for k in results if k != baseline]
+    controller = style.controller_of(baseline, base)
+    # The baseline as the controller's first case (solid, on top), the others as its later
+    # cases (:func:`quadtrack.report.style.styles_for`).
+    styles = style.styles_for(dict.fromkeys([baseline, *others], controller))
+    extra: list[Any] = []
     for col, (index, channel, label, unit) in enumerate(signals):
         top, bottom = axes[0, col], axes[1, col]
-        for name in [*others, baseline]:
+        for name in [baseline, *others]:
             r = results[name]
-            dashed = name == baseline
-            top.plot(r.t, r.state[:, index], color=colour(name), lw=1.2 if dashed else 1.4,
-                     ls="--" if dashed else "-", label=name)  # fmt: skip
-        top.plot(base.t, base.reference[:, channel, 0], "k:", lw=1.0, label="reference")
+            top.plot(r.t, r.state[:, index], **styles[name], label=f"{controller}, {name}")
+        style.reference_line(top, base.t, base.reference[:, channel, 0], ls=":", lw=1.2)
         top.set_ylabel(f"{label} [{unit}]")
         top.grid(True, alpha=0.3)
-        top.legend(loc="best", fontsize=7)
         for name in others:
             r = results[name]
             difference = r.state[:, index] - base.state[:, index]
-            bottom.plot(r.t, difference, color=colour(name), lw=1.0, label=f"{name} − {baseline}")
+            bottom.plot(r.t, difference, color=styles[name]["color"], lw=1.0,
+                        label=f"difference: {name} − {baseline}")  # fmt: skip
         band = (bands or {}).get(index)
         start = (after or {}).get(index)
         if band is not None and start is not None:
             late = base.t >= start
             bottom.fill_between(base.t[late], -band, band, color="#2ca02c", alpha=0.15,
-                                label=f"±{band:.3g} {unit}: settling band")  # fmt: skip
+                                label="settling band (± the signal's 2 % band), "
+                                "from the end of the transient")  # fmt: skip
             bottom.axvline(start, color="#555555", lw=0.8, ls="--")
+            extra = [style.line_handle("vertical dashed line: end of the transient (the "
+                                       "baseline's settling time)", color="#555555", lw=0.8,
+                                       ls="--")]  # fmt: skip
         bottom.set_xlabel("time [s]")
         bottom.set_ylabel(f"Δ{label.split()[-1]} [{unit}]")
         bottom.grid(True, alpha=0.3)
-        bottom.legend(loc="best", fontsize=7)
-    return _save(fig, path, title=title)
+    return _save(fig, path, title=title, extra=extra)
 
 
 def plot_series(
-    t: np.ndarray, series: Mapping[str, Mapping[str, np.ndarray]], path: Path, *, title: str = ""
+    t: np.ndarray,
+    series: Mapping[str, Mapping[str, np.ndarray]],
+    path: Path,
+    *,
+    title: str = "",
+    units: Mapping[str, str] | None = None,
+    controller: str = "",
 ) -> list[Path]:
-    """Plot named signals (one panel each) for several runs; write PNG and SVG."""
+    """Plot named signals (one panel each) for several runs; write PNG and SVG.
+
+    ``series`` maps a run (a case of ``controller``, or a controller) to {signal: values};
+    ``units`` gives each signal's unit (the y label is ``"s (signal) [unit]"``).
+    """
     names = list(next(iter(series.values())))
-    fig, axes = plt.subplots(1, len(names), figsize=(3.6 * len(names), 3.0), squeeze=False)
-    for k, (ax, signal) in enumerate(zip(axes.flat, names, strict=True)):
-        for run, values in series.items():
-            ax.plot(t, values[signal], color=colour(run), lw=1.0, label=run)
+    fig, axes = plt.subplots(1, len(names), figsize=(3.8 * len(names), 3.2), squeeze=False)
+    runs = list(series)
+    styles = style.styles_for(
+        dict.fromkeys(runs, controller) if controller else {r: r for r in runs}
+    )
+    for ax, signal in zip(axes.flat, names, strict=True):
+        for run in runs:
+            ax.plot(t, series[run][signal], **styles[run],
+                    label=f"{controller}, {run}" if controller else run)  # fmt: skip
         ax.set_xlabel("time [s]")
-        ax.set_ylabel(f"s ({signal})")
+        unit = (units or {}).get(signal)
+        ax.set_ylabel(f"s ({signal})" + (f" [{unit}]" if unit else ""))
         ax.grid(True, alpha=0.3)
-        if k == 0:
-            ax.legend(fontsize=8)
     return _save(fig, path, title=title)
 
 
-def plot_distributions(table: Any, path: Path) -> list[Path]:
-    """Histograms and box plots of the settling times of a Monte Carlo campaign.
+def _ecdf(values: np.ndarray, total: int) -> tuple[np.ndarray, np.ndarray]:
+    """Steps of the empirical distribution of ``values`` as a fraction of ``total`` runs: the
+    curve ends at (settled runs) / (all runs), not at 1."""
+    x = np.sort(values)
+    return np.repeat(x, 2)[1:], np.repeat(np.arange(1, x.size + 1) / max(total, 1), 2)[:-1]
 
-    ``table`` is the campaign's rows (a ``pyarrow.Table``); one histogram per signal that moves,
-    one colour per controller and case; below, a box plot per signal. Runs that did not
-    complete, or did not settle, are counted in the legend rather than drawn.
+
+def plot_distributions(table: Any, path: Path, *, title: str = "") -> list[Path]:
+    """Settling-time distributions of a Monte Carlo campaign: ECDFs and unsettled counts.
+
+    ``table`` is the campaign's rows (a ``pyarrow.Table``). Top row, one panel per signal that
+    moves: the empirical cumulative distribution of the settling time of each controller and
+    case, as a fraction of *all* its runs (a curve that stops below 1 has runs that did not
+    settle; a distribution with several modes shows as several steps, which a box plot
+    would hide). Bottom row: per controller and case, how many runs did not settle, and how
+    many did not complete (diverged, left the envelope), as bars.
     """
     data = {n: table.column(n).to_numpy(zero_copy_only=False) for n in table.column_names}
     groups = list(dict.fromkeys(zip(data["controller"], data["case"], strict=True)))
@@ -340,51 +493,107 @@ def plot_distributions(table: Any, path: Path) -> list[Path]:
     moving = [s for s in names if np.isfinite(data[f"{s}_overshoot_pct"].astype(float)).any()]
     if not moving:
         return []
-    fig, axes = plt.subplots(2, len(moving), figsize=(3.2 * len(moving), 6.0), squeeze=False)
+    labels = {g: f"{g[0]} ({g[1]})" for g in groups}
+    palette = style.run_styles({labels[g]: None for g in groups})
+    completed = (
+        np.asarray(data["status"]) == "completed"
+        if "status" in data
+        else np.ones(len(data["run"]), bool)
+    )
+    fig, axes = plt.subplots(2, len(moving), figsize=(3.4 * len(moving), 6.4), squeeze=False,
+                             height_ratios=(2.2, 1.0))  # fmt: skip
     for col, signal in enumerate(moving):
-        boxes, labels = [], []
-        for controller, case in groups:
-            rows = (data["controller"] == controller) & (data["case"] == case)
+        top, bottom = axes[0, col], axes[1, col]
+        unsettled, failed = [], []
+        for g in groups:
+            rows = (data["controller"] == g[0]) & (data["case"] == g[1])
             times = data[f"{signal}_settling_time_s"][rows].astype(float)
             ok = times[np.isfinite(times)]
-            missing = int(rows.sum() - ok.size)
-            label = f"{controller} ({case})" + (f", {missing} unsettled" if missing else "")
-            axes[0, col].hist(ok, bins=40, alpha=0.6, color=colour(str(controller)),
-                              label=label, histtype="stepfilled")  # fmt: skip
-            boxes.append(ok)
-            labels.append(str(controller))
-        axes[0, col].set_title(f"{signal} settling time")
-        axes[0, col].set_xlabel(f"{signal} settling time [s]")
-        axes[0, col].set_ylabel("runs")
-        axes[0, col].legend(fontsize=7)
-        axes[1, col].boxplot(boxes, tick_labels=labels, showfliers=True)
-        axes[1, col].set_ylabel(f"{signal} settling time [s]")
-        axes[1, col].tick_params(axis="x", labelsize=7)
-    counts = {
-        (c, k): int(((data["controller"] == c) & (data["case"] == k)).sum()) for c, k in groups
-    }
+            s = palette[labels[g]]
+            if ok.size:
+                top.plot(*_ecdf(ok, int(rows.sum())), color=s["color"], ls=s["ls"], lw=1.5,
+                         label=labels[g])  # fmt: skip
+            gone = int((rows & ~completed).sum())
+            failed.append(gone)
+            unsettled.append(int(rows.sum()) - ok.size - gone)
+        top.set_title(f"{signal}", fontsize=10)
+        top.set_xlabel(f"{signal} settling time [s]")
+        top.set_ylabel("fraction of runs settled by then")
+        top.set_ylim(0.0, 1.02)
+        top.grid(True, alpha=0.3)
+        x = np.arange(len(groups))
+        colours_ = [palette[labels[g]]["color"] for g in groups]
+        bottom.bar(x, unsettled, color=colours_, alpha=0.55, label="completed, not settled")
+        bottom.bar(x, failed, bottom=unsettled, color=colours_, hatch="xx", edgecolor="white",
+                   label="did not complete")  # fmt: skip
+        for k, (a, b) in enumerate(zip(unsettled, failed, strict=True)):
+            bottom.text(k, a + b, f"{a + b}", ha="center", va="bottom", fontsize=7)
+        bottom.set_xticks(x, [str(g[0]) for g in groups], fontsize=7, rotation=30, ha="right")
+        bottom.set_ylabel("runs not settled")
+        bottom.set_ylim(0, max(1, max(a + b for a, b in zip(unsettled, failed, strict=True))) * 1.3)
+        bottom.grid(True, axis="y", alpha=0.3)
+    counts = {g: int(((data["controller"] == g[0]) & (data["case"] == g[1])).sum()) for g in groups}
     sizes = sorted(set(counts.values()))
     per = (
         f"{sizes[0]} runs per controller and case"
         if len(sizes) == 1
-        else "runs per controller and case: "
-        + ", ".join(f"{c} ({k}) {n}" for (c, k), n in counts.items())
+        else ", ".join(f"{labels[g]} {n} runs" for g, n in counts.items())
     )
-    title = f"Monte Carlo: {per} ({len(groups)} groups, {len(data['run'])} rows)"
-    # PNG only: with thousands of outliers an SVG is megabytes and seconds to write.
-    return _save(fig, path, (".png",), title=title)
+    heading = f"{title}: " if title else ""
+    extra = [
+        Patch(facecolor="#999999", alpha=0.55, label="bar: runs completed but not settled"),
+        Patch(facecolor="#999999", hatch="xx", edgecolor="white",
+              label="hatched bar: runs that did not complete"),
+    ]  # fmt: skip
+    for ax in axes[1]:  # the bars are explained by the patches above, not per panel
+        for container in ax.containers:
+            container.set_label("_bar")
+    # PNG only: with thousands of runs an SVG is megabytes and seconds to write.
+    return _save(fig, path, (".png",), title=f"{heading}settling times, Monte Carlo ({per})",
+                 extra=extra)  # fmt: skip
 
 
-def plot_history(values: np.ndarray, path: Path, *, ylabel: str, title: str) -> list[Path]:
-    """Objective value per trial and the best so far (a tuning study's history)."""
-    fig, ax = plt.subplots(figsize=(6.0, 3.5))
+def plot_history(
+    values: np.ndarray,
+    path: Path,
+    *,
+    ylabel: str,
+    title: str,
+    notes: Sequence[str] | None = None,
+) -> list[Path]:
+    """Objective value per trial and the best so far (a tuning study's history).
+
+    ``notes`` gives, per trial, why its value is not a plain measurement: ``"failed"`` (the
+    run did not complete: the objective's failure value), ``"penalised"`` (a constraint was
+    broken: a penalty added), or ``""``. Such trials are drawn with their own markers and
+    counted in the legend; a value that is not finite is drawn at the top edge as a failure.
+    """
+    values = np.asarray(values, dtype=float)
+    notes = list(notes) if notes is not None else [""] * values.size
+    fig, ax = plt.subplots(figsize=(7.0, 3.8))
     trials = np.arange(values.size)
-    ax.plot(trials, values, ".", color="#7f7f7f", label="trial")
-    ax.plot(trials, np.fmin.accumulate(values), color="#1f77b4", lw=1.5, label="best so far")
-    ax.set_xlabel("trial")
-    ax.set_ylabel(ylabel)
-    ax.set_yscale("log")
+    kind = np.array([n if n else ("failed" if not np.isfinite(v) else "") for n, v in
+                     zip(notes, values, strict=True)])  # fmt: skip
+    finite = np.isfinite(values)
+    top = float(np.nanmax(values)) * 2.0 if finite.any() else 1.0
+    shown = np.where(finite, values, top)
+    plain = kind == ""
+    ax.plot(trials[plain], shown[plain], "o", color="#7f7f7f", ms=4,
+            label=f"trial ({int(plain.sum())})")  # fmt: skip
+    for mark, word, fill in (("s", "penalised", "#ff7f0e"), ("X", "failed", "#d62728")):
+        chosen = kind == word
+        if chosen.any():
+            why = {"penalised": "a constraint broken: +penalty",
+                   "failed": "run did not complete"}[word]  # fmt: skip
+            ax.plot(trials[chosen], shown[chosen], mark, color=fill, ms=6,
+                    label=f"{word} ({int(chosen.sum())}: {why})")  # fmt: skip
+    best = np.fmin.accumulate(np.where(finite, values, np.inf))
+    best = np.where(np.isfinite(best), best, np.nan)
+    ax.step(trials, best, where="post", color="#1f77b4", lw=1.6, label="best so far")
+    ax.xaxis.set_major_locator(MaxNLocator(integer=True))
+    ax.set_xlabel("trial number (0: the default gains)")
+    ax.set_ylabel(f"{ylabel} (log scale)")
+    if finite.any() and float(np.nanmin(shown)) > 0.0:
+        ax.set_yscale("log")
     ax.grid(True, alpha=0.3)
-    ax.legend(fontsize=8)
-    ax.set_title(title)
-    return _save(fig, path)
+    return _save(fig, path, title=title)

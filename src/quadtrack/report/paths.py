@@ -22,7 +22,8 @@ from matplotlib.ticker import MaxNLocator
 
 from quadtrack.engine.result import SimResult, Status
 from quadtrack.metrics import tracking_metrics
-from quadtrack.report.figures import _save, colour
+from quadtrack.report import style
+from quadtrack.report.figures import _save
 
 POSITION_STATES = (8, 10, 6)  # x, y, z in the state vector
 POSITION_CHANNELS = (4, 5, 3)  # x, y, z in the reference's channel axis
@@ -83,13 +84,10 @@ def singles(results: Mapping[str, SimResult]) -> dict[str, SimResult]:
     return out
 
 
-def run_colours(results: Mapping[str, SimResult]) -> dict[str, str]:
-    """The colour of each run: its controller's (:func:`colour`) where each controller flies
-    once, else one colour per run name (several cases of one controller)."""
-    controllers = [str(r.metadata.get("controller", label)) for label, r in results.items()]
-    if len(set(controllers)) == len(controllers):
-        return {label: colour(c) for label, c in zip(results, controllers, strict=True)}
-    return {label: colour(label) for label in results}
+def run_colours(results: Mapping[str, SimResult]) -> dict[str, dict[str, Any]]:
+    """The colour and line style of each run (:func:`quadtrack.report.style.run_styles`): its
+    controller's colour, the cases of one controller told apart by line style."""
+    return style.run_styles(results)
 
 
 def _ending(result: SimResult) -> str | None:
@@ -123,7 +121,7 @@ def _spans(points: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
     return centre, span
 
 
-def _box(ax: Any, centre: np.ndarray, span: np.ndarray) -> None:
+def _box(ax: Any, centre: np.ndarray, span: np.ndarray, *, zoom: float = ZOOM) -> None:
     """Set a 3-D axes to the box ``centre ± span / 2`` [m] on one scale, ticks spaced to fit.
 
     The box's proportions are the spans (``set_box_aspect``); a short axis (a flat path's z)
@@ -131,22 +129,34 @@ def _box(ax: Any, centre: np.ndarray, span: np.ndarray) -> None:
     """
     for k, setter in enumerate((ax.set_xlim, ax.set_ylim, ax.set_zlim)):
         setter(centre[k] - span[k] / 2, centre[k] + span[k] / 2)
-    ax.set_box_aspect(tuple(float(s) for s in span), zoom=ZOOM)
+    ax.set_box_aspect(tuple(float(s) for s in span), zoom=zoom)
     widest = float(span.max())
     for axis, extent in zip((ax.xaxis, ax.yaxis, ax.zaxis), span, strict=True):
         axis.set_major_locator(MaxNLocator(nbins=max(2, round(7 * float(extent) / widest))))
 
 
 def _draw_runs(
-    ax: Any, results: Mapping[str, SimResult], columns: tuple[int, ...], colours: dict[str, str]
+    ax: Any,
+    results: Mapping[str, SimResult],
+    columns: tuple[int, ...],
+    colours: dict[str, dict[str, Any]],
 ) -> None:
     """Each run's path on the ``columns`` of (x, y, z), its end marked with × if it failed."""
     for name, result in results.items():
         p = positions(result)
-        c = colours[name]
-        ax.plot(*(p[:, k] for k in columns), color=c, lw=1.4, label=_label(name, result))
+        c = colours[name]["color"]
+        ax.plot(*(p[:, k] for k in columns), color=c, ls=colours[name]["ls"], lw=1.4,
+                label=_label(name, result))  # fmt: skip
         if _ending(result) is not None and len(p):
             ax.plot(*(p[-1:, k] for k in columns), "x", color=c, ms=10, mew=2.5)
+
+
+def _failure_handle(runs: Mapping[str, SimResult]) -> list[Any]:
+    """The legend entry of the × that ends a failed run, where one is drawn."""
+    if all(_ending(r) is None for r in runs.values()):
+        return []
+    return [style.line_handle("× where a run ended early", color="#333333", marker="x",
+                              ls="none", ms=8, mew=2)]  # fmt: skip
 
 
 def plot_path_3d(results: Mapping[str, SimResult], path: Path, *, title: str = "") -> list[Path]:
@@ -168,8 +178,8 @@ def plot_path_3d(results: Mapping[str, SimResult], path: Path, *, title: str = "
 
     Notes
     -----
-    Earth frame, z up [m]. The reference is dashed black, each run in its controller's
-    colour (:func:`run_colours`). The box's proportions are the data's spans
+    Earth frame, z up [m]. The reference is dashed black, drawn over the runs, each run in
+    its controller's colour (:func:`run_colours`). The box's proportions are the data's spans
     (``set_box_aspect``), so the three axes share one scale.
     """
     runs = singles(results)
@@ -178,23 +188,21 @@ def plot_path_3d(results: Mapping[str, SimResult], path: Path, *, title: str = "
     fig = plt.figure(figsize=(10.5, 6.0))
     ax = fig.add_subplot(projection="3d")
     ax.computed_zorder = False  # the reference stays on top of the runs that hide it
-    ax.plot(ref[:, 0], ref[:, 1], ref[:, 2], "k--", lw=1.0, label="reference", zorder=5)
+    style.reference_line(ax, ref[:, 0], ref[:, 1], ref[:, 2])
     _draw_runs(ax, runs, (0, 1, 2), colours)
     centre, span = _spans([ref, *(positions(r) for r in runs.values())])
     _box(ax, centre, span)
     ax.set_xlabel("x [m]", labelpad=9)
     ax.set_ylabel("y [m]", labelpad=9)
     ax.set_zlabel("z [m]")
-    # Beside the box, not over it: a path's corner is often where the legend would go.
-    ax.legend(loc="upper left", bbox_to_anchor=(1.08, 1.0), fontsize=8)
-    return _save(fig, path, title=title)
+    return _save(fig, path, title=title, extra=_failure_handle(runs))
 
 
 def plot_path_views(results: Mapping[str, SimResult], path: Path, *, title: str = "") -> list[Path]:
     """Top (x-y) and side (x-z, y-z) views of each run's path and the reference.
 
     Parameters as in :func:`plot_path_3d`. Each panel has equal scales on its two axes
-    (``set_aspect("equal")``); the legend is in the top view.
+    (``set_aspect("equal")``); one legend under the three.
 
     Returns
     -------
@@ -207,15 +215,14 @@ def plot_path_views(results: Mapping[str, SimResult], path: Path, *, title: str 
     fig, axes = plt.subplots(1, 3, figsize=(15.0, 5.0), squeeze=False)
     views = (((0, 1), "top view (x-y)"), ((0, 2), "side view (x-z)"), ((1, 2), "side view (y-z)"))
     for ax, (columns, name) in zip(axes.flat, views, strict=True):
-        ax.plot(ref[:, columns[0]], ref[:, columns[1]], "k--", lw=1.0, label="reference", zorder=5)
+        style.reference_line(ax, ref[:, columns[0]], ref[:, columns[1]])
         _draw_runs(ax, runs, columns, colours)
         ax.set_aspect("equal", adjustable="datalim")
         ax.set_xlabel(f"{AXIS_NAMES[columns[0]]} [m]")
         ax.set_ylabel(f"{AXIS_NAMES[columns[1]]} [m]")
         ax.set_title(name, fontsize=10)
         ax.grid(True, alpha=0.3)
-    axes[0, -1].legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=8)
-    return _save(fig, path, title=title)
+    return _save(fig, path, title=title, extra=_failure_handle(runs))
 
 
 def plot_position_error(
@@ -269,8 +276,9 @@ def plot_position_error(
                 value = tracking_metrics(result, transient)["rms_position_error_m"]
                 rms = f": RMS {1e3 * value:.3g} mm"  # as 'quadtrack run' prints it
             shown = error if scale == "linear" else np.where(error > 0, error, np.nan)
-            c = colours[name]
-            ax.plot(result.t, shown, color=c, lw=1.3, label=_label(name, result) + rms)
+            c = colours[name]["color"]
+            ax.plot(result.t, shown, color=c, ls=colours[name]["ls"], lw=1.3,
+                    label=_label(name, result) + rms)  # fmt: skip
             if ended and error.size:
                 ax.plot(result.t[-1:], shown[-1:], "x", color=c, ms=10, mew=2.5)
         if scale == "log":
@@ -281,10 +289,8 @@ def plot_position_error(
         ax.grid(True, alpha=0.3)
     axes[-1, 0].set_xlabel("time [s]")
     heading = f"RMS after {transient:g} s" if transient > 0 else "RMS"
-    axes[0, 0].legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=8, title=heading,
-                      title_fontsize=8)  # fmt: skip
-    axes[0, 0].set_title("3-D position error", fontsize=10)
-    return _save(fig, path, title=title)
+    axes[0, 0].set_title(f"3-D position error (legend: each run's {heading})", fontsize=10)
+    return _save(fig, path, title=title, extra=_failure_handle(runs))
 
 
 def plot_path_figures(

@@ -1501,13 +1501,15 @@ def reproduce(
         untracked = (0, 2) if variant == "coupled" else ()
         draw(
             figures.plot_responses,
-            r, d / f"fig2_{tag}", title=f"Fig. 2 — Scenario I, {variant} model, default gains",
+            r, d / f"fig2_{tag}",
+            title=f"Fig. 2 — {one.title}\n{variant} model, default gains",
             untracked=untracked, **opts,
         )  # fmt: skip
         draw(
             figures.plot_inputs,
-            r, d / f"inputs_I_{tag}", title=f"Scenario I inputs, {variant} model",
-            shading=opts["shading"],
+            r, d / f"inputs_I_{tag}",
+            title=f"Inputs — {one.title}\n{variant} model, default gains",
+            shading=opts["shading"], params=one.params,
         )  # fmt: skip
         figs[f"fig2_{tag}"] = d / f"fig2_{tag}.png"
         figs[f"inputs_I_{tag}"] = d / f"inputs_I_{tag}.png"
@@ -1518,7 +1520,7 @@ def reproduce(
     ev_t = _events(runs["tuned"]["scenarios"]["I"], rt, "coupled", None)
     draw(
             figures.plot_responses,
-        rt, d / "fig2_coupled_tuned", title="Scenario I, coupled model, tuned gains",
+        rt, d / "fig2_coupled_tuned", title=f"{one.title}\ncoupled model, tuned gains",
         untracked=(0, 2), **_figure_options(ev_t),
     )  # fmt: skip
     figs["fig2_coupled_tuned"] = d / "fig2_coupled_tuned.png"
@@ -1529,12 +1531,13 @@ def reproduce(
     opts2 = _figure_options(ev2)
     draw(
             figures.plot_responses,
-        r2, d / "fig3_positions", title="Fig. 3 — Scenario II positions",
+        r2, d / "fig3_positions", title=f"Fig. 3 — positions\n{two.title}",
         signals=[figures.SIGNALS[i] for i in (5, 3, 4)], shading=opts2["shading"],
     )  # fmt: skip
     draw(
             figures.plot_responses,
-        r2, d / "fig4_angles", title="Fig. 4 — Scenario II angles", signals=figures.SIGNALS[:3],
+        r2, d / "fig4_angles", title=f"Fig. 4 — angles\n{two.title}",
+        signals=figures.SIGNALS[:3],
         untracked=(0, 2), **opts2,
     )  # fmt: skip
     figs["fig3_positions"], figs["fig4_angles"] = d / "fig3_positions.png", d / "fig4_angles.png"
@@ -1549,7 +1552,7 @@ def reproduce(
     ev3 = _events(three, r3, "coupled", None)
     draw(
             figures.plot_responses,
-        r3, d / "fig5_altitude", title="Fig. 5 — Scenario III altitude",
+        r3, d / "fig5_altitude", title=f"Fig. 5 — altitude\n{three.title}",
         signals=[figures.SIGNALS[5]], shading=_figure_options(ev3)["shading"],
     )  # fmt: skip
     figs["fig5_altitude"] = d / "fig5_altitude.png"
@@ -1562,8 +1565,8 @@ def reproduce(
     bands = {SIGNAL_INDEX[s]: e["band"] for s, e in effect.items()}
     after = {SIGNAL_INDEX[s]: e["after_s"] for s, e in effect.items()}
     for stem, title, signals in (
-        ("fig6_angles", "Fig. 6 — Scenario IV angles", figures.SIGNALS[:3]),
-        ("fig7_altitude", "Fig. 7 — Scenario IV altitude", [figures.SIGNALS[5]]),
+        ("fig6_angles", f"Fig. 6 — angles, SMC-BS\n{four.title}", figures.SIGNALS[:3]),
+        ("fig7_altitude", f"Fig. 7 — altitude, SMC-BS\n{four.title}", [figures.SIGNALS[5]]),
     ):
         draw(
             figures.plot_difference,
@@ -1577,14 +1580,17 @@ def reproduce(
         r4[clean_case.name].t,
         sliding,
         d / "sliding_IV",
-        title="Scenario IV sliding variables",
+        title=f"SMC-BS sliding variables s = ė + α e\n{four.title}",
+        units={"roll": "rad/s", "pitch": "rad/s", "yaw": "rad/s", "z": "m/s"},
+        controller="smc-bs",
     )
     draw(
         figures.plot_inputs,
         r4,
         d / "inputs_IV",
-        title="Scenario IV inputs",
+        title=f"Inputs, SMC-BS\n{four.title}",
         shading=_figure_options(ev4)["shading"],
+        params=four.params,
     )
     figs["sliding_IV"], figs["inputs_IV"] = d / "sliding_IV.png", d / "inputs_IV.png"
     noisy = {c.name: c.noise is not None for c in four.cases}
