@@ -194,7 +194,7 @@ def _line_colours(fig: Any) -> dict[str, set[str]]:
     for ax in fig.axes:
         for line in ax.get_lines():
             label = line.get_label()
-            name = style.controller_of(label)
+            name = style.controller_of(label).split(" (")[0]  # "lqr (nominal)": Monte Carlo
             if name in NAMES:
                 out.setdefault(name, set()).add(matplotlib.colors.to_hex(line.get_color()))
     return out
@@ -204,7 +204,8 @@ def test_a_controller_has_one_colour_in_every_figure_of_a_run(
     results: dict[str, SimResult], kept: list[Any], tmp_path: Path
 ) -> None:
     draw = kinds(results, tmp_path)
-    for kind in ("responses", "inputs", "path3d", "path_views", "position_error"):
+    for kind in ("responses", "inputs", "path3d", "path_views", "position_error",
+                 "distributions"):  # fmt: skip
         draw[kind]()
     seen: dict[str, set[str]] = {}
     for fig in kept:

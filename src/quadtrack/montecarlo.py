@@ -619,7 +619,10 @@ def write_summary(directory: Path, summary: dict[str, Any], table: pa.Table) -> 
         lines += [f"- {w['text']}" for w in entry["worst"]]
         lines.append("")
     files.append(write_text(directory / "summary.md", "\n".join(lines)))
-    files += plot_distributions(table, directory / "settling")
+    # The figure names the campaign's scenario (campaign.json, written before any chunk).
+    record = directory / "campaign.json"
+    scenario = json.loads(record.read_text()).get("scenario", "") if record.is_file() else ""
+    files += plot_distributions(table, directory / "settling", title=str(scenario))
     return files
 
 

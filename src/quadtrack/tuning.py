@@ -405,16 +405,22 @@ def _report(
     files = [write_text(out / "best_gains.toml", snippet)]
     values = np.array([t.value for t in finished])
     finite = np.where(np.isfinite(values), values, np.nan)
+
     # Why a trial's value is not a plain measurement: its run failed (the objective's failure
-    # value), or a constraint added PENALTY.
-    notes = [
-        "failed"
-        if "status" in (t.user_attrs.get("metrics") or {})
-        else "penalised"
-        if constraints and t.value >= PENALTY
-        else ""
-        for t in finished
-    ]
+    # value), or a constraint added PENALTY (zero-overshoot read from the trial's metrics; a
+    # rotor limit, which they do not record, from the penalty left in the value).
+    def note(trial: Any) -> str:
+        metrics = trial.user_attrs.get("metrics") or {}
+        if "status" in metrics:
+            return "failed"
+        overshoot = "zero-overshoot" in constraints and any(
+            ((metrics.get(s) or {}).get("overshoot_pct") or 0.0) > ZERO_OVERSHOOT_PCT
+            for s in ("x", "y", "z")
+        )
+        rotors = "rotor-limits" in constraints and trial.value >= PENALTY * (1 + overshoot)
+        return "penalised" if overshoot or rotors else ""
+
+    notes = [note(t) for t in finished]
     files += plot_history(
         finite, out / "history", ylabel=f"objective: {objective}", notes=notes,
         title=f"tune {controller} on {scenario.title or scenario.name}"

@@ -40,6 +40,7 @@ HATCHES = style.EVENT_HATCHES
 CLIP_RATIO = 4.0
 # Height of an event strip under a panel, per run, relative to the panel's height.
 STRIP_ROW = 0.06
+TITLE_AND_LEGEND = 1.2  # height a figure adds for its title and legend [in]
 # The applied input differs from the command where they differ by more than this fraction of
 # the command's range (the rotors clip it, or lag behind it).
 APPLIED_TOLERANCE = 1e-6
@@ -153,8 +154,9 @@ def _panels(
     rows sharing its time axis (none for 0). Returns the figure, the panels and the strips."""
     rows = -(-n // cols)
     strip = STRIP_ROW * strip_rows + 0.04 if strip_rows else 0.0
-    fig, grid = plt.subplots(rows, cols, figsize=(width * cols, height * rows * (1.0 + strip)),
-                             squeeze=False)  # fmt: skip
+    # Room for the title and the legend on top of the panels' own height.
+    tall = height * rows * (1.0 + strip) + TITLE_AND_LEGEND
+    fig, grid = plt.subplots(rows, cols, figsize=(width * cols, tall), squeeze=False)
     panels, strips = [], []
     for k, ax in enumerate(grid.flat):
         if k >= n:
@@ -243,8 +245,9 @@ def plot_responses(
             first = next(iter(results.values()))
             style.reference_line(ax, first.t, first.reference[:, channel, 0])
         else:
-            ax.text(0.98, 0.97, "no reference: the position loop sets it", transform=ax.transAxes,
-                    ha="right", va="top", fontsize=7, color="#555555")  # fmt: skip
+            # Above the panel, not in it: a note inside would cover the curves.
+            ax.set_title("no reference: the position loop sets it", loc="right", fontsize=7,
+                         color="#555555")  # fmt: skip
         ax.set_ylabel(f"{label} [{unit}]")
         ax.grid(True, alpha=0.3)
         if below is not None:
@@ -494,7 +497,7 @@ def plot_distributions(table: Any, path: Path, *, title: str = "") -> list[Path]
     if not moving:
         return []
     labels = {g: f"{g[0]} ({g[1]})" for g in groups}
-    palette = style.run_styles({labels[g]: None for g in groups})
+    palette = style.styles_for({labels[g]: str(g[0]) for g in groups})
     completed = (
         np.asarray(data["status"]) == "completed"
         if "status" in data
@@ -539,7 +542,7 @@ def plot_distributions(table: Any, path: Path, *, title: str = "") -> list[Path]
         if len(sizes) == 1
         else ", ".join(f"{labels[g]} {n} runs" for g, n in counts.items())
     )
-    heading = f"{title}: " if title else ""
+    heading = f"{title}: " if title else ""  # the campaign's scenario
     extra = [
         Patch(facecolor="#999999", alpha=0.55, label="bar: runs completed but not settled"),
         Patch(facecolor="#999999", hatch="xx", edgecolor="white",

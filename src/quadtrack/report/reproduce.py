@@ -21,6 +21,7 @@ import math
 import multiprocessing
 import os
 import platform
+import re
 import tomllib
 from collections.abc import Callable, Collection, Mapping
 from concurrent.futures import Executor, ProcessPoolExecutor
@@ -596,19 +597,43 @@ def _image_html(path: Path) -> str:
 
 
 def _inline_html(text: str) -> str:
+    """``**bold**``, ``*italic*``, backticks and ``[text](target)`` links as HTML."""
+    text = re.sub(r"\[([^\]]+)\]\(([^)\s]+)\)", r'<a href="\2">\1</a>', text)
+    text = re.sub(r"`([^`]+)`", r"<code>\1</code>", text)
     parts = text.split("**")
     return "".join(f"<b>{p}</b>" if k % 2 else p for k, p in enumerate(parts)).replace("*", "")
 
 
+def _anchor(heading: str) -> str:
+    """An HTML id for a section heading (``"Scenario II — tracking"`` -> ``"scenario-ii-
+    tracking"``)."""
+    return re.sub(r"[^a-z0-9]+", "-", heading.lower()).strip("-") or "section"
+
+
 def _html(markdown_blocks: list[tuple[str, str]], title: str) -> str:
     body = []
+    toc = []
+    taken: set[str] = set()
     for kind, text in markdown_blocks:
         if kind == "h":
-            body.append(f"<h2>{text}</h2>")
+            anchor, n = _anchor(text), 1
+            while anchor in taken:  # two sections of one name
+                n += 1
+                anchor = f"{_anchor(text)}-{n}"
+            taken.add(anchor)
+            toc.append(f'<li><a href="#{anchor}">{text}</a></li>')
+            body.append(f'<a id="{anchor}"></a><h2>{text}</h2>')
         elif kind == "p":
             body.append(f"<p>{_inline_html(text)}</p>")
+        elif kind == "list":
+            items = "".join(f"<li>{_inline_html(line)}</li>" for line in text.splitlines())
+            body.append(f"<ul>{items}</ul>")
         elif kind == "img":
-            body.append(_image_html(Path(text)))
+            caption = FIGURE_CAPTIONS.get(Path(text).stem, "")
+            body.append(
+                f"<figure>{_image_html(Path(text))}<figcaption><b>{Path(text).stem}.</b> "
+                f"{_inline_html(caption)}</figcaption></figure>"
+            )
         elif kind == "table":
             lines = [ln for ln in text.splitlines() if not ln.startswith("|---")]
             cells = [[c.strip() for c in ln.strip("|").split("|")] for ln in lines]
@@ -621,11 +646,15 @@ def _html(markdown_blocks: list[tuple[str, str]], title: str) -> str:
     style = (
         "body{font-family:sans-serif;max-width:1100px;margin:2em auto;line-height:1.45}"
         "table{border-collapse:collapse;margin:1em 0}td,th{border:1px solid #bbb;padding:3px 8px;"
-        "vertical-align:top}th{background:#eee}"
+        "vertical-align:top}th{background:#eee}figure{margin:1.5em 0}"
+        "figcaption{font-size:0.92em;color:#333;margin-top:0.3em}nav{background:#f6f6f6;"
+        "padding:0.5em 1.5em;border:1px solid #ddd}"
     )
+    contents = f"<nav><b>Contents</b><ol>{''.join(toc)}</ol></nav>"
     return (
         f"<!doctype html><html><head><meta charset='utf-8'><title>{title}</title>"
-        f"<style>{style}</style></head><body><h1>{title}</h1>{''.join(body)}</body></html>\n"
+        f"<style>{style}</style></head><body><h1>{title}</h1>{contents}{''.join(body)}"
+        "</body></html>\n"
     )
 
 
@@ -1721,20 +1750,184 @@ def reproduce(
         ("p", _EVENTS_NOTE),
         *blocks_events,
     ]
+    blocks = [*introduction(sc), *blocks, *GLOSSARY_BLOCKS]
     md = ["# quadtrack reproduction of 'Tracking Control Design for Quadrotor UAV'", ""]
+    md += ["Contents: " + " · ".join(text for kind, text in blocks if kind == "h"), ""]
     for kind, text in blocks:
-        md.append(
-            {
-                "h": f"## {text}",
-                "p": text,
-                "table": text,
-                "img": f"![{Path(text).stem}]({Path(text).name})",
-            }[kind]
-        )
+        if kind == "img":
+            stem = Path(text).stem
+            md.append(f"![{stem}]({Path(text).name})")
+            md.append("")
+            md.append(f"*{stem}.* {FIGURE_CAPTIONS.get(stem, '')}".rstrip())
+        elif kind == "list":
+            md.append("\n".join(f"- {line}" for line in text.splitlines()))
+        else:
+            md.append(f"## {text}" if kind == "h" else text)
         md.append("")
     out.files.append(write_text(d / "report.md", "\n".join(md)))
     out.files.append(write_text(d / "report.html", _html(blocks, "quadtrack reproduction")))
     return out
+
+
+def _controllers_doc() -> str:
+    """Where ``docs/controllers.md`` is: a link next to an installed source checkout, else
+    the path in the quadtrack repository, as text."""
+    doc = Path(quadtrack.__file__).resolve().parents[2] / "docs" / "controllers.md"
+    return f"[docs/controllers.md]({doc.as_uri()})" if doc.is_file() else "`docs/controllers.md`"
+
+
+# What each paper scenario asks of a controller, one clause (the numbers are the files' titles).
+SCENARIO_PURPOSE = {
+    "I": "regulation from a large tilt back to hover at the origin (Table 2 and Fig. 2)",
+    "II": "tracking a sequence of position and yaw steps (Figs. 3 and 4)",
+    "III": "an altitude step from the ground (Fig. 5)",
+    "IV": "the attitude and altitude step of Figs. 6 and 7, once without and once with "
+    "measurement noise on the angles and a sin(2t) disturbance on z",
+}
+CONTROLLER_LINES = {
+    "smc-bs": "the paper's sliding-mode control with backstepping (SMC-BS), the law under test",
+    "lqr": "a linear-quadratic regulator designed on the model linearised at hover",
+    "backstepping": "integrator backstepping (Bouabdallah & Siegwart, 2005), the paper's "
+    "reference [20]",
+    "pid": "cascaded PID: a position loop commanding roll and pitch to an attitude loop",
+}
+
+
+def introduction(scenarios_: Mapping[str, Scenario]) -> list[tuple[str, str]]:
+    """The report's opening: the paper, what is checked, the scenarios and the controllers."""
+    rows = []
+    for name in ("I", "II", "III", "IV"):
+        sc = scenarios_[name]
+        x0 = sc.initial_state
+        start = (
+            f"starts at roll, pitch, yaw = {_fmt(x0[0])}, {_fmt(x0[2])}, {_fmt(x0[4])} rad and "
+            f"x, y, z = {_fmt(x0[8])}, {_fmt(x0[10])}, {_fmt(x0[6])} m, at rest"
+        )
+        rows.append(
+            f"**Scenario {name}**: {SCENARIO_PURPOSE[name]}. It {start}; in short: "
+            f"{sc.title.split(': ', 1)[-1]}. Flown by {' and '.join(sc.controllers)} for "
+            f"{sc.duration:g} s."
+        )
+    controllers = [f"**{c}**: {line}." for c, line in CONTROLLER_LINES.items()]
+    return [
+        ("h", "What this report is"),
+        (
+            "p",
+            "The paper: *Tracking Control Design for Quadrotor Unmanned Aerial Vehicle* "
+            "(the text the project works from gives its title, abstract and keywords — "
+            "quadrotor UAV, backstepping control, sliding mode control, Lyapunov stability — "
+            "but not its authors, journal or year). It proposes a sliding-mode controller "
+            "built by backstepping for the position and attitude of a quadrotor, and claims "
+            "from simulations that it settles faster than an LQR, with no overshoot, tracks "
+            "better than classical backstepping, reaches an altitude in half the time of a "
+            "PID, and that noise and a disturbance are invisible in its states.",
+        ),
+        (
+            "p",
+            "quadtrack simulates the paper's model (its typos corrected, each correction "
+            "listed in `docs/paper-errata.md`) with the paper's vehicle (Table 1), flies the "
+            "paper's four scenarios with each controller, and judges each claim by a stated "
+            "rule that can go either way — twice: with every controller's default gains, and "
+            "with every controller tuned by the same search. Below: the claims and verdicts, "
+            "Table 2 and Figures 2–7 as quadtrack computes them, the same controllers flown "
+            "on a plant they were not designed for (model mismatch), and the events the runs "
+            "met (a rotor at its speed limit, a tilt clipped, …). Terms of art are explained "
+            "in the glossary at the end.",
+        ),
+        ("h", "The scenarios and the controllers"),
+        ("list", "\n".join(rows)),
+        (
+            "p",
+            "Each signal's reference is its target (a step at the times given); under "
+            "position control roll and pitch have no reference of their own: the position "
+            "loop sets them. The controllers, each described in " + _controllers_doc() + ":",
+        ),
+        ("list", "\n".join(controllers)),
+    ]
+
+
+GLOSSARY = {
+    "settling time": "the time after which a signal stays within 2 % of its step (the "
+    "settling band) around its target; measured per step when a reference steps more than "
+    "once.",
+    "overshoot": "how far a signal goes past its target, in % of the step.",
+    "steady-state error": "the distance from the target at the end of the run, in % of the step.",
+    "coupled model": "the paper's model with its typos corrected: x and y move only by "
+    "tilting the thrust (u_x, u_y follow from roll, pitch and yaw), as on a real quadrotor.",
+    "paper-literal eq. (6) reading": "the model as the paper's eq. (6) and its controller "
+    "design read it: u_x and u_y (the horizontal components of the thrust direction) are two "
+    "extra, free inputs, so x and y move without tilting. Not physical, but the reading under "
+    "which the paper's design and numbers make sense; reported beside the coupled model.",
+    "position loop": "the outer part of a controller that turns a position error into the "
+    "roll and pitch the inner (attitude) part must fly.",
+    "tilt inversion": "solving for the roll and pitch that point the thrust along the "
+    "direction (u_x, u_y) the position loop asks for. It has a solution only when "
+    "u_x² + u_y² ≤ 1; 'thrust direction outside the tilt inversion' means the loop asked "
+    "for more horizontal thrust than any tilt gives.",
+    "tilt clamp": "the roll or pitch the position loop asks for, cut to the controller's "
+    "largest allowed tilt.",
+    "rotor saturation": "a rotor at a speed limit (or at 0 when the law would need it to "
+    "pull): the applied thrust and torques then differ from the law's command.",
+    "thrust floor": "the least total thrust a law allows itself (a fraction of the weight).",
+    "thrust singularity": "cos φ cos θ near 0: the vehicle on its side, where thrust "
+    "cannot hold altitude and the laws' 1/(cos φ cos θ) terms blow up.",
+    "sliding variable": "in a sliding-mode controller, s = ė + α e for a tracking error e: "
+    "the law drives s to 0, and on s = 0 the error decays as e' = −α e.",
+    "boundary layer": "a band |s| < Φ in which the sliding-mode law's switching term sign(s) "
+    "is replaced by the linear s/Φ (the law uses sat(s/Φ); the paper's sat is Φ = 1), "
+    "trading a small error for no chattering.",
+    "chattering": "fast switching of a sliding-mode command about s = 0.",
+    "default and tuned gains": "default: each controller's gains as shipped; tuned: each "
+    "controller's gains after the same optimisation (TPE, same objective, same trial budget) "
+    "on Scenario I.",
+    "Euler plant, rigid-body plant": "two models of the vehicle: the paper's equations in "
+    "Euler angles with instant rotors, and a Newton–Euler rigid body with a quaternion, "
+    "rotor gyroscopic torque and motor lag (used for the model-mismatch runs).",
+    "verdict": "reproduced (the claim's rule holds with both gain sets), refuted (fails with "
+    "both), depends on tuning (holds with one).",
+    "floor (model mismatch)": "the smallest change a verdict counts as a difference between "
+    "controllers: what the mismatch alone adds (the measurement delay and the motor lag, or "
+    "the delay times the path's speed); changes closer together than the floor are ties.",
+    "tau_m": "the motor time constant [s]: how slowly a rotor follows its commanded speed.",
+    "envelope": "the bounds on the state (angles, rates, distances) beyond which a run is "
+    "stopped as 'left the envelope' instead of simulated further.",
+    "RMS position error": "the root mean square of the distance to the reference after the "
+    "transient, for a path to follow.",
+}
+GLOSSARY_BLOCKS: list[tuple[str, str]] = [
+    ("h", "Glossary"),
+    ("list", "\n".join(f"**{term}**: {text}" for term, text in GLOSSARY.items())),
+]
+FIGURE_CAPTIONS = {
+    "fig2_coupled": "Scenario I in the coupled model, default gains: the six signals of each "
+    "controller against their references (dashed black; dotted: the roll and pitch the "
+    "position loop commands). Bars under each panel: when a rotor was at a speed limit or "
+    "the tilt was clamped.",
+    "fig2_literal": "Scenario I in the paper-literal reading of eq. (6), default gains; as "
+    "fig2_coupled.",
+    "fig2_coupled_tuned": "Scenario I in the coupled model with the tuned gains.",
+    "inputs_I_coupled": "The four inputs of Scenario I (coupled model): solid, what the "
+    "rotors applied (the mixer of the recorded rotor speeds); dashed, the law's command "
+    "where the rotors did not deliver it (a negative thrust command, for instance, is "
+    "applied as 0). An axis cut short of a spike says so above the panel.",
+    "inputs_I_literal": "The inputs of Scenario I in the paper-literal reading; as "
+    "inputs_I_coupled.",
+    "fig3_positions": "Scenario II: z, x and y of SMC-BS and backstepping against the "
+    "stepping reference.",
+    "fig4_angles": "Scenario II: roll, pitch and yaw; roll and pitch are set by each "
+    "position loop (dotted: what it commanded).",
+    "fig5_altitude": "Scenario III: the altitude step of SMC-BS and PID.",
+    "fig6_angles": "Scenario IV, SMC-BS: the angles without (solid) and with noise and "
+    "disturbance (darker, thinner); below, their difference against the settling band "
+    "(green) from the end of the undisturbed transient (dashed line). A difference outside "
+    "the band is visible in the settling metrics.",
+    "fig7_altitude": "Scenario IV, SMC-BS: the altitude without and with the sin(2t) "
+    "disturbance; below, the difference, as fig6_angles.",
+    "sliding_IV": "Scenario IV, SMC-BS: the sliding variables s = ė + α e of roll, pitch, "
+    "yaw [rad/s] and z [m/s], without and with noise and disturbance.",
+    "inputs_IV": "Scenario IV, SMC-BS: the inputs without and with noise and disturbance "
+    "(applied solid, command dashed where it differs); the bars mark rotor saturation.",
+}
 
 
 _EVENTS_NOTE = (

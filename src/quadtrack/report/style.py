@@ -19,6 +19,7 @@ under a panel, one row per run (:func:`event_strip`), not bands across the data.
 
 from __future__ import annotations
 
+import textwrap
 import zlib
 from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
@@ -260,7 +261,7 @@ def finish(
             handles.append(handle)
             labels.append(handle.get_label())
     if title:
-        fig.suptitle(title, fontsize=11)
+        fig.suptitle(wrap(title, fig.get_figwidth()), fontsize=11)
     legend = None
     if handles:
         # As many columns as fit the figure's width (measured, not guessed), at most 6.
@@ -275,6 +276,13 @@ def finish(
                 break
     layout(fig, legend)
     return legend
+
+
+def wrap(text: str, width: float, fontsize: float = 11.0) -> str:
+    """``text`` broken into lines that fit ``width`` inches at ``fontsize`` points (a title
+    wider than its figure would be cut at the frame's edges)."""
+    chars = max(20, int(width * 72 / (0.56 * fontsize)))
+    return "\n".join(textwrap.fill(line, chars) for line in text.splitlines())
 
 
 def layout(fig: Any, legend: Any = None) -> None:
