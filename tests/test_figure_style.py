@@ -7,6 +7,7 @@ colour of each controller's lines.
 
 from __future__ import annotations
 
+import dataclasses
 import subprocess
 import sys
 from collections.abc import Callable
@@ -292,10 +293,18 @@ def test_the_animation_draws_the_vehicle_to_scale_and_keeps_its_labels_in_the_fr
 
     monkeypatch.setattr(animation, "_freeze_background", inspect)
     short = run("smc-bs", T[:51])
-    long_title = "Scenario with a long title: angles -1 rad, x = y = z = 1 m, all references 0 m"
+    long_title = (  # as `quadtrack animate` titles a helix run
+        "Helix: radius 1 m at 0.5 rad/s, climbing 0.1 m/s, from hover on the path (coupled "
+        "model, euler plant)\nsmc-bs | nominal"
+    )
     animation.animate(short, tmp_path / "a.gif", fps=5, arm_length=0.046, title=long_title)
     assert any("arm 46 mm" in text for text in seen[0])
     animation.animate(short, tmp_path / "b.gif", fps=5)  # nothing recorded: says so
     assert any("vehicle not recorded" in text for text in seen[1])
+    small = dataclasses.replace(
+        short, metadata={**short.metadata, "params": dataclasses.asdict(PAPER) | {"l": 0.092}}
+    )
+    animation.animate(small, tmp_path / "c.gif", fps=5)  # the recorded vehicle's arms
+    assert any("arm 92 mm" in text for text in seen[2])
     frame = animation.body_frame(np.zeros(3), (0.0, 0.0, 0.0), 0.046)
     np.testing.assert_allclose(np.linalg.norm(frame.arm_tips, axis=1), 0.046)

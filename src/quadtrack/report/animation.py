@@ -339,8 +339,8 @@ def animate(
     ax.computed_zorder = False
     centre, span = _spans([ref, p])
     span = span + 3.0 * arm_length  # room for the arms at the edge of the path
-    # The box a little smaller than its axes: the tick and axis labels (z's, at the right)
-    # stay inside the frame.
+    # The box a little smaller than in a still figure: room above it for the clock and the
+    # title, which the box's top corner would otherwise cross.
     _box(ax, centre, span, zoom=FRAME_ZOOM)
     ax.set_xlabel("x [m]", labelpad=8)
     ax.set_ylabel("y [m]", labelpad=8)
