@@ -308,3 +308,17 @@ def test_the_animation_draws_the_vehicle_to_scale_and_keeps_its_labels_in_the_fr
     assert any("arm 92 mm" in text for text in seen[2])
     frame = animation.body_frame(np.zeros(3), (0.0, 0.0, 0.0), 0.046)
     np.testing.assert_allclose(np.linalg.norm(frame.arm_tips, axis=1), 0.046)
+
+
+def test_saved_runs_of_a_built_in_scenario_are_titled_with_its_title() -> None:
+    from quadtrack import scenarios
+
+    three = scenarios.load("III")
+    runs = {"pid | nominal": three.run("pid")}
+    assert figures.match_scenario(runs) is not None
+    assert figures.match_scenario(runs).name == "III"  # type: ignore[union-attr]
+    title = figures.figure_title(runs, figures.match_scenario(runs), "runs.npz")
+    assert title == f"{three.title} (coupled model, euler plant)"
+    moved = dataclasses.replace(runs["pid | nominal"], state=runs["pid | nominal"].state + 1e-3)
+    assert figures.match_scenario({"pid | nominal": moved}) is None  # another start: not III
+    assert figures.figure_title({"x": moved}, None, "runs.npz").startswith("runs.npz")
