@@ -34,7 +34,6 @@ SIGNALS = (
     (10, 5, "y", "m"),
     (6, 3, "z", "m"),
 )
-HATCHES = style.EVENT_HATCHES
 # An input axis is cut to the 0.5-99.5 percentile range only where the full range is this many
 # times wider (a spike at t = 0); the cut is then marked on the axis and in the panel.
 CLIP_RATIO = 4.0

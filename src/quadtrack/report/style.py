@@ -245,15 +245,15 @@ def finish(
     *,
     title: str = "",
     extra: Sequence[Any] = (),
-    legend_title: str | None = None,
     columns: int | None = None,
 ) -> Any:
     """Give ``fig`` its one legend, under the panels and outside every axes, and lay it out.
 
     The legend lists each label of every axes once, then ``extra`` handles (entries for
     artists drawn without a label). The panels are laid out above it (``tight_layout`` in
-    the rectangle the legend leaves free), so no legend covers data. Returns the legend
-    (None when there is nothing to list).
+    the rectangle the legend leaves free), so no legend covers data. ``columns`` fixes the
+    legend's columns (default: as many as fit the figure's width, at most 6); ``title`` is
+    wrapped to the figure's width. Returns the legend (None when there is nothing to list).
     """
     handles, labels = collect(fig)
     for handle in extra:
@@ -270,8 +270,7 @@ def finish(
             if legend is not None:
                 legend.remove()
             legend = fig.legend(handles, labels, loc="lower center", bbox_to_anchor=(0.5, 0.0),
-                                ncol=ncol, fontsize=LEGEND_FONTSIZE, frameon=False,
-                                title=legend_title, title_fontsize=LEGEND_FONTSIZE)  # fmt: skip
+                                ncol=ncol, fontsize=LEGEND_FONTSIZE, frameon=False)  # fmt: skip
             if columns or legend.get_window_extent(renderer).width <= 0.98 * fig.bbox.width:
                 break
     layout(fig, legend)
