@@ -322,3 +322,24 @@ def test_saved_runs_of_a_built_in_scenario_are_titled_with_its_title() -> None:
     moved = dataclasses.replace(runs["pid | nominal"], state=runs["pid | nominal"].state + 1e-3)
     assert figures.match_scenario({"pid | nominal": moved}) is None  # another start: not III
     assert figures.figure_title({"x": moved}, None, "runs.npz").startswith("runs.npz")
+
+
+def test_the_tuning_history_marks_failed_and_penalised_trials_on_whole_trial_numbers(
+    kept: list[Any], tmp_path: Path
+) -> None:
+    values = np.array([5.0, 4.0, 150.0, np.inf, 3.0, 3.5, 2.9, 120.0])
+    notes = ["", "", "penalised", "failed", "", "", "", "penalised"]
+    figures.plot_history(values, tmp_path / "h", ylabel="settling", title="t", notes=notes)
+    (ax,) = kept[0].axes
+    lines = {line.get_label().split(" (")[0]: line for line in ax.get_lines()}
+    np.testing.assert_array_equal(lines["penalised"].get_xdata(), [2, 7])
+    np.testing.assert_array_equal(lines["failed"].get_xdata(), [3])
+    np.testing.assert_array_equal(lines["trial"].get_xdata(), [0, 1, 4, 5, 6])
+    best = lines["best so far"].get_ydata()
+    np.testing.assert_array_equal(best, [5.0, 4.0, 4.0, 4.0, 3.0, 3.0, 2.9, 2.9])
+    # Three trials: Matplotlib's default ticks would be 0, 0.25, 0.5, …
+    figures.plot_history(values[:3], tmp_path / "h3", ylabel="settling", title="t")
+    (ax,) = kept[1].axes
+    kept[1].canvas.draw()
+    ticks = [t for t in ax.get_xticks() if ax.get_xlim()[0] <= t <= ax.get_xlim()[1]]
+    assert ticks and all(float(t).is_integer() for t in ticks), ticks
