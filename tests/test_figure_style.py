@@ -10,11 +10,12 @@ from __future__ import annotations
 import dataclasses
 import subprocess
 import sys
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
 
 import matplotlib.colors
+import matplotlib.pyplot as plt
 import numpy as np
 import pyarrow as pa
 import pytest
@@ -75,8 +76,9 @@ def results() -> dict[str, SimResult]:
 
 
 @pytest.fixture
-def kept(monkeypatch: pytest.MonkeyPatch) -> list[Any]:
-    """Every figure a plotting function would write, kept open, nothing written."""
+def kept(monkeypatch: pytest.MonkeyPatch) -> Iterator[list[Any]]:
+    """Every figure a plotting function would write, kept open for the test, nothing
+    written; closed afterwards."""
     figures_: list[Any] = []
 
     def keep(fig: Any, path: Path, suffixes: tuple[str, ...] = (".png",)) -> list[Path]:
@@ -84,7 +86,9 @@ def kept(monkeypatch: pytest.MonkeyPatch) -> list[Any]:
         return [Path(path).with_suffix(s) for s in suffixes]
 
     monkeypatch.setattr(style, "save", keep)
-    return figures_
+    yield figures_
+    for fig in figures_:
+        plt.close(fig)
 
 
 def table() -> pa.Table:

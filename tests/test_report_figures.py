@@ -30,8 +30,10 @@ def test_the_report_opens_with_the_scenarios_and_ends_with_a_glossary_and_captio
     tmp_path: Path,
 ) -> None:
     sc = {name: scenarios.load(name) for name in ("I", "II", "III", "IV")}
-    intro = reproduce.introduction(sc)
+    intro = reproduce.introduction(sc, tmp_path)
     text = "\n".join(t for _, t in intro)
+    assert "[docs/controllers.md](../" in text  # relative: the report may be moved with it
+    assert "file:" not in text and "](/" not in text
     for name in ("I", "II", "III", "IV"):
         assert f"**Scenario {name}**: " in text and f"for {sc[name].duration:g} s." in text
     assert "starts at roll, pitch, yaw = -1, -1, -1 rad and x, y, z = 1, 1, 1 m" in text
