@@ -619,10 +619,15 @@ def write_summary(directory: Path, summary: dict[str, Any], table: pa.Table) -> 
         lines += [f"- {w['text']}" for w in entry["worst"]]
         lines.append("")
     files.append(write_text(directory / "summary.md", "\n".join(lines)))
-    # The figure names the campaign's scenario (campaign.json, written before any chunk).
+    # The figure names the campaign's scenario (campaign.json, written before any chunk): a
+    # built-in one by its title, a file by its name.
+    from quadtrack.scenarios import builtin_title
+
     record = directory / "campaign.json"
-    scenario = json.loads(record.read_text()).get("scenario", "") if record.is_file() else ""
-    files += plot_distributions(table, directory / "settling", title=str(scenario))
+    source = str(json.loads(record.read_text()).get("scenario", "")) if record.is_file() else ""
+    kind, _, name = source.partition(":")
+    title = builtin_title(name) if kind == "builtin" else Path(source).name
+    files += plot_distributions(table, directory / "settling", title=title)
     return files
 
 
