@@ -328,7 +328,13 @@ def _replay(args: argparse.Namespace, scenario: Any, names: tuple[str, ...]) -> 
 
 
 def _plot(args: argparse.Namespace) -> int:
-    from quadtrack.report.figures import figure_title, match_scenario, plot_inputs, plot_responses
+    from quadtrack.report.figures import (
+        figure_title,
+        match_scenario,
+        plot_inputs,
+        plot_responses,
+        untracked_signals,
+    )
     from quadtrack.storage import load
 
     results = load(args.file)
@@ -337,7 +343,10 @@ def _plot(args: argparse.Namespace) -> int:
     scenario = match_scenario(results)
     title = figure_title(results, scenario, Path(args.file).name)
     params = scenario.params if scenario is not None else None
-    written = plot_responses(results, stem.with_name(stem.name + "_responses"), title=title)
+    written = plot_responses(
+        results, stem.with_name(stem.name + "_responses"), title=title,
+        untracked=untracked_signals(results, scenario),
+    )  # fmt: skip
     written += plot_inputs(
         results, stem.with_name(stem.name + "_inputs"), title=title, params=params
     )

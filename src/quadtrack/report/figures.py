@@ -96,6 +96,21 @@ def figure_title(results: Mapping[str, SimResult], scenario: Scenario | None, fa
     return f"{head} ({how})" if how else head
 
 
+def untracked_signals(
+    results: Mapping[str, SimResult], scenario: Scenario | None
+) -> tuple[int, ...]:
+    """Roll and pitch (states 0 and 2) where their reference channel is not what the runs
+    follow, else none: in a step scenario every run's controller flies x and y, so its
+    position loop sets roll and pitch (the channels hold 0). On a path the channels hold the
+    attitude the path needs, which the loops do follow; unknown runs are left as drawn."""
+    from quadtrack.controllers import REGISTRY, drives_position
+
+    names = {style.controller_of(label, r) for label, r in results.items()}
+    if scenario is None or scenario.is_tracking or not names or not names <= set(REGISTRY):
+        return ()
+    return (0, 2) if all(drives_position(scenario.controller(n)) for n in names) else ()
+
+
 def _flies(scenario: Scenario, result: SimResult) -> bool:
     duration = result.metadata.get("duration")
     if duration is not None and abs(float(duration) - scenario.duration) > 1e-9:
