@@ -319,9 +319,9 @@ def test_saved_runs_of_a_built_in_scenario_are_titled_with_its_title() -> None:
 
     three = scenarios.load("III")
     runs = {"pid | nominal": three.run("pid")}
-    assert figures.match_scenario(runs) is not None
-    assert figures.match_scenario(runs).name == "III"  # type: ignore[union-attr]
-    title = figures.figure_title(runs, figures.match_scenario(runs), "runs.npz")
+    assert scenarios.match_builtin(runs) is not None
+    assert scenarios.match_builtin(runs).name == "III"  # type: ignore[union-attr]
+    title = figures.figure_title(runs, scenarios.match_builtin(runs), "runs.npz")
     assert title == f"{three.title} (coupled model, euler plant)"
     # PID flies x and y: in a step scenario its position loop sets roll and pitch.
     assert figures.untracked_signals(runs, three) == (0, 2)
@@ -329,7 +329,7 @@ def test_saved_runs_of_a_built_in_scenario_are_titled_with_its_title() -> None:
     assert figures.untracked_signals(runs, helix) == ()
     assert figures.untracked_signals(runs, None) == ()
     moved = dataclasses.replace(runs["pid | nominal"], state=runs["pid | nominal"].state + 1e-3)
-    assert figures.match_scenario({"pid | nominal": moved}) is None  # another start: not III
+    assert scenarios.match_builtin({"pid | nominal": moved}) is None  # another start: not III
     assert figures.figure_title({"x": moved}, None, "runs.npz").startswith("runs.npz")
 
 

@@ -330,17 +330,17 @@ def _replay(args: argparse.Namespace, scenario: Any, names: tuple[str, ...]) -> 
 def _plot(args: argparse.Namespace) -> int:
     from quadtrack.report.figures import (
         figure_title,
-        match_scenario,
         plot_inputs,
         plot_responses,
         untracked_signals,
     )
+    from quadtrack.scenarios import match_builtin
     from quadtrack.storage import load
 
     results = load(args.file)
     stem = Path(args.out) if args.out else Path(args.file).with_suffix("")
     check_writable(stem.parent, f"--out {args.out}" if args.out else f"the folder of {args.file}")
-    scenario = match_scenario(results)
+    scenario = match_builtin(results)
     title = figure_title(results, scenario, Path(args.file).name)
     params = scenario.params if scenario is not None else None
     written = plot_responses(
@@ -360,7 +360,8 @@ def _plot(args: argparse.Namespace) -> int:
 
 def _animate(args: argparse.Namespace) -> int:
     from quadtrack.report import animation
-    from quadtrack.report.figures import figure_title, match_scenario, vehicle_of
+    from quadtrack.report.figures import figure_title, vehicle_of
+    from quadtrack.scenarios import match_builtin
     from quadtrack.storage import load
 
     out = Path(args.out)
@@ -368,7 +369,7 @@ def _animate(args: argparse.Namespace) -> int:
     results = load(args.file)
     label, result = animation.choose_run(results, args.run, args.file)
     _writable_file(args.out, "--out")
-    scenario = match_scenario({label: result})
+    scenario = match_builtin({label: result})
     vehicle = vehicle_of(result) or (scenario.params if scenario is not None else None)
     title = f"{figure_title({label: result}, scenario, Path(args.file).name)}\n{label}"
     written = animation.animate(

@@ -64,29 +64,10 @@ def vehicle_of(result: SimResult) -> QuadrotorParams | None:
         return None
 
 
-def match_scenario(results: Mapping[str, SimResult]) -> Scenario | None:
-    """The built-in scenario the runs of a saved file flew, or None.
-
-    A built-in matches when every run starts from its initial state, lasts its duration and
-    follows its reference at every recorded sample (to 1e-9): a saved file records neither
-    the scenario's name nor its vehicle, but these identify a built-in one.
-    """
-    from quadtrack import scenarios
-
-    runs = [r for r in results.values() if not r.is_batch and r.t.size]
-    if not runs:
-        return None
-    for name in scenarios.BUILTIN:
-        scenario = scenarios.load(name)
-        if all(_flies(scenario, r) for r in runs):
-            return scenario
-    return None
-
-
 def figure_title(results: Mapping[str, SimResult], scenario: Scenario | None, fallback: str) -> str:
     """The title of the figures of saved runs: the scenario's title where the runs are a
-    built-in scenario's (:func:`match_scenario`), else ``fallback`` (the file's name), with
-    the model variant and plant the runs record."""
+    built-in scenario's (:func:`quadtrack.scenarios.match_builtin`), else ``fallback`` (the
+    file's name), with the model variant and plant the runs record."""
     first = next(iter(results.values()), None)
     meta = first.metadata if first is not None else {}
     how = ", ".join(
@@ -109,18 +90,6 @@ def untracked_signals(
     if scenario is None or scenario.is_tracking or not names or not names <= set(REGISTRY):
         return ()
     return (0, 2) if all(drives_position(scenario.controller(n)) for n in names) else ()
-
-
-def _flies(scenario: Scenario, result: SimResult) -> bool:
-    duration = result.metadata.get("duration")
-    if duration is not None and abs(float(duration) - scenario.duration) > 1e-9:
-        return False
-    if not np.allclose(result.state[0], scenario.initial_state, atol=1e-9, rtol=0.0):
-        return False
-    expected = np.asarray(scenario.reference.evaluate(result.t, scenario.params))
-    return expected.shape == result.reference.shape and bool(
-        np.allclose(expected, result.reference, atol=1e-9, rtol=0.0)
-    )
 
 
 # A figure to draw: a plotting function of this module, its arguments and keyword arguments.

@@ -25,12 +25,14 @@ _EXPORTS = {
     "on_plant": "quadtrack.scenarios.model",
     "run_label": "quadtrack.scenarios.model",
     "load": "quadtrack.scenarios.schema",
+    "match_builtin": "quadtrack.scenarios.matching",
     "parse": "quadtrack.scenarios.schema",
 }
 
 if TYPE_CHECKING:
     from quadtrack.errors import ScenarioError
     from quadtrack.scenarios.builtins import BUILTIN, builtin_text, builtin_title
+    from quadtrack.scenarios.matching import match_builtin
     from quadtrack.scenarios.model import Case, Scenario, on_plant, run_label
     from quadtrack.scenarios.schema import load, parse
 
@@ -51,6 +53,7 @@ __all__ = [
     "builtin_text",
     "builtin_title",
     "load",
+    "match_builtin",
     "on_plant",
     "parse",
     "run_label",
