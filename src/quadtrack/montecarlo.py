@@ -615,7 +615,13 @@ def write_summary(directory: Path, summary: dict[str, Any], table: pa.Table) -> 
             )
         lines += ["", "Systematic failures:", ""]
         lines += [f"- {f['text']}" for f in entry["systematic"]] or ["- none"]
-        lines += ["", "Worst runs (replay one with `quadtrack run SCENARIO --mc-run K`):", ""]
+        order = "runs that ended early first, then " + (
+            "those furthest off the path"
+            if entry["success"].startswith("completed, and within")
+            else "those with the most signals unsettled, then the largest sum of settling times"
+        )
+        lines += ["", f"Worst runs, {order} (replay one with `quadtrack run SCENARIO --mc-run "
+                      "K`):", ""]  # fmt: skip
         lines += [f"- {w['text']}" for w in entry["worst"]]
         lines.append("")
     files.append(write_text(directory / "summary.md", "\n".join(lines)))

@@ -9,6 +9,7 @@ first time a job runs.
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 import math
 from collections.abc import Callable, Sequence
@@ -547,6 +548,12 @@ def _wrap(job: _Job, layout: _Layout) -> SimResult:
         "first_run": job.first_run,
         "compiled": ctrl.compiled,
         "gains": ctrl.gains.tolist(),
+        # The vehicle flown, where every run flew the same one (figures read its geometry).
+        "params": (
+            dataclasses.asdict(job.vehicles[0])
+            if all(v == job.vehicles[0] for v in job.vehicles)
+            else None
+        ),
         **ctrl.description,
     }
     return SimResult(
