@@ -283,6 +283,18 @@ PYTHON_TRIGGERS.update({
     "tau_m = N s is too short for dt = N s: X is stable on the motor lag only for dt < N tau_m; …":
         lambda: qt.simulate(PD(), params=qt.QuadrotorParams.preset("paper", tau_m=5e-4),
                             plant="rigid-body", integrator="euler"),
+    "initial_state: theta must be within (-90, 90) deg on the rigid-body plant":
+        lambda: qt.simulate(PD(), plant="rigid-body", initial_state=np.eye(12)[2] * 2.0),
+    "tau_m = N s needs plant 'rigid-body': the euler plant is the paper's model, with instant "
+    "rotors (tau_m = 0)": lambda: qt.simulate(PD(), params=qt.QuadrotorParams.preset(
+        "paper", tau_m=0.02)),
+    "tau_m: either every vehicle of a batch has a motor lag or none has":
+        lambda: qt.simulate(PD(), plant="rigid-body", params=[
+            qt.QuadrotorParams.preset("paper", tau_m=0.02), qt.QuadrotorParams.preset("paper")]),
+    "measurement_delay must be at most N (the control periods of the run), got N":
+        lambda: qt.simulate(PD(), duration=0.1, control_period=0.01, measurement_delay=50),
+    "measurement_delay needs sampled control: set control_period (the delay counts control "
+    "periods)": lambda: qt.simulate(PD(), measurement_delay=1),
     "montecarlo.vehicle: the draw at the spreads' extremes (…) cannot hover: … (the default "
     "spreads: the scenario gives no [montecarlo] spreads)": _default_spreads_cannot_hover,
 })  # fmt: skip
