@@ -37,8 +37,13 @@ RUN = textwrap.dedent(
 )
 
 
-def _run(cache: Path, out: Path, *controllers: str) -> tuple[dict[str, int], str]:
+def _run(
+    cache: Path, out: Path, *controllers: str, source: Path | None = None
+) -> tuple[dict[str, int], str]:
+    """Run :data:`RUN` in a fresh process; ``source`` is a folder to import quadtrack from."""
     env = {**os.environ, "NUMBA_CACHE_DIR": str(cache)}
+    if source is not None:
+        env["PYTHONPATH"] = os.pathsep.join([str(source), env.get("PYTHONPATH", "")])
     done = subprocess.run(
         [sys.executable, "-c", RUN, str(out), *controllers],
         env=env, capture_output=True, text=True, check=True, timeout=600,
@@ -67,6 +72,36 @@ def test_second_process_loads_what_the_first_compiled_and_a_damaged_cache_recomp
     assert third["misses"] == 1
     assert "compiling the pd kernel" in said
     assert np.array_equal(np.load(tmp_path / "a.npy"), np.load(tmp_path / "c.npy"))
+
+
+@pytest.mark.slow
+def test_a_copy_of_the_same_sources_elsewhere_loads_what_the_first_compiled(
+    tmp_path: Path,
+) -> None:
+    # numba files a function's cache under its source file's absolute path: an editable and a
+    # non-editable install, or a second clone, each compiled everything again.
+    import shutil
+
+    import quadtrack
+
+    installed = Path(quadtrack.__file__).parent
+    copies = []
+    for name in ("one", "two"):
+        shutil.copytree(installed, tmp_path / name / "quadtrack",
+                        ignore=shutil.ignore_patterns("__pycache__"))  # fmt: skip
+        copies.append(tmp_path / name)
+    cache = tmp_path / "cache"
+    first, _ = _run(cache, tmp_path / "a.npy", "pd", source=copies[0])
+    assert first == {"hits": 0, "misses": 1}
+    second, said = _run(cache, tmp_path / "b.npy", "pd", source=copies[1])
+    assert second == {"hits": 1, "misses": 0}
+    assert "compiling" not in said
+    assert np.array_equal(np.load(tmp_path / "a.npy"), np.load(tmp_path / "b.npy"))
+    # A changed source file is not the same source: the loop's entry point compiles again.
+    loop = copies[1] / "quadtrack" / "engine" / "kernel.py"
+    loop.write_text(loop.read_text() + "\n# changed\n")
+    third, _ = _run(cache, tmp_path / "c.npy", "pd", source=copies[1])
+    assert third == {"hits": 0, "misses": 1}
 
 
 @pytest.mark.slow

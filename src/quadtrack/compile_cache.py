@@ -7,10 +7,17 @@ hash of the compiled sources (:mod:`quadtrack.kernels`, the engine's loop and th
 constants they fold in). numba checks each cached function against its own source file only,
 not against the functions it inlined from other files; naming the folder by all of them makes a
 change anywhere, or a new version, compile afresh instead of loading a stale loop.
+
+numba files each function's cache under a folder named after the absolute path of its source
+file, so an editable install, a non-editable one and a second clone of the same sources would
+each compile everything again. :func:`configure` files quadtrack's functions by their
+path inside the package instead, and checks them against a hash of the file's bytes (not its
+time stamp, which a reinstall changes): every copy of the same sources shares one cache.
 """
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import os
 import sys
@@ -61,8 +68,67 @@ def cache_dir() -> Path:
 
 
 def configure() -> None:
-    """Point numba's cache at :func:`cache_dir`; must run before numba is imported."""
+    """Point numba's cache at :func:`cache_dir` and file quadtrack's functions by package path
+    (:func:`_install_locator`); must run before numba is imported, which reads
+    ``NUMBA_CACHE_DIR`` once, on import."""
     os.environ.setdefault("NUMBA_CACHE_DIR", str(cache_dir()))
+    _install_locator()
+
+
+@functools.cache
+def _file_hash(path: str, mtime_ns: int, size: int) -> str:
+    """The hash of a source file's bytes (keyed by its stamp too, so that an edit while the
+    process runs is seen)."""
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+
+
+def _install_locator() -> None:
+    """Make numba file quadtrack's compiled functions by their place in the package.
+
+    A function of ``quadtrack/kernels/model.py`` is cached in
+    ``NUMBA_CACHE_DIR/quadtrack/kernels`` wherever the package is installed, and its entries
+    are valid while that file's bytes are the same. Functions of other packages keep numba's
+    own locators.
+    """
+    from numba.core import caching
+
+    # CacheImpl since numba 0.66, _CacheImpl before.
+    impl = getattr(caching, "CacheImpl", None) or getattr(caching, "_CacheImpl")  # noqa: B009
+    if any(getattr(c, "quadtrack", False) for c in impl._locator_classes):
+        return
+
+    class PackageLocator(caching._CacheLocator):  # type: ignore[misc]
+        quadtrack = True
+
+        def __init__(self, py_func: Any, py_file: str) -> None:
+            self._py_file = py_file
+            self._lineno = py_func.__code__.co_firstlineno
+            inside = Path(py_file).resolve().parent.relative_to(PACKAGE.parent)
+            self._cache_path = str(Path(os.environ["NUMBA_CACHE_DIR"], *inside.parts))
+
+        def get_cache_path(self) -> str:
+            return self._cache_path
+
+        def get_source_stamp(self) -> str:
+            stat = os.stat(self._py_file)
+            return _file_hash(self._py_file, stat.st_mtime_ns, stat.st_size)
+
+        def get_disambiguator(self) -> str:
+            return str(self._lineno)
+
+        @classmethod
+        def from_function(cls, py_func: Any, py_file: str) -> PackageLocator | None:
+            path = Path(py_file)
+            if not path.is_file() or PACKAGE not in path.resolve().parents:
+                return None
+            locator = cls(py_func, py_file)
+            try:
+                locator.ensure_cache_path()  # type: ignore[no-untyped-call]
+            except OSError:  # not writable: numba's own locators decide
+                return None
+            return locator
+
+    impl._locator_classes.insert(0, PackageLocator)
 
 
 def _cached(dispatcher: Any, signature: tuple[Any, ...]) -> bool:
