@@ -105,6 +105,25 @@ def test_a_copy_of_the_same_sources_elsewhere_loads_what_the_first_compiled(
 
 
 @pytest.mark.slow
+def test_two_processes_needing_the_same_loop_compile_it_once(tmp_path: Path) -> None:
+    # reproduce's pool and its main process, or test workers, start cold at the same moment:
+    # the second waits for the first's compile and loads it instead of compiling it again.
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "cache")}
+    pipes = {"stdout": subprocess.PIPE, "stderr": subprocess.PIPE, "text": True}
+    command = [sys.executable, "-c", RUN]
+    started = [
+        subprocess.Popen([*command, str(tmp_path / f"{k}.npy"), "pd"], env=env, **pipes)
+        for k in range(2)
+    ]
+    done = [process.communicate(timeout=600) for process in started]
+    assert all(process.returncode == 0 for process in started)
+    stats = [json.loads(out.strip().splitlines()[-1]) for out, _ in done]
+    assert sorted(s["misses"] for s in stats) == [0, 1]
+    assert sum("compiling the pd kernel" in said for _, said in done) == 1
+    assert np.array_equal(np.load(tmp_path / "0.npy"), np.load(tmp_path / "1.npy"))
+
+
+@pytest.mark.slow
 def test_results_do_not_depend_on_compile_order(tmp_path: Path) -> None:
     _run(tmp_path / "one", tmp_path / "pd_first.npy", "pd", "smc-bs")
     _run(tmp_path / "two", tmp_path / "smc_first.npy", "smc-bs")

@@ -17,11 +17,13 @@ time stamp, which a reinstall changes): every copy of the same sources shares on
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import hashlib
 import os
 import sys
 import time
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -142,18 +144,49 @@ def _cached(dispatcher: Any, signature: tuple[Any, ...]) -> bool:
     return key in index
 
 
+@contextlib.contextmanager
+def _exclusive(dispatcher: Any) -> Iterator[None]:
+    """Hold a lock on ``dispatcher``'s cache index across processes (where the platform has
+    ``fcntl``; elsewhere none): two processes compiling the same loop (``reproduce``'s pool and
+    its main process, test workers) would spend its compile time twice and overwrite each
+    other's index."""
+    try:
+        import fcntl
+
+        path = Path(dispatcher._cache._cache_file._index_path + ".lock")
+        handle = path.open("a")
+    except (ImportError, AttributeError, OSError):
+        yield
+        return
+    with handle:
+        fcntl.flock(handle, fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(handle, fcntl.LOCK_UN)
+
+
 def ensure(dispatcher: Any, args: tuple[Any, ...], what: str) -> None:
     """Compile ``dispatcher`` for ``args`` now, or load it from the cache.
 
-    A compile (not a cache load) prints one line on stderr with its seconds. A cache file that
-    cannot be loaded (truncated, corrupt) is dropped and the loop compiled again.
+    A compile (not a cache load) prints one line on stderr with its seconds; a process that
+    needs a loop another one is compiling waits for it and loads it. A cache file that cannot
+    be loaded (truncated, corrupt) is dropped and the loop compiled again.
     """
     from numba import typeof
 
     signature = tuple(typeof(a) for a in args)  # type: ignore[no-untyped-call]
     if signature in dispatcher.overloads:
         return
-    compiling = not _cached(dispatcher, signature)
+    if _cached(dispatcher, signature):
+        _compile(dispatcher, signature, what, compiling=False)
+        return
+    with _exclusive(dispatcher):
+        # Another process may have compiled it while this one waited for the lock.
+        _compile(dispatcher, signature, what, compiling=not _cached(dispatcher, signature))
+
+
+def _compile(dispatcher: Any, signature: tuple[Any, ...], what: str, compiling: bool) -> None:
     start = time.perf_counter()
     if compiling:
         print(f"compiling the {what} kernel, once per machine ...", end="", file=sys.stderr,
