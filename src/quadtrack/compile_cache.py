@@ -159,7 +159,11 @@ def _exclusive(dispatcher: Any) -> Iterator[None]:
         yield
         return
     with handle:
-        fcntl.flock(handle, fcntl.LOCK_EX)
+        try:
+            fcntl.flock(handle, fcntl.LOCK_EX)
+        except OSError:  # a file system without locks: compile unguarded, as before
+            yield
+            return
         try:
             yield
         finally:
