@@ -28,15 +28,14 @@ from pathlib import Path
 from typing import Any
 
 PACKAGE = Path(__file__).resolve().parent
-# Sources whose code or constants end up in compiled loops.
+# Sources whose code or constants end up in compiled loops: the kernels import nothing of
+# quadtrack but the layouts and codes below them (docs/architecture.md), so editing a
+# controller's packing or the NumPy model compiles nothing again.
 COMPILED_SOURCES = (
     "kernels",
     "engine/kernel.py",
     "codes.py",
     "layout.py",
-    "dynamics.py",
-    "metrics.py",
-    "controllers",
 )
 
 
