@@ -125,7 +125,9 @@ def initial_state(plant: str, x0: np.ndarray, vehicles: Sequence[QuadrotorParams
     if plant == "euler":
         return x0
     if np.any(np.abs(x0[:, 2]) >= np.pi / 2):
-        raise ParameterError("initial_state: theta must be within (-90, 90) deg on the rigid-body plant")
+        raise ParameterError(
+            "initial_state: theta must be within (-90, 90) deg on the rigid-body plant"
+        )
     hover = np.array([p.hover_rotor_speed for p in vehicles])
     return np.column_stack(
         [

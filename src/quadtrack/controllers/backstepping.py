@@ -14,14 +14,12 @@ SMC-BS. There is no switching term: this is the law SMC-BS is compared with in S
 
 from __future__ import annotations
 
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 
 import numpy as np
 
 from quadtrack import layout
-from quadtrack._validate import positive
-from quadtrack.controllers.base import BoundController, pack_cascade
-from quadtrack.errors import ParameterError
+from quadtrack.controllers.base import BoundController, check_gains, pack_cascade
 from quadtrack.params import QuadrotorParams
 
 
@@ -47,19 +45,7 @@ class BacksteppingGains:
     min_thrust: float = 0.05  # floor of the thrust command U1, as a fraction of m g [-]
 
     def __post_init__(self) -> None:
-        for f in fields(self):
-            object.__setattr__(
-                self, f.name, positive("BacksteppingGains", f.name, getattr(self, f.name))
-            )
-        if self.max_tilt_deg >= 90.0:
-            raise ParameterError(
-                f"BacksteppingGains.max_tilt_deg must be < 90, got {self.max_tilt_deg}"
-            )
-        for name in ("min_tilt_cos", "min_thrust"):
-            if getattr(self, name) >= 1.0:
-                raise ParameterError(
-                    f"BacksteppingGains.{name} must be < 1, got {getattr(self, name)}"
-                )
+        check_gains(self)
 
 
 @dataclass(frozen=True)

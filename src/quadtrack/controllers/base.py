@@ -34,14 +34,15 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import Any, Protocol
 
 import numpy as np
 
 from quadtrack import layout
-from quadtrack.errors import ConfigurationError
+from quadtrack._validate import non_negative, positive
+from quadtrack.errors import ConfigurationError, ParameterError
 from quadtrack.layout import MEMORY_SIZE, ZERO_MEMORY
 from quadtrack.params import QuadrotorParams
 
@@ -111,6 +112,41 @@ class Controller(Protocol):
     def bind(self, params: QuadrotorParams, variant: str) -> BoundController:
         """Pack the gains for the vehicle ``params`` and model ``variant``."""
         ...
+
+
+# The switching functions of the sliding-mode laws' reaching terms.
+SWITCHING = ("sat", "sign")
+
+
+def check_gains(
+    gains: Any,
+    zero_allowed: Callable[[str], bool] = lambda name: False,
+    modes: Mapping[str, tuple[str, ...]] | None = None,
+) -> None:
+    """Check a cascade law's gains dataclass in place, one rule for all of them.
+
+    Every number must be > 0 (>= 0 where ``zero_allowed(name)``, an option that is off at 0),
+    and is stored as a float; a mode field (``modes``: name -> allowed values) one of its
+    values; ``max_tilt_deg`` < 90 and ``min_tilt_cos``, ``min_thrust`` < 1 where the law has
+    them. Errors name the class and the field (``SMCBSGains.k2 must be > 0, got -1.0``).
+    """
+    cls = type(gains).__name__
+    allowed = modes or {}
+    for f in dataclasses.fields(gains):
+        value = getattr(gains, f.name)
+        if f.name in allowed:
+            if value not in allowed[f.name]:
+                raise ConfigurationError(
+                    f"{cls}.{f.name} must be one of {', '.join(allowed[f.name])}, got {value!r}"
+                )
+            continue
+        check = non_negative if zero_allowed(f.name) else positive
+        object.__setattr__(gains, f.name, check(cls, f.name, value))
+    if getattr(gains, "max_tilt_deg", 0.0) >= 90.0:
+        raise ParameterError(f"{cls}.max_tilt_deg must be < 90, got {gains.max_tilt_deg}")
+    for name in ("min_tilt_cos", "min_thrust"):
+        if getattr(gains, name, 0.0) >= 1.0:
+            raise ParameterError(f"{cls}.{name} must be < 1, got {getattr(gains, name)}")
 
 
 def pack_cascade(

@@ -62,14 +62,12 @@ literal model with position control ``u_x, u_y = m A_x/U1, m A_y/U1``.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 
 import numpy as np
 
 from quadtrack import layout
-from quadtrack._validate import positive
-from quadtrack.controllers.base import BoundController, pack_cascade
-from quadtrack.errors import ParameterError
+from quadtrack.controllers.base import BoundController, check_gains, pack_cascade
 from quadtrack.params import QuadrotorParams
 
 
@@ -99,18 +97,7 @@ class GeometricGains:
     min_thrust: float = 0.05  # floor of the thrust command U1, as a fraction of m g [-]
 
     def __post_init__(self) -> None:
-        for f in fields(self):
-            value = positive("GeometricGains", f.name, getattr(self, f.name))
-            object.__setattr__(self, f.name, value)
-        if self.max_tilt_deg >= 90.0:
-            raise ParameterError(
-                f"GeometricGains.max_tilt_deg must be < 90, got {self.max_tilt_deg}"
-            )
-        for name in ("min_tilt_cos", "min_thrust"):
-            if getattr(self, name) >= 1.0:
-                raise ParameterError(
-                    f"GeometricGains.{name} must be < 1, got {getattr(self, name)}"
-                )
+        check_gains(self)
 
 
 @dataclass(frozen=True)

@@ -36,17 +36,14 @@ channels' Euler accelerations ``η̈_c`` are realised exactly through the body r
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from quadtrack import layout
-from quadtrack._validate import positive
-from quadtrack.controllers.base import BoundController, pack_cascade
-from quadtrack.errors import ConfigurationError, ParameterError
+from quadtrack.controllers.base import SWITCHING, BoundController, check_gains, pack_cascade
+from quadtrack.errors import ParameterError
 from quadtrack.params import QuadrotorParams
-
-SWITCHING = ("sat", "sign")
 
 
 @dataclass(frozen=True)
@@ -81,22 +78,9 @@ class NTSMCGains:
     min_thrust: float = 0.05  # floor of the thrust command U1, as a fraction of m g [-]
 
     def __post_init__(self) -> None:
-        for f in fields(self):
-            if f.name == "switching":
-                continue
-            object.__setattr__(self, f.name, positive("NTSMCGains", f.name, getattr(self, f.name)))
-        if self.switching not in SWITCHING:
-            raise ConfigurationError(
-                f"NTSMCGains.switching must be one of {', '.join(SWITCHING)}, "
-                f"got {self.switching!r}"
-            )
+        check_gains(self, modes={"switching": SWITCHING})
         if not 1.0 < self.power < 2.0:
             raise ParameterError(f"NTSMCGains.power must be in (1, 2), got {self.power}")
-        if self.max_tilt_deg >= 90.0:
-            raise ParameterError(f"NTSMCGains.max_tilt_deg must be < 90, got {self.max_tilt_deg}")
-        for name in ("min_tilt_cos", "min_thrust"):
-            if getattr(self, name) >= 1.0:
-                raise ParameterError(f"NTSMCGains.{name} must be < 1, got {getattr(self, name)}")
 
 
 def sliding_time_bound(e: float, beta: float, power: float) -> float:

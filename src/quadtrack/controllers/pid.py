@@ -19,13 +19,11 @@ same channels.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field
 
 import numpy as np
 
-from quadtrack._validate import non_negative, positive
-from quadtrack.controllers.base import BoundController
-from quadtrack.errors import ParameterError
+from quadtrack.controllers.base import BoundController, check_gains
 from quadtrack.params import QuadrotorParams
 
 
@@ -59,14 +57,7 @@ class PIDGains:
     min_tilt_cos: float = 0.1  # floor of cos φ cos θ in the thrust division [-]
 
     def __post_init__(self) -> None:
-        for f in fields(self):
-            value = getattr(self, f.name)
-            check = non_negative if f.name.startswith("ki") else positive
-            object.__setattr__(self, f.name, check("PIDGains", f.name, value))
-        if self.max_tilt_deg >= 90.0:
-            raise ParameterError(f"PIDGains.max_tilt_deg must be < 90, got {self.max_tilt_deg}")
-        if self.min_tilt_cos >= 1.0:
-            raise ParameterError(f"PIDGains.min_tilt_cos must be < 1, got {self.min_tilt_cos}")
+        check_gains(self, zero_allowed=lambda name: name.startswith("ki"))
 
 
 def _initial_memory(state: np.ndarray) -> np.ndarray:

@@ -43,18 +43,16 @@ accelerations; the attitude channels have no steady load in hover.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from quadtrack import layout
-from quadtrack._validate import non_negative, positive
-from quadtrack.controllers.base import BoundController, pack_cascade
-from quadtrack.errors import ConfigurationError, ParameterError
+from quadtrack.controllers.base import SWITCHING, BoundController, check_gains, pack_cascade
+from quadtrack.errors import ConfigurationError
 from quadtrack.params import QuadrotorParams
 
 LAWS = ("derived", "paper")
-SWITCHING = ("sat", "sign")
 
 
 @dataclass(frozen=True)
@@ -95,21 +93,8 @@ class SMCBSGains:
     integral_xy: float = field(default=0.0, metadata={"tune": (0.0, 2.0)})
 
     def __post_init__(self) -> None:
-        for f in fields(self):
-            if f.name == "switching":
-                continue
-            check = non_negative if f.name.startswith("integral") else positive
-            object.__setattr__(self, f.name, check("SMCBSGains", f.name, getattr(self, f.name)))
-        if self.switching not in SWITCHING:
-            raise ConfigurationError(
-                f"SMCBSGains.switching must be one of {', '.join(SWITCHING)}, "
-                f"got {self.switching!r}"
-            )
-        if self.max_tilt_deg >= 90.0:
-            raise ParameterError(f"SMCBSGains.max_tilt_deg must be < 90, got {self.max_tilt_deg}")
-        for name in ("min_tilt_cos", "min_thrust"):
-            if getattr(self, name) >= 1.0:
-                raise ParameterError(f"SMCBSGains.{name} must be < 1, got {getattr(self, name)}")
+        check_gains(self, zero_allowed=lambda name: name.startswith("integral"),
+                    modes={"switching": SWITCHING})  # fmt: skip
 
 
 @dataclass(frozen=True)

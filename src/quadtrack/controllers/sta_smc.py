@@ -39,14 +39,12 @@ through the body rates, ``Ω̇_c = W η̈_c + Ẇ η̇``, and the body-frame tor
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from quadtrack import layout
-from quadtrack._validate import positive
-from quadtrack.controllers.base import BoundController, pack_cascade
-from quadtrack.errors import ParameterError
+from quadtrack.controllers.base import BoundController, check_gains, pack_cascade
 from quadtrack.params import QuadrotorParams
 
 
@@ -83,13 +81,7 @@ class STASMCGains:
     integral_band_xy: float = field(default=4.0, metadata={"tune": False})
 
     def __post_init__(self) -> None:
-        for f in fields(self):
-            object.__setattr__(self, f.name, positive("STASMCGains", f.name, getattr(self, f.name)))
-        if self.max_tilt_deg >= 90.0:
-            raise ParameterError(f"STASMCGains.max_tilt_deg must be < 90, got {self.max_tilt_deg}")
-        for name in ("min_tilt_cos", "min_thrust"):
-            if getattr(self, name) >= 1.0:
-                raise ParameterError(f"STASMCGains.{name} must be < 1, got {getattr(self, name)}")
+        check_gains(self)
 
 
 MEMORY = 6  # v of φ, θ, ψ, z, x, y
