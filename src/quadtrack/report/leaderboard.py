@@ -305,8 +305,9 @@ def markdown(comparison: Comparison, all_rows: list[dict[str, Any]]) -> list[tup
         blocks.append(("table", (head, body)))
         tied = [m.label for m in used if any(m.key in r["ties"] for r in table)]
         if tied:
-            blocks.append(("p", f"Every cell that did the task ties on {', '.join(tied)}: no "
-                                "first place there."))  # fmt: skip
+            named = ", ".join(f"'{label}'" for label in tied)
+            blocks.append(("p", f"Every cell that did the task ties on {named}: no first "
+                                "place there."))  # fmt: skip
     if comparison.tuning:
         blocks.append(("h2", "Tuning (the same budget for each)"))
         head = [
