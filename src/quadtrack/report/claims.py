@@ -16,7 +16,7 @@ import numpy as np
 from quadtrack.metrics import (
     SIGNAL_INDEX,
 )
-from quadtrack.report.formatting import _fmt, _label, _list
+from quadtrack.report.formatting import _fmt, _label, _list, _markdown_table
 from quadtrack.report.paper_runs import PAPER_CONTROLLERS
 from quadtrack.report.table2 import PAPER_TABLE2, SETTLING_BAND
 
@@ -313,4 +313,40 @@ def _objective_rows(shipped: Mapping[str, Any]) -> list[dict[str, Any]]:
             "objective, tuned": float(shipped["objective"][c]["tuned"]),
         }
         for c in PAPER_CONTROLLERS
+    ]
+
+
+def claims_blocks(
+    claims: list[Claim], shipped: Mapping[str, Any], blocked: list[str], initial: np.ndarray
+) -> list[tuple[str, str]]:
+    """The report's section on the paper's claims: the verdicts, the impossibility argument
+    (for the axes in ``blocked``, from the ``initial`` state of Scenario I) and the tuning
+    search's objective with both gain sets (``shipped``: :func:`tuned_gains`)."""
+    claim_rows = [
+        {
+            "claim": f"{c.claim} ({c.where})",
+            "rule": c.rule,
+            "verdict": f"**{c.verdict}**: {c.how}",
+            "default gains": c.default,
+            "tuned gains": c.tuned,
+        }
+        for c in claims
+    ]
+    return [
+        ("h", "The paper's claims"),
+        ("p", _gain_sets_text(shipped)),
+        (
+            "table",
+            _markdown_table(
+                claim_rows, ["claim", "rule", "verdict", "default gains", "tuned gains"]
+            ),
+        ),
+        ("p", _proof(blocked, initial)),
+        ("p", _objective_text(shipped)),
+        (
+            "table",
+            _markdown_table(
+                _objective_rows(shipped), ["controller", "objective, default", "objective, tuned"]
+            ),
+        ),
     ]

@@ -3,9 +3,16 @@ Scenario I beside ours, as a long table (CSV) and in the paper's layout (Markdow
 
 from __future__ import annotations
 
+import csv
+from collections.abc import Mapping
+from pathlib import Path
 from typing import Any
 
-from quadtrack.report.formatting import TINY, _fmt, _signed
+from quadtrack.io import atomic_path, write_text
+from quadtrack.metrics import (
+    SIGNAL_INDEX,
+)
+from quadtrack.report.formatting import TINY, _fmt, _markdown_table, _signed
 
 # The paper's Table 2: signal -> controller -> (settling time s, overshoot %, steady-state error %).
 PAPER_TABLE2 = {
@@ -63,3 +70,61 @@ TABLE2_NOTE = (
     "steady-state error in % of the step. Three significant figures; magnitudes below "
     f"{TINY:g} print as “< {TINY:g}”; “not settled”: the signal never stays in the band."
 )
+
+
+def table2_section(
+    metrics: Mapping[str, Any], figs: Mapping[str, Path], directory: Path
+) -> tuple[list[Path], list[tuple[str, str]]]:
+    """Table 2 of Scenario I: with the default gains in both model variants (each also written
+    to ``directory`` as CSV and Markdown) and with the tuned gains in the coupled model.
+
+    Parameters
+    ----------
+    metrics : mapping
+        Per gain set (``"default"``, ``"tuned"``), the scenarios' metrics.
+    figs : mapping of figure stem to Path
+        The figures shown beside the tables (``fig2_*``, ``inputs_I_*``).
+    directory : Path
+        Where the table files are written.
+
+    Returns
+    -------
+    files : list of Path
+        The table files written.
+    blocks : list of (kind, text)
+        The report's blocks of the section.
+    """
+    files: list[Path] = []
+    tables: list[tuple[str, str]] = []
+    for variant, tag in (("coupled", "coupled"), ("paper-literal", "literal")):
+        rows = _table2_rows(metrics["default"]["I"][variant])
+        with atomic_path(directory / f"table2_{tag}.csv") as tmp, tmp.open("w", newline="") as fh:
+            writer = csv.DictWriter(fh, fieldnames=list(rows[0]))
+            writer.writeheader()
+            writer.writerows(rows)
+        files.append(directory / f"table2_{tag}.csv")
+        table = _markdown_table(_table2_wide(rows), ["quantity", "controller", *SIGNAL_INDEX])
+        files.append(
+            write_text(
+                directory / f"table2_{tag}.md",
+                f"# Table 2, {variant} model\n\n{table}\n\n{TABLE2_NOTE}\n",
+            )
+        )
+        tables += [
+            ("h", f"Table 2 — Scenario I, {variant} model, default gains"),
+            ("table", table),
+            ("p", TABLE2_NOTE),
+            ("img", str(figs[f"fig2_{tag}"])),
+            ("img", str(figs[f"inputs_I_{tag}"])),
+        ]
+    tuned_rows = _table2_rows(metrics["tuned"]["I"]["coupled"])
+    tables += [
+        ("h", "Table 2 — Scenario I, coupled model, tuned gains"),
+        (
+            "table",
+            _markdown_table(_table2_wide(tuned_rows), ["quantity", "controller", *SIGNAL_INDEX]),
+        ),
+        ("p", TABLE2_NOTE),
+        ("img", str(figs["fig2_coupled_tuned"])),
+    ]
+    return files, tables

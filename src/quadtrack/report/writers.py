@@ -4,12 +4,21 @@ and the document of results.json."""
 from __future__ import annotations
 
 import base64
+import platform
 import re
+from collections.abc import Mapping
 from dataclasses import asdict
+from importlib.metadata import version
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
+import quadtrack
+from quadtrack.report.claims import Claim
 from quadtrack.report.paper_figures import FIGURE_CAPTIONS
+from quadtrack.report.paper_runs import GAIN_SETS, PAPER_CONTROLLERS
+from quadtrack.scenarios import Scenario
 
 
 def _image_html(path: Path) -> str:
@@ -82,3 +91,97 @@ def _html(markdown_blocks: list[tuple[str, str]], title: str) -> str:
 def _gains(controller: Any) -> dict[str, Any]:
     """The gains dataclass of a built-in controller, as a dictionary."""
     return asdict(controller.gains)
+
+
+def markdown(blocks: list[tuple[str, str]]) -> str:
+    """report.md from the report's blocks: the title, the contents line and each block."""
+    md = ["# quadtrack reproduction of 'Tracking Control Design for Quadrotor UAV'", ""]
+    md += ["Contents: " + " · ".join(text for kind, text in blocks if kind == "h"), ""]
+    for kind, text in blocks:
+        if kind == "img":
+            stem = Path(text).stem
+            md.append(f"![{stem}]({Path(text).name})")
+            md.append("")
+            md.append(f"*{stem}.* {FIGURE_CAPTIONS.get(stem, '')}".rstrip())
+        elif kind == "list":
+            md.append("\n".join(f"- {line}" for line in text.splitlines()))
+        else:
+            md.append(f"## {text}" if kind == "h" else text)
+        md.append("")
+    return "\n".join(md)
+
+
+def _event_rows_by_run(events: Mapping[str, Mapping[str, Any]]) -> dict[str, Any]:
+    """Per run, the rows of the events it met (the masks and attitudes stay out of the JSON)."""
+    return {k: e["rows"] for k, e in events.items()}
+
+
+def results_document(
+    metrics: Mapping[str, Any],
+    mismatch: Mapping[str, Any],
+    claims: list[Claim],
+    events: Mapping[str, Any],
+    scenarios_: Mapping[str, Scenario],
+    shipped: Mapping[str, Any],
+) -> dict[str, Any]:
+    """results.json: every number of the report, the settings that produced them and the
+    versions of the software.
+
+    Parameters
+    ----------
+    metrics : mapping
+        Per gain set (``"default"``, ``"tuned"``), the scenarios' metrics.
+    mismatch : mapping
+        The model-mismatch section's numbers (:func:`quadtrack.report.mismatch.model_mismatch`).
+    claims : list of Claim
+        The verdicts.
+    events : mapping
+        Per scenario, the events of each run (Scenario I: per model variant).
+    scenarios_ : mapping of name to Scenario
+        The paper's scenarios with the default gains.
+    shipped : mapping
+        The shipped tuned gains (:func:`quadtrack.report.paper_runs.tuned_gains`).
+    """
+    one, four = scenarios_["I"], scenarios_["IV"]
+    return {
+        "gain_sets": {
+            tag: {
+                "scenarios": {
+                    "I": metrics[tag]["I"]["coupled"],
+                    "I-paper-literal": metrics[tag]["I"]["paper-literal"],
+                    "II": metrics[tag]["II"],
+                    "III": metrics[tag]["III"],
+                    "IV": metrics[tag]["IV"]["metrics"],
+                },
+                "scenario_IV_disturbance_effect": metrics[tag]["IV"]["disturbance_effect"],
+            }
+            for tag in GAIN_SETS
+        },
+        "scenarios": {
+            "I": metrics["default"]["I"]["coupled"],
+            "I-paper-literal": metrics["default"]["I"]["paper-literal"],
+            "II": metrics["default"]["II"],
+            "III": metrics["default"]["III"],
+            "IV": metrics["default"]["IV"]["metrics"],
+        },
+        "scenario_IV_disturbance_effect": metrics["default"]["IV"]["disturbance_effect"],
+        "model_mismatch": mismatch,
+        "claims": [asdict(c) for c in claims],
+        "events": {
+            "I": {v: _event_rows_by_run(events["I"][v]) for v in ("coupled", "paper-literal")},
+            "II": _event_rows_by_run(events["II"]),
+            "III": _event_rows_by_run(events["III"]),
+            "IV": _event_rows_by_run(events["IV"]),
+        },
+        "model_variants": ["coupled", "paper-literal"],
+        "parameters": asdict(one.params),
+        "gains": {c: _gains(one.controller(c)) for c in PAPER_CONTROLLERS},
+        "tuned": shipped,
+        "seeds": {"IV": four.seed},
+        "versions": {
+            "quadtrack": quadtrack.__version__,
+            "numpy": np.__version__,
+            "numba": version("numba"),
+            "python": platform.python_version(),
+        },
+    }
