@@ -184,15 +184,6 @@ def _slug(text: str) -> str:
     return re.sub(r"[^A-Za-z0-9_.+-]", "_", text)
 
 
-def _worst(values: list[float | None]) -> float | None:
-    """The largest value, ``inf`` if one is None (not settled), None if there are none."""
-    if not values:
-        return None
-    return (
-        float("inf") if any(v is None for v in values) else max(v for v in values if v is not None)
-    )
-
-
 def cell_metrics(result: SimResult, scenario: Scenario, controller: str) -> dict[str, Any]:
     """The numbers of one completed run: per-signal metrics (as ``quadtrack run`` prints
     them), the cell's value of each metric of :data:`METRICS` (``None`` where it does not
