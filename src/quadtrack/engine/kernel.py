@@ -120,14 +120,14 @@ def _tuple18(a):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
 
 
 @passing
-def _stage(law, plant, noisy, continuous, t, y, ym, m, ref, d, lane):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+def _stage(law, plant, noisy, continuous, t, y, ym, m, ref, d, held):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
     """Derivative of one stage: plant rates, memory rates, command and what the rotors realise.
 
-    ``ym`` is what ``y`` measures (unused in sampled mode). ``lane`` is ``(gains, vehicle,
-    noise, held command, held memory rate)``. ``continuous`` is a compile-time constant: the
+    ``ym`` is what ``y`` measures (unused in sampled mode). ``held`` is what stays fixed over
+    the step: ``(gains, vehicle, noise, held command, held memory rate)``. ``continuous`` is a compile-time constant: the
     law runs here on the measured state, else the held command is applied.
     """
-    gains, c, nz, hu, hm = lane
+    gains, c, nz, hu, hm = held
     if continuous:
         u, mr = law(t, axpy(ym, 1.0, nz) if noisy() else ym, ref, gains, m)
     else:
@@ -143,49 +143,49 @@ def _measured(plant, continuous, y, ym):  # type: ignore[no-untyped-def]  # prag
 
 
 @passing
-def euler(law, plant, noisy, memory, continuous, ts, h, y, ym, m, refs, ds, lane):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+def euler(law, plant, noisy, memory, continuous, ts, h, y, ym, m, refs, ds, held):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
     """One explicit Euler step from ``y`` (measuring ``ym``): ``(y_next, m_next, stage-0
     command, stage-0 actuation)``."""
-    k1, q1, u, a = _stage(law, plant, noisy, continuous, ts[0], y, ym, m, refs[0], ds[0], lane)
+    k1, q1, u, a = _stage(law, plant, noisy, continuous, ts[0], y, ym, m, refs[0], ds[0], held)
     return axpy(y, h, k1), (axpy(m, h, q1) if memory() else m), u, a
 
 
 @passing
-def rk2(law, plant, noisy, memory, continuous, ts, h, y, ym, m, refs, ds, lane):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+def rk2(law, plant, noisy, memory, continuous, ts, h, y, ym, m, refs, ds, held):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
     """One explicit midpoint step (:data:`quadtrack.engine.tableau.RK2`)."""
     h2 = 0.5 * h
-    k1, q1, u, a = _stage(law, plant, noisy, continuous, ts[0], y, ym, m, refs[0], ds[0], lane)
+    k1, q1, u, a = _stage(law, plant, noisy, continuous, ts[0], y, ym, m, refs[0], ds[0], held)
     m2 = axpy(m, h2, q1) if memory() else m
     y2 = axpy(y, h2, k1)
     k2, q2, _, _ = _stage(
         law, plant, noisy, continuous, ts[1], y2, _measured(plant, continuous, y2, ym), m2,
-        refs[1], ds[1], lane,
+        refs[1], ds[1], held,
     )  # fmt: skip
     return axpy(y, h, k2), (axpy(m, h, q2) if memory() else m), u, a
 
 
 @passing
-def rk4(law, plant, noisy, memory, continuous, ts, h, y, ym, m, refs, ds, lane):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+def rk4(law, plant, noisy, memory, continuous, ts, h, y, ym, m, refs, ds, held):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
     """One classical Runge-Kutta step (:data:`quadtrack.engine.tableau.RK4`)."""
     h2 = 0.5 * h
-    k1, q1, u, a = _stage(law, plant, noisy, continuous, ts[0], y, ym, m, refs[0], ds[0], lane)
+    k1, q1, u, a = _stage(law, plant, noisy, continuous, ts[0], y, ym, m, refs[0], ds[0], held)
     m2 = axpy(m, h2, q1) if memory() else m
     y2 = axpy(y, h2, k1)
     k2, q2, _, _ = _stage(
         law, plant, noisy, continuous, ts[1], y2, _measured(plant, continuous, y2, ym), m2,
-        refs[1], ds[1], lane,
+        refs[1], ds[1], held,
     )  # fmt: skip
     m3 = axpy(m, h2, q2) if memory() else m
     y3 = axpy(y, h2, k2)
     k3, q3, _, _ = _stage(
         law, plant, noisy, continuous, ts[2], y3, _measured(plant, continuous, y3, ym), m3,
-        refs[2], ds[2], lane,
+        refs[2], ds[2], held,
     )  # fmt: skip
     m4 = axpy(m, h, q3) if memory() else m
     y4 = axpy(y, h, k3)
     k4, q4, _, _ = _stage(
         law, plant, noisy, continuous, ts[3], y4, _measured(plant, continuous, y4, ym), m4,
-        refs[3], ds[3], lane,
+        refs[3], ds[3], held,
     )  # fmt: skip
     y_next = rk4_sum(y, h / 6.0, k1, k2, k3, k4)
     m_next = rk4_sum(m, h / 6.0, q1, q2, q3, q4) if memory() else m
@@ -314,10 +314,10 @@ def continuous_step(  # type: ignore[no-untyped-def]  # pragma: no cover - compi
         m = lane12(w, X_ROW + NP, j, B)
         c = lane24(w, C_ROW, j, B) if own_vehicles() else shared
         nz = lane12(w, NZ_ROW, j, B) if noisy() else ZERO_NOISE
-        lane = (gains, c, nz, ZERO_COMMAND, ZERO_RATE)
+        held = (gains, c, nz, ZERO_COMMAND, ZERO_RATE)
         y_next, m_next, u, a = integrator(
             law, plant, noisy, memory, True, ts, dt, y, ym, m, refs,
-            _stage_disturbances(disturbed, w, j, B), lane,
+            _stage_disturbances(disturbed, w, j, B), held,
         )  # fmt: skip
         y_next, ym_next = plant.settle(y_next)
         store(w, XN_ROW, j, B, y_next)
@@ -354,10 +354,10 @@ def held_step(  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
         y = plant.state(w, X_ROW, j, B)
         m = lane12(w, X_ROW + NP, j, B)
         c = lane24(w, C_ROW, j, B) if own_vehicles() else shared
-        lane = (gains, c, ZERO_NOISE, lane6(w, HU_ROW, j, B), lane12(w, HM_ROW, j, B))
+        held = (gains, c, ZERO_NOISE, lane6(w, HU_ROW, j, B), lane12(w, HM_ROW, j, B))
         y_next, m_next, _, a = integrator(
             law, plant, noisy, memory, False, ts, dt, y, ZERO_NOISE, m, refs,
-            _stage_disturbances(disturbed, w, j, B), lane,
+            _stage_disturbances(disturbed, w, j, B), held,
         )  # fmt: skip
         y_next, ym_next = plant.settle(y_next)
         store(w, XN_ROW, j, B, y_next)

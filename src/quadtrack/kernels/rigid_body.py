@@ -125,18 +125,18 @@ def derivative(y, u, c, limited):  # type: ignore[no-untyped-def]  # pragma: no 
         q1, q2, q3, q4 = rotor_squares(u, c)
         g1, g2, g3, g4 = _signed_root(q1), _signed_root(q2), _signed_root(q3), _signed_root(q4)
     lag = c[C_LAG]
-    now = 1.0 - lag  # exact 0/1 weights: instant rotors or the rotor states
+    instant = 1.0 - lag  # exact 0/1 weights: instant rotors or the rotor states
     w1, w2, w3, w4 = y[13], y[14], y[15], y[16]
     s1, s2, s3, s4 = w1 * abs(w1), w2 * abs(w2), w3 * abs(w3), w4 * abs(w4)
     b = c[C_B]
-    u1 = lag * b * (s1 + s2 + s3 + s4) + now * cmd[0]
-    u2 = lag * b * (s4 - s2) + now * cmd[1]
-    u3 = lag * b * (s3 - s1) + now * cmd[2]
-    u4 = lag * c[C_D] * (s1 - s2 + s3 - s4) + now * cmd[3]
-    o1 = lag * w1 + now * cmd[4]
-    o2 = lag * w2 + now * cmd[5]
-    o3 = lag * w3 + now * cmd[6]
-    o4 = lag * w4 + now * cmd[7]
+    u1 = lag * b * (s1 + s2 + s3 + s4) + instant * cmd[0]
+    u2 = lag * b * (s4 - s2) + instant * cmd[1]
+    u3 = lag * b * (s3 - s1) + instant * cmd[2]
+    u4 = lag * c[C_D] * (s1 - s2 + s3 - s4) + instant * cmd[3]
+    o1 = lag * w1 + instant * cmd[4]
+    o2 = lag * w2 + instant * cmd[5]
+    o3 = lag * w3 + instant * cmd[6]
+    o4 = lag * w4 + instant * cmd[7]
     omega_r = -o1 + o2 - o3 + o4
     inv_tau = c[C_INV_TAU]  # 0 for instant rotors: the rotor states stay where they are
 

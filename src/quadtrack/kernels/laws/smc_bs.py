@@ -50,7 +50,7 @@ def smc_bs_law(t, x, ref, gains, memory):  # type: ignore[no-untyped-def]  # pra
     m = 1.0 / g[c + layout.C_INV_M]
     grav = g[c + layout.C_G]
     # Derived law: the q̈_d and −α s terms; the printed law has neither (errata E11).
-    keep = 1.0 if derived else 0.0
+    derived_terms = 1.0 if derived else 0.0
 
     # Altitude (eq. 11). With integral action (k0 > 0) the surface is s0 + k0 σ, σ̇ the
     # conditional integrator's; with k0 = 0 it is the plain surface and σ plays no part.
@@ -62,7 +62,7 @@ def smc_bs_law(t, x, ref, gains, memory):  # type: ignore[no-untyped-def]  # pra
     _, c_theta = sincos(x[2])
     tilt = max(c_phi * c_theta, g[G_MIN_COS])
     acc_z = (
-        grav + g[c + layout.C_F4] * x[7] + keep * (ref[11] - az * sz0)
+        grav + g[c + layout.C_F4] * x[7] + derived_terms * (ref[11] - az * sz0)
         - az * az * ez - int_z - k7 * switch(sz, width, use_sign) - k8 * sz
     )  # fmt: skip
     # Rotors cannot pull: the thrust is floored, and u_x, u_y below divide by the same U1.
@@ -75,7 +75,7 @@ def smc_bs_law(t, x, ref, gains, memory):  # type: ignore[no-untyped-def]  # pra
     sx0 = x[9] - ref[13] - ax * ex
     sx, dsigma_x, int_x = integral_surface(sx0, memory[1], g[G_INTEGRAL + 1], width)
     u_x = m_over_u1 * (
-        g[c + layout.C_F5] * x[9] + keep * (ref[14] - ax * sx0)
+        g[c + layout.C_F5] * x[9] + derived_terms * (ref[14] - ax * sx0)
         - ax * ax * ex - int_x - k9 * switch(sx, width, use_sign) - k10 * sx
     )  # fmt: skip
     ay, k11, k12 = g[G_ALPHA + 5], g[G_KSAT + 5], g[G_KLIN + 5]
@@ -83,7 +83,7 @@ def smc_bs_law(t, x, ref, gains, memory):  # type: ignore[no-untyped-def]  # pra
     sy0 = x[11] - ref[16] - ay * ey
     sy, dsigma_y, int_y = integral_surface(sy0, memory[2], g[G_INTEGRAL + 1], width)
     u_y = m_over_u1 * (
-        g[c + layout.C_F6] * x[11] + keep * (ref[17] - ay * sy0)
+        g[c + layout.C_F6] * x[11] + derived_terms * (ref[17] - ay * sy0)
         - ay * ay * ey - int_y - k11 * switch(sy, width, use_sign) - k12 * sy
     )  # fmt: skip
 
@@ -98,21 +98,21 @@ def smc_bs_law(t, x, ref, gains, memory):  # type: ignore[no-untyped-def]  # pra
     e_phi = phi_d - x[0]
     s_phi = x[1] - dphi_d - ap * e_phi
     v_phi = (
-        -a1 * x[3] * x[5] + g[c + layout.C_F1] * x[1] + keep * (ddphi_d - ap * s_phi)
+        -a1 * x[3] * x[5] + g[c + layout.C_F1] * x[1] + derived_terms * (ddphi_d - ap * s_phi)
         - ap * ap * e_phi - k1 * switch(s_phi, width, use_sign) - k2 * s_phi
     )  # fmt: skip
     at, k3, k4 = g[G_ALPHA + 1], g[G_KSAT + 1], g[G_KLIN + 1]
     e_theta = theta_d - x[2]
     s_theta = x[3] - dtheta_d - at * e_theta
     v_theta = (
-        -a3 * x[1] * x[5] + g[c + layout.C_F2] * x[3] + keep * (ddtheta_d - at * s_theta)
+        -a3 * x[1] * x[5] + g[c + layout.C_F2] * x[3] + derived_terms * (ddtheta_d - at * s_theta)
         - at * at * e_theta - k3 * switch(s_theta, width, use_sign) - k4 * s_theta
     )  # fmt: skip
     aps, k5, k6 = g[G_ALPHA + 2], g[G_KSAT + 2], g[G_KLIN + 2]
     e_psi = ref[6] - x[4]
     s_psi = x[5] - ref[7] - aps * e_psi
     v_psi = (
-        -a5 * x[1] * x[3] + g[c + layout.C_F3] * x[5] + keep * (ref[8] - aps * s_psi)
+        -a5 * x[1] * x[3] + g[c + layout.C_F3] * x[5] + derived_terms * (ref[8] - aps * s_psi)
         - aps * aps * e_psi - k5 * switch(s_psi, width, use_sign) - k6 * s_psi
     )  # fmt: skip
     # Eq. (10) divides by b2 = l/Iy where b3 belongs (errata E13); the paper law keeps it.
