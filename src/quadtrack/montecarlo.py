@@ -29,7 +29,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 import quadtrack
-from quadtrack import codes, controllers
+from quadtrack import codes
 from quadtrack._extras import require
 from quadtrack.engine.result import EVENTS, SimResult, Status
 from quadtrack.engine.simulate import simulate
@@ -203,7 +203,7 @@ def _table(task: ChunkTask, result: SimResult, drawn: list[Draw]) -> pa.Table:
     columns = metric_columns(
         result, np.stack([x for _, x, _ in drawn]), [p for p, _, _ in drawn],
         tracking=scenario.tracking if scenario.is_tracking else None,
-        position_loop=controllers.drives_position(scenario.controller(task.controller)),
+        position_loop=scenario.flies_position(task.controller),
     )  # fmt: skip
     arrays = {
         "run": pa.array(np.arange(task.start, task.stop, dtype=np.int64)),

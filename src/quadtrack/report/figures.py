@@ -84,12 +84,12 @@ def untracked_signals(
     follow, else none: in a step scenario every run's controller flies x and y, so its
     position loop sets roll and pitch (the channels hold 0). On a path the channels hold the
     attitude the path needs, which the loops do follow; unknown runs are left as drawn."""
-    from quadtrack.controllers import REGISTRY, drives_position
+    from quadtrack.controllers import REGISTRY
 
     names = {style.controller_of(label, r) for label, r in results.items()}
     if scenario is None or scenario.is_tracking or not names or not names <= set(REGISTRY):
         return ()
-    return (0, 2) if all(drives_position(scenario.controller(n)) for n in names) else ()
+    return (0, 2) if all(scenario.flies_position(n) for n in names) else ()
 
 
 # A figure to draw: a plotting function of this module, its arguments and keyword arguments.

@@ -115,8 +115,12 @@ class Scenario:
         flies them)."""
         from quadtrack.metrics import regulation_metrics
 
-        flies_position = controllers.drives_position(self.controller(name))
-        return regulation_metrics(result, self.initial_state, flies_position)
+        return regulation_metrics(result, self.initial_state, self.flies_position(name))
+
+    def flies_position(self, name: str) -> bool:
+        """Whether controller ``name`` flies x and y here (its position loop then sets roll
+        and pitch: :func:`quadtrack.controllers.drives_position`)."""
+        return controllers.drives_position(self.controller(name))
 
     def timing(self) -> dict[str, Any]:
         """The ``simulate`` arguments of how this scenario is integrated and recorded."""
