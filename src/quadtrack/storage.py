@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from quadtrack.dynamics import STATE_NAMES
+from quadtrack.dynamics import STATE_NAMES, unmix
 from quadtrack.engine.result import SimResult
 from quadtrack.errors import QuadtrackError
 from quadtrack.io import atomic_path, write_text
@@ -40,7 +40,11 @@ ARRAYS = (
 OPTIONAL = ("plant_state",)  # arrays a result may lack (None): stored only when present
 FORMAT = "quadtrack-results-2"
 STATE_UNITS = ("rad", "rad/s", "rad", "rad/s", "rad", "rad/s", "m", "m/s", "m", "m/s", "m", "m/s")
-INPUT_COLUMNS = ("U1 [N]", "U2 [N]", "U3 [N]", "U4 [N m]", "u_x [-]", "u_y [-]")
+# What the model integrated (SimResult.inputs), and the same from the recorded rotor speeds.
+INPUT_COLUMNS = (
+    "U1_model [N]", "U2_model [N]", "U3_model [N]", "U4_model [N m]", "u_x [-]", "u_y [-]",
+)  # fmt: skip
+ROTOR_INPUT_COLUMNS = ("U1_rotors [N]", "U2_rotors [N]", "U3_rotors [N]", "U4_rotors [N m]")
 CHANNEL_UNITS = {"phi": "rad", "theta": "rad", "psi": "rad", "z": "m", "x": "m", "y": "m"}
 
 
@@ -117,19 +121,23 @@ def load(path: str | Path) -> dict[str, SimResult]:
 
 
 def _columns(result: SimResult) -> tuple[list[str], np.ndarray]:
-    """Header and ``(n_samples, n_columns)`` table of one single-run result."""
+    """Header and ``(n_samples, n_columns)`` table of one single-run result; the inputs from
+    the rotor speeds only where the run records its vehicle (:meth:`SimResult.vehicle`)."""
     n_inputs = result.inputs.shape[-1]
+    vehicle = result.vehicle()
     header = [
         "t [s]",
         *(f"{n} [{u}]" for n, u in zip(STATE_NAMES, STATE_UNITS, strict=True)),
         *INPUT_COLUMNS[:n_inputs],
+        *(ROTOR_INPUT_COLUMNS if vehicle is not None else ()),
         *(f"Omega{k} [rad/s]" for k in range(1, 5)),
         *(f"{c}_ref [{CHANNEL_UNITS[c]}]" for c in CHANNELS),
     ]
-    table = np.column_stack(
-        [result.t, result.state, result.inputs, result.rotor_speeds, result.reference[:, :, 0]]
-    )
-    return header, table
+    columns = [result.t, result.state, result.inputs]
+    if vehicle is not None:
+        columns.append(unmix(result.rotor_speeds, vehicle))
+    columns += [result.rotor_speeds, result.reference[:, :, 0]]
+    return header, np.column_stack(columns)
 
 
 def _file_stem(name: str, taken: set[str]) -> str:
@@ -158,8 +166,14 @@ def export_csv(results: Mapping[str, SimResult], directory: str | Path) -> list[
     -------
     list of Path
         The files written. Each has a header row of column names with SI units (``t [s]``,
-        ``phi [rad]``, ``dz [m/s]``, ``U1 [N]``, ``U4 [N m]``, ``Omega1 [rad/s]``,
+        ``phi [rad]``, ``dz [m/s]``, ``U1_model [N]``, ``U4_rotors [N m]``, ``Omega1 [rad/s]``,
         ``z_ref [m]`` …) and one row per recorded sample, values in full precision.
+        ``U*_model`` are the inputs the model integrated: the law's command as given on a
+        vehicle without rotor limits (the paper's model realises any command, a negative
+        thrust included), the command clipped to the rotors' range on one with limits.
+        ``U*_rotors`` are what the recorded rotor speeds give through the mixer
+        (:func:`quadtrack.dynamics.unmix`): where a vehicle without limits was asked for a
+        negative squared rotor speed, its rotors are recorded at 0 and the two differ.
     """
     folder = Path(directory)
     written: list[Path] = []

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import enum
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -11,6 +12,7 @@ import numpy as np
 
 from quadtrack import codes
 from quadtrack.dynamics import STATE_NAMES
+from quadtrack.params import QuadrotorParams
 
 
 def _state_text(state: np.ndarray) -> str:
@@ -139,6 +141,17 @@ class SimResult:
     def n_runs(self) -> int:
         """Number of runs (1 for a single run)."""
         return int(self.state.shape[0]) if self.is_batch else 1
+
+    def vehicle(self) -> QuadrotorParams | None:
+        """The vehicle the run flew, where its metadata records it (``metadata["params"]``,
+        written by :func:`quadtrack.simulate`); None for a result saved without it."""
+        recorded = self.metadata.get("params")
+        if not isinstance(recorded, Mapping):
+            return None
+        try:
+            return QuadrotorParams(**recorded)
+        except (TypeError, ValueError):
+            return None
 
     def statuses(self) -> list[Status]:
         """Status of every run, as enum members."""
