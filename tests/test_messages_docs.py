@@ -20,7 +20,7 @@ import numpy as np
 import pytest
 
 import quadtrack as qt
-from quadtrack import _extras, cli, flatness
+from quadtrack import _extras, cli, flatness, interop
 from quadtrack.controllers import PD
 from quadtrack.disturbances import Disturbance, Sinusoid
 from quadtrack.errors import QuadtrackError
@@ -235,6 +235,19 @@ def _ended_early() -> object:
     return qt.tracking_metrics(run, 0.0)
 
 
+def _without_control() -> object:
+    real = _extras.importlib.import_module
+
+    def refuse_control(name: str) -> Any:
+        if name == "control" or name.startswith("control."):
+            raise ImportError(name)
+        return real(name)
+
+    with pytest.MonkeyPatch.context() as patch:  # as if the control extra were not installed
+        patch.setattr(_extras.importlib, "import_module", refuse_control)
+        return interop.linearize(qt.QuadrotorParams.preset("paper"))
+
+
 def _default_spreads_cannot_hover() -> object:
     from quadtrack import montecarlo, scenarios
 
@@ -297,6 +310,16 @@ PYTHON_TRIGGERS.update({
     "periods)": lambda: qt.simulate(PD(), measurement_delay=1),
     "montecarlo.vehicle: the draw at the spreads' extremes (…) cannot hover: … (the default "
     "spreads: the scenario gives no [montecarlo] spreads)": _default_spreads_cannot_hover,
+    "unknown plant 'X'; allowed: euler, rigid-body":
+        lambda: interop.to_nlsys(qt.QuadrotorParams.preset("paper"), plant="quaternion"),
+    "variant 'X' is a variant of the euler plant; the rigid-body plant takes variant 'coupled'":
+        lambda: interop.to_nlsys(qt.QuadrotorParams.preset("paper"), "rigid-body",
+                                 variant="paper-literal"),
+    "params must be a QuadrotorParams, got TYPE":
+        lambda: interop.to_nlsys("paper"),  # type: ignore[arg-type]
+    "at: unknown operating point VALUE; allowed: hover":
+        lambda: interop.linearize(qt.QuadrotorParams.preset("paper"), at="trim"),
+    "MODULE is needed for this command: pip install 'quadtrack[NAME]'": _without_control,
 })  # fmt: skip
 
 
