@@ -176,6 +176,38 @@ def test_closed_loop_in_python_control_flies_as_quadtracks_lqr() -> None:
     assert np.abs(ours.state[-1, [0, 2, 4]]).max() < 0.05  # and the loop did act
 
 
+def test_rigid_body_closed_loop_in_python_control_is_the_engines_continuous_system() -> None:
+    # The same LQR about hover, fed the rigid body's measured outputs, on a lagged vehicle:
+    # python-control's solution is the continuous one, and the engine's RK4 must converge to
+    # it at fourth order (its own settling of the quaternion after each step changes nothing
+    # of that order).
+    params = LAGGED
+    k, _, _ = control.lqr(interop.linearize(params), np.diag(LQRGains().q),
+                          np.diag(LQRGains().r))  # fmt: skip
+    u0 = dynamics.hover_inputs(params)
+    law = control.nlsys(None, lambda t, x, u, _: u0 - k @ u, inputs=EQ5,
+                        outputs=["U1", "U2", "U3", "U4"], name="lqr")  # fmt: skip
+    vehicle = interop.to_nlsys(params, "rigid-body", name="vehicle")
+    loop = control.interconnect([vehicle, law], inputs=[], outputs=EQ5)
+    x0 = np.zeros(12)
+    x0[[0, 2, 4, 6]] = (0.3, -0.2, 0.4, -0.5)
+    y0 = plants.initial_state("rigid-body", x0[None], [params])[0]
+    t = np.linspace(0.0, 3.0, 301)
+    response = control.input_output_response(
+        loop, t, 0.0, y0, solve_ivp_kwargs={"rtol": 1e-11, "atol": 1e-13}
+    )
+    theirs = np.asarray(response.outputs).T
+    errors = [
+        np.abs(qt.simulate(LQR(feedforward=False), params=params, plant="rigid-body",
+                           initial_state=x0, duration=3.0, dt=dt, record_every=every).state
+               - theirs).max()
+        for dt, every in ((1e-3, 10), (5e-4, 20))
+    ]  # fmt: skip
+    # Measured: 1.05e-8 and 6.4e-10, a ratio of 16.3 = 2^4.
+    assert errors[1] < 2e-9
+    assert 12.0 < errors[0] / errors[1] < 20.0
+
+
 @pytest.mark.parametrize(
     ("call", "message"),
     [
@@ -233,4 +265,5 @@ def test_importing_the_module_loads_neither_control_nor_numba() -> None:
     probe = "import quadtrack.interop, sys, json\nprint(json.dumps(sorted(sys.modules)))"
     done = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True,
                           check=True, timeout=120)  # fmt: skip
-    assert not set(json.loads(done.stdout.strip().splitlines()[-1])) & {"control", "numba"}
+    loaded = set(json.loads(done.stdout.strip().splitlines()[-1])) & {"control", "numba"}
+    assert not loaded, sorted(loaded)
