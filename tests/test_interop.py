@@ -9,6 +9,7 @@ flown by python-control's integrator against the same loop flown by quadtrack's 
 from __future__ import annotations
 
 import json
+import re
 import subprocess
 import sys
 from typing import Any
@@ -22,6 +23,7 @@ from quadtrack import _extras, dynamics, interop, plants
 from quadtrack.controllers import LQR
 from quadtrack.controllers.lqr import LQRGains
 from quadtrack.errors import ConfigurationError, MissingExtraError
+from test_docs import ROOT, python_blocks
 from test_dynamics import reference_derivative
 
 # The paper's eq. (5) order, typed out rather than taken from quadtrack's constant.
@@ -267,3 +269,22 @@ def test_importing_the_module_loads_neither_control_nor_numba() -> None:
                           check=True, timeout=120)  # fmt: skip
     loaded = set(json.loads(done.stdout.strip().splitlines()[-1])) & {"control", "numba"}
     assert not loaded, sorted(loaded)
+
+
+def test_the_worked_example_runs_and_prints_what_the_doc_shows(
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    doc = ROOT / "docs" / "interop.md"
+    (example,) = python_blocks(doc)
+    exec(compile(example, str(doc), "exec"), {"__name__": "doc_example"})
+    printed = capsys.readouterr().out.splitlines()
+    shown = re.findall(r"```text\n(.*?)```", doc.read_text(encoding="utf-8"), flags=re.S)[0]
+    number = r"-?\d+\.?\d*(?:e[+-]\d+)?"
+    for ours, theirs in zip(printed, shown.splitlines(), strict=True):
+        assert re.sub(number, "#", ours) == re.sub(number, "#", theirs), ours
+        # The differences of the two loops (1e-11, RK4's error) may move in their last digits
+        # on another machine's rounding; every other number is rounded where it is printed.
+        np.testing.assert_allclose(
+            [float(v) for v in re.findall(number, ours)],
+            [float(v) for v in re.findall(number, theirs)], rtol=1e-3, atol=1e-13,
+        )  # fmt: skip
