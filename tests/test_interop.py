@@ -220,6 +220,8 @@ def test_rigid_body_closed_loop_in_python_control_is_the_engines_continuous_syst
          "variant 'coupled'"),
         (lambda: interop.to_nlsys(OS4, variant="literal"),
          "unknown model variant 'literal'; allowed: coupled, paper-literal"),
+        (lambda: interop.to_nlsys(OS4, "rigid-body", variant="literal"),
+         "unknown model variant 'literal'; allowed: coupled, paper-literal"),
         (lambda: interop.to_nlsys(LAGGED),
          "tau_m = 0.02 s needs plant 'rigid-body': the euler plant is the paper's model, with "
          "instant rotors (tau_m = 0)"),
@@ -232,8 +234,8 @@ def test_rigid_body_closed_loop_in_python_control_is_the_engines_continuous_syst
          "unknown model variant 'literal'; allowed: coupled, paper-literal"),
         (lambda: interop.linearize(None), "params must be a QuadrotorParams, got NoneType"),
     ],
-    ids=["plant", "rigid-variant", "variant", "lag-on-euler", "params", "at", "at-array",
-         "linearize-variant", "linearize-params"],
+    ids=["plant", "rigid-variant", "variant", "rigid-unknown-variant", "lag-on-euler", "params",
+         "at", "at-array", "linearize-variant", "linearize-params"],
 )  # fmt: skip
 def test_bad_arguments_get_one_line(call: Any, message: str) -> None:
     with pytest.raises(ConfigurationError) as raised:

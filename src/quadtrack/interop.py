@@ -82,8 +82,8 @@ def to_nlsys(
         run that turns by more than pi from there reports its yaw wrapped.
     """
     params = _check_params(params)
-    plants.check_plant(plant, variant)
     dynamics.check_variant(variant)
+    plants.check_plant(plant, variant)
     ct = require("control", "control")
     if plant == "euler":
         # A continuous system has no step for the lag's stability bound to refer to; the only
