@@ -28,10 +28,10 @@ _EXPORTS = {
     "tracking_metrics": ("quadtrack.metrics", "tracking_metrics"),
     "Trajectory": ("quadtrack.references", "Trajectory"),
 }
-_MODULES = ("controllers", "dynamics", "metrics", "references", "scenarios")
+_MODULES = ("controllers", "dynamics", "interop", "metrics", "references", "scenarios")
 
 if TYPE_CHECKING:
-    from quadtrack import controllers, dynamics, metrics, references, scenarios
+    from quadtrack import controllers, dynamics, interop, metrics, references, scenarios
     from quadtrack.disturbances import Disturbance, MeasurementNoise
     from quadtrack.engine.result import Event, SimResult, Status
     from quadtrack.engine.simulate import simulate
