@@ -71,6 +71,7 @@ __all__ = [
     "__version__",
     "controllers",
     "dynamics",
+    "interop",
     "load_results",
     "metrics",
     "references",
