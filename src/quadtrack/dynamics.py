@@ -189,6 +189,142 @@ def hover_inputs(params: QuadrotorParams, variant: str = "coupled") -> np.ndarra
     return u
 
 
+def _rotor_speed_sum(commands: np.ndarray, params: QuadrotorParams) -> tuple[float, np.ndarray]:
+    """The signed rotor-speed sum ``Omega_r`` the gyroscopic terms read, and its gradient.
+
+    The rotor squares are ``W = M^-1 U`` (the mixer inverted) and
+    ``Omega_r = sum(sign_i sqrt(W_i))`` with signs ``(-, +, -, +)``.
+
+    Parameters
+    ----------
+    commands : ndarray, shape (>= 4,)
+        Operating inputs; ``U1..U4`` [N, N, N, N m] are read.
+    params : QuadrotorParams
+        The vehicle (``b``, ``d``).
+
+    Returns
+    -------
+    omega_r : float
+        ``Omega_r`` [rad/s].
+    domega_du : ndarray, shape (4,)
+        ``dOmega_r/dU``; a rotor whose squared speed is not positive contributes nothing.
+    """
+    inv_b, inv_d = 1.0 / params.b, 1.0 / params.d
+    dw_du = 0.5 * np.array(
+        [
+            [0.5 * inv_b, 0.0, -inv_b, 0.5 * inv_d],
+            [0.5 * inv_b, -inv_b, 0.0, -0.5 * inv_d],
+            [0.5 * inv_b, 0.0, inv_b, 0.5 * inv_d],
+            [0.5 * inv_b, inv_b, 0.0, -0.5 * inv_d],
+        ]
+    )
+    w = dw_du @ commands[:4]
+    signs = np.array([-1.0, 1.0, -1.0, 1.0])
+    positive = w > 0.0
+    omega_r = float(np.sum(signs * np.sqrt(np.where(positive, w, 0.0))))
+    half_inv_sqrt = np.where(positive, 0.5 / np.sqrt(np.where(positive, w, 1.0)), 0.0)
+    return omega_r, (signs * half_inv_sqrt) @ dw_du
+
+
+def _rotation_rows(
+    a: np.ndarray,
+    b: np.ndarray,
+    x: np.ndarray,
+    c: np.ndarray,
+    omega_r: float,
+    domega_du: np.ndarray,
+) -> None:
+    """Fill the rows of the angular accelerations (1, 3, 5) of ``A`` and ``B`` in place.
+
+    Parameters
+    ----------
+    a, b : ndarray, shape (12, 12) and (12, n_commands)
+        The Jacobians being built.
+    x : ndarray, shape (12,)
+        Operating state.
+    c : tuple of float
+        The vehicle's coefficients (:func:`quadtrack.layout.coefficients`).
+    omega_r : float
+        Signed rotor-speed sum [rad/s] (:func:`_rotor_speed_sum`).
+    domega_du : ndarray, shape (4,)
+        Its gradient in ``U1..U4``.
+    """
+    p_rate, q_rate, r_rate = x[1], x[3], x[5]
+    # Roll: a1 q r - a2 q Omega_r + bx U2 - f1 p.
+    a[1, 1] = -c[C_F1]
+    a[1, 3] = c[C_A1] * r_rate - c[C_A2] * omega_r
+    a[1, 5] = c[C_A1] * q_rate
+    b[1, :4] = -c[C_A2] * q_rate * domega_du
+    b[1, 1] += c[C_BX]
+    # Pitch: a3 p r + a4 p Omega_r + by U3 - f2 q.
+    a[3, 1] = c[C_A3] * r_rate + c[C_A4] * omega_r
+    a[3, 3] = -c[C_F2]
+    a[3, 5] = c[C_A3] * p_rate
+    b[3, :4] = c[C_A4] * p_rate * domega_du
+    b[3, 2] += c[C_BY]
+    # Yaw: a5 p q + U4/Iz - f3 r.
+    a[5, 1] = c[C_A5] * q_rate
+    a[5, 3] = c[C_A5] * p_rate
+    a[5, 5] = -c[C_F3]
+    b[5, 3] = c[C_BZ]
+
+
+def _translation_rows(
+    a: np.ndarray,
+    b: np.ndarray,
+    x: np.ndarray,
+    u: np.ndarray,
+    params: QuadrotorParams,
+    c: np.ndarray,
+    variant: str,
+) -> None:
+    """Fill the rows of the linear accelerations (7, 9, 11) of ``A`` and ``B`` in place.
+
+    Parameters
+    ----------
+    a, b : ndarray, shape (12, 12) and (12, n_commands)
+        The Jacobians being built.
+    x : ndarray, shape (12,)
+        Operating state.
+    u : ndarray, shape (6,)
+        Operating commands (:func:`_commands`: ``u_x, u_y`` read in ``paper-literal`` only).
+    params : QuadrotorParams
+        The vehicle (``m``).
+    c : tuple of float
+        The vehicle's coefficients (:func:`quadtrack.layout.coefficients`).
+    variant : {"coupled", "paper-literal"}
+    """
+    phi, theta, psi = x[0], x[2], x[4]
+    sf, cf = np.sin(phi), np.cos(phi)
+    st, ct = np.sin(theta), np.cos(theta)
+    sp, cp = np.sin(psi), np.cos(psi)
+    m = params.m
+    thrust = u[0] / m
+    # Altitude.
+    a[7, 0] = -sf * ct * thrust
+    a[7, 2] = -cf * st * thrust
+    a[7, 7] = -c[C_F4]
+    b[7, 0] = cf * ct / m
+    a[9, 9] = -c[C_F5]
+    a[11, 11] = -c[C_F6]
+    if variant == "paper-literal":
+        b[9, 0] = u[4] / m
+        b[9, 4] = thrust
+        b[11, 0] = u[5] / m
+        b[11, 5] = thrust
+    else:
+        dir_x = cf * st * cp + sf * sp
+        dir_y = cf * st * sp - sf * cp
+        a[9, 0] = (-sf * st * cp + cf * sp) * thrust
+        a[9, 2] = cf * ct * cp * thrust
+        a[9, 4] = (-cf * st * sp + sf * cp) * thrust
+        b[9, 0] = dir_x / m
+        a[11, 0] = (-sf * st * sp - cf * cp) * thrust
+        a[11, 2] = cf * ct * sp * thrust
+        a[11, 4] = (cf * st * cp + sf * sp) * thrust
+        b[11, 0] = dir_y / m
+
+
 def linearize(
     state: object, inputs: object, params: QuadrotorParams, *, variant: str = "coupled"
 ) -> tuple[np.ndarray, np.ndarray]:
@@ -220,71 +356,12 @@ def linearize(
     if u.ndim != 1:
         raise ConfigurationError(f"inputs must be 1-dimensional, got shape {u.shape}")
     u = _commands(u, variant)
-    p = params
-    c = coefficients(p)
-    phi, p_rate, theta, q_rate, psi, r_rate = x[0], x[1], x[2], x[3], x[4], x[5]
-    sf, cf = np.sin(phi), np.cos(phi)
-    st, ct = np.sin(theta), np.cos(theta)
-    sp, cp = np.sin(psi), np.cos(psi)
-    # Rotor squares W = M^-1 U and Omega_r = sum(sign_i sqrt(W_i)).
-    inv_b, inv_d = 1.0 / p.b, 1.0 / p.d
-    dw_du = 0.5 * np.array(
-        [
-            [0.5 * inv_b, 0.0, -inv_b, 0.5 * inv_d],
-            [0.5 * inv_b, -inv_b, 0.0, -0.5 * inv_d],
-            [0.5 * inv_b, 0.0, inv_b, 0.5 * inv_d],
-            [0.5 * inv_b, inv_b, 0.0, -0.5 * inv_d],
-        ]
-    )
-    w = dw_du @ u[:4]
-    signs = np.array([-1.0, 1.0, -1.0, 1.0])
-    positive = w > 0.0
-    omega_r = float(np.sum(signs * np.sqrt(np.where(positive, w, 0.0))))
-    half_inv_sqrt = np.where(positive, 0.5 / np.sqrt(np.where(positive, w, 1.0)), 0.0)
-    domega_du = (signs * half_inv_sqrt) @ dw_du  # shape (4,)
-    thrust = u[0] / p.m
+    c = coefficients(params)
+    omega_r, domega_du = _rotor_speed_sum(u, params)
     a = np.zeros((N_STATES, N_STATES))
     b = np.zeros((N_STATES, N_COMMANDS if variant == "paper-literal" else N_INPUTS))
     for i in (0, 2, 4, 6, 8, 10):
         a[i, i + 1] = 1.0
-    # Roll: a1 q r - a2 q Omega_r + bx U2 - f1 p.
-    a[1, 1] = -c[C_F1]
-    a[1, 3] = c[C_A1] * r_rate - c[C_A2] * omega_r
-    a[1, 5] = c[C_A1] * q_rate
-    b[1, :4] = -c[C_A2] * q_rate * domega_du
-    b[1, 1] += c[C_BX]
-    # Pitch: a3 p r + a4 p Omega_r + by U3 - f2 q.
-    a[3, 1] = c[C_A3] * r_rate + c[C_A4] * omega_r
-    a[3, 3] = -c[C_F2]
-    a[3, 5] = c[C_A3] * p_rate
-    b[3, :4] = c[C_A4] * p_rate * domega_du
-    b[3, 2] += c[C_BY]
-    # Yaw: a5 p q + U4/Iz - f3 r.
-    a[5, 1] = c[C_A5] * q_rate
-    a[5, 3] = c[C_A5] * p_rate
-    a[5, 5] = -c[C_F3]
-    b[5, 3] = c[C_BZ]
-    # Altitude.
-    a[7, 0] = -sf * ct * thrust
-    a[7, 2] = -cf * st * thrust
-    a[7, 7] = -c[C_F4]
-    b[7, 0] = cf * ct / p.m
-    a[9, 9] = -c[C_F5]
-    a[11, 11] = -c[C_F6]
-    if variant == "paper-literal":
-        b[9, 0] = u[4] / p.m
-        b[9, 4] = thrust
-        b[11, 0] = u[5] / p.m
-        b[11, 5] = thrust
-    else:
-        dir_x = cf * st * cp + sf * sp
-        dir_y = cf * st * sp - sf * cp
-        a[9, 0] = (-sf * st * cp + cf * sp) * thrust
-        a[9, 2] = cf * ct * cp * thrust
-        a[9, 4] = (-cf * st * sp + sf * cp) * thrust
-        b[9, 0] = dir_x / p.m
-        a[11, 0] = (-sf * st * sp - cf * cp) * thrust
-        a[11, 2] = cf * ct * sp * thrust
-        a[11, 4] = (cf * st * cp + sf * sp) * thrust
-        b[11, 0] = dir_y / p.m
+    _rotation_rows(a, b, x, c, omega_r, domega_du)
+    _translation_rows(a, b, x, u, params, c, variant)
     return a, b
