@@ -43,6 +43,8 @@ TITLE_AND_LEGEND = 1.2  # height a figure adds for its title and legend [in]
 # The applied input differs from the command where they differ by more than this fraction of
 # the command's range (the rotors clip it, or lag behind it).
 APPLIED_TOLERANCE = 1e-6
+# (label, unit) of the inputs U1..U4 on the input figure's axes.
+INPUT_LABELS = (("U1 thrust", "N"), ("U2 roll", "N"), ("U3 pitch", "N"), ("U4 yaw torque", "N m"))
 COLOURS = style.COLOURS
 
 
@@ -258,6 +260,106 @@ def applied_inputs(result: SimResult, params: QuadrotorParams) -> np.ndarray:
     return np.asarray(unmix(result.rotor_speeds, params))
 
 
+def _applied_by_run(
+    results: Mapping[str, SimResult],
+    params: QuadrotorParams | Mapping[str, QuadrotorParams] | None,
+) -> dict[str, np.ndarray | None]:
+    """Each run's applied inputs (:func:`applied_inputs`), None where its vehicle is unknown.
+
+    The vehicle is ``params`` (one for all runs, or one per run label), else the run's
+    recorded ``metadata["params"]`` (:func:`vehicle_of`).
+    """
+    applied: dict[str, np.ndarray | None] = {}
+    for name, result in results.items():
+        vehicle = params.get(name) if isinstance(params, Mapping) else params
+        vehicle = vehicle or vehicle_of(result)
+        applied[name] = None if vehicle is None else applied_inputs(result, vehicle)
+    return applied
+
+
+def _draw_input(
+    ax: Any,
+    k: int,
+    results: Mapping[str, SimResult],
+    styles: Mapping[str, dict[str, Any]],
+    applied: Mapping[str, np.ndarray | None],
+) -> tuple[list[np.ndarray], bool]:
+    """Draw input ``k`` of every run on ``ax``: the applied input solid and the command dashed
+    where it differs, or the command alone where the vehicle is unknown.
+
+    Returns the series drawn and whether a command was drawn beside its applied input.
+    """
+    drawn = []
+    differs = False
+    for name, result in results.items():
+        s = styles[name]
+        command = result.inputs[:, k]
+        real = applied[name]
+        if real is None:
+            ax.plot(result.t, command, **s, label=name)
+            drawn.append(command)
+            continue
+        ax.plot(result.t, real[:, k], **s, label=name)
+        drawn.append(real[:, k])
+        scale = float(np.nanmax(np.abs(command))) if command.size else 0.0
+        if np.nanmax(np.abs(command - real[:, k]), initial=0.0) > APPLIED_TOLERANCE * (
+            scale + 1e-12
+        ):
+            ax.plot(result.t, command, color=s["color"], lw=0.8, ls=(0, (3, 2)), alpha=0.8,
+                    zorder=s["zorder"] - 0.5)  # fmt: skip
+            drawn.append(command)
+            differs = True
+    return drawn, differs
+
+
+def _fit_input_axis(
+    ax: Any,
+    k: int,
+    results: Mapping[str, SimResult],
+    styles: Mapping[str, dict[str, Any]],
+    applied: Mapping[str, np.ndarray | None],
+    drawn: Sequence[np.ndarray],
+) -> None:
+    """Limit the axis of input ``k`` to the finite values ``drawn`` (:func:`_clip_limits`).
+
+    An axis cut short of a spike is marked: triangles at the edge where a run's curve leaves
+    it, and the full range written above the panel.
+    """
+    finite = np.concatenate(drawn)
+    finite = finite[np.isfinite(finite)]
+    if not finite.size:
+        return
+    lo, hi, clipped = _clip_limits(finite)
+    ax.set_ylim(lo, hi)
+    if not clipped:
+        return
+    for name, result in results.items():
+        real = applied[name]
+        u = result.inputs[:, k] if real is None else real[:, k]
+        for mask, edge, marker in ((u > hi, hi, "^"), (u < lo, lo, "v")):
+            if mask.any():
+                ax.plot(result.t[mask], np.full(mask.sum(), edge), marker,
+                        color=styles[name]["color"], ms=5, clip_on=False)  # fmt: skip
+    # Above the panel, not in it: the note would cover the curves.
+    ax.set_title(f"axis cut (▲▼ beyond it); full range {finite.min():.3g} to "
+                 f"{finite.max():.3g} {INPUT_LABELS[k][1]}", loc="left", fontsize=7,
+                 color="#aa0000")  # fmt: skip
+
+
+def _input_handles(known: bool, differs: bool) -> list[Any]:
+    """Legend entries saying what the input figure's solid and dashed lines are."""
+    if not known:
+        return [style.line_handle("the law's command (vehicle unknown: applied not drawn)",
+                                  color="#555555", lw=1.2)]  # fmt: skip
+    handles = [style.line_handle("solid: applied (mixer of the rotor speeds)",
+                                 color="#555555", lw=1.3)]  # fmt: skip
+    if differs:
+        handles.append(style.line_handle("dashed: the law's command, where the rotors "
+                                         "do not deliver it", color="#555555", lw=0.9,
+                                         ls=(0, (3, 2))))  # fmt: skip
+    return handles
+
+
 def plot_inputs(
     results: Mapping[str, SimResult],
     path: Path,
@@ -279,70 +381,22 @@ def plot_inputs(
     styles = style.run_styles(results)
     masks = _masks(shading, list(results))
     fig, panels, strips = _panels(4, 2, len(masks), 5.0, 3.0)
-    labels = (("U1 thrust", "N"), ("U2 roll", "N"), ("U3 pitch", "N"), ("U4 yaw torque", "N m"))
-    applied: dict[str, np.ndarray | None] = {}
-    for name, result in results.items():
-        vehicle = params.get(name) if isinstance(params, Mapping) else params
-        vehicle = vehicle or vehicle_of(result)
-        applied[name] = None if vehicle is None else applied_inputs(result, vehicle)
+    applied = _applied_by_run(results, params)
     known = all(a is not None for a in applied.values())
     differs = False
     kinds: set[str] = set()
     for k, (ax, below) in enumerate(zip(panels, strips, strict=True)):
-        drawn = []
-        for name, result in results.items():
-            s = styles[name]
-            command = result.inputs[:, k]
-            real = applied[name]
-            if real is None:
-                ax.plot(result.t, command, **s, label=name)
-                drawn.append(command)
-                continue
-            ax.plot(result.t, real[:, k], **s, label=name)
-            drawn.append(real[:, k])
-            scale = float(np.nanmax(np.abs(command))) if command.size else 0.0
-            if np.nanmax(np.abs(command - real[:, k]), initial=0.0) > APPLIED_TOLERANCE * (
-                scale + 1e-12
-            ):
-                ax.plot(result.t, command, color=s["color"], lw=0.8, ls=(0, (3, 2)), alpha=0.8,
-                        zorder=s["zorder"] - 0.5)  # fmt: skip
-                drawn.append(command)
-                differs = True
+        drawn, apart = _draw_input(ax, k, results, styles, applied)
+        differs |= apart
         word = "applied" if known else "command"
-        ax.set_ylabel(f"{labels[k][0]} {word} [{labels[k][1]}]")
+        ax.set_ylabel(f"{INPUT_LABELS[k][0]} {word} [{INPUT_LABELS[k][1]}]")
         ax.grid(True, alpha=0.3)
-        finite = np.concatenate(drawn)
-        finite = finite[np.isfinite(finite)]
-        if finite.size:
-            lo, hi, clipped = _clip_limits(finite)
-            ax.set_ylim(lo, hi)
-            if clipped:
-                for name, result in results.items():
-                    real = applied[name]
-                    u = result.inputs[:, k] if real is None else real[:, k]
-                    for mask, edge, marker in ((u > hi, hi, "^"), (u < lo, lo, "v")):
-                        if mask.any():
-                            ax.plot(result.t[mask], np.full(mask.sum(), edge), marker,
-                                    color=styles[name]["color"], ms=5, clip_on=False)  # fmt: skip
-                # Above the panel, not in it: the note would cover the curves.
-                ax.set_title(f"axis cut (▲▼ beyond it); full range {finite.min():.3g} to "
-                             f"{finite.max():.3g} {labels[k][1]}", loc="left", fontsize=7,
-                             color="#aa0000")  # fmt: skip
+        _fit_input_axis(ax, k, results, styles, applied, drawn)
         if below is not None:
             kinds |= style.event_strip(
                 below, {n: results[n].t for n in masks}, masks, {n: styles[n] for n in masks}
             )
-    extra: list[Any] = []
-    if known:
-        extra.append(style.line_handle("solid: applied (mixer of the rotor speeds)",
-                                       color="#555555", lw=1.3))  # fmt: skip
-        if differs:
-            extra.append(style.line_handle("dashed: the law's command, where the rotors "
-                                           "do not deliver it", color="#555555", lw=0.9,
-                                           ls=(0, (3, 2))))  # fmt: skip
-    else:
-        extra.append(style.line_handle("the law's command (vehicle unknown: applied not drawn)",
-                                       color="#555555", lw=1.2))  # fmt: skip
+    extra = _input_handles(known, differs)
     return _save(fig, path, title=title, extra=[*extra, *style.event_handles(kinds)])
 
 
