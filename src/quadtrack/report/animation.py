@@ -14,7 +14,7 @@ from __future__ import annotations
 import math
 import os
 import textwrap
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -259,6 +259,170 @@ def _freeze_background(fig: Any, ax: Any, static: list[Any]) -> None:
     fig.add_artist(_Backdrop(region))
 
 
+@dataclass(frozen=True)
+class _Scene:
+    """The figure of an animation, its static part frozen (:func:`_freeze_background`), and
+    the artists each frame moves: the fading trail, the two arms (rotors 1-3 and 2-4), the
+    four rotor discs, the body-z axis, the × on the last good sample of a run that did not
+    complete, and the clock."""
+
+    fig: Any
+    trail: Any
+    arms: list[Any]
+    discs: list[Any]
+    z_axis: Any
+    end_mark: Any
+    clock: Any
+
+
+def _drawn_arm_length(result: SimResult, arm_length: float | None) -> tuple[float, str]:
+    """The arm length to draw [m] and the legend's note on it: ``arm_length``, else the run's
+    recorded vehicle's, else the paper's (and the note says the size is not the vehicle's)."""
+    recorded = result.metadata.get("params")
+    known = arm_length is not None or (isinstance(recorded, Mapping) and "l" in recorded)
+    if arm_length is None:
+        arm_length = float(recorded["l"]) if known else ARM_LENGTH  # type: ignore[index]
+    size = (
+        f"vehicle to scale: arm {1e3 * arm_length:.3g} mm"
+        if known
+        else f"vehicle not recorded: drawn with the paper's {1e3 * arm_length:.3g} mm arms"
+    )
+    return arm_length, size
+
+
+def _build_scene(
+    p: np.ndarray,
+    ref: np.ndarray,
+    arm_length: float,
+    *,
+    size: str,
+    ending: str | None,
+    label: str,
+    colour: str,
+    trail: float,
+    heading: str,
+) -> _Scene:
+    """Draw an animation's figure: the box, the reference path, the legend and the title,
+    frozen once, and the artists the frames move, empty.
+
+    Parameters
+    ----------
+    p, ref : ndarray, shape (n_samples, 3)
+        The run's and the reference's positions, earth frame [m].
+    arm_length : float
+        Drawn arm length [m]; ``size`` is the legend's note on it.
+    ending : str or None
+        How a run that did not complete ended (None for one that did).
+    label, colour : str
+        The run's name in the legend and its controller's colour.
+    trail : float
+        Length of the trail [s of flight], in the legend.
+    heading : str
+        The figure's title.
+    """
+    fig = plt.figure(figsize=FIGSIZE, dpi=DPI)
+    ax: Any = fig.add_subplot(projection="3d")
+    ax.computed_zorder = False
+    centre, span = _spans([ref, p])
+    span = span + 3.0 * arm_length  # room for the arms at the edge of the path
+    # The box a little smaller than in a still figure: room above it for the clock and the
+    # title, which the box's top corner would otherwise cross.
+    _box(ax, centre, span, zoom=FRAME_ZOOM)
+    ax.set_xlabel("x [m]", labelpad=8)
+    ax.set_ylabel("y [m]", labelpad=8)
+    ax.set_zlabel("z [m]")
+    static = [style.reference_line(ax, ref[:, 0], ref[:, 1], ref[:, 2], zorder=1, lw=0.9)]
+    trail_lines = Line3DCollection(np.zeros((1, 2, 3)) + p[:1], linewidths=3.2, zorder=2)
+    ax.add_collection3d(trail_lines, autolim=False)
+    static += ax.plot([], [], color=colour, lw=3.2, label=f"{label}: trail ({trail:g} s)")
+    arms = [ax.plot([], [], [], color="#222222", lw=2.2, zorder=4)[0] for _ in range(2)]
+    static += ax.plot([], [], color="#222222", lw=2.2, label=f"arms ({size})")
+    static += ax.plot([], [], color="#d62728", lw=1.2, label="front rotor (1)")
+    discs = [
+        ax.plot([], [], [], color="#d62728" if k == 0 else "#444444", lw=1.2, zorder=5)[0]
+        for k in range(4)
+    ]
+    z_axis = ax.plot([], [], [], color="#2ca02c", lw=1.6, zorder=5, label="body z axis")[0]
+    end_mark = ax.plot([], [], [], "x", color=colour, ms=10, mew=2.5, zorder=6)[0]
+    clock = ax.text2D(0.02, 0.97, "", transform=ax.transAxes, fontsize=9)
+    if ending is not None:
+        static += ax.plot([], [], "x", color=colour, ms=8, mew=2, label=f"× {ending}")
+    # Wrapped to the frame's width: a scenario's title is often longer than a frame is wide.
+    wrapped = "\n".join(textwrap.fill(line, TITLE_WIDTH) for line in heading.splitlines())
+    suptitle = fig.suptitle(wrapped, fontsize=9)
+    legend = style.finish(fig, columns=2)
+    _freeze_background(fig, ax, [*static, legend, suptitle])
+    return _Scene(fig, trail_lines, arms, discs, z_axis, end_mark, clock)
+
+
+def _frame_update(
+    scene: _Scene,
+    result: SimResult,
+    p: np.ndarray,
+    frames: np.ndarray,
+    arm_length: float,
+    *,
+    colour: str,
+    trail: float,
+    ending: str | None,
+    speed: float,
+) -> Callable[[int], list[Any]]:
+    """The function that moves ``scene`` to frame ``k`` (showing sample ``frames[k]``) and
+    returns the artists it moved: the trail (older samples fainter), the body frame, the
+    clock, and on the last frame of a run that did not complete its ×. ``p`` holds the run's
+    positions (:func:`quadtrack.report.paths.positions`)."""
+    angles = result.state[:, [0, 2, 4]]
+    rgba = np.array(matplotlib.colors.to_rgba(colour))
+    trail_samples = (
+        max(1, round(trail / float(np.median(np.diff(result.t))))) if p.shape[0] > 1 else 1
+    )
+
+    def draw(frame: int) -> list[Any]:
+        i = int(frames[frame])
+        first = max(0, i - trail_samples)
+        points = p[first : i + 1]
+        segments = np.stack([points[:-1], points[1:]], axis=1)
+        colours = np.repeat(rgba[None, :], len(segments), axis=0)
+        colours[:, 3] = np.linspace(0.1, 1.0, len(segments) + 1)[1:]  # older is fainter
+        scene.trail.set_segments(list(segments))
+        scene.trail.set_color(colours)
+        body = body_frame(p[i], angles[i], arm_length)
+        for line, (a, b) in zip(scene.arms, ((0, 2), (1, 3)), strict=True):
+            ends = body.arm_tips[[a, b]]
+            line.set_data_3d(ends[:, 0], ends[:, 1], ends[:, 2])
+        for line, outline in zip(scene.discs, body.discs, strict=True):
+            line.set_data_3d(outline[:, 0], outline[:, 1], outline[:, 2])
+        axis = np.stack([body.centre, body.z_tip])
+        scene.z_axis.set_data_3d(axis[:, 0], axis[:, 1], axis[:, 2])
+        if ending is not None and frame == len(frames) - 1:
+            scene.end_mark.set_data_3d(p[-1:, 0], p[-1:, 1], p[-1:, 2])  # the last good sample
+        scene.clock.set_text(f"t = {result.t[i]:6.2f} s   (×{speed:g})")
+        return [scene.trail, *scene.arms, *scene.discs, scene.z_axis, scene.end_mark, scene.clock]
+
+    return draw
+
+
+def _write_movie(
+    fig: Any, draw: Callable[[int], list[Any]], count: int, path: Path, fps: int
+) -> None:
+    """Draw ``count`` frames of ``fig`` with ``draw`` and write them to ``path`` (GIF or MP4 by
+    its suffix), atomically; close the figure."""
+    movie = mpl_animation.FuncAnimation(fig, draw, frames=count, blit=False)
+    gif = path.suffix.lower() == ".gif"
+    writer: Any = _GifWriter(fps=fps) if gif else mpl_animation.FFMpegWriter(fps=fps)
+    try:
+        with atomic_path(path) as tmp:
+            staged = tmp.with_name(tmp.name + path.suffix.lower())  # the writers go by suffix
+            try:
+                movie.save(str(staged), writer=writer, dpi=DPI)
+                os.replace(staged, tmp)
+            finally:
+                if staged.exists():
+                    staged.unlink()
+    finally:
+        plt.close(fig)
+
+
 def animate(
     result: SimResult,
     path: Path,
@@ -313,7 +477,6 @@ def animate(
             f"animate draws one run; this result holds {result.n_runs} (use result.run(k))"
         )
     p = positions(result)
-    angles = result.state[:, [0, 2, 4]]
     ref = reference_positions(result)
     frames = frame_indices(result.t, fps, speed)
     if len(frames) > MAX_FRAMES:
@@ -323,91 +486,14 @@ def animate(
         )
     controller = style.controller_of(name or "run", result)
     c = style.colour(controller)
-    recorded = result.metadata.get("params")
-    known = arm_length is not None or (isinstance(recorded, Mapping) and "l" in recorded)
-    if arm_length is None:
-        arm_length = float(recorded["l"]) if known else ARM_LENGTH  # type: ignore[index]
-    size = (
-        f"vehicle to scale: arm {1e3 * arm_length:.3g} mm"
-        if known
-        else f"vehicle not recorded: drawn with the paper's {1e3 * arm_length:.3g} mm arms"
-    )
+    arm_length, size = _drawn_arm_length(result, arm_length)
     ending = _ending(result)
-
-    fig = plt.figure(figsize=FIGSIZE, dpi=DPI)
-    ax: Any = fig.add_subplot(projection="3d")
-    ax.computed_zorder = False
-    centre, span = _spans([ref, p])
-    span = span + 3.0 * arm_length  # room for the arms at the edge of the path
-    # The box a little smaller than in a still figure: room above it for the clock and the
-    # title, which the box's top corner would otherwise cross.
-    _box(ax, centre, span, zoom=FRAME_ZOOM)
-    ax.set_xlabel("x [m]", labelpad=8)
-    ax.set_ylabel("y [m]", labelpad=8)
-    ax.set_zlabel("z [m]")
-    static = [style.reference_line(ax, ref[:, 0], ref[:, 1], ref[:, 2], zorder=1, lw=0.9)]
-    trail_lines = Line3DCollection(np.zeros((1, 2, 3)) + p[:1], linewidths=3.2, zorder=2)
-    ax.add_collection3d(trail_lines, autolim=False)
-    static += ax.plot([], [], color=c, lw=3.2, label=f"{name or controller}: trail ({trail:g} s)")
-    arms = [ax.plot([], [], [], color="#222222", lw=2.2, zorder=4)[0] for _ in range(2)]
-    static += ax.plot([], [], color="#222222", lw=2.2, label=f"arms ({size})")
-    static += ax.plot([], [], color="#d62728", lw=1.2, label="front rotor (1)")
-    discs = [
-        ax.plot([], [], [], color="#d62728" if k == 0 else "#444444", lw=1.2, zorder=5)[0]
-        for k in range(4)
-    ]
-    z_axis = ax.plot([], [], [], color="#2ca02c", lw=1.6, zorder=5, label="body z axis")[0]
-    end_mark = ax.plot([], [], [], "x", color=c, ms=10, mew=2.5, zorder=6)[0]
-    clock = ax.text2D(0.02, 0.97, "", transform=ax.transAxes, fontsize=9)
-    if ending is not None:
-        static += ax.plot([], [], "x", color=c, ms=8, mew=2, label=f"× {ending}")
-    heading = title or name or controller
-    # Wrapped to the frame's width: a scenario's title is often longer than a frame is wide.
-    wrapped = "\n".join(textwrap.fill(line, TITLE_WIDTH) for line in heading.splitlines())
-    suptitle = fig.suptitle(wrapped, fontsize=9)
-    legend = style.finish(fig, columns=2)
-    _freeze_background(fig, ax, [*static, legend, suptitle])
-    rgba = np.array(matplotlib.colors.to_rgba(c))
-    trail_samples = (
-        max(1, round(trail / float(np.median(np.diff(result.t))))) if p.shape[0] > 1 else 1
+    scene = _build_scene(
+        p, ref, arm_length, size=size, ending=ending, label=name or controller, colour=c,
+        trail=trail, heading=title or name or controller,
+    )  # fmt: skip
+    draw = _frame_update(
+        scene, result, p, frames, arm_length, colour=c, trail=trail, ending=ending, speed=speed
     )
-
-    def draw(frame: int) -> list[Any]:
-        i = int(frames[frame])
-        first = max(0, i - trail_samples)
-        points = p[first : i + 1]
-        segments = np.stack([points[:-1], points[1:]], axis=1)
-        colours = np.repeat(rgba[None, :], len(segments), axis=0)
-        colours[:, 3] = np.linspace(0.1, 1.0, len(segments) + 1)[1:]  # older is fainter
-        trail_lines.set_segments(list(segments))
-        trail_lines.set_color(colours)
-        body = body_frame(p[i], angles[i], arm_length)
-        for line, (a, b) in zip(arms, ((0, 2), (1, 3)), strict=True):
-            ends = body.arm_tips[[a, b]]
-            line.set_data_3d(ends[:, 0], ends[:, 1], ends[:, 2])
-        for line, outline in zip(discs, body.discs, strict=True):
-            line.set_data_3d(outline[:, 0], outline[:, 1], outline[:, 2])
-        axis = np.stack([body.centre, body.z_tip])
-        z_axis.set_data_3d(axis[:, 0], axis[:, 1], axis[:, 2])
-        if ending is not None and frame == len(frames) - 1:
-            end_mark.set_data_3d(p[-1:, 0], p[-1:, 1], p[-1:, 2])  # the last good sample
-        clock.set_text(f"t = {result.t[i]:6.2f} s   (×{speed:g})")
-        return [trail_lines, *arms, *discs, z_axis, end_mark, clock]
-
-    movie = mpl_animation.FuncAnimation(fig, draw, frames=len(frames), blit=False)
-    if path.suffix.lower() == ".gif":
-        writer: Any = _GifWriter(fps=fps)
-    else:
-        writer = mpl_animation.FFMpegWriter(fps=fps)
-    try:
-        with atomic_path(path) as tmp:
-            staged = tmp.with_name(tmp.name + path.suffix.lower())  # the writers go by suffix
-            try:
-                movie.save(str(staged), writer=writer, dpi=DPI)
-                os.replace(staged, tmp)
-            finally:
-                if staged.exists():
-                    staged.unlink()
-    finally:
-        plt.close(fig)
+    _write_movie(scene.fig, draw, len(frames), path, fps)
     return [path]
