@@ -15,7 +15,7 @@ from quadtrack import controllers, dynamics, plants
 from quadtrack._validate import whole_multiple
 from quadtrack.codes import MAX_OUTPUT_BYTES
 from quadtrack.disturbances import Disturbance, MeasurementNoise, Sinusoid
-from quadtrack.engine.simulate import INT64_MAX
+from quadtrack.engine.job import INT64_MAX
 from quadtrack.engine.tableau import SCHEMES
 from quadtrack.errors import QuadtrackError, ScenarioError
 from quadtrack.params import QuadrotorParams
