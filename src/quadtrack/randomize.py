@@ -165,21 +165,37 @@ def check_reach(
         Its message starts with the ``[montecarlo]`` key refused: ``montecarlo.KEY: …``.
     """
 
-    def reach(name: str) -> float:
-        """The spread's largest relative change of vehicle field ``name`` (0: none)."""
-        found = spread.vehicle.get(name)
-        return 0.0 if found is None else 0.01 * found.reach
+    _check_motor_lag(spread, params, plant, dt, integrator)
+    _check_hover(spread, params)
+    _check_pitch(spread, plant, initial_state)
+    _check_delay(spread, measurement_delay, control_samples)
 
-    if plant == "rigid-body" and params.tau_m > 0.0 and reach("tau_m") > 0.0:
-        lowest = params.tau_m * (1.0 - reach("tau_m"))
+
+def _reach(spread: Spread, name: str) -> float:
+    """The spread's largest relative change of vehicle field ``name`` (0: none)."""
+    found = spread.vehicle.get(name)
+    return 0.0 if found is None else 0.01 * found.reach
+
+
+def _check_motor_lag(
+    spread: Spread, params: QuadrotorParams, plant: str, dt: float, integrator: str
+) -> None:
+    """Refuse a ``tau_m`` spread whose shortest motor lag the integrator cannot damp at
+    ``dt`` on the rigid-body plant."""
+    if plant == "rigid-body" and params.tau_m > 0.0 and _reach(spread, "tau_m") > 0.0:
+        lowest = params.tau_m * (1.0 - _reach(spread, "tau_m"))
         bound = LAG_STABILITY[integrator]
         if not dt < bound * lowest:
             raise ParameterError(
                 f"montecarlo.vehicle.tau_m: the spread reaches tau_m = {lowest:.3g} s "
-                f"(-{100 * reach('tau_m'):g} % of {params.tau_m:g} s), too short for dt = "
-                f"{dt:g} s: {integrator} is stable on the motor lag only for dt < {bound:.4g} "
-                "tau_m; narrow the spread or lower dt"
+                f"(-{100 * _reach(spread, 'tau_m'):g} % of {params.tau_m:g} s), too short for "
+                f"dt = {dt:g} s: {integrator} is stable on the motor lag only for dt < "
+                f"{bound:.4g} tau_m; narrow the spread or lower dt"
             )
+
+
+def _check_hover(spread: Spread, params: QuadrotorParams) -> None:
+    """Refuse spreads whose corner vehicles cannot hover within the rotor limits."""
     # The corner vehicles that hover nearest omega_max (heavy, weak rotors) and nearest
     # omega_min (light, strong rotors): the hover speed sqrt(m g / (4 b)) is monotonic in each.
     corners = []
@@ -188,17 +204,18 @@ def check_reach(
     if params.omega_min is not None:
         corners.append({"m": -1.0, "b": +1.0})
     for corner in corners:
-        moved = {name: sign for name, sign in corner.items() if reach(name) > 0.0}
+        moved = {name: sign for name, sign in corner.items() if _reach(spread, name) > 0.0}
         if not moved:
             continue
         changes = {
-            name: getattr(params, name) * (1.0 + sign * reach(name)) for name, sign in moved.items()
+            name: getattr(params, name) * (1.0 + sign * _reach(spread, name))
+            for name, sign in moved.items()
         }
         try:
             dataclasses.replace(params, **changes)
         except ParameterError as error:
             where = ", ".join(
-                f"{name} {'+' if sign > 0 else '-'}{100 * reach(name):g} %"
+                f"{name} {'+' if sign > 0 else '-'}{100 * _reach(spread, name):g} %"
                 for name, sign in moved.items()
             )
             detail = str(error).removeprefix("QuadrotorParams.")
@@ -206,6 +223,10 @@ def check_reach(
                 f"montecarlo.vehicle: the draw at the spreads' extremes ({where}) cannot hover: "
                 f"{detail}; narrow the spreads"
             ) from None
+
+
+def _check_pitch(spread: Spread, plant: str, initial_state: np.ndarray) -> None:
+    """Refuse a ``theta`` spread that reaches pi/2 in magnitude on the rigid-body plant."""
     theta = spread.initial.get("theta")
     if plant == "rigid-body" and theta is not None and theta.reach > 0.0:
         top = abs(float(initial_state[STATE_NAMES.index("theta")])) + theta.reach
@@ -215,6 +236,11 @@ def check_reach(
                 "magnitude, at or beyond pi/2, where the rigid-body plant's ZYX Euler angles "
                 "are singular; keep abs(theta) + spread < pi/2"
             )
+
+
+def _check_delay(spread: Spread, measurement_delay: int, control_samples: int) -> None:
+    """Refuse a delay spread under continuous control, or one whose longest delay passes the
+    run's control samples."""
     if spread.delay and control_samples == 0:
         raise ParameterError(
             "montecarlo.delay: counts control periods: it needs control_period (sampled control)"
