@@ -1,5 +1,11 @@
 """The scenario file format: a TOML file read into a :class:`~quadtrack.scenarios.model.Scenario`,
-every key checked."""
+every key checked.
+
+:func:`parse` reads the top-level keys (the run's time grid, its recording, the controllers)
+and hands each table to its parser (:mod:`quadtrack.scenarios.tables`); the checks that span
+tables (a path's thrust for the vehicle, the plant's variant and motors, the Monte Carlo
+spread's reach) come last, on the scenario built.
+"""
 
 from __future__ import annotations
 
@@ -8,38 +14,16 @@ import tomllib
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 from quadtrack import controllers, dynamics, plants
 from quadtrack._validate import whole_multiple
 from quadtrack.codes import MAX_OUTPUT_BYTES
-from quadtrack.disturbances import Disturbance, MeasurementNoise, Sinusoid
 from quadtrack.engine.tableau import SCHEMES
 from quadtrack.errors import QuadtrackError, ScenarioError
-from quadtrack.params import QuadrotorParams
-from quadtrack.randomize import (
-    DEFAULT_SPREAD,
-    DISTRIBUTIONS,
-    MAX_RUNS,
-    PERTURBABLE,
-    FieldSpread,
-    Spread,
-)
-from quadtrack.references import (
-    CHANNELS,
-    SHAPES,
-    YAW_MODES,
-    Helix,
-    Lemniscate,
-    Reference,
-    Segment,
-    Takeoff,
-    Trajectory,
-    Waypoints,
-    Yaw,
-)
+from quadtrack.randomize import DEFAULT_SPREAD
+from quadtrack.references import Reference, Trajectory
+from quadtrack.scenarios import tables
 from quadtrack.scenarios.builtins import BUILTIN, builtin_text
-from quadtrack.scenarios.model import Case, Scenario, Tracking, check_spread
+from quadtrack.scenarios.model import Scenario, check_spread
 from quadtrack.scenarios.reader import _Reader
 
 TOP_KEYS = (
@@ -70,289 +54,6 @@ TOP_KEYS = (
     "montecarlo",
     "tune",
 )
-PARAM_FIELDS = tuple(QuadrotorParams.__dataclass_fields__)
-
-
-def _vehicle(r: _Reader, table: dict[str, Any]) -> QuadrotorParams:
-    r.keys(table, ("preset", *PARAM_FIELDS), "vehicle.")
-    preset = r.text(
-        table, "preset", "vehicle.", default="paper", choices=QuadrotorParams.preset_names()
-    )
-    overrides = {k: r.number(table, k, "vehicle.") for k in table if k != "preset"}
-    try:
-        return QuadrotorParams.preset(preset, **overrides)
-    except QuadtrackError as error:
-        raise r.rekeyed("vehicle", QuadrotorParams, error) from None
-
-
-def _reference(r: _Reader, entries: list[dict[str, Any]]) -> Reference:
-    initial: dict[str, float] = {}
-    segments: dict[str, list[Segment]] = {}
-    for n, entry in enumerate(entries):
-        where = f"reference[{n}]."
-        r.keys(entry, ("channel", "initial", "segments"), where)
-        channel = r.text(entry, "channel", where, choices=CHANNELS)
-        if channel in segments or channel in initial:
-            raise r.fail(f"{where}channel", f"{channel!r} is given twice")
-        if "initial" in entry:
-            initial[channel] = r.number(entry, "initial", where)
-        segs = []
-        for k, seg in enumerate(r.tables(entry, "segments", where)):
-            sw = f"{where}segments[{k}]."
-            r.keys(seg, ("start", "target", "duration", "shape"), sw)
-            shape = r.text(seg, "shape", sw, default="step", choices=SHAPES)
-            try:
-                segs.append(
-                    Segment(
-                        r.number(seg, "start", sw, minimum=0.0),
-                        r.number(seg, "target", sw),
-                        r.number(seg, "duration", sw, default=0.0, minimum=0.0),
-                        shape,
-                    )
-                )
-            except QuadtrackError as error:
-                raise r.rekeyed(sw.rstrip("."), Segment, error) from None
-        segments[channel] = segs
-    try:
-        return Reference(initial=initial, segments=segments)
-    except QuadtrackError as error:
-        raise r.fail("reference", str(error)) from None
-
-
-PATH_KEYS = {
-    "helix": ("radius", "angular_rate", "climb_rate", "center", "phase"),
-    "circle": ("radius", "angular_rate", "center", "phase"),
-    "lemniscate": ("length", "width", "period", "center", "tilt"),
-    "waypoints": ("points", "times", "max_speed", "stop"),
-}
-
-
-def _path(r: _Reader, table: dict[str, Any]) -> Trajectory:
-    """``[path]``: a path, its yaw profile and an optional take-off."""
-    kind = r.text(table, "type", "path.", choices=tuple(PATH_KEYS))
-    r.keys(table, ("type", "yaw", "takeoff", *PATH_KEYS[kind]), "path.")
-    shape: Helix | Lemniscate | Waypoints
-    try:
-        center = tuple(r.numbers(table, "center", "path.", length=3)) if "center" in table else None
-        if kind in ("helix", "circle"):
-            shape = Helix(
-                r.number(table, "radius", "path.", minimum=0.0),
-                r.number(table, "angular_rate", "path."),
-                r.number(table, "climb_rate", "path.", default=0.0) if kind == "helix" else 0.0,
-                center or (0.0, 0.0, 0.0),  # type: ignore[arg-type]
-                r.number(table, "phase", "path.", default=0.0),
-            )
-        elif kind == "lemniscate":
-            shape = Lemniscate(
-                r.number(table, "length", "path.", minimum=0.0),
-                r.number(table, "width", "path.", minimum=0.0),
-                r.number(table, "period", "path.", positive=True),
-                center or (0.0, 0.0, 0.0),  # type: ignore[arg-type]
-                r.number(table, "tilt", "path.", default=0.0),
-            )
-        else:
-            if not isinstance(table.get("points"), list):
-                raise r.fail("path.points", "missing (an array of [x, y, z] points is required)")
-            points = [
-                r.numbers({f"points[{k}]": p}, f"points[{k}]", "path.", length=3)
-                for k, p in enumerate(table["points"])
-            ]
-            if ("times" in table) == ("max_speed" in table):
-                raise r.fail("path", "give exactly one of times and max_speed for waypoints")
-            shape = Waypoints(
-                points,
-                times=r.numbers(table, "times", "path.") if "times" in table else None,
-                max_speed=(
-                    r.number(table, "max_speed", "path.", positive=True)
-                    if "max_speed" in table
-                    else None
-                ),
-                stop=r.flag(table, "stop", "path.", default=False),
-            )
-    except QuadtrackError as error:
-        if isinstance(error, ScenarioError):
-            raise
-        raise r.fail("path", str(error)) from None
-    yaw_table = r.table(table, "yaw", "path.")
-    r.keys(yaw_table, ("mode", "value", "rate", "min_speed"), "path.yaw.")
-    yaw = Yaw(
-        r.text(yaw_table, "mode", "path.yaw.", default="constant", choices=YAW_MODES),
-        r.number(yaw_table, "value", "path.yaw.", default=0.0),
-        r.number(yaw_table, "rate", "path.yaw.", default=0.0),
-        r.number(yaw_table, "min_speed", "path.yaw.", default=0.1, positive=True),
-    )
-    takeoff = None
-    if "takeoff" in table:
-        lead = r.table(table, "takeoff", "path.")
-        r.keys(lead, ("duration", "start"), "path.takeoff.")
-        start = r.numbers(lead, "start", "path.takeoff.", length=3) if "start" in lead else None
-        try:
-            takeoff = Takeoff(
-                r.number(lead, "duration", "path.takeoff.", positive=True),
-                None if start is None else (start[0], start[1], start[2]),
-            )
-        except QuadtrackError as error:
-            raise r.rekeyed("path.takeoff", Takeoff, error) from None
-    return Trajectory(shape, yaw, takeoff)
-
-
-def _tracking(r: _Reader, table: dict[str, Any], duration: float) -> Tracking:
-    """``[tracking]``: how the tracking metrics are computed."""
-    r.keys(table, ("transient", "tolerance"), "tracking.")
-    # 3 s, or half of a shorter run: a short run still has samples to measure.
-    default = min(3.0, duration / 2)
-    transient = r.number(table, "transient", "tracking.", default=default, minimum=0.0)
-    if transient >= duration:
-        raise r.fail(
-            "tracking.transient",
-            f"must be shorter than the duration ({duration:g} s), got {transient:g} s",
-        )
-    tolerance = r.number(table, "tolerance", "tracking.", default=0.1, positive=True)
-    return Tracking(transient, tolerance)
-
-
-def _disturbance(r: _Reader, table: dict[str, Any], where: str) -> Disturbance | None:
-    if not table:
-        return None
-    r.keys(table, ("bias", "sinusoids"), where)
-    bias_table = r.table(table, "bias", where)
-    r.keys(bias_table, CHANNELS, f"{where}bias.")
-    bias = {k: r.number(bias_table, k, f"{where}bias.") for k in bias_table}
-    terms = []
-    for k, term in enumerate(r.tables(table, "sinusoids", where)):
-        sw = f"{where}sinusoids[{k}]."
-        r.keys(term, ("channel", "amplitude", "omega", "phase"), sw)
-        terms.append(
-            Sinusoid(
-                r.text(term, "channel", sw, choices=CHANNELS),
-                r.number(term, "amplitude", sw),
-                r.number(term, "omega", sw),
-                r.number(term, "phase", sw, default=0.0),
-            )
-        )
-    return Disturbance(bias=bias, sinusoids=tuple(terms))
-
-
-def _noise(r: _Reader, table: dict[str, Any], where: str, dt: float) -> MeasurementNoise | None:
-    if not table:
-        return None
-    r.keys(table, ("sample_period", "variance"), where)
-    variance_table = r.table(table, "variance", where)
-    r.keys(variance_table, dynamics.STATE_NAMES, f"{where}variance.")
-    variance = {
-        k: r.number(variance_table, k, f"{where}variance.", minimum=0.0) for k in variance_table
-    }
-    period = r.number(table, "sample_period", where, positive=True)
-    if whole_multiple(period, dt) is None:
-        raise r.fail(
-            f"{where}sample_period", f"must be a whole multiple of dt = {dt:g} s, got {period:g} s"
-        )
-    return MeasurementNoise(variance, period)
-
-
-def _options(r: _Reader, name: str, table: object) -> dict[str, Any]:
-    """``[options.NAME]``: the controller's own settings (not its gains), by type and value."""
-    where = f"options.{name}"
-    if not isinstance(table, dict):
-        raise r.fail(
-            where, f"expected a table of option = value, got {type(table).__name__} {table!r}"
-        )
-    cls = controllers.REGISTRY[name][0]
-    defaults = {
-        f.name: f.default for f in dataclasses.fields(cls) if f.name not in ("gains", "name")
-    }
-    if not defaults and table:
-        raise r.fail(f"{where}.{next(iter(table))}", f"unknown key; {name} takes no options")
-    r.keys(table, tuple(defaults), f"{where}.")
-    for key in table:
-        if isinstance(defaults[key], bool):
-            r.flag(table, key, f"{where}.", default=bool(defaults[key]))
-        else:
-            r.text(table, key, f"{where}.")
-        try:
-            cls(**{key: table[key]})
-        except QuadtrackError as error:
-            raise r.rekeyed(where, cls, error) from None
-    return dict(table)
-
-
-def _spread_value(r: _Reader, table: dict[str, Any], key: str, where: str) -> FieldSpread:
-    value = table[key]
-    if isinstance(value, dict):
-        r.keys(value, DISTRIBUTIONS, f"{where}{key}.")
-        if len(value) != 1:
-            raise r.fail(f"{where}{key}", "give one of uniform = SIZE or normal = SD")
-        kind = next(iter(value))
-        return FieldSpread(r.number(value, kind, f"{where}{key}.", minimum=0.0), kind)
-    return FieldSpread(r.number(table, key, where, minimum=0.0))
-
-
-def _montecarlo(r: _Reader, table: dict[str, Any]) -> tuple[Spread, int, int]:
-    where = "montecarlo."
-    r.keys(table, ("runs", "chunk", "vehicle", "initial", "disturbance", "delay"), where)
-    runs = r.integer(
-        table, "runs", where, default=1000, minimum=1, maximum=(MAX_RUNS, "the largest campaign")
-    )
-    chunk = r.integer(table, "chunk", where, default=500, minimum=1)
-    if not table.keys() - {"runs", "chunk"}:
-        return DEFAULT_SPREAD, runs, chunk
-    vehicle_table = r.table(table, "vehicle", where)
-    r.keys(vehicle_table, PERTURBABLE, f"{where}vehicle.")
-    initial_table = r.table(table, "initial", where)
-    r.keys(initial_table, dynamics.STATE_NAMES, f"{where}initial.")
-    dist_table = r.table(table, "disturbance", where)
-    r.keys(dist_table, ("amplitude_pct", "phase"), f"{where}disturbance.")
-    zero = FieldSpread(0.0)
-    vehicle = {k: _spread_value(r, vehicle_table, k, f"{where}vehicle.") for k in vehicle_table}
-    amplitude = (
-        _spread_value(r, dist_table, "amplitude_pct", f"{where}disturbance.")
-        if "amplitude_pct" in dist_table
-        else zero
-    )
-    # Spread checks how far a spread may reach; one spread at a time names the key refused.
-    parts: dict[str, dict[str, Any]] = {
-        f"{where}vehicle.{k}": {"vehicle": {k: v}} for k, v in vehicle.items()
-    }
-    parts[f"{where}disturbance.amplitude_pct"] = {"amplitude_pct": amplitude}
-    for key, part in parts.items():
-        try:
-            Spread(**part)
-        except QuadtrackError as error:
-            raise r.fail(key, str(error)) from None
-    spread = Spread(
-        vehicle=vehicle,
-        initial={k: _spread_value(r, initial_table, k, f"{where}initial.") for k in initial_table},
-        amplitude_pct=amplitude,
-        phase=_spread_value(r, dist_table, "phase", f"{where}disturbance.")
-        if "phase" in dist_table
-        else zero,
-        delay=r.integer(table, "delay", where, default=0, minimum=0),
-    )
-    return spread, runs, chunk
-
-
-def _bounds(r: _Reader, table: dict[str, Any]) -> dict[str, dict[str, tuple[float, float]]]:
-    r.keys(table, tuple(controllers.REGISTRY), "tune.")
-    out: dict[str, dict[str, tuple[float, float]]] = {}
-    for name, gains in table.items():
-        if not isinstance(gains, dict):
-            raise r.fail(
-                f"tune.{name}",
-                f"expected a table of gain = [low, high], got {type(gains).__name__} {gains!r}",
-            )
-        fields = controllers.REGISTRY[name][1].__dataclass_fields__
-        r.keys(gains, tuple(fields), f"tune.{name}.")
-        out[name] = {}
-        for gain, pair in gains.items():
-            key = f"tune.{name}.{gain}"
-            if not (isinstance(pair, list) and len(pair) == 2):
-                raise r.fail(key, f"expected [low, high], got {pair!r}")
-            low = r.number({"low": pair[0]}, "low", f"{key}.", positive=True)
-            high = r.number({"high": pair[1]}, "high", f"{key}.", positive=True)
-            if not low < high:
-                raise r.fail(key, f"low must be < high, got [{low:g}, {high:g}]")
-            out[name][gain] = (low, high)
-    return out
 
 
 def parse(data: dict[str, Any], source: str) -> Scenario:
@@ -360,6 +61,60 @@ def parse(data: dict[str, Any], source: str) -> Scenario:
     r = _Reader(source)
     r.keys(data, TOP_KEYS, "")
     names = r.text(data, "name", "")
+    duration, dt, control_period, delay = _time_grid(r, data)
+    plant = r.text(data, "plant", "", default="euler", choices=plants.PLANTS)
+    record_every = _record_every(r, data, duration, dt)
+    chosen = _controllers(r, data)
+    position = r.flag(data, "position_control", "", default=True)
+    feedforward = r.flag(data, "feedforward", "", default=True)
+    reference = _path_or_reference(r, data)
+    x0 = tables.parse_initial(r, r.table(data, "initial", ""))
+    gains = tables.parse_gains(r, r.table(data, "gains", ""))
+    options = tables.parse_options(r, r.table(data, "options", ""))
+    cases = tables.parse_cases(r, data, dt)
+    spread, mc_runs, mc_chunk = tables.parse_montecarlo(r, r.table(data, "montecarlo", ""))
+    tracking = tables.parse_tracking(r, r.table(data, "tracking", ""), duration)
+    if "tracking" in data and "path" not in data:
+        raise r.fail(
+            "tracking",
+            "sets the tracking metrics of a [path], and this scenario has none (its "
+            "[[reference]] steps have the step metrics): remove [tracking], or fly a [path]",
+        )
+    scenario = Scenario(
+        name=names,
+        title=r.text(data, "title", "", default=names),
+        params=tables.parse_vehicle(r, r.table(data, "vehicle", "")),
+        initial_state=x0,
+        reference=reference,
+        duration=duration,
+        dt=dt,
+        integrator=r.text(data, "integrator", "", default="rk4", choices=tuple(SCHEMES)),
+        record_every=record_every,
+        control_period=control_period,
+        variant=r.text(data, "variant", "", default="coupled", choices=dynamics.VARIANTS),
+        plant=plant,
+        measurement_delay=delay,
+        seed=r.integer(data, "seed", "", default=0, minimum=0),
+        controllers=chosen,
+        gains=gains,
+        options=options,
+        position_control=position,
+        feedforward=feedforward,
+        tracking=tracking,
+        cases=cases,
+        spread=spread,
+        mc_runs=mc_runs,
+        mc_chunk=mc_chunk,
+        bounds=tables.parse_bounds(r, r.table(data, "tune", "")),
+        source=source,
+    )
+    _check_across_tables(r, scenario)
+    return scenario
+
+
+def _time_grid(r: _Reader, data: dict[str, Any]) -> tuple[float, float, float | None, int]:
+    """``duration``, ``dt`` and ``control_period`` [s], the first and last whole multiples of
+    ``dt``, and ``measurement_delay`` [control periods], at most the run's control periods."""
     duration = r.number(data, "duration", "", positive=True)
     dt = r.number(data, "dt", "", default=1e-3, positive=True)
     if duration / dt > 5e7:
@@ -385,7 +140,12 @@ def parse(data: dict[str, Any], source: str) -> Scenario:
                 "measurement_delay",
                 f"must be at most {samples} (the control periods of the run), got {delay}",
             )
-    plant = r.text(data, "plant", "", default="euler", choices=plants.PLANTS)
+    return duration, dt, control_period, delay
+
+
+def _record_every(r: _Reader, data: dict[str, Any], duration: float, dt: float) -> int:
+    """``record_every`` [steps], such that one run records at most
+    :data:`~quadtrack.codes.MAX_OUTPUT_BYTES`."""
     record_every = r.integer(data, "record_every", "", default=1, minimum=1)
     n_rec = round(duration / dt) // record_every + 1
     per_run = n_rec * (12 + 6 + 4 + 12) * 8
@@ -395,6 +155,11 @@ def parse(data: dict[str, Any], source: str) -> Scenario:
             f"one run would record {per_run / 2**30:.1f} GiB ({n_rec} samples); raise "
             f"record_every or dt (limit {MAX_OUTPUT_BYTES / 2**30:.0f} GiB)",
         )
+    return record_every
+
+
+def _controllers(r: _Reader, data: dict[str, Any]) -> tuple[str, ...]:
+    """``controllers``: the names of the controllers flown, each a registered one."""
     chosen = data.get("controllers", ["smc-bs"])
     if not isinstance(chosen, list) or not chosen or not all(isinstance(c, str) for c in chosen):
         raise r.fail(
@@ -408,88 +173,25 @@ def parse(data: dict[str, Any], source: str) -> Scenario:
                 "controllers",
                 f"unknown controller {name!r}; allowed: {', '.join(controllers.REGISTRY)}",
             )
-    position = r.flag(data, "position_control", "", default=True)
-    feedforward = r.flag(data, "feedforward", "", default=True)
+    return tuple(chosen)
+
+
+def _path_or_reference(r: _Reader, data: dict[str, Any]) -> Reference | Trajectory:
+    """What is flown: a ``[path]``, or ``[[reference]]`` steps (by default, none)."""
     if "path" in data and "reference" in data:
         raise r.fail("path", "a scenario has either [path] or [[reference]] entries, not both")
-    reference: Reference | Trajectory = (
-        _path(r, r.table(data, "path", ""))
-        if "path" in data
-        else _reference(r, r.tables(data, "reference", ""))
-    )
-    initial_table = r.table(data, "initial", "")
-    r.keys(initial_table, dynamics.STATE_NAMES, "initial.")
-    x0 = np.zeros(dynamics.N_STATES)
-    for key in initial_table:
-        x0[dynamics.STATE_NAMES.index(key)] = r.number(initial_table, key, "initial.")
-    gains_table = r.table(data, "gains", "")
-    r.keys(gains_table, tuple(controllers.REGISTRY), "gains.")
-    gains: dict[str, dict[str, Any]] = {}
-    for name in gains_table:
-        table = r.table(gains_table, name, "gains.", what="a table of gain = value")
-        gains_cls = controllers.REGISTRY[name][1]
-        r.keys(table, tuple(gains_cls.__dataclass_fields__), f"gains.{name}.")
+    if "path" in data:
+        return tables.parse_path(r, r.table(data, "path", ""))
+    return tables.parse_reference(r, r.tables(data, "reference", ""))
+
+
+def _check_across_tables(r: _Reader, scenario: Scenario) -> None:
+    """The checks that span tables, each refusal under the key that would fix it: a path's
+    thrust for the vehicle, the plant's variant and motor lag, and the reach of the file's
+    own Monte Carlo spreads."""
+    if isinstance(scenario.reference, Trajectory):
         try:
-            gains_cls(**table)
-        except QuadtrackError as error:
-            raise r.rekeyed(f"gains.{name}", gains_cls, error) from None
-        gains[name] = dict(table)
-    options_table = r.table(data, "options", "")
-    r.keys(options_table, tuple(controllers.REGISTRY), "options.")
-    options = {name: _options(r, name, table) for name, table in options_table.items()}
-    base_disturbance = _disturbance(r, r.table(data, "disturbance", ""), "disturbance.")
-    base_noise = _noise(r, r.table(data, "noise", ""), "noise.", dt)
-    cases = []
-    for k, case in enumerate(r.tables(data, "cases", "")):
-        where = f"cases[{k}]."
-        r.keys(case, ("name", "disturbance", "noise"), where)
-        cases.append(
-            Case(
-                r.text(case, "name", where),
-                _disturbance(r, r.table(case, "disturbance", where), f"{where}disturbance.")
-                or base_disturbance,
-                _noise(r, r.table(case, "noise", where), f"{where}noise.", dt) or base_noise,
-            )
-        )
-    spread, mc_runs, mc_chunk = _montecarlo(r, r.table(data, "montecarlo", ""))
-    tracking = _tracking(r, r.table(data, "tracking", ""), duration)
-    if "tracking" in data and "path" not in data:
-        raise r.fail(
-            "tracking",
-            "sets the tracking metrics of a [path], and this scenario has none (its "
-            "[[reference]] steps have the step metrics): remove [tracking], or fly a [path]",
-        )
-    scenario = Scenario(
-        name=names,
-        title=r.text(data, "title", "", default=names),
-        params=_vehicle(r, r.table(data, "vehicle", "")),
-        initial_state=x0,
-        reference=reference,
-        duration=duration,
-        dt=dt,
-        integrator=r.text(data, "integrator", "", default="rk4", choices=tuple(SCHEMES)),
-        record_every=record_every,
-        control_period=control_period,
-        variant=r.text(data, "variant", "", default="coupled", choices=dynamics.VARIANTS),
-        plant=plant,
-        measurement_delay=delay,
-        seed=r.integer(data, "seed", "", default=0, minimum=0),
-        controllers=tuple(chosen),
-        gains=gains,
-        options=options,
-        position_control=position,
-        feedforward=feedforward,
-        tracking=tracking,
-        cases=tuple(cases) or (Case(disturbance=base_disturbance, noise=base_noise),),
-        spread=spread,
-        mc_runs=mc_runs,
-        mc_chunk=mc_chunk,
-        bounds=_bounds(r, r.table(data, "tune", "")),
-        source=source,
-    )
-    if isinstance(reference, Trajectory):
-        try:
-            reference.check_thrust(scenario.params)
+            scenario.reference.check_thrust(scenario.params)
         except QuadtrackError as error:
             raise r.fail("path", str(error)) from None
     try:
@@ -497,10 +199,10 @@ def parse(data: dict[str, Any], source: str) -> Scenario:
     except QuadtrackError as error:
         raise r.fail("variant", str(error)) from None
     try:
-        plants.check_motors(scenario.plant, [scenario.params], dt, scenario.integrator)
+        plants.check_motors(scenario.plant, [scenario.params], scenario.dt, scenario.integrator)
     except QuadtrackError as error:
         raise r.fail("vehicle.tau_m", str(error)) from None
-    if spread is not DEFAULT_SPREAD:
+    if scenario.spread is not DEFAULT_SPREAD:
         # The file's own spreads, at their extremes; the default spread (no [montecarlo]
         # spreads given) is checked when a campaign starts (quadtrack.montecarlo).
         try:
@@ -508,7 +210,6 @@ def parse(data: dict[str, Any], source: str) -> Scenario:
         except QuadtrackError as error:
             key, _, rest = str(error).partition(": ")
             raise r.fail(key, rest) from None
-    return scenario
 
 
 def load(name_or_path: str | Path) -> Scenario:

@@ -1,0 +1,392 @@
+"""The tables of a scenario file, one parser each: ``[vehicle]``, ``[initial]``,
+``[[reference]]`` or ``[path]``, ``[tracking]``, ``[disturbance]``, ``[noise]``, ``[[cases]]``,
+``[gains]``, ``[options]``, ``[montecarlo]`` and ``[tune]``.
+
+Each takes the file's :class:`~quadtrack.scenarios.reader._Reader` and its table (the cases
+take the whole file: a case falls back on the file's ``[disturbance]`` and ``[noise]``), checks
+every key (an unknown key is refused by name) and builds what the table describes. The checks
+that span tables are :func:`quadtrack.scenarios.schema.parse`'s.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Any
+
+import numpy as np
+
+from quadtrack import controllers, dynamics
+from quadtrack._validate import whole_multiple
+from quadtrack.disturbances import Disturbance, MeasurementNoise, Sinusoid
+from quadtrack.errors import QuadtrackError, ScenarioError
+from quadtrack.params import QuadrotorParams
+from quadtrack.randomize import (
+    DEFAULT_SPREAD,
+    DISTRIBUTIONS,
+    MAX_RUNS,
+    PERTURBABLE,
+    FieldSpread,
+    Spread,
+)
+from quadtrack.references import (
+    CHANNELS,
+    SHAPES,
+    YAW_MODES,
+    Helix,
+    Lemniscate,
+    Reference,
+    Segment,
+    Takeoff,
+    Trajectory,
+    Waypoints,
+    Yaw,
+)
+from quadtrack.scenarios.model import Case, Tracking
+from quadtrack.scenarios.reader import _Reader
+
+PARAM_FIELDS = tuple(QuadrotorParams.__dataclass_fields__)
+
+
+def parse_vehicle(r: _Reader, table: dict[str, Any]) -> QuadrotorParams:
+    """``[vehicle]``: a preset and the fields it overrides."""
+    r.keys(table, ("preset", *PARAM_FIELDS), "vehicle.")
+    preset = r.text(
+        table, "preset", "vehicle.", default="paper", choices=QuadrotorParams.preset_names()
+    )
+    overrides = {k: r.number(table, k, "vehicle.") for k in table if k != "preset"}
+    try:
+        return QuadrotorParams.preset(preset, **overrides)
+    except QuadtrackError as error:
+        raise r.rekeyed("vehicle", QuadrotorParams, error) from None
+
+
+def parse_initial(r: _Reader, table: dict[str, Any]) -> np.ndarray:
+    """``[initial]``: the initial state, ``(12,)`` in eq. (5) order, zero where not given."""
+    r.keys(table, dynamics.STATE_NAMES, "initial.")
+    x0 = np.zeros(dynamics.N_STATES)
+    for key in table:
+        x0[dynamics.STATE_NAMES.index(key)] = r.number(table, key, "initial.")
+    return x0
+
+
+def parse_reference(r: _Reader, entries: list[dict[str, Any]]) -> Reference:
+    """``[[reference]]``: per channel, its initial value and its segments."""
+    initial: dict[str, float] = {}
+    segments: dict[str, list[Segment]] = {}
+    for n, entry in enumerate(entries):
+        where = f"reference[{n}]."
+        r.keys(entry, ("channel", "initial", "segments"), where)
+        channel = r.text(entry, "channel", where, choices=CHANNELS)
+        if channel in segments or channel in initial:
+            raise r.fail(f"{where}channel", f"{channel!r} is given twice")
+        if "initial" in entry:
+            initial[channel] = r.number(entry, "initial", where)
+        segs = []
+        for k, seg in enumerate(r.tables(entry, "segments", where)):
+            sw = f"{where}segments[{k}]."
+            r.keys(seg, ("start", "target", "duration", "shape"), sw)
+            shape = r.text(seg, "shape", sw, default="step", choices=SHAPES)
+            try:
+                segs.append(
+                    Segment(
+                        r.number(seg, "start", sw, minimum=0.0),
+                        r.number(seg, "target", sw),
+                        r.number(seg, "duration", sw, default=0.0, minimum=0.0),
+                        shape,
+                    )
+                )
+            except QuadtrackError as error:
+                raise r.rekeyed(sw.rstrip("."), Segment, error) from None
+        segments[channel] = segs
+    try:
+        return Reference(initial=initial, segments=segments)
+    except QuadtrackError as error:
+        raise r.fail("reference", str(error)) from None
+
+
+PATH_KEYS = {
+    "helix": ("radius", "angular_rate", "climb_rate", "center", "phase"),
+    "circle": ("radius", "angular_rate", "center", "phase"),
+    "lemniscate": ("length", "width", "period", "center", "tilt"),
+    "waypoints": ("points", "times", "max_speed", "stop"),
+}
+
+
+def parse_path(r: _Reader, table: dict[str, Any]) -> Trajectory:
+    """``[path]``: a path, its yaw profile and an optional take-off."""
+    kind = r.text(table, "type", "path.", choices=tuple(PATH_KEYS))
+    r.keys(table, ("type", "yaw", "takeoff", *PATH_KEYS[kind]), "path.")
+    shape: Helix | Lemniscate | Waypoints
+    try:
+        center = tuple(r.numbers(table, "center", "path.", length=3)) if "center" in table else None
+        if kind in ("helix", "circle"):
+            shape = Helix(
+                r.number(table, "radius", "path.", minimum=0.0),
+                r.number(table, "angular_rate", "path."),
+                r.number(table, "climb_rate", "path.", default=0.0) if kind == "helix" else 0.0,
+                center or (0.0, 0.0, 0.0),  # type: ignore[arg-type]
+                r.number(table, "phase", "path.", default=0.0),
+            )
+        elif kind == "lemniscate":
+            shape = Lemniscate(
+                r.number(table, "length", "path.", minimum=0.0),
+                r.number(table, "width", "path.", minimum=0.0),
+                r.number(table, "period", "path.", positive=True),
+                center or (0.0, 0.0, 0.0),  # type: ignore[arg-type]
+                r.number(table, "tilt", "path.", default=0.0),
+            )
+        else:
+            if not isinstance(table.get("points"), list):
+                raise r.fail("path.points", "missing (an array of [x, y, z] points is required)")
+            points = [
+                r.numbers({f"points[{k}]": p}, f"points[{k}]", "path.", length=3)
+                for k, p in enumerate(table["points"])
+            ]
+            if ("times" in table) == ("max_speed" in table):
+                raise r.fail("path", "give exactly one of times and max_speed for waypoints")
+            shape = Waypoints(
+                points,
+                times=r.numbers(table, "times", "path.") if "times" in table else None,
+                max_speed=(
+                    r.number(table, "max_speed", "path.", positive=True)
+                    if "max_speed" in table
+                    else None
+                ),
+                stop=r.flag(table, "stop", "path.", default=False),
+            )
+    except QuadtrackError as error:
+        if isinstance(error, ScenarioError):
+            raise
+        raise r.fail("path", str(error)) from None
+    yaw_table = r.table(table, "yaw", "path.")
+    r.keys(yaw_table, ("mode", "value", "rate", "min_speed"), "path.yaw.")
+    yaw = Yaw(
+        r.text(yaw_table, "mode", "path.yaw.", default="constant", choices=YAW_MODES),
+        r.number(yaw_table, "value", "path.yaw.", default=0.0),
+        r.number(yaw_table, "rate", "path.yaw.", default=0.0),
+        r.number(yaw_table, "min_speed", "path.yaw.", default=0.1, positive=True),
+    )
+    takeoff = None
+    if "takeoff" in table:
+        lead = r.table(table, "takeoff", "path.")
+        r.keys(lead, ("duration", "start"), "path.takeoff.")
+        start = r.numbers(lead, "start", "path.takeoff.", length=3) if "start" in lead else None
+        try:
+            takeoff = Takeoff(
+                r.number(lead, "duration", "path.takeoff.", positive=True),
+                None if start is None else (start[0], start[1], start[2]),
+            )
+        except QuadtrackError as error:
+            raise r.rekeyed("path.takeoff", Takeoff, error) from None
+    return Trajectory(shape, yaw, takeoff)
+
+
+def parse_tracking(r: _Reader, table: dict[str, Any], duration: float) -> Tracking:
+    """``[tracking]``: how the tracking metrics are computed."""
+    r.keys(table, ("transient", "tolerance"), "tracking.")
+    # 3 s, or half of a shorter run: a short run still has samples to measure.
+    default = min(3.0, duration / 2)
+    transient = r.number(table, "transient", "tracking.", default=default, minimum=0.0)
+    if transient >= duration:
+        raise r.fail(
+            "tracking.transient",
+            f"must be shorter than the duration ({duration:g} s), got {transient:g} s",
+        )
+    tolerance = r.number(table, "tolerance", "tracking.", default=0.1, positive=True)
+    return Tracking(transient, tolerance)
+
+
+def parse_disturbance(r: _Reader, table: dict[str, Any], where: str) -> Disturbance | None:
+    """``[disturbance]`` (or a case's, at key path ``where``): biases and sinusoids per
+    channel; ``None`` for an empty table."""
+    if not table:
+        return None
+    r.keys(table, ("bias", "sinusoids"), where)
+    bias_table = r.table(table, "bias", where)
+    r.keys(bias_table, CHANNELS, f"{where}bias.")
+    bias = {k: r.number(bias_table, k, f"{where}bias.") for k in bias_table}
+    terms = []
+    for k, term in enumerate(r.tables(table, "sinusoids", where)):
+        sw = f"{where}sinusoids[{k}]."
+        r.keys(term, ("channel", "amplitude", "omega", "phase"), sw)
+        terms.append(
+            Sinusoid(
+                r.text(term, "channel", sw, choices=CHANNELS),
+                r.number(term, "amplitude", sw),
+                r.number(term, "omega", sw),
+                r.number(term, "phase", sw, default=0.0),
+            )
+        )
+    return Disturbance(bias=bias, sinusoids=tuple(terms))
+
+
+def parse_noise(
+    r: _Reader, table: dict[str, Any], where: str, dt: float
+) -> MeasurementNoise | None:
+    """``[noise]`` (or a case's, at key path ``where``): variances per state, sampled every
+    ``sample_period`` (a whole multiple of ``dt`` [s]); ``None`` for an empty table."""
+    if not table:
+        return None
+    r.keys(table, ("sample_period", "variance"), where)
+    variance_table = r.table(table, "variance", where)
+    r.keys(variance_table, dynamics.STATE_NAMES, f"{where}variance.")
+    variance = {
+        k: r.number(variance_table, k, f"{where}variance.", minimum=0.0) for k in variance_table
+    }
+    period = r.number(table, "sample_period", where, positive=True)
+    if whole_multiple(period, dt) is None:
+        raise r.fail(
+            f"{where}sample_period", f"must be a whole multiple of dt = {dt:g} s, got {period:g} s"
+        )
+    return MeasurementNoise(variance, period)
+
+
+def parse_cases(r: _Reader, data: dict[str, Any], dt: float) -> tuple[Case, ...]:
+    """``[[cases]]``: the cases a file flies, each with its own ``disturbance`` and ``noise``
+    or, where it gives none, the file's ``[disturbance]`` and ``[noise]``; one case of those
+    when the file lists none. ``data`` is the whole file, ``dt`` its step [s]."""
+    base_disturbance = parse_disturbance(r, r.table(data, "disturbance", ""), "disturbance.")
+    base_noise = parse_noise(r, r.table(data, "noise", ""), "noise.", dt)
+    cases = []
+    for k, case in enumerate(r.tables(data, "cases", "")):
+        where = f"cases[{k}]."
+        r.keys(case, ("name", "disturbance", "noise"), where)
+        cases.append(
+            Case(
+                r.text(case, "name", where),
+                parse_disturbance(r, r.table(case, "disturbance", where), f"{where}disturbance.")
+                or base_disturbance,
+                parse_noise(r, r.table(case, "noise", where), f"{where}noise.", dt) or base_noise,
+            )
+        )
+    return tuple(cases) or (Case(disturbance=base_disturbance, noise=base_noise),)
+
+
+def parse_gains(r: _Reader, table: dict[str, Any]) -> dict[str, dict[str, Any]]:
+    """``[gains.NAME]``: the gains the file gives each controller (the others keep their
+    defaults), checked by the controller's gains dataclass."""
+    r.keys(table, tuple(controllers.REGISTRY), "gains.")
+    gains: dict[str, dict[str, Any]] = {}
+    for name in table:
+        values = r.table(table, name, "gains.", what="a table of gain = value")
+        gains_cls = controllers.REGISTRY[name][1]
+        r.keys(values, tuple(gains_cls.__dataclass_fields__), f"gains.{name}.")
+        try:
+            gains_cls(**values)
+        except QuadtrackError as error:
+            raise r.rekeyed(f"gains.{name}", gains_cls, error) from None
+        gains[name] = dict(values)
+    return gains
+
+
+def parse_options(r: _Reader, table: dict[str, Any]) -> dict[str, dict[str, Any]]:
+    """``[options]``: per controller, its own settings (not its gains)."""
+    r.keys(table, tuple(controllers.REGISTRY), "options.")
+    return {name: _controller_options(r, name, values) for name, values in table.items()}
+
+
+def _controller_options(r: _Reader, name: str, table: object) -> dict[str, Any]:
+    """``[options.NAME]``: one controller's own settings, checked by type and value."""
+    where = f"options.{name}"
+    if not isinstance(table, dict):
+        raise r.fail(
+            where, f"expected a table of option = value, got {type(table).__name__} {table!r}"
+        )
+    cls = controllers.REGISTRY[name][0]
+    defaults = {
+        f.name: f.default for f in dataclasses.fields(cls) if f.name not in ("gains", "name")
+    }
+    if not defaults and table:
+        raise r.fail(f"{where}.{next(iter(table))}", f"unknown key; {name} takes no options")
+    r.keys(table, tuple(defaults), f"{where}.")
+    for key in table:
+        if isinstance(defaults[key], bool):
+            r.flag(table, key, f"{where}.", default=bool(defaults[key]))
+        else:
+            r.text(table, key, f"{where}.")
+        try:
+            cls(**{key: table[key]})
+        except QuadtrackError as error:
+            raise r.rekeyed(where, cls, error) from None
+    return dict(table)
+
+
+def _spread_value(r: _Reader, table: dict[str, Any], key: str, where: str) -> FieldSpread:
+    value = table[key]
+    if isinstance(value, dict):
+        r.keys(value, DISTRIBUTIONS, f"{where}{key}.")
+        if len(value) != 1:
+            raise r.fail(f"{where}{key}", "give one of uniform = SIZE or normal = SD")
+        kind = next(iter(value))
+        return FieldSpread(r.number(value, kind, f"{where}{key}.", minimum=0.0), kind)
+    return FieldSpread(r.number(table, key, where, minimum=0.0))
+
+
+def parse_montecarlo(r: _Reader, table: dict[str, Any]) -> tuple[Spread, int, int]:
+    """``[montecarlo]``: the spread of a campaign's draws, its runs and its chunk size."""
+    where = "montecarlo."
+    r.keys(table, ("runs", "chunk", "vehicle", "initial", "disturbance", "delay"), where)
+    runs = r.integer(
+        table, "runs", where, default=1000, minimum=1, maximum=(MAX_RUNS, "the largest campaign")
+    )
+    chunk = r.integer(table, "chunk", where, default=500, minimum=1)
+    if not table.keys() - {"runs", "chunk"}:
+        return DEFAULT_SPREAD, runs, chunk
+    vehicle_table = r.table(table, "vehicle", where)
+    r.keys(vehicle_table, PERTURBABLE, f"{where}vehicle.")
+    initial_table = r.table(table, "initial", where)
+    r.keys(initial_table, dynamics.STATE_NAMES, f"{where}initial.")
+    dist_table = r.table(table, "disturbance", where)
+    r.keys(dist_table, ("amplitude_pct", "phase"), f"{where}disturbance.")
+    zero = FieldSpread(0.0)
+    vehicle = {k: _spread_value(r, vehicle_table, k, f"{where}vehicle.") for k in vehicle_table}
+    amplitude = (
+        _spread_value(r, dist_table, "amplitude_pct", f"{where}disturbance.")
+        if "amplitude_pct" in dist_table
+        else zero
+    )
+    # Spread checks how far a spread may reach; one spread at a time names the key refused.
+    parts: dict[str, dict[str, Any]] = {
+        f"{where}vehicle.{k}": {"vehicle": {k: v}} for k, v in vehicle.items()
+    }
+    parts[f"{where}disturbance.amplitude_pct"] = {"amplitude_pct": amplitude}
+    for key, part in parts.items():
+        try:
+            Spread(**part)
+        except QuadtrackError as error:
+            raise r.fail(key, str(error)) from None
+    spread = Spread(
+        vehicle=vehicle,
+        initial={k: _spread_value(r, initial_table, k, f"{where}initial.") for k in initial_table},
+        amplitude_pct=amplitude,
+        phase=_spread_value(r, dist_table, "phase", f"{where}disturbance.")
+        if "phase" in dist_table
+        else zero,
+        delay=r.integer(table, "delay", where, default=0, minimum=0),
+    )
+    return spread, runs, chunk
+
+
+def parse_bounds(r: _Reader, table: dict[str, Any]) -> dict[str, dict[str, tuple[float, float]]]:
+    """``[tune.NAME]``: each controller's search range ``[low, high]`` per gain."""
+    r.keys(table, tuple(controllers.REGISTRY), "tune.")
+    out: dict[str, dict[str, tuple[float, float]]] = {}
+    for name, gains in table.items():
+        if not isinstance(gains, dict):
+            raise r.fail(
+                f"tune.{name}",
+                f"expected a table of gain = [low, high], got {type(gains).__name__} {gains!r}",
+            )
+        fields = controllers.REGISTRY[name][1].__dataclass_fields__
+        r.keys(gains, tuple(fields), f"tune.{name}.")
+        out[name] = {}
+        for gain, pair in gains.items():
+            key = f"tune.{name}.{gain}"
+            if not (isinstance(pair, list) and len(pair) == 2):
+                raise r.fail(key, f"expected [low, high], got {pair!r}")
+            low = r.number({"low": pair[0]}, "low", f"{key}.", positive=True)
+            high = r.number({"high": pair[1]}, "high", f"{key}.", positive=True)
+            if not low < high:
+                raise r.fail(key, f"low must be < high, got [{low:g}, {high:g}]")
+            out[name][gain] = (low, high)
+    return out
