@@ -109,6 +109,29 @@ def test_batch_equals_single_runs(params: qt.QuadrotorParams) -> None:
         np.testing.assert_allclose(batch.inputs[k], single.inputs, rtol=0, atol=1e-12)
 
 
+@pytest.mark.parametrize("plant", ["euler", "rigid-body"])
+def test_a_batch_mixes_limited_and_unlimited_rotors(
+    params: qt.QuadrotorParams, tilted: np.ndarray, plant: str
+) -> None:
+    # Rotor limits are the vehicle's run-time flag: one loop runs both kinds of vehicle, and
+    # each batch member is its own run, bit for bit, with the limit engaged only where set.
+    hover = math.sqrt(params.m * params.g / (4 * params.b))
+    limited = replace(params, omega_min=0.0, omega_max=1.2 * hover)
+    vehicles = [limited, params, params, limited, params]
+    kw = dict(initial_state=tilted, duration=0.5, record_every=10, nominal=params, plant=plant)
+    batch = qt.simulate(PD(), params=vehicles, **kw)
+    for k, vehicle in enumerate(vehicles):
+        single = qt.simulate(PD(), params=vehicle, **kw)
+        np.testing.assert_array_equal(batch.state[k], single.state)
+        np.testing.assert_array_equal(batch.rotor_speeds[k], single.rotor_speeds)
+        hit = bool(batch.events[k] & codes.ROTOR_LIMIT)
+        assert hit == (vehicle is limited)
+        if vehicle is limited:
+            assert batch.rotor_speeds[k].max() <= 1.2 * hover * (1 + 1e-12)
+        else:
+            assert batch.rotor_speeds[k].max() > 1.2 * hover
+
+
 def test_batch_result_does_not_depend_on_threads(params: qt.QuadrotorParams) -> None:
     x0 = np.zeros((200, 12))
     x0[:, 0] = np.linspace(-0.4, 0.4, 200)

@@ -259,9 +259,6 @@ PYTHON_TRIGGERS: dict[str, Callable[[], object]] = {
     "disturbance[0]; only amplitudes, phases and biases may differ between runs": _two_structures,
     "QuadrotorParams.FIELD must be > 0, got VALUE":
         lambda: qt.QuadrotorParams.preset("paper", m=-1.0),
-    "params: either every vehicle of a batch has rotor limits or none has (omega_min/omega_max)":
-        lambda: qt.simulate(PD(), params=[qt.QuadrotorParams.preset("paper"),
-                                          qt.QuadrotorParams.preset("paper", omega_max=900.0)]),
     "reference must be a Reference or a Trajectory, got TYPE":
         lambda: qt.simulate(PD(), reference=3),  # type: ignore[arg-type]
     "Waypoints takes exactly one of times and max_speed":

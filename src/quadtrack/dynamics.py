@@ -122,7 +122,7 @@ def derivatives(
     out = np.empty_like(xs)
     from quadtrack.kernels import model
 
-    plant = model.DERIVATIVES[variant, params.has_rotor_limits]
+    plant = model.DERIVATIVES[variant]
     model.derivative_rows(plant, xs, us, coefficients(params), ds, out)
     return out.reshape((*lead, N_STATES))
 
@@ -148,7 +148,7 @@ def mix(inputs: object, params: QuadrotorParams) -> np.ndarray:
     out = np.empty((rows.shape[0], 8))
     from quadtrack.kernels import model
 
-    model.actuate_rows(rows, coefficients(params), params.has_rotor_limits, out)
+    model.actuate_rows(rows, coefficients(params), out)
     return out[:, 4:].reshape(u.shape)
 
 

@@ -37,8 +37,9 @@ from quadtrack.params import QuadrotorParams
     C_WMAX,
     C_INV_TAU,
     C_LAG,
-) = range(24)
-N_COEFFICIENTS = 24
+    C_LIMITED,
+) = range(25)
+N_COEFFICIENTS = 25
 
 
 def coefficients(params: QuadrotorParams) -> np.ndarray:
@@ -55,8 +56,10 @@ def coefficients(params: QuadrotorParams) -> np.ndarray:
         Derived coefficients: ``a1 = (Iy - Iz)/Ix``, ``a2 = Jr/Ix``, ``a3 = (Iz - Ix)/Iy``,
         ``a4 = Jr/Iy``, ``a5 = (Ix - Iy)/Iz``, input gains ``l/Ix``, ``l/Iy``, ``1/Iz``, drag rates
         ``K1 l/Ix`` ... ``K6 l/m`` [1/s], reciprocals and the squared rotor limits
-        (``[0, inf)`` without limits), and the motors' ``1/tau_m`` [1/s] and lag flag (1 with a
-        lag, else 0; both 0 for instant rotors).
+        (``[0, inf)`` without limits), the motors' ``1/tau_m`` [1/s] and lag flag (1 with a
+        lag, else 0; both 0 for instant rotors), and the rotor-limit flag (1 when the rotors are
+        limited, else 0: a run-time choice, so limited and unlimited vehicles share one compiled
+        loop).
     """
     p = params
     w_min = 0.0 if p.omega_min is None else p.omega_min**2
@@ -86,6 +89,7 @@ def coefficients(params: QuadrotorParams) -> np.ndarray:
     c[C_WMAX] = w_max
     c[C_INV_TAU] = 1.0 / p.tau_m if p.tau_m > 0.0 else 0.0
     c[C_LAG] = 1.0 if p.tau_m > 0.0 else 0.0
+    c[C_LIMITED] = 1.0 if p.has_rotor_limits else 0.0
     return c
 
 

@@ -175,8 +175,7 @@ def rigid_body_derivative(states: object, inputs: object, params: QuadrotorParam
     if us.shape[0] != xs.shape[0]:
         raise ConfigurationError(f"inputs has {us.shape[0]} rows for {xs.shape[0]} states")
     out = np.empty_like(xs)
-    plant = rigid_body.limited if params.has_rotor_limits else rigid_body.free
-    rigid_body.derivative_rows(plant, xs, us, coefficients(params), out)
+    rigid_body.derivative_rows(rigid_body.derivative, xs, us, coefficients(params), out)
     return out
 
 

@@ -4,8 +4,9 @@ Runs (vehicles) are processed in blocks of ``B`` lanes held in structure-of-arra
 work buffer (row ``r`` of lane ``j`` at ``w[r * B + j]``). ``B`` is a compile-time constant (one
 entry point per block size: :func:`run_single` with 1 lane, :func:`run_batch` with
 :data:`~quadtrack.codes.BLOCK`), so LLVM vectorises every loop over lanes; the model and
-the laws are branch-free and free of libm calls (:mod:`quadtrack.kernels.trig`), so those loops
-run four vehicles per AVX2 instruction.
+the laws are free of libm calls (:mod:`quadtrack.kernels.trig`) and their few branches (the
+vehicle's rotor-limit flag, a law's switches) are if-converted to selects, so those loops run
+four vehicles per AVX2 instruction.
 
 Each lane's whole Runge-Kutta step is one call of an integrator (:func:`rk4`, :func:`rk2`,
 :func:`euler`) whose stage values are tuples, so they live in registers: per lane and step the
@@ -64,7 +65,7 @@ from quadtrack.codes import (
     UNSTABLE,
 )
 from quadtrack.kernels import entry, internal, passing
-from quadtrack.kernels.lanes import at, axpy, lane6, lane12, lane24, probe, rk4_sum, store
+from quadtrack.kernels.lanes import at, axpy, lane6, lane12, lane25, probe, rk4_sum, store
 from quadtrack.kernels.model import rotor_limit_exceeded, vehicle_tuple
 from quadtrack.kernels.plants import NAMES, Plant
 from quadtrack.kernels.trig import sincos
@@ -74,7 +75,7 @@ NP = 18  # rows for the plant's state: the widest plant's (the rigid body)
 NM = 12  # controller memory slots (continuous states integrated with the plant)
 NU = 6  # command width: U1..U4, u_x, u_y
 NA = 8  # what the rotors realise: applied U1..U4 and the rotor speeds
-NC = 24  # vehicle coefficients (quadtrack.layout.coefficients)
+NC = 25  # vehicle coefficients (quadtrack.layout.coefficients)
 ZERO_COMMAND = (0.0,) * NU
 ZERO_RATE = (0.0,) * NM
 ZERO_NOISE = (0.0,) * NX
@@ -267,7 +268,7 @@ def sampled_command(law, plant, noisy, own_vehicles, w, B, t, ref, gains, shared
                 store(ring, NX * ((sample + s) % depth), j, B, ym)
             back = (sample + depth - delays[base + j]) % depth
             ym = lane12(ring, NX * back, j, B)
-        c = lane24(w, C_ROW, j, B) if own_vehicles() else shared
+        c = lane25(w, C_ROW, j, B) if own_vehicles() else shared
         u, mr = law(t, ym, ref, gains, lane12(w, X_ROW + NP, j, B))
         _, a = plant.derivative(y, u, c)
         store(w, HU_ROW, j, B, u)
@@ -312,7 +313,7 @@ def continuous_step(  # type: ignore[no-untyped-def]  # pragma: no cover - compi
         y = plant.state(w, X_ROW, j, B)
         ym = plant.recall(w, X_ROW, YM_ROW, j, B)
         m = lane12(w, X_ROW + NP, j, B)
-        c = lane24(w, C_ROW, j, B) if own_vehicles() else shared
+        c = lane25(w, C_ROW, j, B) if own_vehicles() else shared
         nz = lane12(w, NZ_ROW, j, B) if noisy() else ZERO_NOISE
         held = (gains, c, nz, ZERO_COMMAND, ZERO_RATE)
         y_next, m_next, u, a = integrator(
@@ -353,7 +354,7 @@ def held_step(  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
     for j in range(B):
         y = plant.state(w, X_ROW, j, B)
         m = lane12(w, X_ROW + NP, j, B)
-        c = lane24(w, C_ROW, j, B) if own_vehicles() else shared
+        c = lane25(w, C_ROW, j, B) if own_vehicles() else shared
         held = (gains, c, ZERO_NOISE, lane6(w, HU_ROW, j, B), lane12(w, HM_ROW, j, B))
         y_next, m_next, _, a = integrator(
             law, plant, noisy, memory, False, ts, dt, y, ZERO_NOISE, m, refs,

@@ -301,11 +301,6 @@ def _check(controller: Controller | Callable[..., Any], **kw: Any) -> _Job:
             "measurement_delay needs sampled control: set control_period (the delay counts "
             "control periods)"
         )
-    if len({p.has_rotor_limits for p in vehicles}) > 1:
-        raise ConfigurationError(
-            "params: either every vehicle of a batch has rotor limits or none has "
-            "(omega_min/omega_max)"
-        )
     reference = kw["reference"] or Reference()
     if not isinstance(reference, Reference | Trajectory):
         raise ConfigurationError(
@@ -484,7 +479,7 @@ def _entry(job: _Job, layout: _Layout) -> Callable[..., Any]:
     ctrl = job.controller
     entry = kernel.loop(
         ctrl.law,
-        PLANTS[job.plant, job.variant, job.vehicles[0].has_rotor_limits],
+        PLANTS[job.plant, job.variant],
         kernel.INTEGRATORS[job.tableau.name],
         "sampled" if job.hold > 0 else "continuous",
         memory=ctrl.memory_size > 0,

@@ -50,9 +50,9 @@ def lane18(w, row, j, B):  # type: ignore[no-untyped-def]  # pragma: no cover - 
 
 
 @internal
-def lane24(w, row, j, B):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
-    """Rows ``[row, row + 24)`` of lane ``j`` (a vehicle's coefficients)."""
-    return (*lane12(w, row, j, B), *lane12(w, row + 12, j, B))
+def lane25(w, row, j, B):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+    """Rows ``[row, row + 25)`` of lane ``j`` (a vehicle's coefficients)."""
+    return (*lane12(w, row, j, B), *lane12(w, row + 12, j, B), w[at(row + 24, j, B)])
 
 
 def store(w: Any, row: int, j: int, B: int, v: tuple[float, ...]) -> None:

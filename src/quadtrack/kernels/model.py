@@ -1,9 +1,10 @@
 """The quadrotor model of :mod:`quadtrack.dynamics`, compiled: mixer, rotors, state derivative.
 
 The vehicle arrives as the coefficient tuple of :func:`quadtrack.layout.coefficients`. The
-model variant and whether the rotors are limited are compile-time choices: each combination is
-a function of its own (:data:`DERIVATIVES`), so a compiled loop evaluates only the branch it runs
-instead of both sides of a per-vehicle flag.
+model variant is a compile-time choice: each variant is a function of its own
+(:data:`DERIVATIVES`). Whether the rotors are limited is the vehicle's ``C_LIMITED`` flag, read
+at run time: one branch per lane and step (if-converted to a select where LLVM vectorises the
+lanes), where a compile-time choice doubled the loops a command compiles.
 """
 
 from __future__ import annotations
@@ -33,6 +34,7 @@ from quadtrack.layout import (
     C_INV_B,
     C_INV_D,
     C_INV_M,
+    C_LIMITED,
     C_WMAX,
     C_WMIN,
 )
@@ -74,7 +76,7 @@ def rotor_limit_exceeded(u, c):  # type: ignore[no-untyped-def]  # pragma: no co
 
 
 @inline
-def actuate(u, c, limited):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+def actuate(u, c):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
     """Realise a command through the four rotors.
 
     Parameters
@@ -82,9 +84,8 @@ def actuate(u, c, limited):  # type: ignore[no-untyped-def]  # pragma: no cover 
     u : tuple of float, length >= 4
         Commanded ``(U1, U2, U3, U4, ...)`` [N, N, N, N m].
     c : tuple of float
-        Vehicle coefficients.
-    limited : bool
-        Compile-time constant: whether the rotors are limited to ``[omega_min, omega_max]``.
+        Vehicle coefficients; ``c[C_LIMITED]`` says whether the rotors are limited to
+        ``[omega_min, omega_max]``.
 
     Returns
     -------
@@ -101,7 +102,7 @@ def actuate(u, c, limited):  # type: ignore[no-untyped-def]  # pragma: no cover 
     w2 = min(max(w2, lo), hi)
     w3 = min(max(w3, lo), hi)
     w4 = min(max(w4, lo), hi)
-    if limited:
+    if c[C_LIMITED] != 0.0:
         b = c[C_B]
         d = c[C_D]
         applied = (b * (w1 + w2 + w3 + w4), b * (w4 - w2), b * (w3 - w1), d * (w1 - w2 + w3 - w4))
@@ -112,7 +113,7 @@ def actuate(u, c, limited):  # type: ignore[no-untyped-def]  # pragma: no cover 
 
 
 @inline
-def derivative(x, u, c, literal, limited):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+def derivative(x, u, c, literal):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
     """Time derivative of the state (eq. 3 corrected), without external disturbance.
 
     Parameters
@@ -123,8 +124,8 @@ def derivative(x, u, c, literal, limited):  # type: ignore[no-untyped-def]  # pr
         Command ``(U1, U2, U3, U4, u_x, u_y)``; ``u_x, u_y`` are read only by the literal model.
     c : tuple of float
         Vehicle coefficients.
-    literal, limited : bool
-        Compile-time constants: the paper-literal variant; limited rotors (:func:`actuate`).
+    literal : bool
+        Compile-time constant: the paper-literal variant.
 
     Returns
     -------
@@ -133,7 +134,7 @@ def derivative(x, u, c, literal, limited):  # type: ignore[no-untyped-def]  # pr
     tuple of 8 float
         What :func:`actuate` realised: applied inputs and rotor speeds.
     """
-    a = actuate(u, c, limited)
+    a = actuate(u, c)
     u1, u2, u3, u4 = a[0], a[1], a[2], a[3]
     omega_r = -a[4] + a[5] - a[6] + a[7]
     dphi, dtheta, dpsi = x[1], x[3], x[5]
@@ -157,45 +158,29 @@ def derivative(x, u, c, literal, limited):  # type: ignore[no-untyped-def]  # pr
     return (x[1], ddphi, x[3], ddtheta, x[5], ddpsi, x[7], ddz, x[9], ddx, x[11], ddy), a
 
 
-# The four Euler plants: (variant, rotor limits) fixed at compile time.
+# The two Euler plants: the variant fixed at compile time.
 @inline
 def coupled(x, u, c):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
-    """:func:`derivative` of the coupled model, rotors unlimited."""
-    return derivative(x, u, c, False, False)
-
-
-@inline
-def coupled_limited(x, u, c):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
-    """:func:`derivative` of the coupled model, rotors limited."""
-    return derivative(x, u, c, False, True)
+    """:func:`derivative` of the coupled model."""
+    return derivative(x, u, c, False)
 
 
 @inline
 def literal(x, u, c):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
-    """:func:`derivative` of the paper-literal model, rotors unlimited."""
-    return derivative(x, u, c, True, False)
+    """:func:`derivative` of the paper-literal model."""
+    return derivative(x, u, c, True)
 
 
-@inline
-def literal_limited(x, u, c):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
-    """:func:`derivative` of the paper-literal model, rotors limited."""
-    return derivative(x, u, c, True, True)
-
-
-DERIVATIVES = {
-    ("coupled", False): coupled,
-    ("coupled", True): coupled_limited,
-    ("paper-literal", False): literal,
-    ("paper-literal", True): literal_limited,
-}
+DERIVATIVES = {"coupled": coupled, "paper-literal": literal}
 
 
 @inline
 def vehicle_tuple(a):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
-    """The first 24 entries of ``a`` (one vehicle's coefficients) as a tuple."""
+    """The first 25 entries of ``a`` (one vehicle's coefficients) as a tuple."""
     return (
         a[0], a[1], a[2], a[3], a[4], a[5], a[6], a[7], a[8], a[9], a[10], a[11],
         a[12], a[13], a[14], a[15], a[16], a[17], a[18], a[19], a[20], a[21], a[22], a[23],
+        a[24],
     )  # fmt: skip
 
 
@@ -215,11 +200,11 @@ def derivative_rows(plant, states, commands, coef, disturbance, out):  # type: i
 
 
 @entry
-def actuate_rows(commands, coef, limited, out):  # type: ignore[no-untyped-def]  # pragma: no cover
+def actuate_rows(commands, coef, out):  # type: ignore[no-untyped-def]  # pragma: no cover
     """``out[n] = actuate(commands[n])``: applied inputs and rotor speeds."""
     c = vehicle_tuple(coef)
     for n in range(commands.shape[0]):
         v = commands[n]
-        a = actuate((v[0], v[1], v[2], v[3]), c, limited)
+        a = actuate((v[0], v[1], v[2], v[3]), c)
         for i in range(8):
             out[n, i] = a[i]

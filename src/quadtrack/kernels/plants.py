@@ -97,16 +97,11 @@ def _rigid(derivative: object) -> Plant:
     )  # fmt: skip
 
 
-# (plant, model variant, rotor limits) -> Plant; the rigid body has the coupled variant only.
+# (plant, model variant) -> Plant; the rigid body has the coupled variant only. Rotor limits are
+# the vehicle's run-time flag (quadtrack.layout.C_LIMITED), not a plant of their own.
 PLANTS = {
-    ("euler", "coupled", False): _euler(model.coupled),
-    ("euler", "coupled", True): _euler(model.coupled_limited),
-    ("euler", "paper-literal", False): _euler(model.literal),
-    ("euler", "paper-literal", True): _euler(model.literal_limited),
-    ("rigid-body", "coupled", False): _rigid(rigid_body.free),
-    ("rigid-body", "coupled", True): _rigid(rigid_body.limited),
+    ("euler", "coupled"): _euler(model.coupled),
+    ("euler", "paper-literal"): _euler(model.literal),
+    ("rigid-body", "coupled"): _rigid(rigid_body.derivative),
 }
-NAMES = {
-    plant: f"{name}_{variant}{'_limited' if limited else ''}".replace("-", "_")
-    for (name, variant, limited), plant in PLANTS.items()
-}
+NAMES = {plant: f"{name}_{variant}".replace("-", "_") for (name, variant), plant in PLANTS.items()}

@@ -71,6 +71,7 @@ from quadtrack.layout import (
     C_INV_M,
     C_INV_TAU,
     C_LAG,
+    C_LIMITED,
 )
 
 _TWO_PI = 2.0 * math.pi
@@ -95,7 +96,7 @@ def _signed_root(x):  # type: ignore[no-untyped-def]  # pragma: no cover - compi
 
 
 @inline
-def derivative(y, u, c, limited):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+def derivative(y, u, c):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
     """Time derivative of the rigid-body state (module docstring), without disturbance.
 
     Parameters
@@ -105,9 +106,8 @@ def derivative(y, u, c, limited):  # type: ignore[no-untyped-def]  # pragma: no 
     u : tuple of 6 float
         Command ``(U1, U2, U3, U4, ...)`` [N, N, N, N m].
     c : tuple of float
-        Vehicle coefficients.
-    limited : bool
-        Compile-time constant: rotor speeds clipped to ``[omega_min, omega_max]``.
+        Vehicle coefficients (``c[C_LIMITED]``: rotor speeds clipped to
+        ``[omega_min, omega_max]``).
 
     Returns
     -------
@@ -116,10 +116,10 @@ def derivative(y, u, c, limited):  # type: ignore[no-untyped-def]  # pragma: no 
     tuple of 8 float
         What the rotors realise: applied ``(U1, U2, U3, U4)`` and rotor speeds [rad/s].
     """
-    cmd = actuate(u, c, limited)
+    cmd = actuate(u, c)
     # The lagged rotors' commanded speeds: with limits, the clipped ones `actuate` realises;
     # without, signed, so that unlimited rotors realise any command.
-    if limited:
+    if c[C_LIMITED] != 0.0:
         g1, g2, g3, g4 = cmd[4], cmd[5], cmd[6], cmd[7]
     else:
         q1, q2, q3, q4 = rotor_squares(u, c)
@@ -166,18 +166,6 @@ def derivative(y, u, c, limited):  # type: ignore[no-untyped-def]  # pragma: no 
         0.0,
     )  # fmt: skip
     return f, (u1, u2, u3, u4, o1, o2, o3, o4)
-
-
-@inline
-def free(y, u, c):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
-    """:func:`derivative` with unlimited rotors."""
-    return derivative(y, u, c, False)
-
-
-@inline
-def limited(y, u, c):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
-    """:func:`derivative` with rotors limited to ``[omega_min, omega_max]``."""
-    return derivative(y, u, c, True)
 
 
 @inline
