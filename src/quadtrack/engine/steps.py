@@ -1,0 +1,218 @@
+"""One step of a block of lanes, in each control mode, and what it notes per lane.
+
+A control mode is a pair of passes over the block (:data:`CONTROL_MODES`): a command pass at
+each sample time (the law at ``(t_n, x_n)``, held over the period) and a step pass (one
+integration step of every lane). Continuous control has no command pass: the law runs at every
+stage of the step. Both passes note the command's events and the next state's health in the
+work buffer (:mod:`quadtrack.engine.rows`), where the loop reads them.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from quadtrack.codes import ROTOR_LIMIT, THRUST_COS_FLOOR, THRUST_SINGULAR, TILT_DOMAIN
+from quadtrack.engine.rows import (
+    C_ROW,
+    D_ROW,
+    DL_ROW,
+    EV_ROW,
+    FLAG_ROW,
+    HA_ROW,
+    HM_ROW,
+    HU_ROW,
+    NP,
+    NX,
+    NZ_ROW,
+    X_ROW,
+    XN_ROW,
+    YM_ROW,
+    YMN_ROW,
+    ZERO_COMMAND,
+    ZERO_DISTURBANCE,
+    ZERO_NOISE,
+    ZERO_RATE,
+)
+from quadtrack.kernels import internal, passing
+from quadtrack.kernels.lanes import at, axpy, lane6, lane12, lane25, probe, store
+from quadtrack.kernels.model import rotor_limit_exceeded
+from quadtrack.kernels.trig import sincos
+
+
+@internal
+def _command_events(ym, u, c):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+    """Event bits of command ``u`` at measured state ``ym``: U1's divisor, the tilt inversion's
+    asin domain (``u_x² + u_y² > 1``), the rotors' range."""
+    _, c_phi = sincos(ym[0])
+    _, c_theta = sincos(ym[2])
+    ev = THRUST_SINGULAR if c_phi * c_theta < THRUST_COS_FLOOR else 0
+    ev += TILT_DOMAIN if u[4] * u[4] + u[5] * u[5] > 1.0 else 0
+    ev += ROTOR_LIMIT if rotor_limit_exceeded(u, c) else 0
+    return ev
+
+
+@internal
+def _health(y, ym, bound, runaway):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+    """0 for a healthy plant state ``y`` measuring ``ym``; NaN when a value of ``y`` is not
+    finite (:func:`~quadtrack.kernels.lanes.probe`), else 1 when the tilt left the envelope
+    plus 2 when a measured state ran away beyond ``runaway``."""
+    largest = 0.0
+    for i in range(NX):
+        largest = max(largest, abs(ym[i]))
+    tilt = max(abs(ym[0]), abs(ym[2]))
+    return (1.0 if tilt >= bound else 0.0) + (2.0 if largest > runaway else 0.0) + probe(y)
+
+
+@internal
+def disturbance_rows(w, trig, terms, d_row, B):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+    """Rows ``[d_row, d_row + 6)`` = each lane's disturbance accelerations at a stage time.
+
+    Lane coefficients at ``DL_ROW``: 6 bias rows, then per sinusoid ``i`` the rows ``P_i`` and
+    ``Q_i`` of ``A sin(w t + phi) = P sin(w t) + Q cos(w t)`` (``P = A cos phi``,
+    ``Q = A sin phi``; :func:`quadtrack.disturbances.lane_table`); ``trig[i]`` holds
+    ``(sin(w_i t), cos(w_i t))``, computed once per simulation, so a lane's own amplitude and
+    phase cost two multiply-adds.
+    """
+    for i in range(6 * B):
+        w[at(d_row, i, B)] = w[at(DL_ROW, i, B)]
+    for i in range(terms.shape[0]):
+        s_i = trig[i, 0]
+        c_i = trig[i, 1]
+        dst = at(d_row + np.int64(terms[i, 0]), 0, B)
+        p = at(DL_ROW + 6 + 2 * i, 0, B)
+        q = at(DL_ROW + 7 + 2 * i, 0, B)
+        for j in range(B):
+            w[dst + j] += w[p + j] * s_i + w[q + j] * c_i
+
+
+@passing
+def no_command(law, plant, noisy, own_vehicles, w, B, t, ref, gains, shared, sensors):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+    """Continuous control: the law runs inside the step (:func:`continuous_step`)."""
+
+
+@passing
+def sampled_command(law, plant, noisy, own_vehicles, w, B, t, ref, gains, shared, sensors):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+    """The law at ``(t_n, x_n)``: the command and memory rate held over the period.
+
+    ``sensors`` is ``(ring, sample, delays, base)``. With a measurement delay the measurements
+    pass through ``ring``, a buffer of the last ``depth`` samples per lane (slot ``s``, row
+    ``i`` at row ``12 s + i``): sample ``n`` is stored at slot ``n % depth`` and lane ``j``
+    reads the one ``delays[base + j]`` samples older. The first sample fills every slot: before
+    a delayed measurement exists the sensor repeats its first.
+    """
+    ring, sample, delays, base = sensors
+    depth = ring.shape[0] // (NX * B)
+    for j in range(B):
+        y = plant.state(w, X_ROW, j, B)
+        ym = plant.recall(w, X_ROW, YM_ROW, j, B)
+        ym = axpy(ym, 1.0, lane12(w, NZ_ROW, j, B)) if noisy() else ym
+        if depth > 1:
+            for s in range(depth if sample == 0 else 1):
+                store(ring, NX * ((sample + s) % depth), j, B, ym)
+            back = (sample + depth - delays[base + j]) % depth
+            ym = lane12(ring, NX * back, j, B)
+        c = lane25(w, C_ROW, j, B) if own_vehicles() else shared
+        u, mr = law(t, ym, ref, gains, lane12(w, X_ROW + NP, j, B))
+        _, a = plant.derivative(y, u, c)
+        store(w, HU_ROW, j, B, u)
+        store(w, HM_ROW, j, B, mr)
+        store(w, HA_ROW, j, B, a)
+        w[at(EV_ROW, j, B)] = _command_events(ym, u, c) | plant.events(y)
+
+
+@passing
+def _stage_disturbances(disturbed, w, j, B):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+    """The lane's disturbance accelerations at each stage (zero when there are none)."""
+    if not disturbed():
+        return (ZERO_DISTURBANCE, ZERO_DISTURBANCE, ZERO_DISTURBANCE, ZERO_DISTURBANCE)
+    return (
+        lane6(w, D_ROW, j, B), lane6(w, D_ROW + 6, j, B),
+        lane6(w, D_ROW + 12, j, B), lane6(w, D_ROW + 18, j, B),
+    )  # fmt: skip
+
+
+@passing
+def continuous_step(  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+    law,
+    plant,
+    integrator,
+    memory,
+    noisy,
+    own_vehicles,
+    disturbed,
+    w,
+    B,
+    ts,
+    refs,
+    gains,
+    shared,
+    dt,
+    bound,
+    runaway,
+):
+    """One step of every lane with the law at every stage; its stage-0 command and events are
+    those at ``t_n``."""
+    for j in range(B):
+        y = plant.state(w, X_ROW, j, B)
+        ym = plant.recall(w, X_ROW, YM_ROW, j, B)
+        m = lane12(w, X_ROW + NP, j, B)
+        c = lane25(w, C_ROW, j, B) if own_vehicles() else shared
+        nz = lane12(w, NZ_ROW, j, B) if noisy() else ZERO_NOISE
+        held = (gains, c, nz, ZERO_COMMAND, ZERO_RATE)
+        y_next, m_next, u, a = integrator(
+            law, plant, noisy, memory, True, ts, dt, y, ym, m, refs,
+            _stage_disturbances(disturbed, w, j, B), held,
+        )  # fmt: skip
+        y_next, ym_next = plant.settle(y_next)
+        store(w, XN_ROW, j, B, y_next)
+        store(w, XN_ROW + NP, j, B, m_next)
+        plant.keep(w, YMN_ROW, j, B, ym_next)
+        store(w, HU_ROW, j, B, u)
+        store(w, HA_ROW, j, B, a)
+        ym = axpy(ym, 1.0, nz) if noisy() else ym
+        w[at(EV_ROW, j, B)] = _command_events(ym, u, c) | plant.events(y)
+        w[at(FLAG_ROW, j, B)] = _health(y_next, ym_next, bound, runaway)
+
+
+@passing
+def held_step(  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+    law,
+    plant,
+    integrator,
+    memory,
+    noisy,
+    own_vehicles,
+    disturbed,
+    w,
+    B,
+    ts,
+    refs,
+    gains,
+    shared,
+    dt,
+    bound,
+    runaway,
+):
+    """One step of every lane with the held command and memory rate (sampled control)."""
+    for j in range(B):
+        y = plant.state(w, X_ROW, j, B)
+        m = lane12(w, X_ROW + NP, j, B)
+        c = lane25(w, C_ROW, j, B) if own_vehicles() else shared
+        held = (gains, c, ZERO_NOISE, lane6(w, HU_ROW, j, B), lane12(w, HM_ROW, j, B))
+        y_next, m_next, _, a = integrator(
+            law, plant, noisy, memory, False, ts, dt, y, ZERO_NOISE, m, refs,
+            _stage_disturbances(disturbed, w, j, B), held,
+        )  # fmt: skip
+        y_next, ym_next = plant.settle(y_next)
+        store(w, XN_ROW, j, B, y_next)
+        store(w, XN_ROW + NP, j, B, m_next)
+        plant.keep(w, YMN_ROW, j, B, ym_next)
+        store(w, HA_ROW, j, B, a)  # lagged rotors realise the held command differently each step
+        w[at(FLAG_ROW, j, B)] = _health(y_next, ym_next, bound, runaway)
+
+
+# The two control modes: (command pass at a sample time, step pass).
+CONTROL_MODES = {
+    "continuous": (no_command, continuous_step),
+    "sampled": (sampled_command, held_step),
+}
