@@ -99,11 +99,6 @@ def check_job(controller: Controller | Callable[..., Any], **kw: Any) -> Job:
     vehicles = _vehicles(kw["params"], n_runs)
     plants.check_motors(plant, vehicles, dt, tableau.name)
     delays = _delays(kw["measurement_delay"], n_runs, n_steps, hold)
-    if len({p.has_rotor_limits for p in vehicles}) > 1:
-        raise ConfigurationError(
-            "params: either every vehicle of a batch has rotor limits or none has "
-            "(omega_min/omega_max)"
-        )
     reference = kw["reference"] or Reference()
     if not isinstance(reference, Reference | Trajectory):
         raise ConfigurationError(

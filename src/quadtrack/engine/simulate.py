@@ -261,7 +261,7 @@ def _entry(job: Job, layout: _Layout) -> Callable[..., Any]:
     ctrl = job.controller
     entry = kernel.loop(
         ctrl.law,
-        PLANTS[job.plant, job.variant, job.vehicles[0].has_rotor_limits],
+        PLANTS[job.plant, job.variant],
         kernel.INTEGRATORS[job.tableau.name],
         "sampled" if job.hold > 0 else "continuous",
         memory=ctrl.memory_size > 0,
