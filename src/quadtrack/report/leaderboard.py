@@ -1,18 +1,10 @@
 """The leaderboard of a comparison (:mod:`quadtrack.compare`): Markdown, CSV, JSON, HTML and a
 ranking heatmap.
 
-Controllers are ranked per metric within each table (one case of one scenario, one gain set),
-and a rank is earned by doing the task first: ranking is lexicographic, first whether the cell
-did the scenario's task (:func:`quadtrack.compare.task_outcome`: completed, and every signal
-that moves settled, or on a path within its tolerance), then the metric. So a cell that failed
-ranks after every cell that succeeded, on every metric, and keeps its row and its status; a run
-that ended early, with no numbers, ranks last. A controller that does not control a signal the
-scenario commands is listed as "not applicable" and never ranked. 1 is best, equal values share
-a rank and the next rank counts them (1, 1, 3); values are compared as printed (three
-significant figures, on the metric's own resolution: below it a value prints as "< resolution"
-and counts as 0). A metric on which every cell that did the task ties gives none of them a
-rank, and the table says so. There is no overall score: the "first places" table only counts,
-per metric, the tables a controller ranks first in having done the task.
+Each table is one case of one scenario with one gain set; its cells are ranked per metric, the
+task first (:mod:`quadtrack.report.ranking`, which says how), and the heatmap of the ranks is
+:mod:`quadtrack.report.ranks_figure`. There is no overall score: the "first places" table only
+counts, per metric, the tables a controller ranks first in having done the task.
 """
 
 from __future__ import annotations
@@ -25,146 +17,16 @@ import math
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 import quadtrack
-from quadtrack.compare import METRICS, NOT_APPLICABLE, Comparison, Metric, number
+from quadtrack.compare import METRICS, NOT_APPLICABLE, Comparison, Metric
 from quadtrack.io import write_json, write_text
-
-TIE = "tie"  # what a rank reads when every cell that did the task ties on the metric
-
-
-def fmt(value: float | None, metric: Metric | None = None) -> str:
-    """A value as the tables print it: three significant figures (``< resolution`` below the
-    metric's resolution), ``not settled`` for an infinite settling time, ``—`` where the
-    metric does not apply."""
-    if value is None:
-        return "—"
-    if math.isinf(value):  # a settling time that never came, or a run that failed
-        return "not settled" if metric is None or "settling" in metric.key else "failed runs"
-    if value == 0.0:
-        return "0"
-    resolution = 1e-6 if metric is None else metric.resolution
-    if abs(value) < resolution:
-        return f"< {resolution:g}"
-    return f"{value:.3g}"
-
-
-def _as_printed(value: float, resolution: float) -> float:
-    """The value :func:`fmt` prints: 0 below ``resolution``, else on its grid to three
-    significant figures."""
-    if math.isinf(value):
-        return value
-    if abs(value) < resolution:
-        return 0.0
-    return float(f"{round(value / resolution) * resolution:.3g}")
-
-
-def rank(
-    values: dict[str, float | None],
-    higher_is_better: bool = False,
-    resolution: float = 1e-6,
-    succeeded: dict[str, bool] | None = None,
-) -> dict[str, int | None]:
-    """Competition ranks (1 best; ties share a rank), the task first, then the value.
-
-    Parameters
-    ----------
-    values : dict
-        Controller -> value, None where the cell has none.
-    higher_is_better : bool
-        Whether a larger value is better.
-    resolution : float
-        The metric's resolution (:attr:`quadtrack.compare.Metric.resolution`).
-    succeeded : dict, optional
-        Controller -> whether its cell did the task; default: every one did.
-
-    Returns
-    -------
-    dict
-        Controller -> rank. Cells that did the task come first, by value; then the failed
-        cells with a value, by value; then the failed cells without one (runs that ended
-        early), sharing the last rank. None for a cell that did the task but has no value,
-        and for every cell when none has a value.
-    """
-    done = succeeded or dict.fromkeys(values, True)
-    if all(v is None for v in values.values()):
-        return dict.fromkeys(values)
-    sign = -1.0 if higher_is_better else 1.0
-    keys = {
-        k: (0 if done[k] else 1, 0, sign * _as_printed(v, resolution))
-        if v is not None
-        else (1, 1, 0.0)
-        for k, v in values.items()
-        if v is not None or not done[k]
-    }
-    return {
-        k: None if k not in keys else 1 + sum(o < keys[k] for o in keys.values()) for k in values
-    }
-
-
-def rows(comparison: Comparison) -> list[dict[str, Any]]:
-    """One row per cell with its values, whether it did the task, and its ranks in its table
-    (``ties``: the metrics on which every cell that did the task ties)."""
-    out = []
-    for cell in comparison.cells:
-        out.append({
-            "scenario": cell["scenario"],
-            "case": cell["case"],
-            "kind": cell["kind"],
-            "controller": cell["controller"],
-            "status": cell["status"],
-            "message": cell["message"],
-            "success": bool(cell.get("success")),
-            "failure": cell.get("failure"),
-            "events": list(cell["events"]),
-            "values": {k: number(cell["values"].get(k)) for k in (m.key for m in METRICS)},
-            "ranks": {},
-            "seconds": cell["seconds"],
-        })  # fmt: skip
-    for table in _tables(out):
-        ranked = [r for r in table if r["status"] != NOT_APPLICABLE]
-        for r in table:
-            r["ties"] = []
-            r["ranks"] = {m.key: None for m in METRICS}
-        for metric in METRICS:
-            got = rank({r["controller"]: r["values"][metric.key] for r in ranked},
-                       metric.higher_is_better, metric.resolution,
-                       {r["controller"]: r["success"] for r in ranked})  # fmt: skip
-            winners = [r for r in ranked if r["success"] and got[r["controller"]] is not None]
-            tied = len(winners) >= 2 and all(got[r["controller"]] == 1 for r in winners)
-            for r in ranked:
-                r["ranks"][metric.key] = None if tied and r in winners else got[r["controller"]]
-                if tied:
-                    r["ties"].append(metric.key)
-    return out
-
-
-def _tables(all_rows: list[dict[str, Any]]) -> list[list[dict[str, Any]]]:
-    """The rows grouped by table (kind, scenario, case), in the comparison's order."""
-    groups: dict[tuple[str, str, str], list[dict[str, Any]]] = {}
-    for r in all_rows:
-        groups.setdefault((r["kind"], r["scenario"], r["case"]), []).append(r)
-    return list(groups.values())
+from quadtrack.report.ranking import TIE, first_places, fmt, rank, rows, tables
+from quadtrack.report.ranks_figure import plot_ranks
 
 
 def _used(table: list[dict[str, Any]]) -> list[Metric]:
     """The metrics that have a value in some row of ``table``."""
     return [m for m in METRICS if any(r["values"][m.key] is not None for r in table)]
-
-
-def first_places(all_rows: list[dict[str, Any]], kind: str) -> dict[str, dict[str, int]]:
-    """Per controller and metric: in how many tables of ``kind`` it ranks first having done
-    the task (a failed cell can rank 1 only in a table where no cell succeeded: it never
-    counts)."""
-    out: dict[str, dict[str, int]] = {}
-    for r in all_rows:
-        if r["kind"] != kind:
-            continue
-        counts = out.setdefault(r["controller"], {})
-        for key, got in r["ranks"].items():
-            counts[key] = counts.get(key, 0) + (got == 1 and r["success"])
-    return out
 
 
 def _settings_text(comparison: Comparison) -> list[str]:
@@ -284,13 +146,13 @@ def markdown(comparison: Comparison, all_rows: list[dict[str, Any]]) -> list[tup
         body = [[c, *(str(counts.get(c, {}).get(m.key, 0)) for m in used_anywhere)]
                 for c in comparison.controllers]  # fmt: skip
         blocks.append(("h2", f"First places per metric ({kind} gains)"))
-        n_tables = len(_tables([r for r in all_rows if r["kind"] == kind]))
+        n_tables = len(tables([r for r in all_rows if r["kind"] == kind]))
         blocks.append(("p", f"How many of the {n_tables} tables of {kind} gains each controller "
                             "ranks first in having done the task, per metric (shared first "
                             "places count for each)."))  # fmt: skip
         blocks.append(("table", (head, body)))
     titles = {s["name"]: s["title"] for s in comparison.scenarios}
-    for table in _tables(all_rows):
+    for table in tables(all_rows):
         first = table[0]
         used = _used(table)
         blocks.append(
@@ -460,77 +322,6 @@ def summary(comparison: Comparison, all_rows: list[dict[str, Any]]) -> dict[str,
     }  # fmt: skip
 
 
-def _square(ax: Any, plt: Any, i: int, j: int, colour: str, text: str, ink: str) -> None:
-    """Fill the heatmap square (row ``i``, column ``j``) and label it."""
-    ax.add_patch(plt.Rectangle((j - 0.5, i - 0.5), 1, 1, color=colour))
-    ax.text(j, i, text, ha="center", va="center", fontsize=6, color=ink)
-
-
-FAILED_COLOUR = "#6a3d9a"  # a cell that did not do the task: outside the rank colours
-NOT_APPLICABLE_COLOUR = "#d9d9d9"
-
-
-def plot_ranks(comparison: Comparison, all_rows: list[dict[str, Any]], path: Path) -> list[Path]:
-    """The ranking heatmap: one panel per table, controllers by metrics. A cell that did the
-    task is coloured by its rank (1 green, last red, on the colour bar); one that failed is
-    purple with its rank after them; a controller that is not applicable is grey ("n/a"); a
-    metric without a value is left white ("—", or "tie" where every cell that did the task
-    ties)."""
-    from matplotlib.patches import Patch
-
-    from quadtrack.report import figures
-
-    plt = figures.plt  # type: ignore[attr-defined]  # figures is the Matplotlib importer
-    tables = _tables(all_rows)
-    used = [m for m in METRICS if any(r["ranks"][m.key] is not None for r in all_rows)] or list(
-        METRICS
-    )
-    n_c = len(comparison.controllers)
-    fig, axes = plt.subplots(
-        len(tables), 1, figsize=(2.2 + 0.75 * len(used), 1.1 + (0.32 * n_c + 0.55) * len(tables)),
-        squeeze=False,
-    )  # fmt: skip
-    cmap = plt.get_cmap("RdYlGn_r").with_extremes(bad="white")
-    for ax, table in zip(axes[:, 0], tables, strict=True):
-        grid = np.full((len(table), len(used)), np.nan)
-        for i, r in enumerate(table):
-            for j, m in enumerate(used):
-                got = r["ranks"][m.key]
-                if r["status"] == NOT_APPLICABLE:
-                    _square(ax, plt, i, j, NOT_APPLICABLE_COLOUR, "n/a", "black")
-                elif not r["success"] and got is not None:
-                    _square(ax, plt, i, j, FAILED_COLOUR, f"{got}", "white")
-                elif got is not None:
-                    grid[i, j] = got
-                    ax.text(j, i, f"{got}", ha="center", va="center", fontsize=7)
-                else:
-                    mark = TIE if m.key in r["ties"] else "—"
-                    ax.text(j, i, mark, ha="center", va="center", fontsize=6, color="#555555")
-        last = max(2, sum(r["status"] != NOT_APPLICABLE for r in table))
-        image = ax.imshow(np.ma.masked_invalid(grid), cmap=cmap, vmin=1, vmax=last,
-                          aspect="auto", zorder=0)  # fmt: skip
-        bar = fig.colorbar(image, ax=ax, fraction=0.03, pad=0.01, ticks=range(1, last + 1))
-        bar.set_label("rank", fontsize=7)
-        bar.ax.tick_params(labelsize=6)
-        ax.set_yticks(range(len(table)), [r["controller"] for r in table], fontsize=7)
-        ax.set_xticks(
-            range(len(used)), [m.label for m in used], fontsize=7, rotation=35, ha="right"
-        )
-        first = table[0]
-        ax.set_title(f"{first['scenario']} — {first['case']} ({first['kind']} gains)", fontsize=8)
-    # The figure's title goes on the first panel: a suptitle over the stacked panels collided
-    # with the first panel's own title.
-    top = axes[0, 0]
-    top.set_title(f"Rank per metric (1 = best; colours rank the cells that did the task)\n"
-                  f"{top.get_title()}", fontsize=8)  # fmt: skip
-    axes[-1, 0].legend(
-        handles=[Patch(color=FAILED_COLOUR, label="did not do the task (ranked after)"),
-                 Patch(color=NOT_APPLICABLE_COLOUR, label="not applicable (not run)")],
-        loc="upper center", bbox_to_anchor=(0.5, -0.42), fontsize=7, frameon=False, ncol=2,
-    )  # fmt: skip
-    return figures._save(fig, path, (".png", ".svg"))
-
-
 def write(comparison: Comparison) -> list[Path]:
     """Write ``leaderboard.md``, ``.csv``, ``.json``, ``.html`` and ``ranks.png``/``.svg`` in
     the comparison's folder, atomically; the files written."""
@@ -543,3 +334,6 @@ def write(comparison: Comparison) -> list[Path]:
     files.append(write_json(out / "leaderboard.json", summary(comparison, all_rows)))
     files.append(write_text(out / "leaderboard.html", _html_text(blocks, out / "ranks.png")))
     return files
+
+
+__all__ = ["first_places", "fmt", "markdown", "plot_ranks", "rank", "rows", "summary", "write"]
