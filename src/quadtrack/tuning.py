@@ -307,28 +307,12 @@ def check_seed(seed: object) -> None:
         raise ParameterError(f"seed: the samplers take an integer in [0, {MAX_SEED}], got {seed!r}")
 
 
-def tune(
-    scenario: Scenario,
-    controller: str,
-    directory: str | Path,
-    *,
-    trials: int = 100,
-    objective: str | None = None,
-    constraints: tuple[str, ...] = (),
-    sampler: str = "tpe",
-    storage: str | None = None,
-    seed: int = 0,
-    batch: int = 2,
-    progress: Callable[[int, int], None] | None = None,
-) -> Tuning:
-    """Run (or resume) a tuning study and write its report; see the module docstring.
-
-    ``objective`` defaults to ``"tracking"`` for a scenario that flies a path and to
-    ``"settling+overshoot"`` otherwise.
-    """
-    optuna = require("optuna", "tune")
-    if objective is None:
-        objective = "tracking" if scenario.is_tracking else "settling+overshoot"
+def _check_study(
+    scenario: Scenario, objective: str, constraints: tuple[str, ...], sampler: str, trials: int,
+    batch: int,
+) -> None:  # fmt: skip
+    """Refuse an objective or constraint that does not fit the scenario's references, an
+    unknown objective, sampler or constraint, and a count below 1, before a study is opened."""
     if objective in STEP_OBJECTIVES and scenario.is_tracking:
         raise ConfigurationError(
             f"scenario {scenario.name!r} flies a path: tune it on the tracking objective "
@@ -352,24 +336,54 @@ def tune(
     for label, count in (("trials", trials), ("batch", batch)):
         if isinstance(count, bool) or not isinstance(count, int) or count < 1:
             raise ParameterError(f"{label} must be an integer >= 1, got {count!r}")
-    check_seed(seed)
-    space = search_space(scenario, controller)
-    out = Path(directory)
-    out.mkdir(parents=True, exist_ok=True)
-    url = storage or f"sqlite:///{out / 'study.db'}"
+
+
+def _open_study(optuna: Any, name: str, url: str, sampler: str, seed: int) -> Any:
+    """The study ``name`` in the storage at ``url``: created, or loaded to resume."""
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     chosen_sampler = (
         optuna.samplers.TPESampler(seed=seed)
         if sampler == "tpe"
         else optuna.samplers.CmaEsSampler(seed=seed, warn_independent_sampling=False)
     )
-    name = f"{scenario.name}-{controller}-{objective}-{'+'.join(constraints) or 'free'}"
     try:
-        study = optuna.create_study(
+        return optuna.create_study(
             study_name=name, storage=url, sampler=chosen_sampler, load_if_exists=True
         )
     except Exception as error:  # a bad URL or an unreachable database
         raise ConfigurationError(f"--storage {url}: cannot open the study ({error})") from None
+
+
+def tune(
+    scenario: Scenario,
+    controller: str,
+    directory: str | Path,
+    *,
+    trials: int = 100,
+    objective: str | None = None,
+    constraints: tuple[str, ...] = (),
+    sampler: str = "tpe",
+    storage: str | None = None,
+    seed: int = 0,
+    batch: int = 2,
+    progress: Callable[[int, int], None] | None = None,
+) -> Tuning:
+    """Run (or resume) a tuning study and write its report; see the module docstring.
+
+    ``objective`` defaults to ``"tracking"`` for a scenario that flies a path and to
+    ``"settling+overshoot"`` otherwise.
+    """
+    optuna = require("optuna", "tune")
+    if objective is None:
+        objective = "tracking" if scenario.is_tracking else "settling+overshoot"
+    _check_study(scenario, objective, constraints, sampler, trials, batch)
+    check_seed(seed)
+    space = search_space(scenario, controller)
+    out = Path(directory)
+    out.mkdir(parents=True, exist_ok=True)
+    url = storage or f"sqlite:///{out / 'study.db'}"
+    name = f"{scenario.name}-{controller}-{objective}-{'+'.join(constraints) or 'free'}"
+    study = _open_study(optuna, name, url, sampler, seed)
     complete = optuna.trial.TrialState.COMPLETE
     if not study.get_trials(deepcopy=False):
         defaults = controllers.REGISTRY[controller][1](**scenario.gains.get(controller, {}))
