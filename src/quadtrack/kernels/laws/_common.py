@@ -57,6 +57,26 @@ def attitude_reference(u_x, u_y, psi, ref, from_position, feedforward, sin_max_t
 
 
 @inline
+def thrust_and_direction(acc_z, acc_x, acc_y, phi, theta, g, c, min_cos, min_u1):  # type: ignore[no-untyped-def]  # pragma: no cover
+    """The cascade laws' common step from the translational accelerations they ask for to U1
+    and the thrust direction.
+
+    ``acc_z`` is what ``cφ cθ U1/m`` must give (gravity and drag included), ``acc_x``,
+    ``acc_y`` what ``u_x U1/m``, ``u_y U1/m`` must give [m/s²]; ``g[c:]`` is the nominal
+    vehicle. ``cφ cθ`` is floored at ``min_cos`` (the tilt at which U1 would blow up), and
+    U1 at ``min_u1 m g``: rotors cannot pull, and ``u_x``, ``u_y`` divide by the same U1.
+    Returns ``(U1 [N], u_x, u_y)``.
+    """
+    m = 1.0 / g[c + layout.C_INV_M]
+    _, c_phi = sincos(phi)
+    _, c_theta = sincos(theta)
+    tilt = max(c_phi * c_theta, min_cos)
+    u1 = max(m * acc_z / tilt, min_u1 * m * g[c + layout.C_G])
+    m_over_u1 = m / u1
+    return u1, m_over_u1 * acc_x, m_over_u1 * acc_y
+
+
+@inline
 def residual_rotor_speed(u1, u2, u3, u4, inv_b, inv_d):  # type: ignore[no-untyped-def]  # pragma: no cover
     """``Ω_r = −Ω1 + Ω2 − Ω3 + Ω4`` [rad/s] of a command, through the nominal mixer."""
     front_rear = 0.5 * (u1 * inv_b + u4 * inv_d)
@@ -150,6 +170,28 @@ def on_plant(rigid, on_rigid_body, on_euler):  # type: ignore[no-untyped-def]  #
     multiply-adds (``fastmath`` contract), and the Euler plant's results would move in their
     last bits. Both values must be finite (``0 · inf`` is NaN)."""
     return rigid * on_rigid_body + (1.0 - rigid) * on_euler
+
+
+@inline
+def rotational_inputs_on_plant(rigid, v, acc, x, u1, g, c):  # type: ignore[no-untyped-def]  # pragma: no cover
+    """U2, U3, U4 on either plant from the Euler angles' accelerations a law asks for.
+
+    ``v`` are the accelerations the inputs must give on the Euler plant (the law's
+    ``η̈_c`` with the Euler model's terms cancelled), ``acc`` the ``η̈_c`` themselves. On the
+    rigid body, whose equations are in body rates, ``η̈_c`` is realised exactly by
+    ``Ω̇ = W η̈_c + Ẇ η̇`` (:func:`body_acceleration`) with the body-rate drift cancelled;
+    ``rigid`` (exactly 0 or 1) picks the plant (:func:`on_plant`).
+    """
+    omega = body_rates(x[0], x[2], x[1], x[3], x[5])
+    body_acc = body_acceleration(x[0], x[2], x[1], x[3], x[5], acc[0], acc[1], acc[2])
+    body = drift_cancelled(
+        body_acc[0], body_acc[1], body_acc[2], omega[0], omega[1], omega[2], g, c
+    )
+    return rotational_inputs(
+        on_plant(rigid, body[0], v[0]), on_plant(rigid, body[1], v[1]),
+        on_plant(rigid, body[2], v[2]), on_plant(rigid, omega[0], x[1]),
+        on_plant(rigid, omega[1], x[3]), u1, g, c,
+    )  # fmt: skip
 
 
 @inline

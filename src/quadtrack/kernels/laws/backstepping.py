@@ -4,8 +4,11 @@ from __future__ import annotations
 
 from quadtrack import layout
 from quadtrack.kernels import inline
-from quadtrack.kernels.laws._common import attitude_reference, roll_pitch_inputs
-from quadtrack.kernels.trig import sincos
+from quadtrack.kernels.laws._common import (
+    attitude_reference,
+    roll_pitch_inputs,
+    thrust_and_direction,
+)
 from quadtrack.layout import BACKSTEPPING, ZERO_MEMORY
 
 # Offsets in the gain vector (quadtrack.layout.BACKSTEPPING), module constants numba folds in.
@@ -30,34 +33,22 @@ def backstepping_law(t, x, ref, gains, memory):  # type: ignore[no-untyped-def] 
     """Classical backstepping (signature of :mod:`quadtrack.controllers.base`)."""
     g = gains
     c = G_MODEL
-    m = 1.0 / g[c + layout.C_INV_M]
     grav = g[c + layout.C_G]
     position = g[G_POSITION] != 0.0
     literal = g[G_LITERAL] != 0.0
-    _, c_phi = sincos(x[0])
-    _, c_theta = sincos(x[2])
-    tilt = max(c_phi * c_theta, g[G_MIN_COS])
     acc_z = (
         grav + g[c + layout.C_F4] * x[7] + _step(ref[9] - x[6], x[7] - ref[10], ref[11], g[6], g[7])
     )
-    u1 = max(m * acc_z / tilt, g[G_MIN_U1] * m * grav)  # rotors cannot pull
-    m_over_u1 = m / u1
-    u_x = m_over_u1 * (
-        g[c + layout.C_F5] * x[9] + _step(ref[12] - x[8], x[9] - ref[13], ref[14], g[8], g[9])
-    )
-    u_y = m_over_u1 * (
-        g[c + layout.C_F6] * x[11] + _step(ref[15] - x[10], x[11] - ref[16], ref[17], g[10], g[11])
-    )
+    u1, u_x, u_y = thrust_and_direction(
+        acc_z,
+        g[c + layout.C_F5] * x[9] + _step(ref[12] - x[8], x[9] - ref[13], ref[14], g[8], g[9]),
+        g[c + layout.C_F6] * x[11] + _step(ref[15] - x[10], x[11] - ref[16], ref[17], g[10], g[11]),
+        x[0], x[2], g, c, g[G_MIN_COS], g[G_MIN_U1],
+    )  # fmt: skip
     phi_d, dphi_d, ddphi_d, theta_d, dtheta_d, ddtheta_d = attitude_reference(
-        u_x,
-        u_y,
-        x[4],
-        ref,
-        position and not literal,
-        g[G_FEEDFORWARD] != 0.0,
-        g[G_SIN_TILT],
-        g[G_MIN_COS],
-    )
+        u_x, u_y, x[4], ref, position and not literal, g[G_FEEDFORWARD] != 0.0,
+        g[G_SIN_TILT], g[G_MIN_COS],
+    )  # fmt: skip
     a1, a3, a5 = g[c + layout.C_A1], g[c + layout.C_A3], g[c + layout.C_A5]
     v_phi = (
         -a1 * x[3] * x[5]

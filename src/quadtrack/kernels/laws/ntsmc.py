@@ -6,14 +6,10 @@ from quadtrack import layout
 from quadtrack.kernels import inline
 from quadtrack.kernels.laws._common import (
     attitude_reference,
-    body_acceleration,
-    body_rates,
-    drift_cancelled,
     ntsmc_acceleration,
-    on_plant,
-    rotational_inputs,
+    rotational_inputs_on_plant,
+    thrust_and_direction,
 )
-from quadtrack.kernels.trig import sincos
 from quadtrack.layout import NTSMC, ZERO_MEMORY
 
 # Offsets in the gain vector (quadtrack.layout.NTSMC), module constants numba folds in.
@@ -43,42 +39,32 @@ def ntsmc_law(t, x, ref, gains, memory):  # type: ignore[no-untyped-def]  # prag
     position = g[G_POSITION] != 0.0
     literal = g[G_LITERAL] != 0.0
     c = G_MODEL
-    m = 1.0 / g[c + layout.C_INV_M]
     grav = g[c + layout.C_G]
 
     # Altitude: z̈ = cφ cθ U1/m − g − f4 ż asked for z̈_d + ë.
     acc_ez, _ = ntsmc_acceleration(
         x[6] - ref[9], x[7] - ref[10], g[G_BETA + 3], r, g[G_K + 3], g[G_LAM + 3], width, use_sign
     )
-    _, c_phi = sincos(x[0])
-    _, c_theta = sincos(x[2])
-    tilt = max(c_phi * c_theta, g[G_MIN_COS])
     acc_z = grav + g[c + layout.C_F4] * x[7] + ref[11] + acc_ez
-    # Rotors cannot pull: the thrust is floored, and u_x, u_y below divide by the same U1.
-    u1 = max(m * acc_z / tilt, g[G_MIN_U1] * m * grav)
 
-    # Position: thrust-direction commands u_x, u_y.
-    m_over_u1 = m / u1
+    # Position: ẍ = u_x U1/m − f5 ẋ, ÿ = u_y U1/m − f6 ẏ likewise.
     acc_ex, _ = ntsmc_acceleration(
         x[8] - ref[12], x[9] - ref[13], g[G_BETA + 4], r, g[G_K + 4], g[G_LAM + 4], width, use_sign
     )
-    u_x = m_over_u1 * (g[c + layout.C_F5] * x[9] + ref[14] + acc_ex)
     acc_ey, _ = ntsmc_acceleration(
         x[10] - ref[15], x[11] - ref[16], g[G_BETA + 5], r, g[G_K + 5], g[G_LAM + 5], width,
         use_sign,
     )  # fmt: skip
-    u_y = m_over_u1 * (g[c + layout.C_F6] * x[11] + ref[17] + acc_ey)
+    u1, u_x, u_y = thrust_and_direction(
+        acc_z, g[c + layout.C_F5] * x[9] + ref[14] + acc_ex,
+        g[c + layout.C_F6] * x[11] + ref[17] + acc_ey, x[0], x[2], g, c, g[G_MIN_COS],
+        g[G_MIN_U1],
+    )  # fmt: skip
 
     phi_d, dphi_d, ddphi_d, theta_d, dtheta_d, ddtheta_d = attitude_reference(
-        u_x,
-        u_y,
-        x[4],
-        ref,
-        position and not literal,
-        g[G_FEEDFORWARD] != 0.0,
-        g[G_SIN_TILT],
-        g[G_MIN_COS],
-    )
+        u_x, u_y, x[4], ref, position and not literal, g[G_FEEDFORWARD] != 0.0,
+        g[G_SIN_TILT], g[G_MIN_COS],
+    )  # fmt: skip
 
     # Attitude, first without the gyroscopic term (roll_pitch_inputs adds it).
     a1, a3, a5 = g[c + layout.C_A1], g[c + layout.C_A3], g[c + layout.C_A5]
@@ -95,19 +81,9 @@ def ntsmc_law(t, x, ref, gains, memory):  # type: ignore[no-untyped-def]  # prag
         x[4] - ref[6], x[5] - ref[7], g[G_BETA + 2], r, g[G_K + 2], g[G_LAM + 2], width, use_sign
     )
     v_psi = -a5 * x[1] * x[3] + g[c + layout.C_F3] * x[5] + ref[8] + acc_epsi
-    # On the rigid body, whose equations are in body rates, the Euler accelerations asked for,
-    # η̈_c = v − (the Euler model's terms), are realised exactly by Ω̇ = W η̈_c + Ẇ η̇.
-    rigid = g[G_RIGID_BODY]
-    omega = body_rates(x[0], x[2], x[1], x[3], x[5])
-    acc = body_acceleration(
-        x[0], x[2], x[1], x[3], x[5],
-        ddphi_d + acc_ephi, ddtheta_d + acc_etheta, ref[8] + acc_epsi,
-    )  # fmt: skip
-    body = drift_cancelled(acc[0], acc[1], acc[2], omega[0], omega[1], omega[2], g, c)
-    u2, u3, u4 = rotational_inputs(
-        on_plant(rigid, body[0], v_phi), on_plant(rigid, body[1], v_theta),
-        on_plant(rigid, body[2], v_psi), on_plant(rigid, omega[0], x[1]),
-        on_plant(rigid, omega[1], x[3]), u1, g, c,
+    u2, u3, u4 = rotational_inputs_on_plant(
+        g[G_RIGID_BODY], (v_phi, v_theta, v_psi),
+        (ddphi_d + acc_ephi, ddtheta_d + acc_etheta, ref[8] + acc_epsi), x, u1, g, c,
     )  # fmt: skip
     out_x = u_x if position else 0.0
     out_y = u_y if position else 0.0

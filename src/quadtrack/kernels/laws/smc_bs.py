@@ -4,8 +4,12 @@ from __future__ import annotations
 
 from quadtrack import layout
 from quadtrack.kernels import inline
-from quadtrack.kernels.laws._common import attitude_reference, roll_pitch_inputs, switch
-from quadtrack.kernels.trig import sincos
+from quadtrack.kernels.laws._common import (
+    attitude_reference,
+    roll_pitch_inputs,
+    switch,
+    thrust_and_direction,
+)
 from quadtrack.layout import SMC_BS
 
 # Offsets in the gain vector (quadtrack.layout.SMC_BS), module constants numba folds in.
@@ -47,7 +51,6 @@ def smc_bs_law(t, x, ref, gains, memory):  # type: ignore[no-untyped-def]  # pra
     literal = g[G_LITERAL] != 0.0
     feedforward = g[G_FEEDFORWARD] != 0.0
     c = G_MODEL
-    m = 1.0 / g[c + layout.C_INV_M]
     grav = g[c + layout.C_G]
     # Derived law: the q̈_d and −α s terms; the printed law has neither (errata E11).
     derived_terms = 1.0 if derived else 0.0
@@ -58,33 +61,26 @@ def smc_bs_law(t, x, ref, gains, memory):  # type: ignore[no-untyped-def]  # pra
     ez = ref[9] - x[6]
     sz0 = x[7] - ref[10] - az * ez
     sz, dsigma_z, int_z = integral_surface(sz0, memory[0], g[G_INTEGRAL], width)
-    _, c_phi = sincos(x[0])
-    _, c_theta = sincos(x[2])
-    tilt = max(c_phi * c_theta, g[G_MIN_COS])
     acc_z = (
         grav + g[c + layout.C_F4] * x[7] + derived_terms * (ref[11] - az * sz0)
         - az * az * ez - int_z - k7 * switch(sz, width, use_sign) - k8 * sz
     )  # fmt: skip
-    # Rotors cannot pull: the thrust is floored, and u_x, u_y below divide by the same U1.
-    u1 = max(m * acc_z / tilt, g[G_MIN_U1] * m * grav)
-
     # Position (eq. 12): thrust-direction commands u_x, u_y.
-    m_over_u1 = m / u1
     ax, k9, k10 = g[G_ALPHA + 4], g[G_KSAT + 4], g[G_KLIN + 4]
     ex = ref[12] - x[8]
     sx0 = x[9] - ref[13] - ax * ex
     sx, dsigma_x, int_x = integral_surface(sx0, memory[1], g[G_INTEGRAL + 1], width)
-    u_x = m_over_u1 * (
-        g[c + layout.C_F5] * x[9] + derived_terms * (ref[14] - ax * sx0)
-        - ax * ax * ex - int_x - k9 * switch(sx, width, use_sign) - k10 * sx
-    )  # fmt: skip
     ay, k11, k12 = g[G_ALPHA + 5], g[G_KSAT + 5], g[G_KLIN + 5]
     ey = ref[15] - x[10]
     sy0 = x[11] - ref[16] - ay * ey
     sy, dsigma_y, int_y = integral_surface(sy0, memory[2], g[G_INTEGRAL + 1], width)
-    u_y = m_over_u1 * (
+    u1, u_x, u_y = thrust_and_direction(
+        acc_z,
+        g[c + layout.C_F5] * x[9] + derived_terms * (ref[14] - ax * sx0)
+        - ax * ax * ex - int_x - k9 * switch(sx, width, use_sign) - k10 * sx,
         g[c + layout.C_F6] * x[11] + derived_terms * (ref[17] - ay * sy0)
-        - ay * ay * ey - int_y - k11 * switch(sy, width, use_sign) - k12 * sy
+        - ay * ay * ey - int_y - k11 * switch(sy, width, use_sign) - k12 * sy,
+        x[0], x[2], g, c, g[G_MIN_COS], g[G_MIN_U1],
     )  # fmt: skip
 
     # Desired attitude: from the position loop (coupled model), else the reference.
