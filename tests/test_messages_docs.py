@@ -268,6 +268,8 @@ PYTHON_TRIGGERS: dict[str, Callable[[], object]] = {
         lambda: qt.simulate(PD(), variant="literal"),
     "initial_state must have shape (12,) or (n_runs, 12), got shape …":
         lambda: qt.simulate(PD(), initial_state=np.zeros(3)),
+    "initial_state has N rows for n_runs=N":
+        lambda: qt.simulate(PD(), initial_state=np.zeros((3, 12)), n_runs=2),
     "disturbance[N] must have sinusoids on the same channels and frequencies as "
     "disturbance[0]; only amplitudes, phases and biases may differ between runs": _two_structures,
     "QuadrotorParams.FIELD must be > 0, got VALUE":

@@ -192,10 +192,9 @@ def _initial_states(
         else:
             n_runs = 1
     count = _count("n_runs", n_runs, 1)
-    x0 = np.broadcast_to(x0, (count, dynamics.N_STATES))
-    if x0.shape[0] != count:
+    if x0.ndim == 2 and x0.shape[0] not in (1, count):  # one row is every run's
         raise ConfigurationError(f"initial_state has {x0.shape[0]} rows for n_runs={count}")
-    return x0, batch
+    return np.broadcast_to(x0, (count, dynamics.N_STATES)), batch
 
 
 def _vehicles(params: object, n_runs: int) -> list[QuadrotorParams]:
