@@ -18,7 +18,7 @@ import pytest
 
 from quadtrack import controllers, scenarios, tuning
 from quadtrack.cli import main
-from quadtrack.scenarios import schema
+from quadtrack.scenarios import schema, tables
 from quadtrack.scenarios.builtins import template_text
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -123,15 +123,16 @@ def test_a_changed_default_would_be_caught() -> None:
 def schema_keys(monkeypatch: pytest.MonkeyPatch) -> dict[str, set[str]]:
     """Every key set the schema checks tables against (``_Reader.keys``), by key path, as
     reached by loading the template with its examples; every call of ``_Reader.keys`` in
-    schema.py must have been reached."""
+    schema.py and tables.py must have been reached."""
     seen: dict[str, set[str]] = {}
-    sites: set[int] = set()
+    sites: set[tuple[str, int]] = set()
     original = schema._Reader.keys
 
     def recording(
         self: Any, table: dict[str, Any], allowed: set[str] | tuple[str, ...], where: str
     ) -> None:
-        sites.add(sys._getframe(1).f_lineno)
+        caller = sys._getframe(1)
+        sites.add((Path(caller.f_code.co_filename).name, caller.f_lineno))
         path = re.sub(r"\[\d+\]", "[]", where)
         seen.setdefault(path, set()).update(allowed)
         original(self, table, allowed, where)
@@ -141,17 +142,18 @@ def schema_keys(monkeypatch: pytest.MonkeyPatch) -> dict[str, set[str]]:
     scenarios.parse(path_example(template_text()), "template")
     # [options.pd]: a controller without options (the template has no such table)
     scenarios.parse({"name": "t", "duration": 1.0, "options": {"pd": {}}}, "t")
-    tree = ast.parse(inspect.getsource(schema))
     calls = {
-        node.lineno
-        for node in ast.walk(tree)
+        (Path(module.__file__ or "").name, node.lineno)
+        for module in (schema, tables)
+        for node in ast.walk(ast.parse(inspect.getsource(module)))
         if isinstance(node, ast.Call)
         and isinstance(node.func, ast.Attribute)
         and node.func.attr == "keys"
         and isinstance(node.func.value, ast.Name)
         and node.func.value.id == "r"
     }
-    assert calls and calls <= sites, f"schema.py lines {sorted(calls - sites)} not reached"
+    assert {name for name, _ in calls} == {"schema.py", "tables.py"}
+    assert calls <= sites, f"key checks not reached: {sorted(calls - sites)}"
     for name, (cls, _) in controllers.REGISTRY.items():  # options of every controller
         fields = {f.name for f in dataclasses.fields(cls)} - {"gains", "name"}
         assert fields <= seen.get(f"options.{name}.", set()), name
