@@ -43,7 +43,7 @@ def register(commands: Any) -> None:
 def handle(args: argparse.Namespace) -> int:
     """Carry out the command; its exit code."""
     from quadtrack.report import animation
-    from quadtrack.report.figures import figure_title, vehicle_of
+    from quadtrack.report.figures import figure_title
     from quadtrack.scenarios import match_builtin
     from quadtrack.storage import load
 
@@ -53,7 +53,7 @@ def handle(args: argparse.Namespace) -> int:
     label, result = animation.choose_run(results, args.run, args.file)
     writable_file(args.out, "--out")
     scenario = match_builtin({label: result})
-    vehicle = vehicle_of(result) or (scenario.params if scenario is not None else None)
+    vehicle = result.vehicle() or (scenario.params if scenario is not None else None)
     title = f"{figure_title({label: result}, scenario, Path(args.file).name)}\n{label}"
     written = animation.animate(
         result, out, fps=args.fps, speed=args.speed, name=label, title=title,

@@ -58,17 +58,6 @@ def colour(name: str, position: int = 0) -> str:
     return style.colour(name)
 
 
-def vehicle_of(result: SimResult) -> QuadrotorParams | None:
-    """The vehicle a run flew, where its metadata records it (``metadata["params"]``)."""
-    recorded = result.metadata.get("params")
-    if not isinstance(recorded, Mapping):
-        return None
-    try:
-        return QuadrotorParams(**recorded)
-    except (TypeError, ValueError):
-        return None
-
-
 def figure_title(results: Mapping[str, SimResult], scenario: Scenario | None, fallback: str) -> str:
     """The title of the figures of saved runs: the scenario's title where the runs are a
     built-in scenario's (:func:`quadtrack.scenarios.match_builtin`), else ``fallback`` (the
@@ -246,12 +235,12 @@ def _applied_by_run(
     """Each run's applied inputs (:func:`applied_inputs`), None where its vehicle is unknown.
 
     The vehicle is ``params`` (one for all runs, or one per run label), else the run's
-    recorded ``metadata["params"]`` (:func:`vehicle_of`).
+    recorded ``metadata["params"]`` (:meth:`SimResult.vehicle`).
     """
     applied: dict[str, np.ndarray | None] = {}
     for name, result in results.items():
         vehicle = params.get(name) if isinstance(params, Mapping) else params
-        vehicle = vehicle or vehicle_of(result)
+        vehicle = vehicle or result.vehicle()
         applied[name] = None if vehicle is None else applied_inputs(result, vehicle)
     return applied
 
