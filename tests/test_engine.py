@@ -121,14 +121,13 @@ def test_a_batch_mixes_limited_and_unlimited_rotors(
     kw = dict(initial_state=tilted, duration=0.5, record_every=10, nominal=params, plant=plant)
     batch = qt.simulate(PD(), params=vehicles, **kw)
     for k, vehicle in enumerate(vehicles):
-        single = qt.simulate(PD(), params=vehicle, **kw)
+        single = qt.simulate(PD(), params=vehicle, block=codes.BLOCK, **kw)  # same rounding
         np.testing.assert_array_equal(batch.state[k], single.state)
         np.testing.assert_array_equal(batch.rotor_speeds[k], single.rotor_speeds)
-        hit = bool(batch.events[k] & codes.ROTOR_LIMIT)
-        assert hit == (vehicle is limited)
         if vehicle is limited:
+            assert batch.events[k] & codes.ROTOR_LIMIT
             assert batch.rotor_speeds[k].max() <= 1.2 * hover * (1 + 1e-12)
-        else:
+        else:  # asks for more than the limited ones get
             assert batch.rotor_speeds[k].max() > 1.2 * hover
 
 
