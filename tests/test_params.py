@@ -1,4 +1,5 @@
-"""QuadrotorParams: presets are Table 1, and every bad value is refused naming its field."""
+"""QuadrotorParams: the paper's presets are Table 1, and every bad value is refused naming its
+field (the other presets' numbers: tests/test_vehicles.py)."""
 
 from __future__ import annotations
 
@@ -15,6 +16,8 @@ TABLE1 = {
     "l": 0.23, "g": 9.8, "K1": 0.01, "K2": 0.01, "K3": 0.01, "K4": 0.012, "K5": 0.012, "K6": 0.012,
 }  # fmt: skip
 TABLE1_FIELDS = ["m", *TABLE1]
+# Rotor inertia and drag may be 0 (a gyro-free, drag-free idealisation); the rest must be > 0.
+MAY_BE_ZERO = {"Jr", "K1", "K2", "K3", "K4", "K5", "K6"}
 
 
 def test_paper_preset_is_table1_exactly() -> None:
@@ -40,8 +43,18 @@ def test_hover_quantities() -> None:
 @pytest.mark.parametrize("field", TABLE1_FIELDS)
 @pytest.mark.parametrize("bad", [0.0, -1.0, math.nan, math.inf, -math.inf, "1.0", True, None])
 def test_bad_values_are_refused_naming_the_field(field: str, bad: object) -> None:
+    if bad == 0.0 and not isinstance(bad, bool) and field in MAY_BE_ZERO:
+        assert getattr(QuadrotorParams.preset("paper", **{field: bad}), field) == 0.0
+        return
     with pytest.raises(ParameterError, match=rf"QuadrotorParams\.{field} "):
         QuadrotorParams.preset("paper", **{field: bad})
+
+
+@pytest.mark.parametrize("field", sorted(MAY_BE_ZERO))
+def test_zero_is_allowed_where_it_is_an_idealisation_and_negative_is_not(field: str) -> None:
+    assert getattr(QuadrotorParams.preset("paper", **{field: 0.0}), field) == 0.0
+    with pytest.raises(ParameterError, match=rf"QuadrotorParams\.{field} must be >= 0, got -1"):
+        QuadrotorParams.preset("paper", **{field: -1e-12})
 
 
 def test_numpy_scalars_are_accepted() -> None:
@@ -66,7 +79,8 @@ def test_rotor_limits_are_validated(low: object, high: object, message: str) -> 
 
 
 def test_unknown_preset_and_field_name_the_allowed_values() -> None:
-    with pytest.raises(ConfigurationError, match="allowed: os4, paper"):
+    allowed = "allowed: crazyflie-2.1, hummingbird, os4, paper, px4-sih-1kg"
+    with pytest.raises(ConfigurationError, match=allowed):
         QuadrotorParams.preset("crazyflie")
     with pytest.raises(ConfigurationError, match="unknown QuadrotorParams field 'mass'"):
         QuadrotorParams.preset("paper", mass=1.0)

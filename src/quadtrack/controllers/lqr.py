@@ -31,7 +31,9 @@ from quadtrack.errors import ConfigurationError
 from quadtrack.params import QuadrotorParams
 
 # Default weights by Bryson's rule, 1 / (acceptable deviation)^2: 0.1 rad and 1 rad/s on the
-# angles, 0.1 m and 0.5 m/s on the positions, 1 N on U1, 0.05 N on U2, U3, 0.01 N m on U4.
+# angles, 0.1 m and 0.5 m/s on the positions, 1 N on U1, 0.05 N on U2, U3, 0.01 N m on U4 of
+# the paper's vehicle. The input weights are the paper vehicle's: bind rescales them to the
+# vehicle flown (input_scales), so that they weigh the same accelerations on every vehicle.
 DEFAULT_Q = (100.0, 1.0, 100.0, 1.0, 100.0, 1.0, 100.0, 4.0, 100.0, 4.0, 100.0, 4.0)
 DEFAULT_R = (1.0, 400.0, 400.0, 10000.0)
 DEFAULT_R_LITERAL = (400.0, 400.0)  # u_x, u_y [-]: 0.05
@@ -50,16 +52,39 @@ def _weights(owner: str, values: Sequence[float], size: int) -> tuple[float, ...
 
 @dataclass(frozen=True)
 class LQRGains:
-    """Diagonal LQR weights: ``Q`` on the 12 states (eq. 5 order), ``R`` on the inputs."""
+    """Diagonal LQR weights: ``Q`` on the 12 states (eq. 5 order), ``R`` on the inputs.
+
+    ``r`` is given for the paper's vehicle and rescaled to the vehicle flown
+    (:func:`input_scales`): the same ``r`` asks for the same accelerations on every vehicle.
+    """
 
     q: tuple[float, ...] = DEFAULT_Q  # state weights [1/unit^2]
-    r: tuple[float, ...] = DEFAULT_R  # input weights U1..U4 [1/unit^2]
+    r: tuple[float, ...] = DEFAULT_R  # input weights U1..U4 [1/unit^2], the paper vehicle's
     r_literal: tuple[float, ...] = DEFAULT_R_LITERAL  # u_x, u_y weights (paper-literal model)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "q", _weights("q", self.q, 12))
         object.__setattr__(self, "r", _weights("r", self.r, 4))
         object.__setattr__(self, "r_literal", _weights("r_literal", self.r_literal, 2))
+
+
+def input_scales(params: QuadrotorParams) -> tuple[float, float, float, float]:
+    """Factors on the weights ``R`` of U1..U4 that make them weigh the same accelerations on
+    ``params`` as on the paper's vehicle.
+
+    An input buys an acceleration through ``m`` (U1 [N]: ``z̈ = U1/m``), ``Ix/l``, ``Iy/l``
+    (U2, U3 [N]: ``φ̈ = U2 l/Ix``) and ``Iz`` (U4 [N m]): a deviation of ``δU`` on the paper's
+    vehicle is one of ``δU · s`` on ``params``, with ``s`` the ratio of those. Its weight
+    ``1/δU²`` becomes ``1/(δU s)²``, i.e. ``r / s²``. Every factor is exactly 1.0 on the paper's
+    vehicle (a ratio of equal floats), whose gains stay bit for bit those it always had.
+    """
+    paper = QuadrotorParams.preset("paper")
+    return (
+        (paper.m / params.m) ** 2,
+        ((paper.Ix / paper.l) / (params.Ix / params.l)) ** 2,
+        ((paper.Iy / paper.l) / (params.Iy / params.l)) ** 2,
+        (paper.Iz / params.Iz) ** 2,
+    )
 
 
 def lqr_gain(
@@ -84,7 +109,8 @@ def _solve(
     # python-control (and with it scipy.signal) took 3.5 s of a 4.5 s 'quadtrack run I'.
     from scipy.linalg import solve_continuous_are
 
-    r = np.diag(gains.r + (gains.r_literal if variant == "paper-literal" else ()))
+    weights = tuple(w * s for w, s in zip(gains.r, input_scales(params), strict=True))
+    r = np.diag(weights + (gains.r_literal if variant == "paper-literal" else ()))
     s = solve_continuous_are(a, b, np.diag(gains.q), r)
     k = np.linalg.solve(r, b.T @ s)
     return k, s, np.linalg.eigvals(a - b @ k)
