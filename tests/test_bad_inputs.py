@@ -103,8 +103,8 @@ for name in QuadrotorParams.__dataclass_fields__:
     if name in ("omega_min", "omega_max"):
         continue
     for value in ("-1.0", "0.0", '"heavy"', "nan"):
-        if name == "tau_m" and value == "0.0":
-            continue  # instant rotors
+        if name in ("tau_m", "Jr", "K1", "K2", "K3", "K4", "K5", "K6") and value == "0.0":
+            continue  # instant rotors, no gyroscopic torque, no drag: idealisations
         FILE_CASES.append(
             (f"vehicle-{name}={value}", f"[vehicle]{name} = {value}", f"vehicle.{name}")
         )

@@ -20,7 +20,7 @@ import numpy as np
 import pytest
 
 import quadtrack as qt
-from quadtrack import _extras, cli, flatness
+from quadtrack import _extras, cli, flatness, vehicles
 from quadtrack.controllers import PD
 from quadtrack.disturbances import Disturbance, Sinusoid
 from quadtrack.errors import QuadtrackError
@@ -122,6 +122,11 @@ FILE_TRIGGERS.update({
     "vehicle.tau_m: tau_m = N s is too short for dt = N s: X is stable on the motor lag only for "
     "dt < N tau_m; lower dt, or set tau_m = 0 for instant rotors":
         RIGID + 'integrator = "euler"\n\n[vehicle]\ntau_m = 5e-4',
+    "vehicle.Jr: must be <= N min(Ix, Iy) = N kg m^2 (a rotor is a small part of the body), got N "
+    "kg m^2, N times the body's": "[vehicle]Jr = 0.01",
+    "vehicle.FIELD: must leave a drag time constant X/(FIELD l) longer than the attitude time "
+    "scale sqrt(min(Ix, Iy) / (l m g)) = N s, got FIELD = N …: X/(FIELD l) = N s":
+        "[vehicle]K1 = 1.0",
     "montecarlo.vehicle.tau_m: the spread reaches tau_m = N s (-N % of N s), too short for dt = "
     "N s: X is stable on the motor lag only for dt < N tau_m; narrow the spread or lower dt":
         RIGID + "[montecarlo.vehicle]\ntau_m = 60\n\n[vehicle]\ntau_m = 4e-4",
@@ -297,6 +302,19 @@ PYTHON_TRIGGERS.update({
     "periods)": lambda: qt.simulate(PD(), measurement_delay=1),
     "montecarlo.vehicle: the draw at the spreads' extremes (…) cannot hover: … (the default "
     "spreads: the scenario gives no [montecarlo] spreads)": _default_spreads_cannot_hover,
+    "QuadrotorParams.FIELD must be >= 0, got VALUE":
+        lambda: qt.QuadrotorParams.preset("paper", Jr=-1.0),
+    "QuadrotorParams.Jr must be <= N min(Ix, Iy) = N kg m^2 (a rotor is a small part of the "
+    "body), got N kg m^2, N times the body's":
+        lambda: qt.QuadrotorParams.preset("crazyflie-2.1", Jr=6e-5),
+    "QuadrotorParams.FIELD must leave a drag time constant X/(FIELD l) longer than the attitude "
+    "time scale sqrt(min(Ix, Iy) / (l m g)) = N s, got FIELD = N …: X/(FIELD l) = N s":
+        lambda: qt.QuadrotorParams.preset("crazyflie-2.1", K5=20.0),
+    "vehicle: a table without a preset gives every field; missing … (or name a preset: …)":
+        lambda: vehicles.vehicle_from_table({"m": 0.027}),
+    "unknown vehicle field 'X'; allowed: preset, …":
+        lambda: vehicles.vehicle_from_table({"mass": 0.027}),
+    "unknown vehicle preset 'X'; allowed: …": lambda: qt.QuadrotorParams.preset("crazyflie"),
 })  # fmt: skip
 
 
