@@ -26,11 +26,13 @@ NAMES = tuple(controllers.REGISTRY)
 POSITION = [8, 10, 6]
 REFERENCE_POSITION = [4, 5, 3]
 
-# The SIH quadrotor's rotors give at most l b omega_max^2 / Ix = 57 rad/s^2 of roll
-# acceleration (the Crazyflie's 420, the Hummingbird's 580) through a 50 ms motor lag; the
-# sliding-mode laws' attitude loops (poles near 20 rad/s, at the lag's own 1/tau_m) saturate it
-# and the lag turns the saturated loop over. With tau_m = 0 each of these flies.
-SIH_LAG = "px4-sih-1kg: 57 rad/s^2 of roll authority through a 50 ms lag"
+# The SIH quadrotor turns about z by at most (d/b) m g / Iz = 6.5 rad/s^2 while holding its
+# weight (the Crazyflie 307, the Hummingbird 17), through a 50 ms motor lag. In these flights
+# the lagging rotors' yaw torque runs yaw away (50 to 100 deg) and the rotors saturate at 0 or
+# omega_max; with tau_m = 0, or ten times SIH_Q_MAX (d), each of them flies. Softer yaw gains
+# are no rule for all: a yaw loop four times slower flies SMC-BS on all three, but leaves
+# NTSMC's figure-8 failing and makes STA-SMC's fail.
+SIH_LAG = "px4-sih-1kg: 6.5 rad/s^2 of yaw authority through a 50 ms motor lag"
 CANNOT_FLY: dict[tuple[str, str, str], str] = {
     ("px4-sih-1kg", "hover", "smc-bs"): SIH_LAG,
     ("px4-sih-1kg", "hover", "sta-smc"): SIH_LAG,
