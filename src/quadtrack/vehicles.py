@@ -26,16 +26,6 @@ REQUIRED = tuple(
     if f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING
 )
 
-# Where each preset's numbers come from (docs/vehicles.md has them field by field).
-SOURCES: dict[str, str] = {
-    "paper": "the paper's Table 1, as printed (m = 0.23 kg)",
-    "os4": "Bouabdallah's OS4, from which Table 1 was taken (Table 1 with m = 0.65 kg)",
-    "crazyflie-2.1": "Foerster, System identification of the Crazyflie 2.0 nano quadrocopter, "
-    "BSc thesis, ETH Zurich 2015 (as gym-pybullet-drones' cf2x.urdf); motor lag from RotorPy",
-    "hummingbird": "RotorPy's hummingbird_params (AscTec Hummingbird)",
-    "px4-sih-1kg": "PX4 simulation-in-hardware quadrotor X, default SIH_* parameters",
-}
-
 
 @dataclass(frozen=True)
 class Provenance:
