@@ -245,14 +245,17 @@ FILE_CASES += [
      "rad/s, got 150 rad/s"),
     ("hover-heavy", "[vehicle]m = 0.4\nomega_max = 150.0",
      "vehicle.omega_max: must be > the hover rotor speed sqrt(m g / (4 b)) = 176.9 rad/s"),
-    ("lag-euler-at-bound", RIGID + 'integrator = "euler"\n\n[vehicle]\ntau_m = 5e-4',
+    ("lag-euler-at-bound",
+     RIGID + 'integrator = "euler"\n\n[vehicle]\npreset = "paper"\ntau_m = 5e-4',
      "vehicle.tau_m: tau_m = 0.0005 s is too short for dt = 0.001 s: euler is stable on the "
      "motor lag only for dt < 2 tau_m"),
-    ("mc-lag-extreme", RIGID + "[montecarlo.vehicle]\ntau_m = 60\n\n[vehicle]\ntau_m = 4e-4",
+    ("mc-lag-extreme",
+     RIGID + "[montecarlo.vehicle]\ntau_m = 60\n\n[vehicle]\npreset = 'paper'\ntau_m = 4e-4",
      "montecarlo.vehicle.tau_m: the spread reaches tau_m = 0.00016 s (-60 % of 0.0004 s), too "
      "short for dt = 0.001 s: rk4 is stable on the motor lag only for dt < 2.785 tau_m"),
     ("mc-lag-normal", RIGID + "[montecarlo.vehicle]\ntau_m = { normal = 20 }\n\n[vehicle]\n"
-     "tau_m = 4e-4", "montecarlo.vehicle.tau_m: the spread reaches tau_m = 0.00016 s (-60 %"),
+     "preset = 'paper'\ntau_m = 4e-4",
+     "montecarlo.vehicle.tau_m: the spread reaches tau_m = 0.00016 s (-60 %"),
     ("mc-delay-extreme", "~seed = 1~seed = 1\ncontrol_period = 0.01\n[montecarlo]\ndelay = 50",
      "montecarlo.delay: must keep measurement_delay + delay at most 21 (the control periods of "
      "the run), got 0 + 50"),
@@ -454,7 +457,9 @@ def test_a_motor_lag_at_the_bound_is_refused_and_one_just_inside_it_accepted(nam
 
 
 def test_a_file_just_inside_the_motor_lag_bound_loads() -> None:
-    inside = mutate(RIGID + 'integrator = "euler"\n\n[vehicle]\ntau_m = 5.0001e-4')
+    inside = mutate(
+        RIGID + 'integrator = "euler"\n\n[vehicle]\npreset = "paper"\ntau_m = 5.0001e-4'
+    )
     assert scenarios.parse(tomllib.loads(inside), "inside.toml").params.tau_m == 5.0001e-4
 
 

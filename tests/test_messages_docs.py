@@ -51,6 +51,8 @@ FILE_TRIGGERS = {
     "KEY: expected an array of tables, got TYPE VALUE": "@cases = 3",
     "KEY: expected a finite number, got VALUE": "@dt = nan",
     "KEY: must be > 0, got VALUE": "@duration = -1.0",
+    "vehicle: a table without a preset gives every field; missing … (or name a preset: …)":
+        '~preset = "paper"~m = 0.5',
     "KEY: must be >= N, got VALUE": "+[noise]\nsample_period = 0.001\nvariance = { phi = -1.0 }",
     "KEY: must be a whole multiple of dt = … s, got … s": "@duration = 1.0005",
     "duration: N steps of dt=… s is more than 5e7; raise dt": "@duration = 1e7",
@@ -121,7 +123,7 @@ FILE_TRIGGERS.update({
         "[vehicle]omega_max = 100.0",
     "vehicle.tau_m: tau_m = N s is too short for dt = N s: X is stable on the motor lag only for "
     "dt < N tau_m; lower dt, or set tau_m = 0 for instant rotors":
-        RIGID + 'integrator = "euler"\n\n[vehicle]\ntau_m = 5e-4',
+        RIGID + 'integrator = "euler"\n\n[vehicle]\npreset = "paper"\ntau_m = 5e-4',
     "vehicle.Jr: must be <= N min(Ix, Iy) = N kg m^2 (a rotor is a small part of the body), got N "
     "kg m^2, N times the body's": "[vehicle]Jr = 0.01",
     "vehicle.FIELD: must leave a drag time constant X/(FIELD l) longer than the attitude time "
@@ -129,7 +131,7 @@ FILE_TRIGGERS.update({
         "[vehicle]K1 = 1.0",
     "montecarlo.vehicle.tau_m: the spread reaches tau_m = N s (-N % of N s), too short for dt = "
     "N s: X is stable on the motor lag only for dt < N tau_m; narrow the spread or lower dt":
-        RIGID + "[montecarlo.vehicle]\ntau_m = 60\n\n[vehicle]\ntau_m = 4e-4",
+        RIGID + "[montecarlo.vehicle]\ntau_m = 60\n\n[vehicle]\npreset = 'paper'\ntau_m = 4e-4",
     "montecarlo.vehicle: the draw at the spreads' extremes (…) cannot hover: FIELD must be … the "
     "hover rotor speed sqrt(m g / (4 b)) = N rad/s, got N rad/s: …":
         '~preset = "paper"~preset = "paper"\nomega_max = 150.0\n\n[montecarlo.vehicle]\nm = 30',
@@ -257,7 +259,8 @@ def _default_spreads_cannot_hover() -> object:
     from quadtrack import montecarlo, scenarios
 
     # Loads (no spreads of its own); the default +-10 % on m and b hovers up to 148.3 rad/s.
-    tight = scenarios.parse({"name": "t", "duration": 1.0, "vehicle": {"omega_max": 145.0}}, "t")
+    vehicle = {"preset": "paper", "omega_max": 145.0}
+    tight = scenarios.parse({"name": "t", "duration": 1.0, "vehicle": vehicle}, "t")
     with tempfile.TemporaryDirectory() as folder:
         return montecarlo.run_campaign(tight, Path(folder) / "campaign", n=16)
 
@@ -430,5 +433,7 @@ def test_the_example_of_the_scenario_section(
     example = "my.toml: vehicle.m: must be > 0, got -1.0"
     assert f"`{example}`" in DOC.read_text(encoding="utf-8")
     monkeypatch.chdir(tmp_path)
-    Path("my.toml").write_text('name = "my"\nduration = 1.0\n[vehicle]\nm = -1.0\n')
+    Path("my.toml").write_text(
+        'name = "my"\nduration = 1.0\n[vehicle]\npreset = "paper"\nm = -1.0\n'
+    )
     assert _error_line(["run", "my.toml"], capsys) == f"quadtrack: error: {example}"

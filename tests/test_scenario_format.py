@@ -61,8 +61,9 @@ def assert_same_scenario(a: scenarios.Scenario, b: scenarios.Scenario) -> None:
     """Every field that decides what runs, compared; gains, options and tuning ranges by what
     they give (the controller built, the search space), since writing a default out in
     ``[gains.NAME]`` fills the dictionary but changes no gain."""
+    # vehicle_origin says which fields a file gave, not what they are: params compares those.
     plain = {f.name for f in dataclasses.fields(a)} - {
-        "initial_state", "gains", "options", "bounds", "source", "text",
+        "initial_state", "gains", "options", "bounds", "source", "text", "vehicle_origin",
     }  # fmt: skip
     for name in sorted(plain):
         assert getattr(a, name) == getattr(b, name), name

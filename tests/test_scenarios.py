@@ -45,7 +45,7 @@ BAD = [
     ('variant = "exact"', "allowed: coupled, paper-literal"),
     ('controllers = ["mpc"]', "unknown controller 'mpc'"),
     ("[vehicle]\nmass = 1.0", "vehicle.mass: unknown key; allowed: Ix, Iy"),
-    ("[vehicle]\nm = -1.0", "bad.toml: vehicle.m: must be > 0, got -1.0"),
+    ("[vehicle]\npreset = \"paper\"\nm = -1.0", "bad.toml: vehicle.m: must be > 0, got -1.0"),
     ('[vehicle]\npreset = "crazyflie"', "allowed: crazyflie-2.1, hummingbird, os4, paper"),
     ("[initial]\nroll = 1.0", "initial.roll: unknown key"),
     ("[gains.smc-bs]\nk13 = 1.0", "gains.smc-bs.k13: unknown key"),

@@ -73,6 +73,7 @@ def handle(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps(report, indent=2, allow_nan=False))
         return 0
+    print(scenario.vehicle_origin)
     for key, entry in report.items():
         print(f"{key}: {entry['status']}")
         if "tracking" in entry:

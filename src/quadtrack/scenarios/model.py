@@ -64,6 +64,8 @@ class Scenario:
     mc_runs: int = 1000  # default campaign size
     mc_chunk: int = 500  # runs per chunk (one task, one file)
     bounds: dict[str, dict[str, tuple[float, float]]] = field(default_factory=dict)
+    # Where the vehicle's fields came from (quadtrack.vehicles.Provenance.describe).
+    vehicle_origin: str = "vehicle: preset 'paper' (every field from the preset)"
     source: str = field(repr=False, default="")
     text: str = field(repr=False, default="")  # the file's text (identifies a campaign)
 

@@ -80,10 +80,12 @@ def parse(data: dict[str, Any], source: str) -> Scenario:
             "sets the tracking metrics of a [path], and this scenario has none (its "
             "[[reference]] steps have the step metrics): remove [tracking], or fly a [path]",
         )
+    params, vehicle_origin = tables.parse_vehicle(r, r.table(data, "vehicle", ""))
     scenario = Scenario(
         name=names,
         title=r.text(data, "title", "", default=names),
-        params=tables.parse_vehicle(r, r.table(data, "vehicle", "")),
+        params=params,
+        vehicle_origin=vehicle_origin,
         initial_state=x0,
         reference=reference,
         duration=duration,

@@ -18,7 +18,7 @@ import numpy as np
 from quadtrack import controllers, dynamics
 from quadtrack._validate import whole_multiple
 from quadtrack.disturbances import Disturbance, MeasurementNoise, Sinusoid
-from quadtrack.errors import QuadtrackError, ScenarioError
+from quadtrack.errors import ConfigurationError, ParameterError, QuadtrackError, ScenarioError
 from quadtrack.params import QuadrotorParams
 from quadtrack.randomize import (
     DEFAULT_SPREAD,
@@ -43,21 +43,29 @@ from quadtrack.references import (
 )
 from quadtrack.scenarios.model import Case, Tracking
 from quadtrack.scenarios.reader import _Reader
+from quadtrack.vehicles import FIELDS, Provenance, preset_names, vehicle_from_table
 
 PARAM_FIELDS = tuple(QuadrotorParams.__dataclass_fields__)
 
 
-def parse_vehicle(r: _Reader, table: dict[str, Any]) -> QuadrotorParams:
-    """``[vehicle]``: a preset and the fields it overrides."""
+def parse_vehicle(r: _Reader, table: dict[str, Any]) -> tuple[QuadrotorParams, str]:
+    """``[vehicle]``: a preset and the fields it overrides, or every field
+    (:func:`quadtrack.vehicles.vehicle_from_table`); with the line saying where each field
+    came from. No table: the paper's vehicle."""
+    if not table:
+        return QuadrotorParams.preset("paper"), Provenance("paper", FIELDS, ()).describe()
     r.keys(table, ("preset", *PARAM_FIELDS), "vehicle.")
-    preset = r.text(
-        table, "preset", "vehicle.", default="paper", choices=QuadrotorParams.preset_names()
-    )
-    overrides = {k: r.number(table, k, "vehicle.") for k in table if k != "preset"}
+    values: dict[str, object] = {}
+    if "preset" in table:
+        values["preset"] = r.text(table, "preset", "vehicle.", choices=preset_names())
+    values.update({k: r.number(table, k, "vehicle.") for k in table if k != "preset"})
     try:
-        return QuadrotorParams.preset(preset, **overrides)
-    except QuadtrackError as error:
+        params, provenance = vehicle_from_table(values)
+    except ParameterError as error:
         raise r.rekeyed("vehicle", QuadrotorParams, error) from None
+    except ConfigurationError as error:  # the fields a table without a preset misses
+        raise r.fail("vehicle", str(error).removeprefix("vehicle: ")) from None
+    return params, provenance.describe()
 
 
 def parse_initial(r: _Reader, table: dict[str, Any]) -> np.ndarray:
