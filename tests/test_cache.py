@@ -167,6 +167,55 @@ def test_cache_folder_is_named_after_version_and_compiled_sources(
     assert compile_cache.cache_dir() == Path("/elsewhere")
 
 
+def _module_file(package: Path, name: str) -> Path | None:
+    """The file of module ``name`` (``quadtrack.x.y``) under ``package``, if it is one."""
+    relative = Path(*name.split(".")[1:])
+    for file in (package / relative.with_suffix(".py"), package / relative / "__init__.py"):
+        if file.is_file():
+            return file
+    return None
+
+
+def _imported_files(package: Path, module: str) -> set[Path]:
+    """The files of the quadtrack modules ``module`` imports at its top level, transitively."""
+    import ast
+
+    seen: set[Path] = set()
+    todo = [module]
+    while todo:
+        file = _module_file(package, todo.pop())
+        if file is None or file in seen:
+            continue
+        seen.add(file)
+        for node in ast.parse(file.read_text(encoding="utf-8")).body:
+            if isinstance(node, ast.ImportFrom) and (node.module or "").startswith("quadtrack"):
+                target = node.module or ""
+                for alias in node.names:  # `from quadtrack.x import y`: y may be a module
+                    sub = f"{target}.{alias.name}"
+                    todo.append(sub if _module_file(package, sub) else target)
+    return seen
+
+
+def test_the_cache_folder_hashes_every_module_the_loop_compiles() -> None:
+    # numba checks a cached loop against the file that defines its entry point only: an edit
+    # to any module compiled into it must change the folder, or the old loop is loaded.
+    from quadtrack import compile_cache
+
+    package = Path(compile_cache.__file__).parent
+    covered = set()
+    for name in compile_cache.COMPILED_SOURCES:
+        path = package / name
+        covered |= set(path.rglob("*.py")) if path.is_dir() else {path}
+    compiled = _imported_files(package, "quadtrack.engine.kernel")
+    # The kernels' package imports the cache (compile_cache, the version) and layout.py the
+    # vehicle's dataclass: Python-side modules none of whose code is compiled.
+    python_side = {"__init__.py", "compile_cache.py", "_version.py", "params.py", "errors.py",
+                   "_validate.py"}  # fmt: skip
+    compiled = {f for f in compiled if f.parent != package or f.name not in python_side}
+    assert compiled - covered == set()
+    assert package / "engine" / "steps.py" in compiled  # the walk follows the loop's imports
+
+
 def test_a_law_is_named_by_its_code_the_same_in_every_process() -> None:
     # The name keys the loop's cache entry: it must not change between processes (a name that
     # did was why reproduce compiled again every time), and must change with the code.

@@ -34,6 +34,9 @@ PACKAGE = Path(__file__).resolve().parent
 COMPILED_SOURCES = (
     "kernels",
     "engine/kernel.py",
+    "engine/integrators.py",
+    "engine/rows.py",
+    "engine/steps.py",
     "codes.py",
     "layout.py",
 )
