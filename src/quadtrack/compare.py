@@ -278,6 +278,7 @@ def compare(
     budget: Budget | None = None,
     montecarlo: int | None = None,
     progress: Callable[[int, int], None] | None = None,
+    cells_progress: Callable[[int, int, int], None] | None = None,
 ) -> Comparison:
     """Compute (or read back) every cell of a comparison; see the module docstring.
 
@@ -297,6 +298,9 @@ def compare(
         Runs of a robustness campaign per cell (success rate, 95th percentile).
     progress : callable, optional
         Called as ``progress(cells_done, cells_total)`` after each cell, read back or computed.
+    cells_progress : callable, optional
+        The same, called as ``cells_progress(cells_done, cells_total, cells_read_back)``
+        (a bar that says how many cells a resumed run found done).
 
     Returns
     -------
@@ -343,6 +347,8 @@ def compare(
                 comparison.cells_reused += 1
         if progress is not None:
             progress(done, len(plan))
+        if cells_progress is not None:
+            cells_progress(done, len(plan), comparison.cells_reused)
     if cells.tuner is not None:
         comparison.tuning = cells.tuner.found
     comparison.seconds = time.perf_counter() - started

@@ -19,7 +19,7 @@ from quadtrack.errors import QuadtrackError
 
 COMMANDS = (
     "demo", "reproduce", "warmup", "scenario_files", "run", "montecarlo", "tune", "compare",
-    "plot", "animate", "export",
+    "sweep", "plot", "animate", "export",
 )  # fmt: skip
 
 
