@@ -269,6 +269,18 @@ class _Cells:
         return read_kept(path) or cell, True
 
 
+def _notify(
+    progress: Callable[[int, int], None] | None,
+    cells_progress: Callable[[int, int, int], None] | None,
+    done: int, total: int, reused: int,
+) -> None:  # fmt: skip
+    """Call :func:`compare`'s progress callbacks after a cell."""
+    if progress is not None:
+        progress(done, total)
+    if cells_progress is not None:
+        cells_progress(done, total, reused)
+
+
 def compare(
     chosen_scenarios: list[Scenario],
     directory: str | Path,
@@ -296,11 +308,9 @@ def compare(
         The search of ``tuned``; default :class:`Budget()`.
     montecarlo : int, optional
         Runs of a robustness campaign per cell (success rate, 95th percentile).
-    progress : callable, optional
-        Called as ``progress(cells_done, cells_total)`` after each cell, read back or computed.
-    cells_progress : callable, optional
-        The same, called as ``cells_progress(cells_done, cells_total, cells_read_back)``
-        (a bar that says how many cells a resumed run found done).
+    progress, cells_progress : callable, optional
+        Called after each cell, read back or computed: ``progress(cells_done, cells_total)``,
+        ``cells_progress(cells_done, cells_total, cells_read_back)``.
 
     Returns
     -------
@@ -345,10 +355,7 @@ def compare(
                 comparison.cells_run += 1
             else:
                 comparison.cells_reused += 1
-        if progress is not None:
-            progress(done, len(plan))
-        if cells_progress is not None:
-            cells_progress(done, len(plan), comparison.cells_reused)
+        _notify(progress, cells_progress, done, len(plan), comparison.cells_reused)
     if cells.tuner is not None:
         comparison.tuning = cells.tuner.found
     comparison.seconds = time.perf_counter() - started
