@@ -20,7 +20,7 @@ import numpy as np
 import pytest
 
 import quadtrack as qt
-from quadtrack import _extras, cli, flatness, interop
+from quadtrack import _extras, cli, flatness, interop, sweep
 from quadtrack.controllers import PD
 from quadtrack.disturbances import Disturbance, Sinusoid
 from quadtrack.errors import QuadtrackError
@@ -203,6 +203,32 @@ ARG_TRIGGERS.update({
         ["run", "I", "--mc-run", "100000000"],
 })  # fmt: skip
 
+ARG_TRIGGERS.update({
+    "--set X: expected KEY=VALUES, a dotted scenario key and its values (V1,V2,… or "
+    "START:STOP:STEP)": ["sweep", "figure8", "--set", "path period=1"],
+    "--set KEY: no values; give V1,V2,… or START:STOP:STEP":
+        ["sweep", "figure8", "--set", "path.period=,"],
+    "--set KEY: the range START:STOP:STEP takes three finite numbers, got 'X'":
+        ["sweep", "figure8", "--set", "path.period=1:2"],
+    "--set KEY: the range 'X' must step from START towards STOP":
+        ["sweep", "figure8", "--set", "path.period=9:3:1"],
+    "--set KEY: the range 'X' has N values, more than 1000; take a larger step":
+        ["sweep", "figure8", "--set", "path.period=1:2:1e-4"],
+    "--set KEY: VALUE is given twice": ["sweep", "figure8", "--set", "path.period=9,9"],
+    "--set KEY: given twice; give each key once, its values in one list":
+        ["sweep", "figure8", "--set", "path.period=9", "--set", "path.period=6"],
+    "--set KEY: X is not a table in the scenario (it is …)":
+        ["sweep", "figure8", "--set", "duration.x=1"],
+    "--set KEY=VALUE: FILE: …": ["sweep", "figure8", "--set", "path.speed=1,2"],
+    "--set: the sweep has N points (the product of the --set lists), more than 1000":
+        ["sweep", "figure8", "--set", "path.period=1:999:1", "--set", "duration=5,10"],
+    "--set: give at least one KEY=VALUES to sweep, or name a study: …": ["sweep", "figure8"],
+    "--set: X is a study, which sets its own keys; sweep its scenario instead: quadtrack sweep "
+    "NAME --set …": ["sweep", "speed-paper", "--set", "duration=5"],
+    "--against peak-speed: scenario 'X' flies no [path], so it has no peak speed; plot against "
+    "the swept value": ["sweep", "I", "--set", "duration=5", "--against", "peak-speed"],
+})  # fmt: skip
+
 
 def _two_structures() -> None:
     calm, gusty = Disturbance(), Disturbance(sinusoids=(Sinusoid("z", 1.0, 2.0),))
@@ -319,6 +345,12 @@ PYTHON_TRIGGERS.update({
     "at: unknown operating point VALUE; allowed: hover":
         lambda: interop.linearize(qt.QuadrotorParams.preset("paper"), at="trim"),
     "MODULE is needed for this command: pip install 'quadtrack[NAME]'": _without_control,
+})  # fmt: skip
+PYTHON_TRIGGERS.update({
+    "--set: give at least one KEY=VALUES to sweep":
+        lambda: sweep.points(qt.scenarios.load("figure8"), []),
+    "--against: got 'X'; allowed: value, peak-speed":
+        lambda: sweep.run("figure8", [sweep.Axis("duration", (5.0,))], "never", against="time"),
 })  # fmt: skip
 
 

@@ -220,7 +220,7 @@ def test_the_figure_has_one_line_per_controller_in_its_colour_and_marks_failures
         (["path.period=1:2:0.0001"], ["path.period", "10001 values"]),
         (["path.period=9,9"], ["path.period", "9 is given twice"]),
         (["path.period=9", "path.period=3"], ["path.period", "given twice"]),
-        (["duration.x=1"], ["duration.x", "duration is a number"]),
+        (["duration.x=1"], ["duration.x", "duration is not a table", "a number"]),
         (["path period=1"], ["path period=1", "KEY=VALUES"]),
         ([], ["--set", "speed-paper"]),
     ],

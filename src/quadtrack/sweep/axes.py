@@ -103,7 +103,7 @@ def apply(document: dict[str, Any], key: str, value: Any) -> None:
         if not isinstance(inner, dict):
             where = ".".join(parts[: k + 1])
             raise ConfigurationError(
-                f"--set {key}: {where} is {_kind(inner)} in the scenario, not a table"
+                f"--set {key}: {where} is not a table in the scenario (it is {_kind(inner)})"
             )
         table = inner
     table[parts[-1]] = value
