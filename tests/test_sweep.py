@@ -6,6 +6,8 @@ from __future__ import annotations
 import csv
 import io
 import json
+import subprocess
+import sys
 from pathlib import Path
 from typing import Any
 
@@ -275,3 +277,17 @@ def test_the_progress_bar_counts_cells_read_back_and_only_on_a_terminal(
         bar(done, 3, read_back)
     shown = screen.getvalue().split("\r")[-1]
     assert "3/3" in shown and "2 read back" in shown, shown
+
+
+def test_the_help_lists_the_studies_without_numpy() -> None:
+    probe = (
+        "import quadtrack.cli as c, sys, json, contextlib, io\nout = io.StringIO()\n"
+        "with contextlib.redirect_stdout(out):\n    try:\n        c.main(['sweep', '--help'])\n"
+        "    except SystemExit:\n        pass\n"
+        "print(json.dumps([out.getvalue(), sorted(sys.modules)]))"
+    )
+    done = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True,
+                          check=True, timeout=120)  # fmt: skip
+    text, modules = json.loads(done.stdout.strip().splitlines()[-1])
+    assert all(name in text for name in studies.STUDIES)
+    assert not {"numpy", "numba"} & set(modules)
