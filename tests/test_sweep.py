@@ -271,12 +271,15 @@ def test_the_progress_bar_counts_cells_read_back_and_only_on_a_terminal(
     screen = Terminal()
     monkeypatch.setattr("sys.stderr", screen)
     assert sweep_cli.cells_bar(quiet=True) is None
+    clock = iter([0.0, 30.0, 30.0, 30.0])  # the bar starts; a cell computed in 30 s
+    monkeypatch.setattr(sweep_cli.time, "perf_counter", lambda: next(clock))
     bar = sweep_cli.cells_bar(quiet=False)
     assert bar is not None
     for done, read_back in ((1, 1), (2, 2), (3, 2)):
-        bar(done, 3, read_back)
+        bar(done, 5, read_back)
     shown = screen.getvalue().split("\r")[-1]
-    assert "3/3" in shown and "2 read back" in shown, shown
+    # 2 cells left at the 30 s the one computed cell took (read-back cells cost nothing)
+    assert "3/5" in shown and "2 read back, 01:00 left" in shown, shown
 
 
 def test_the_help_lists_the_studies_without_numpy() -> None:

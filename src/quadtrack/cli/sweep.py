@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+import time
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -61,7 +62,12 @@ def _studies_text() -> str:
 def cells_bar(quiet: bool) -> Callable[[int, int, int], None] | None:
     """A tqdm bar on stderr of cells done, cells read back and the time left, as a callback
     ``(done, total, read_back)``; None when ``quiet``, when stderr is no terminal, or without
-    tqdm (it comes with the ``mc`` and ``tune`` extras)."""
+    tqdm (it comes with the ``mc`` and ``tune`` extras).
+
+    The time left is the cells still to do at the time each computed cell took so far: a
+    cell read back costs next to nothing, so counting it in the rate (as tqdm's own estimate
+    would) makes a resumed sweep look almost done.
+    """
     if quiet or not sys.stderr.isatty():
         return None
     try:
@@ -69,12 +75,26 @@ def cells_bar(quiet: bool) -> Callable[[int, int, int], None] | None:
     except ImportError:
         return None
     bar: list[Any] = []
+    started = time.perf_counter()
 
     def update(done: int, total: int, read_back: int) -> None:
         if not bar:
-            bar.append(tqdm(total=total, unit="cell", file=sys.stderr, dynamic_ncols=True))
+            bar.append(
+                tqdm(
+                    total=total,
+                    unit="cell",
+                    file=sys.stderr,
+                    dynamic_ncols=True,
+                    bar_format="{l_bar}{bar}| {n_fmt}/{total_fmt} [{elapsed}{postfix}]",
+                )
+            )
+        computed = done - read_back
+        left = "?"
+        if computed:
+            seconds = (total - done) * (time.perf_counter() - started) / computed
+            left = tqdm.format_interval(seconds)
         bar[0].n = done
-        bar[0].set_postfix_str(f"{read_back} read back", refresh=False)
+        bar[0].set_postfix_str(f"{read_back} read back, {left} left", refresh=False)
         bar[0].refresh()
         if done >= total:
             bar[0].close()
