@@ -125,9 +125,9 @@ def markdown(sweep: Sweep, all_rows: list[dict[str, Any]], images: list[Path]) -
     keys = ", ".join(f"`{a.key}` over {', '.join(literal(v) for v in a.values)}"
                      for a in sweep.axes)  # fmt: skip
     lines = [
-        f"# Sweep {sweep.name}: {sweep.base.title}", "",
+        f"# Sweep {sweep.name}", "",
         f"quadtrack {quadtrack.__version__}: scenario `{sweep.base.name}` "
-        f"({sweep.base.source}) with {keys}; {len(sweep.points)} points x "
+        f"({sweep.base.source}: {sweep.base.title}) with {keys}; {len(sweep.points)} points x "
         f"{len(comparison.controllers)} controllers ({', '.join(comparison.controllers)}), "
         f"{len(comparison.cells)} cells ({comparison.cells_run} computed now, "
         f"{comparison.cells_reused} read back) in {comparison.seconds:.1f} s.", "",

@@ -31,6 +31,7 @@ if TYPE_CHECKING:
 
 POINT_LIMIT = 1000  # points of one sweep (the product of its axes)
 AGAINST = ("value", "peak-speed")  # what the figures' x axis is
+SPEED_SAMPLES = 200_001  # samples of a path's speed: 200 s at 1 ms, a bounded memory beyond
 
 
 @dataclass(frozen=True)
@@ -121,13 +122,14 @@ def _point_scenario(
 def peak_speed(scenario: Scenario) -> float | None:
     """The highest speed of a scenario's path over its run [m/s], None without a path.
 
-    Sampled every millisecond over the run (a lemniscate's peak, through its centre at t = 0,
-    is on the grid)."""
+    Sampled every millisecond over the run, at most :data:`SPEED_SAMPLES` times (a
+    lemniscate's peak, through its centre at t = 0, is on the grid)."""
     from quadtrack.references import Trajectory
 
     if not isinstance(scenario.reference, Trajectory):
         return None
-    times = np.linspace(0.0, scenario.duration, max(2, round(scenario.duration * 1000) + 1))
+    samples = min(SPEED_SAMPLES, max(2, round(scenario.duration * 1000) + 1))
+    times = np.linspace(0.0, scenario.duration, samples)
     velocity = scenario.reference.position(times)[:, 1]
     return float(np.max(np.linalg.norm(velocity, axis=1)))
 
