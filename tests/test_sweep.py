@@ -180,6 +180,7 @@ def test_the_figure_has_one_line_per_controller_in_its_colour_and_marks_failures
             "lines": [[(ln.get_label(), ln.get_color(), ln.get_marker(), list(ln.get_xdata()))
                        for ln in ax.get_lines()] for ax in axes],
             "title": fig._suptitle.get_text(),
+            "legend over the data": style.legend_overlap(fig),
         }  # fmt: skip
         return real(fig, path, suffixes)
 
@@ -194,6 +195,7 @@ def test_the_figure_has_one_line_per_controller_in_its_colour_and_marks_failures
     assert ended, status  # the figure has a run that ended early to mark
     figure = drawn["tracking_rms_m"]
     assert "pd does not control x, y" in figure["title"]
+    assert all(f["legend over the data"] == 0.0 for f in drawn.values())
     (panel,) = figure["lines"]
     named = [(label, colour) for label, colour, _, _ in panel if not label.startswith("_")]
     assert named == [("smc-bs", style.colour("smc-bs")), ("pid", style.colour("pid"))]
