@@ -501,7 +501,9 @@ def test_a_campaign_on_the_default_spreads_is_checked_before_it_starts(tmp_path:
     # No [montecarlo] spreads: the file loads, and the campaign, whose default +-10 % on m and
     # b hovers up to 148.3 rad/s, is refused before it writes anything.
     path = tmp_path / "tight.toml"
-    path.write_text('name = "tight"\nduration = 1.0\n[vehicle]\npreset = "paper"\nomega_max = 145.0\n')
+    path.write_text(
+        'name = "tight"\nduration = 1.0\n[vehicle]\npreset = "paper"\nomega_max = 145.0\n'
+    )
     scenario = scenarios.load(path)
     with pytest.raises(ParameterError, match=r"\(m \+10 %, b -10 %\) cannot hover: .* 148\.3 "
                        r"rad/s, got 145 rad/s: .* \(the default spreads: the scenario gives "
