@@ -25,6 +25,7 @@ from quadtrack.controllers import PD
 from quadtrack.disturbances import Disturbance, Sinusoid
 from quadtrack.errors import QuadtrackError
 from quadtrack.references import Lemniscate, Waypoints, Yaw
+from quadtrack.wind import Dryden, Gust, Wind
 from test_bad_inputs import BASE, RIGID, mutate
 
 DOC = Path(__file__).resolve().parents[1] / "docs" / "errors.md"
@@ -145,6 +146,18 @@ FILE_TRIGGERS.update({
     "tracking: sets the tracking metrics of a [path], and this scenario has none (its "
     "[[reference]] steps have the step metrics): remove [tracking], or fly a [path]":
         "+[tracking]\ntolerance = 0.2",
+    "wind.gust[N].start: must be before the run's end (N s), got N s":
+        "+[[wind.gust]]\nstart = 5.0\nrise = 0.1\npeak = [1.0, 0.0, 0.0]",
+    "wind.gust[N]: give its rise time (rise [s]) or length [m], one":
+        "+[[wind.gust]]\nstart = 0.0\npeak = [1.0, 0.0, 0.0]",
+    "wind.gust[N].length: a length needs a mean wind (wind.steady) to pass it: give rise":
+        "+[[wind.gust]]\nstart = 0.0\nlength = 3.0\npeak = [1.0, 0.0, 0.0]",
+    "wind.dryden: give intensity or w20 (the wind speed at 6 m), not both":
+        '+[wind.dryden]\nintensity = "light"\nw20 = 3.0',
+    "wind.dryden: turbulence needs a mean wind or an airspeed: its time scales are L / V; give "
+    "wind.steady or wind.dryden.airspeed (> 0)": '+[wind.dryden]\nintensity = "light"',
+    "wind.dryden.height: must be <= 304.8 m (1000 ft, the low-altitude forms' limit), got VALUE":
+        "+[wind]\nsteady = [2.0, 0.0, 0.0]\n[wind.dryden]\nheight = 400.0",
 })  # fmt: skip
 
 # Command lines, run in a folder holding notes.toml (text), runs.npz (results), broken.npz
@@ -322,6 +335,18 @@ PYTHON_TRIGGERS: dict[str, Callable[[], object]] = {
     "tracking metrics need a completed run; this one ended early": _ended_early,
 }  # fmt: skip
 PYTHON_TRIGGERS.update({
+    "wind[N] must be a Wind, got TYPE":
+        lambda: qt.simulate(PD(), duration=0.1, wind=[Wind(), 3], n_runs=2),  # type: ignore[list-item]
+    "wind.gust[N].start must be before the run's end (N s), got N s":
+        lambda: qt.simulate(PD(), duration=0.1, wind=Wind(gusts=(Gust(0.2, 0.1, (1, 0, 0)),))),
+    "NAME.FIELD must be 3 numbers [x, y, z], got VALUE": lambda: Wind(steady=(1.0, 2.0)),  # type: ignore[arg-type]
+    "wind.dryden: turbulence needs a mean wind or an airspeed: its time scales are L / V; give "
+    "wind.steady or wind.dryden.airspeed (> 0)":
+        lambda: qt.simulate(PD(), duration=0.1, wind=Wind(dryden=Dryden.low_altitude(5.0, 6.0))),
+    "wind.dryden.sample_period must be the same for every run of a batch, got …":
+        lambda: qt.simulate(PD(), duration=0.1, wind=[
+            Wind((1, 0, 0), dryden=Dryden((1, 1, 1), (5, 5, 5), sample_period=p))
+            for p in (0.01, 0.02)]),
     "QuadrotorParams.FIELD must be … the hover rotor speed sqrt(m g / (4 b)) = N rad/s, got N "
     "rad/s: …": lambda: qt.QuadrotorParams.preset("paper", omega_max=100.0),
     "NAME must be <= N (the engine counts in 64-bit integers), got VALUE":

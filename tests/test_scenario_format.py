@@ -83,14 +83,15 @@ def test_the_template_as_it_is_holds_only_the_required_keys() -> None:
 def test_every_default_of_the_template_is_the_loaders_default() -> None:
     text = uncommented(template_text(), examples=False)
     data = tomllib.loads(text)
-    # everything but the tables without defaults (reference, path, disturbance, noise) and
-    # [tracking] (which needs a [path]) is written out
+    # everything but the tables without defaults (reference, path, disturbance, wind, noise)
+    # and [tracking] (which needs a [path]) is written out
     assert set(schema.TOP_KEYS) - set(data) == {
         "control_period",
         "reference",
         "path",
         "tracking",
         "disturbance",
+        "wind",
         "noise",
     }
     assert set(data["gains"]) == set(controllers.REGISTRY)
@@ -192,8 +193,10 @@ PARTLY_SHOWN = re.compile(
     r"^(?:.*\.(?:bias|variance)\.|montecarlo\.(?:vehicle|initial)\.\w+\.|montecarlo\.initial\."
     r"|cases\[\]\.(?:disturbance|noise)\..*|tune\..+)$"
 )
-# pd takes no options; the LQR's weights have no range a file can give.
-NOT_SHOWN = {"options.pd", "tune.lqr"}
+# pd takes no options; the LQR's weights have no range a file can give; a gust's length and
+# the turbulence's w20 are the one-of alternatives of rise and intensity (named in a comment:
+# an example with both would be refused).
+NOT_SHOWN = {"options.pd", "tune.lqr", "wind.gust[].length", "wind.dryden.w20"}
 
 
 def test_every_table_of_the_template_shows_all_its_keys(monkeypatch: pytest.MonkeyPatch) -> None:

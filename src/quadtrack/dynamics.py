@@ -89,6 +89,7 @@ def derivatives(
     disturbance: object | None = None,
     *,
     variant: str = "coupled",
+    wind: object | None = None,
 ) -> np.ndarray:
     """Evaluate the model's state derivative ``dX/dt = f(X, U)``.
 
@@ -106,24 +107,29 @@ def derivatives(
         [rad/s^2, rad/s^2, rad/s^2, m/s^2, m/s^2, m/s^2].
     variant : {"coupled", "paper-literal"}
         Model variant.
+    wind : array_like, shape (3,) or (..., 3), optional
+        The air's velocity ``(x, y, z)`` in the earth frame [m/s]: the translational drag acts
+        on the velocity relative to it. Default: still air.
 
     Returns
     -------
-    ndarray, shape broadcast(state, inputs)[:-1] + (12,)
+    ndarray, shape broadcast(state, inputs, disturbance, wind)[:-1] + (12,)
     """
     check_variant(variant)
     x = _as_rows("state", state, N_STATES)
     u = _commands(_as_rows("inputs", inputs, (N_INPUTS, N_COMMANDS)), variant)
     dist = np.zeros(6) if disturbance is None else _as_rows("disturbance", disturbance, 6)
-    lead = np.broadcast_shapes(x.shape[:-1], u.shape[:-1], dist.shape[:-1])
+    air = np.zeros(3) if wind is None else _as_rows("wind", wind, 3)
+    lead = np.broadcast_shapes(x.shape[:-1], u.shape[:-1], dist.shape[:-1], air.shape[:-1])
     xs = np.ascontiguousarray(np.broadcast_to(x, (*lead, N_STATES)).reshape(-1, N_STATES))
     us = np.ascontiguousarray(np.broadcast_to(u, (*lead, N_COMMANDS)).reshape(-1, N_COMMANDS))
     ds = np.ascontiguousarray(np.broadcast_to(dist, (*lead, 6)).reshape(-1, 6))
+    ws = np.ascontiguousarray(np.broadcast_to(air, (*lead, 3)).reshape(-1, 3))
     out = np.empty_like(xs)
     from quadtrack.kernels import model
 
     plant = model.DERIVATIVES[variant]
-    model.derivative_rows(plant, xs, us, coefficients(params), ds, out)
+    model.derivative_rows(plant, xs, us, coefficients(params), ds, ws, out)
     return out.reshape((*lead, N_STATES))
 
 

@@ -149,7 +149,9 @@ def _rows(name: str, array: object, width: int) -> np.ndarray:
     return np.ascontiguousarray(rows)
 
 
-def rigid_body_derivative(states: object, inputs: object, params: QuadrotorParams) -> np.ndarray:
+def rigid_body_derivative(
+    states: object, inputs: object, params: QuadrotorParams, wind: object = None
+) -> np.ndarray:
     """Time derivative of rigid-body states under inputs ``(U1, U2, U3, U4)``, the compiled
     plant's own (:mod:`quadtrack.kernels.rigid_body`), row by row.
 
@@ -160,6 +162,8 @@ def rigid_body_derivative(states: object, inputs: object, params: QuadrotorParam
     inputs : array_like, shape (4,) or (n, 4)
         Commanded inputs [N, N, N, N m].
     params : QuadrotorParams
+    wind : array_like, shape (3,) or (n, 3), optional
+        The air's velocity in the earth frame [m/s] (default: still air).
 
     Returns
     -------
@@ -174,8 +178,10 @@ def rigid_body_derivative(states: object, inputs: object, params: QuadrotorParam
         us = np.repeat(us, xs.shape[0], axis=0)
     if us.shape[0] != xs.shape[0]:
         raise ConfigurationError(f"inputs has {us.shape[0]} rows for {xs.shape[0]} states")
+    air = np.zeros((1, 3)) if wind is None else _rows("wind", wind, 3)
+    air = np.ascontiguousarray(np.broadcast_to(air, (xs.shape[0], 3)))
     out = np.empty_like(xs)
-    rigid_body.derivative_rows(rigid_body.derivative, xs, us, coefficients(params), out)
+    rigid_body.derivative_rows(rigid_body.derivative, xs, us, coefficients(params), air, out)
     return out
 
 

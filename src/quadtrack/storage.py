@@ -37,13 +37,14 @@ ARRAYS = (
     "event_time",
     "event_state",
 )
-OPTIONAL = ("plant_state",)  # arrays a result may lack (None): stored only when present
+OPTIONAL = ("plant_state", "wind")  # arrays a result may lack (None): stored only when present
 FORMAT = "quadtrack-results-2"
 STATE_UNITS = ("rad", "rad/s", "rad", "rad/s", "rad", "rad/s", "m", "m/s", "m", "m/s", "m", "m/s")
 # What the model integrated (SimResult.inputs), and the same from the recorded rotor speeds.
 INPUT_COLUMNS = (
     "U1_model [N]", "U2_model [N]", "U3_model [N]", "U4_model [N m]", "u_x [-]", "u_y [-]",
 )  # fmt: skip
+WIND_COLUMNS = ("wind_x [m/s]", "wind_y [m/s]", "wind_z [m/s]")  # earth frame, where windy
 ROTOR_INPUT_COLUMNS = ("U1_rotors [N]", "U2_rotors [N]", "U3_rotors [N]", "U4_rotors [N m]")
 CHANNEL_UNITS = {"phi": "rad", "theta": "rad", "psi": "rad", "z": "m", "x": "m", "y": "m"}
 
@@ -132,11 +133,14 @@ def _columns(result: SimResult) -> tuple[list[str], np.ndarray]:
         *(ROTOR_INPUT_COLUMNS if vehicle is not None else ()),
         *(f"Omega{k} [rad/s]" for k in range(1, 5)),
         *(f"{c}_ref [{CHANNEL_UNITS[c]}]" for c in CHANNELS),
+        *(WIND_COLUMNS if result.wind is not None else ()),
     ]
     columns = [result.t, result.state, result.inputs]
     if vehicle is not None:
         columns.append(unmix(result.rotor_speeds, vehicle))
     columns += [result.rotor_speeds, result.reference[:, :, 0]]
+    if result.wind is not None:
+        columns.append(result.wind)
     return header, np.column_stack(columns)
 
 

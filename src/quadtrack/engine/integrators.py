@@ -27,8 +27,9 @@ def _stage(law, plant, noisy, continuous, t, y, ym, m, ref, d, held):  # type: i
         u, mr = law(t, axpy(ym, 1.0, nz) if noisy() else ym, ref, gains, m)
     else:
         u, mr = hu, hm
-    f, a = plant.derivative(y, u, c)
-    return plant.disturb(f, d), mr, u, a
+    disturbance, air = d
+    f, a = plant.derivative(y, u, c, air)
+    return plant.disturb(f, disturbance), mr, u, a
 
 
 @passing

@@ -23,6 +23,7 @@ from quadtrack.errors import ConfigurationError, ParameterError
 from quadtrack.layout import MEMORY_SIZE
 from quadtrack.params import QuadrotorParams
 from quadtrack.references import Reference, Trajectory
+from quadtrack.wind import Wind
 
 # The compiled loop counts steps, samples and delays in int64: a larger count would overflow.
 INT64_MAX = int(np.iinfo(np.int64).max)
@@ -39,6 +40,7 @@ class Job:
     reference: Reference | Trajectory
     design: QuadrotorParams  # the controller's vehicle: a trajectory's nominal attitude is for it
     disturbances: list[Disturbance]
+    winds: list[Wind]
     noise: MeasurementNoise | None
     plant: str
     variant: str
@@ -94,7 +96,9 @@ def check_job(controller: Controller | Callable[..., Any], **kw: Any) -> Job:
     plants.check_plant(plant, variant)
     tableau = scheme(kw["integrator"])
     threads, first_run, seed = _threads_and_streams(kw["threads"], kw["first_run"], kw["seed"])
-    x0, batch = _initial_states(kw["initial_state"], kw["params"], kw["disturbance"], kw["n_runs"])
+    x0, batch = _initial_states(
+        kw["initial_state"], kw["params"], (kw["disturbance"], kw["wind"]), kw["n_runs"]
+    )
     n_runs = x0.shape[0]
     vehicles = _vehicles(kw["params"], n_runs)
     plants.check_motors(plant, vehicles, dt, tableau.name)
@@ -105,12 +109,17 @@ def check_job(controller: Controller | Callable[..., Any], **kw: Any) -> Job:
             f"reference must be a Reference or a Trajectory, got {type(reference).__name__}"
         )
     disturbances = _disturbances(kw["disturbance"], n_runs)
+    winds = _winds(kw["wind"], n_runs, duration)
     bound_ctrl, design = _bind(controller, kw["gains"], kw["nominal"], vehicles, variant, plant)
-    _check_output_size(n_runs, n_steps, record_every, plant, noisy=kw["noise"] is not None)
+    _check_output_size(
+        n_runs, n_steps, record_every, plant, noisy=kw["noise"] is not None,
+        windy=any(not w.still for w in winds),
+    )  # fmt: skip
     block, threads = _block(kw["block"], n_runs, threads, compiled=bound_ctrl.compiled)
     return Job(
         controller=bound_ctrl, vehicles=vehicles, initial_state=x0,
-        reference=reference, design=design, disturbances=disturbances, noise=kw["noise"],
+        reference=reference, design=design, disturbances=disturbances, winds=winds,
+        noise=kw["noise"],
         plant=plant, variant=variant, tableau=tableau, dt=dt, duration=duration,
         n_steps=n_steps, control_period=period, hold=hold, delays=delays,
         record_every=record_every, envelope=envelope, runaway=runaway, seed=seed,
@@ -167,11 +176,11 @@ def _threads_and_streams(threads: object, first_run: object, seed: object) -> tu
 
 
 def _initial_states(
-    initial_state: object, params: Any, disturbance: Any, n_runs: object
+    initial_state: object, params: Any, forces: tuple[Any, Any], n_runs: object
 ) -> tuple[np.ndarray, bool]:
     """The initial state of every run, ``(n_runs, 12)``, and whether the caller asked for a
-    batch: an explicit ``n_runs``, or a batch of initial states, vehicles or disturbances
-    (whose length then gives ``n_runs``)."""
+    batch: an explicit ``n_runs``, or a batch of initial states, vehicles, disturbances or
+    winds (``forces``; whose length then gives ``n_runs``)."""
     x0 = np.zeros(dynamics.N_STATES) if initial_state is None else np.asarray(initial_state, float)
     if x0.shape[-1:] != (dynamics.N_STATES,) or x0.ndim > 2:
         raise ConfigurationError(
@@ -180,15 +189,15 @@ def _initial_states(
     if not np.all(np.isfinite(x0)):
         raise ParameterError("initial_state must be finite")
     many_params = isinstance(params, Sequence) and not isinstance(params, QuadrotorParams)
-    many_disturbances = isinstance(disturbance, Sequence)
-    batch = n_runs is not None or x0.ndim == 2 or many_params or many_disturbances
+    many = [f for f in forces if isinstance(f, Sequence)]
+    batch = n_runs is not None or x0.ndim == 2 or many_params or bool(many)
     if n_runs is None:
         if x0.ndim == 2:
             n_runs = x0.shape[0]
         elif many_params:
             n_runs = len(params)
-        elif many_disturbances:
-            n_runs = len(disturbance)
+        elif many:
+            n_runs = len(many[0])
         else:
             n_runs = 1
     count = _count("n_runs", n_runs, 1)
@@ -242,6 +251,21 @@ def _disturbances(disturbance: object, n_runs: int) -> list[Disturbance]:
     return disturbances
 
 
+def _winds(wind: object, n_runs: int, duration: float) -> list[Wind]:
+    """The wind of every run (default: still air); every gust starts within the run."""
+    winds = _per_run("wind", wind or Wind(), n_runs)
+    for k, w in enumerate(winds):
+        if not isinstance(w, Wind):
+            raise ConfigurationError(f"wind[{k}] must be a Wind, got {type(w).__name__}")
+        for q, gust in enumerate(w.gusts):
+            if gust.start >= duration:
+                raise ParameterError(
+                    f"wind.gust[{q}].start must be before the run's end ({duration:g} s), got "
+                    f"{gust.start:g} s"
+                )
+    return winds
+
+
 def _bind(
     controller: Controller | Callable[..., Any],
     gains: object,
@@ -276,13 +300,14 @@ def _controller(controller: Controller | Callable[..., Any]) -> Controller:
 
 
 def _check_output_size(
-    n_runs: int, n_steps: int, record_every: int, plant: str, *, noisy: bool
+    n_runs: int, n_steps: int, record_every: int, plant: str, *, noisy: bool, windy: bool
 ) -> None:
     """Refuse a job whose recorded arrays (and noise draws) would pass
     :data:`quadtrack.codes.MAX_OUTPUT_BYTES`."""
     n_rec = n_steps // record_every + 1
     plant_rows = plants.own_state_width(plant)
-    out_bytes = n_runs * n_rec * (12 + 6 + 4 + MEMORY_SIZE + plant_rows) * 8
+    wind_rows = 3 if windy else 0
+    out_bytes = n_runs * n_rec * (12 + 6 + 4 + MEMORY_SIZE + plant_rows + wind_rows) * 8
     out_bytes += (n_steps + 1) * codes.MAX_STAGES * 18 * 8  # the reference at every stage
     noise_bytes = n_runs * n_steps * 12 * 8 if noisy else 0
     if out_bytes + noise_bytes > codes.MAX_OUTPUT_BYTES:

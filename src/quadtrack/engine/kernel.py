@@ -18,11 +18,11 @@ loop loads the state, the vehicle and the held inputs once and stores the new st
 
 What a loop is compiled for is fixed by its function arguments, since numba specialises a
 function for every function it receives: the law, the plant (a tuple of functions: the Euler
-model in its variants or the rigid body, rotor limits or not;
-:data:`quadtrack.kernels.plants.PLANTS`), the integrator, and four switches, each :func:`on` or
-:func:`off`: whether the law's memory is integrated, whether the law sees measurement noise,
-whether every run has its own vehicle (else one vehicle's coefficients are loop constants), and
-whether there are disturbances.
+model in its variants or the rigid body; :data:`quadtrack.kernels.plants.PLANTS`), the
+integrator, and five switches, each :func:`on` or :func:`off`: whether the law's memory is
+integrated, whether the law sees measurement noise, whether every run has its own vehicle (else
+one vehicle's coefficients are loop constants), whether there are disturbances, and whether
+there is wind (else the air is still, a constant the compiler folds away).
 Every piece is a module-level function compiled with ``cache=True``, so each compiled loop is
 written to numba's on-disk cache and reused by the next process.
 
@@ -58,6 +58,7 @@ import numpy as np
 from quadtrack.codes import COMPLETED, DIVERGED, LEFT_ENVELOPE, N_EVENTS, RUNNING, UNSTABLE
 from quadtrack.engine.integrators import INTEGRATORS
 from quadtrack.engine.rows import (
+    AIR_ROW,
     C_ROW,
     D_ROW,
     DL_ROW,
@@ -75,7 +76,7 @@ from quadtrack.engine.rows import (
     YM_ROW,
     YMN_ROW,
 )
-from quadtrack.engine.steps import CONTROL_MODES, disturbance_rows
+from quadtrack.engine.steps import CONTROL_MODES, air_rows, disturbance_rows
 from quadtrack.kernels import entry, internal, passing
 from quadtrack.kernels.lanes import at
 from quadtrack.kernels.model import vehicle_tuple
@@ -148,8 +149,8 @@ def _note_events(plant, w, B, base, t, stat, seen, event_t, event_x):  # type: i
 def _record(plant, memory, w, B, base, rec, recorded):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
     """Write sample ``rec`` of every lane: the measured state, the plant's own state where it
     has one, the law's memory where it has one, the realised inputs, rotor speeds and the
-    thrust-direction commands."""
-    rec_x, rec_u, rec_w, rec_m, rec_p = recorded
+    thrust-direction commands, and the wind where there is one."""
+    rec_x, rec_u, rec_w, rec_m, rec_p, rec_a = recorded
     for j in range(B):
         g = base + j
         ym = plant.recall(w, X_ROW, YM_ROW, j, B)
@@ -157,6 +158,8 @@ def _record(plant, memory, w, B, base, rec, recorded):  # type: ignore[no-untype
             rec_x[g, rec, i] = ym[i]
         for i in range(rec_p.shape[2]):
             rec_p[g, rec, i] = w[at(X_ROW + i, j, B)]
+        for i in range(rec_a.shape[2]):  # stage 0's: the wind at the sample's time
+            rec_a[g, rec, i] = w[at(AIR_ROW + i, j, B)]
         if memory():  # else the caller's zero-filled pages stay untouched
             for i in range(NM):
                 rec_m[g, rec, i] = w[at(X_ROW + NP + i, j, B)]
@@ -231,6 +234,7 @@ def _simulate(  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
     noisy,
     own_vehicles,
     disturbed,
+    windy,
     data,
     out,
     first_block,
@@ -241,9 +245,11 @@ def _simulate(  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
     (
         x0, m0, coef, gains, ref_stages, dist_terms, dist_trig, dist_lanes, noise,
         n_steps, dt, hold, stage_times, bound, runaway, every, delays, depth,
+        wind, gusts, turbulence, inv_turbulence_step,
     ) = data  # fmt: skip
-    rec_x, rec_u, rec_w, rec_m, rec_p, status, t_end, x_end, events, event_t, event_x = out
-    recorded = (rec_x, rec_u, rec_w, rec_m, rec_p)
+    rec_x, rec_u, rec_w, rec_m, rec_p, rec_a = out[:6]
+    status, t_end, x_end, events, event_t, event_x = out[6:]
+    recorded = (rec_x, rec_u, rec_w, rec_m, rec_p, rec_a)
     stages = stage_times.shape[1]
     shared = vehicle_tuple(coef[:, 0])  # the vehicle when runs share one
     rows = DL_ROW + dist_lanes.shape[0]
@@ -275,11 +281,13 @@ def _simulate(  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
             if disturbed():
                 for k in range(stages):
                     disturbance_rows(w, dist_trig[n, k], dist_terms, D_ROW + 6 * k, B)
+            if windy():
+                air_rows(w, ts, stages, wind, gusts, turbulence, inv_turbulence_step, base, B)
             # Also at the last step: in continuous mode its stage 0 is the command recorded at
             # the end; the state it integrates to is never used.
             step_pass(
-                law, plant, integrator, memory, noisy, own_vehicles, disturbed, w, B, ts, refs,
-                gains, shared, dt, bound, runaway,
+                law, plant, integrator, memory, noisy, own_vehicles, disturbed, windy, w, B, ts,
+                refs, gains, shared, dt, bound, runaway,
             )  # fmt: skip
             if hold == 0 or commanded or last:
                 _note_events(plant, w, B, base, t, stat, seen, event_t, event_x)
@@ -299,7 +307,7 @@ def _simulate(  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
 # argument by the object, which is new in every process). :func:`loop` makes one entry point
 # per combination, each compiled under a name of its own, hence its own cache index.
 LAW = PLANT = INTEGRATOR = COMMAND_PASS = STEP_PASS = None  # filled in by `loop`
-MEMORY = NOISY = OWN_VEHICLES = DISTURBED = LANES = None
+MEMORY = NOISY = OWN_VEHICLES = DISTURBED = WINDY = LANES = None
 
 
 def _loop(data, out, first_block, last_block):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
@@ -307,7 +315,7 @@ def _loop(data, out, first_block, last_block):  # type: ignore[no-untyped-def]  
     :func:`loop` put in this function's globals."""
     _simulate(
         LAW, PLANT, INTEGRATOR, COMMAND_PASS, STEP_PASS, MEMORY, NOISY, OWN_VEHICLES, DISTURBED,
-        data, out, first_block, last_block, LANES,
+        WINDY, data, out, first_block, last_block, LANES,
     )  # fmt: skip
 
 
@@ -341,7 +349,7 @@ _LOOPS: dict[tuple[Any, ...], Any] = {}
 
 def loop(
     law: Any, plant: Any, integrator: Any, mode: str, *, memory: bool, noisy: bool,
-    own_vehicles: bool, disturbed: bool, lanes: int,
+    own_vehicles: bool, disturbed: bool, windy: bool = False, lanes: int,
 ) -> Any:  # fmt: skip
     """The entry point ``(data, out, first_block, last_block)`` of the loop for these choices.
 
@@ -349,7 +357,7 @@ def loop(
     combination has its own on-disk cache entry; a plain-Python ``law`` gets the loop's Python
     twin (:func:`python_twin`) instead.
     """
-    key = (law, plant, integrator, mode, memory, noisy, own_vehicles, disturbed, lanes)
+    key = (law, plant, integrator, mode, memory, noisy, own_vehicles, disturbed, windy, lanes)
     if key in _LOOPS:
         return _LOOPS[key]
     command_pass, step_pass = CONTROL_MODES[mode]
@@ -358,10 +366,12 @@ def loop(
     chosen = {
         "LAW": law, "PLANT": plant, "INTEGRATOR": integrator, "COMMAND_PASS": command_pass,
         "STEP_PASS": step_pass, "MEMORY": switch[memory], "NOISY": switch[noisy],
-        "OWN_VEHICLES": switch[own_vehicles], "DISTURBED": switch[disturbed], "LANES": lanes,
+        "OWN_VEHICLES": switch[own_vehicles], "DISTURBED": switch[disturbed],
+        "WINDY": switch[windy], "LANES": lanes,
     }  # fmt: skip
     flags = "".join(k[0] if v else "_" for k, v in (("memory", memory), ("noisy", noisy),
-                    ("vehicles", own_vehicles), ("disturbed", disturbed)))  # fmt: skip
+                    ("vehicles", own_vehicles), ("disturbed", disturbed),
+                    ("windy", windy)))  # fmt: skip
     name = (
         f"loop__{_identifier(law) if compiled else 'python'}__{NAMES[plant]}__"
         f"{integrator.__name__}__{mode}__{flags}__{lanes}"

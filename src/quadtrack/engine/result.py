@@ -130,6 +130,9 @@ class SimResult:
     # The rigid-body plant's own state (quadtrack.plants.RIGID_BODY_STATE_NAMES), shaped like
     # `state` with 18 columns; None on the Euler plant, whose state is `state`.
     plant_state: np.ndarray | None = None
+    # The wind at the recorded times, earth frame [m/s], shaped like `state` with 3 columns;
+    # None in still air.
+    wind: np.ndarray | None = None
     metadata: dict[str, Any] = field(default_factory=dict)
 
     @property
@@ -198,6 +201,7 @@ class SimResult:
             rotor_speeds=self.rotor_speeds[k, valid],
             memory=self.memory[k, valid],
             plant_state=None if self.plant_state is None else self.plant_state[k, valid],
+            wind=None if self.wind is None else self.wind[k, valid],
             reference=self.reference[valid],
             status=self.status[k],
             t_end=self.t_end[k],

@@ -21,6 +21,7 @@ ZERO_COMMAND = (0.0,) * NU
 ZERO_RATE = (0.0,) * NM
 ZERO_NOISE = (0.0,) * NX
 ZERO_DISTURBANCE = (0.0,) * 6
+ZERO_AIR = (0.0,) * 3  # still air
 
 # Rows of the work buffer, all at offsets fixed at compile time.
 X_ROW = 0  # plant state at t_n, then memory
@@ -35,4 +36,5 @@ FLAG_ROW = EV_ROW + 1  # _health of the next state
 YM_ROW = FLAG_ROW + 1  # what the state at t_n measures, where the plant keeps it apart
 YMN_ROW = YM_ROW + NX  # the same of the state at t_n+1
 D_ROW = YMN_ROW + NX  # disturbance accelerations at each stage time
-DL_ROW = D_ROW + 6 * MAX_STAGES  # per-lane disturbance coefficients (steps.disturbance_rows)
+AIR_ROW = D_ROW + 6 * MAX_STAGES  # the wind at each stage time (steps.air_rows)
+DL_ROW = AIR_ROW + 3 * MAX_STAGES  # per-lane disturbance coefficients (steps.disturbance_rows)

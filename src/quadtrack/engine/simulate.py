@@ -52,6 +52,7 @@ from quadtrack.engine.result import SimResult
 from quadtrack.layout import MEMORY_SIZE
 from quadtrack.params import QuadrotorParams
 from quadtrack.references import Reference, Trajectory
+from quadtrack.wind import Wind, lane_rows, turbulence_table
 
 
 def simulate(
@@ -69,6 +70,7 @@ def simulate(
     control_period: float | None = None,
     measurement_delay: int | Sequence[int] = 0,
     disturbance: Disturbance | Sequence[Disturbance] | None = None,
+    wind: Wind | Sequence[Wind] | None = None,
     noise: MeasurementNoise | None = None,
     seed: int = 0,
     first_run: int = 0,
@@ -96,8 +98,8 @@ def simulate(
     duration, dt : float
         Simulated time, a whole multiple of ``dt``, and the integration step [s].
     n_runs : int, optional
-        ``None`` infers it from ``initial_state``, ``params`` or ``disturbance`` and returns a
-        single-run result for one run; an explicit ``n_runs`` always returns a batch.
+        ``None`` infers it from ``initial_state``, ``params``, ``disturbance`` or ``wind`` and
+        returns a single-run result for one run; an explicit ``n_runs`` always returns a batch.
     plant : {"euler", "rigid-body"}
     variant : {"coupled", "paper-literal"}
     integrator : {"rk4", "rk2", "euler"}
@@ -105,12 +107,12 @@ def simulate(
         ``None``: continuous control; else the law's period [s], a whole multiple of ``dt``.
     measurement_delay : int or sequence of int
         The measurement's delay [control periods] (sampled control only), or one per run.
-    disturbance : Disturbance or sequence of them, optional
-        Additive accelerations, evaluated at every stage; or one per run.
+    disturbance, wind : Disturbance, Wind, or sequences of them (one per run), optional
+        Additive accelerations; the air's velocity the drag acts on. Default: none, still air.
     noise : MeasurementNoise, optional
-        Noise on the measured state, drawn per run from ``(seed, first_run + k)``.
+        Noise on the measured state.
     seed, first_run : int
-        Seed of the noise streams; campaign index of this batch's first run.
+        Run ``k`` draws its noise and turbulence from ``(seed, first_run + k)``.
     record_every : int
         Record one sample every this many steps.
     envelope_deg, runaway : float
@@ -120,8 +122,7 @@ def simulate(
     threads : int, optional
         Threads for a batch; default ``numba.get_num_threads()`` (``NUMBA_NUM_THREADS``).
     nominal : QuadrotorParams, optional
-        The vehicle the controller (its model-based terms and gains) and a path's nominal
-        attitude (the roll and pitch it asks for) are designed for.
+        The vehicle the controller and a path's nominal attitude are designed for.
     block : {None, 1, 16}
         Vehicles per compiled block. The module's notes say more on each argument.
 
@@ -146,6 +147,7 @@ class _Layout:
     out: tuple[np.ndarray, ...]
     own_vehicles: bool
     disturbed: bool
+    windy: bool
 
 
 def _padded(array: np.ndarray, axis: int, pad: int) -> np.ndarray:
@@ -217,12 +219,16 @@ def _prepare(job: Job) -> _Layout:
         draws = [job.noise.samples(job.n_steps, job.dt, job.seed, job.first_run + k)
                  for k in range(n_runs)]  # fmt: skip
         noise = _padded(np.stack(draws), 0, pad)
+    windy = any(not w.still for w in job.winds)
+    wind_rows, n_gusts = lane_rows(job.winds)
+    turbulence, period = turbulence_table(job.winds, job.duration, job.seed, job.first_run)
     data = (
         _padded(start.T, 1, pad), _padded(m0, 1, pad), coef,
         tuple(float(g) for g in ctrl.gains), ref_stages, dist_terms, dist_trig,
         _padded(dist_lanes, 1, pad), noise, job.n_steps, job.dt, job.hold, stage_times,
         job.envelope, job.runaway, job.record_every, _padded(job.delays, 0, pad),
-        int(job.delays.max()) + 1,
+        int(job.delays.max()) + 1, _padded(wind_rows, 1, pad), n_gusts,
+        np.ascontiguousarray(_padded(turbulence, 0, pad).transpose(1, 2, 0)), 1.0 / period,
     )  # fmt: skip
     # The loop writes every sample of every lane, so the outputs need no fill: their pages are
     # first touched by the loop's threads, in parallel.
@@ -239,8 +245,9 @@ def _prepare(job: Job) -> _Layout:
             rec_m[:] = _padded(m0, 1, pad).T[:, None, :]
     # The plant's own state where it differs from the measured one (a zero-width page else).
     rec_p = np.empty((n_pad, n_rec, plants.own_state_width(job.plant)))
+    rec_a = np.empty((n_pad, n_rec, 3 if windy else 0))  # the wind, where there is one
     out = (
-        rec_x, rec_u, rec_w, rec_m, rec_p,
+        rec_x, rec_u, rec_w, rec_m, rec_p, rec_a,
         np.zeros(n_pad, dtype=np.int64),  # status
         np.zeros(n_pad),  # t_end
         np.zeros((n_pad, dynamics.N_STATES)),  # final state
@@ -248,7 +255,7 @@ def _prepare(job: Job) -> _Layout:
         np.full((n_pad, codes.N_EVENTS), np.nan),  # event times
         np.full((n_pad, codes.N_EVENTS, dynamics.N_STATES), np.nan),  # event states
     )  # fmt: skip
-    return _Layout(n_pad, data, out, own_vehicles, dist_lanes.shape[0] > 0)
+    return _Layout(n_pad, data, out, own_vehicles, dist_lanes.shape[0] > 0, windy)
 
 
 def _entry(job: Job, layout: _Layout) -> Callable[..., Any]:
@@ -268,6 +275,7 @@ def _entry(job: Job, layout: _Layout) -> Callable[..., Any]:
         noisy=job.noise is not None,
         own_vehicles=layout.own_vehicles,
         disturbed=layout.disturbed,
+        windy=layout.windy,
         lanes=job.block,
     )
     if ctrl.compiled:
@@ -298,14 +306,14 @@ def _wrap(job: Job, layout: _Layout) -> SimResult:
     """The recorded arrays as a :class:`SimResult`, padding dropped and samples after a run
     ended blanked."""
     n = job.n_runs
-    rec_x, rec_u, rec_w, rec_m, rec_p, status, t_end, x_end, events, event_t, event_x = (
+    rec_x, rec_u, rec_w, rec_m, rec_p, rec_a, status, t_end, x_end, events, event_t, event_x = (
         a[:n] for a in layout.out
     )
     t = np.arange(job.n_samples) * (job.record_every * job.dt)
     # Samples after a run ended are the frozen last good state: blank them.
     first_after = np.searchsorted(t, t_end + 0.5 * job.dt, side="right")
     for ended in np.flatnonzero(first_after < job.n_samples):
-        for arr in (rec_x, rec_u, rec_w, rec_m, rec_p):
+        for arr in (rec_x, rec_u, rec_w, rec_m, rec_p, rec_a):
             arr[ended, first_after[ended] :] = np.nan
     ctrl = job.controller
     n_cmd = dynamics.N_COMMANDS if job.variant == "paper-literal" else dynamics.N_INPUTS
@@ -340,6 +348,7 @@ def _wrap(job: Job, layout: _Layout) -> SimResult:
         rotor_speeds=rec_w,
         memory=rec_m,
         plant_state=rec_p if rec_p.shape[-1] else None,
+        wind=rec_a if rec_a.shape[-1] else None,
         reference=job.reference.evaluate(t, job.design),
         status=status,
         t_end=t_end,

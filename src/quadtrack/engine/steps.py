@@ -13,6 +13,7 @@ import numpy as np
 
 from quadtrack.codes import ROTOR_LIMIT, THRUST_COS_FLOOR, THRUST_SINGULAR, TILT_DOMAIN
 from quadtrack.engine.rows import (
+    AIR_ROW,
     C_ROW,
     D_ROW,
     DL_ROW,
@@ -28,6 +29,7 @@ from quadtrack.engine.rows import (
     XN_ROW,
     YM_ROW,
     YMN_ROW,
+    ZERO_AIR,
     ZERO_COMMAND,
     ZERO_DISTURBANCE,
     ZERO_NOISE,
@@ -37,6 +39,8 @@ from quadtrack.kernels import internal, passing
 from quadtrack.kernels.lanes import at, axpy, lane6, lane12, lane25, probe, store
 from quadtrack.kernels.model import rotor_limit_exceeded
 from quadtrack.kernels.trig import sincos
+
+_PI = 3.141592653589793
 
 
 @internal
@@ -85,6 +89,59 @@ def disturbance_rows(w, trig, terms, d_row, B):  # type: ignore[no-untyped-def] 
             w[dst + j] += w[p + j] * s_i + w[q + j] * c_i
 
 
+@internal
+def air_rows(w, ts, stages, wind, gusts, turbulence, inv_step, base, B):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+    """Rows ``[AIR_ROW + 3 k, AIR_ROW + 3 k + 3)`` = each lane's wind at stage time ``ts[k]``.
+
+    ``wind`` holds the lanes' steady wind ``(3, lanes)`` and then per gust ``i`` the rows of
+    its start time, reciprocal rise time and peak vector (:func:`quadtrack.wind.lane_rows`);
+    a gust rises as ``(1 − cos(π r))/2`` with ``r`` the clipped fraction of its rise, then
+    holds its peak (MIL-F-8785C). ``turbulence`` is the lanes' turbulence sampled every
+    ``1/inv_step`` seconds ``(samples, 3, lanes)``, interpolated linearly (none when it has
+    no samples). Both are read flat, by unsigned offsets, as the work buffer is
+    (:mod:`quadtrack.kernels.lanes`): signed indices would add a wrap-around select per
+    address and keep the lane loops from being vectorised. A stage at the time of the one
+    before (RK4's two midpoints) copies it.
+    """
+    lanes = np.uint64(wind.shape[1])
+    steady = wind.ravel()
+    table = turbulence.ravel()
+    samples = turbulence.shape[0]
+    first = np.uint64(base)
+    for k in range(stages):
+        row = AIR_ROW + 3 * k
+        if k > 0 and ts[k] == ts[k - 1]:
+            for c in range(3):
+                for j in range(B):
+                    w[at(row + c, j, B)] = w[at(row - 3 + c, j, B)]
+            continue
+        t = ts[k]
+        for c in range(3):
+            o = np.uint64(c) * lanes + first
+            for j in range(B):
+                w[at(row + c, j, B)] = steady[o + np.uint64(j)]
+        for q in range(gusts):
+            o = np.uint64(3 + 5 * q) * lanes + first
+            for j in range(B):
+                g = o + np.uint64(j)
+                rise = min(max((t - steady[g]) * steady[g + lanes], 0.0), 1.0)
+                _, c_rise = sincos(_PI * rise)
+                shape = 0.5 * (1.0 - c_rise)
+                w[at(row, j, B)] += shape * steady[g + np.uint64(2) * lanes]
+                w[at(row + 1, j, B)] += shape * steady[g + np.uint64(3) * lanes]
+                w[at(row + 2, j, B)] += shape * steady[g + np.uint64(4) * lanes]
+        if samples > 0:
+            where = t * inv_step
+            i = min(int(where), samples - 2)
+            f = where - i
+            for c in range(3):
+                now = np.uint64(3 * i + c) * lanes + first
+                then = now + np.uint64(3) * lanes
+                for j in range(B):
+                    u = np.uint64(j)
+                    w[at(row + c, j, B)] += (1.0 - f) * table[now + u] + f * table[then + u]
+
+
 @passing
 def no_command(law, plant, noisy, own_vehicles, w, B, t, ref, gains, shared, sensors):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
     """Continuous control: the law runs inside the step (:func:`continuous_step`)."""
@@ -113,7 +170,7 @@ def sampled_command(law, plant, noisy, own_vehicles, w, B, t, ref, gains, shared
             ym = lane12(ring, NX * back, j, B)
         c = lane25(w, C_ROW, j, B) if own_vehicles() else shared
         u, mr = law(t, ym, ref, gains, lane12(w, X_ROW + NP, j, B))
-        _, a = plant.derivative(y, u, c)
+        _, a = plant.derivative(y, u, c, ZERO_AIR)  # what the rotors realise: air plays no part
         store(w, HU_ROW, j, B, u)
         store(w, HM_ROW, j, B, mr)
         store(w, HA_ROW, j, B, a)
@@ -121,14 +178,29 @@ def sampled_command(law, plant, noisy, own_vehicles, w, B, t, ref, gains, shared
 
 
 @passing
-def _stage_disturbances(disturbed, w, j, B):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
-    """The lane's disturbance accelerations at each stage (zero when there are none)."""
-    if not disturbed():
-        return (ZERO_DISTURBANCE, ZERO_DISTURBANCE, ZERO_DISTURBANCE, ZERO_DISTURBANCE)
-    return (
-        lane6(w, D_ROW, j, B), lane6(w, D_ROW + 6, j, B),
-        lane6(w, D_ROW + 12, j, B), lane6(w, D_ROW + 18, j, B),
-    )  # fmt: skip
+def _stage_forces(disturbed, windy, w, j, B):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+    """The lane's disturbance accelerations and the wind at each stage: ``(disturbance, air)``
+    per stage, zero where there are none."""
+    if disturbed():
+        d = (
+            lane6(w, D_ROW, j, B), lane6(w, D_ROW + 6, j, B),
+            lane6(w, D_ROW + 12, j, B), lane6(w, D_ROW + 18, j, B),
+        )  # fmt: skip
+    else:
+        d = (ZERO_DISTURBANCE, ZERO_DISTURBANCE, ZERO_DISTURBANCE, ZERO_DISTURBANCE)
+    if windy():
+        a = (
+            _air(w, AIR_ROW, j, B), _air(w, AIR_ROW + 3, j, B),
+            _air(w, AIR_ROW + 6, j, B), _air(w, AIR_ROW + 9, j, B),
+        )  # fmt: skip
+    else:
+        a = (ZERO_AIR, ZERO_AIR, ZERO_AIR, ZERO_AIR)
+    return ((d[0], a[0]), (d[1], a[1]), (d[2], a[2]), (d[3], a[3]))
+
+
+@internal
+def _air(w, row, j, B):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+    return (w[at(row, j, B)], w[at(row + 1, j, B)], w[at(row + 2, j, B)])
 
 
 @passing
@@ -140,6 +212,7 @@ def continuous_step(  # type: ignore[no-untyped-def]  # pragma: no cover - compi
     noisy,
     own_vehicles,
     disturbed,
+    windy,
     w,
     B,
     ts,
@@ -161,7 +234,7 @@ def continuous_step(  # type: ignore[no-untyped-def]  # pragma: no cover - compi
         held = (gains, c, nz, ZERO_COMMAND, ZERO_RATE)
         y_next, m_next, u, a = integrator(
             law, plant, noisy, memory, True, ts, dt, y, ym, m, refs,
-            _stage_disturbances(disturbed, w, j, B), held,
+            _stage_forces(disturbed, windy, w, j, B), held,
         )  # fmt: skip
         y_next, ym_next = plant.settle(y_next)
         store(w, XN_ROW, j, B, y_next)
@@ -183,6 +256,7 @@ def held_step(  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
     noisy,
     own_vehicles,
     disturbed,
+    windy,
     w,
     B,
     ts,
@@ -201,7 +275,7 @@ def held_step(  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
         held = (gains, c, ZERO_NOISE, lane6(w, HU_ROW, j, B), lane12(w, HM_ROW, j, B))
         y_next, m_next, _, a = integrator(
             law, plant, noisy, memory, False, ts, dt, y, ZERO_NOISE, m, refs,
-            _stage_disturbances(disturbed, w, j, B), held,
+            _stage_forces(disturbed, windy, w, j, B), held,
         )  # fmt: skip
         y_next, ym_next = plant.settle(y_next)
         store(w, XN_ROW, j, B, y_next)

@@ -113,7 +113,7 @@ def actuate(u, c):  # type: ignore[no-untyped-def]  # pragma: no cover - compile
 
 
 @inline
-def derivative(x, u, c, literal):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+def derivative(x, u, c, air, literal):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
     """Time derivative of the state (eq. 3 corrected), without external disturbance.
 
     Parameters
@@ -124,6 +124,9 @@ def derivative(x, u, c, literal):  # type: ignore[no-untyped-def]  # pragma: no 
         Command ``(U1, U2, U3, U4, u_x, u_y)``; ``u_x, u_y`` are read only by the literal model.
     c : tuple of float
         Vehicle coefficients.
+    air : tuple of 3 float
+        The air's velocity (the wind) ``(x, y, z)`` in the earth frame [m/s]: the translational
+        drag acts on the velocity relative to it.
     literal : bool
         Compile-time constant: the paper-literal variant.
 
@@ -152,23 +155,23 @@ def derivative(x, u, c, literal):  # type: ignore[no-untyped-def]  # pragma: no 
     else:
         dir_x = c_phi * s_theta * c_psi + s_phi * s_psi
         dir_y = c_phi * s_theta * s_psi - s_phi * c_psi
-    ddz = c_phi * c_theta * thrust - c[C_G] - c[C_F4] * x[7]
-    ddx = dir_x * thrust - c[C_F5] * x[9]
-    ddy = dir_y * thrust - c[C_F6] * x[11]
+    ddz = c_phi * c_theta * thrust - c[C_G] - c[C_F4] * (x[7] - air[2])
+    ddx = dir_x * thrust - c[C_F5] * (x[9] - air[0])
+    ddy = dir_y * thrust - c[C_F6] * (x[11] - air[1])
     return (x[1], ddphi, x[3], ddtheta, x[5], ddpsi, x[7], ddz, x[9], ddx, x[11], ddy), a
 
 
 # The two Euler plants: the variant fixed at compile time.
 @inline
-def coupled(x, u, c):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+def coupled(x, u, c, air):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
     """:func:`derivative` of the coupled model."""
-    return derivative(x, u, c, False)
+    return derivative(x, u, c, air, False)
 
 
 @inline
-def literal(x, u, c):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+def literal(x, u, c, air):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
     """:func:`derivative` of the paper-literal model."""
-    return derivative(x, u, c, True)
+    return derivative(x, u, c, air, True)
 
 
 DERIVATIVES = {"coupled": coupled, "paper-literal": literal}
@@ -185,14 +188,16 @@ def vehicle_tuple(a):  # type: ignore[no-untyped-def]  # pragma: no cover - comp
 
 
 @entry
-def derivative_rows(plant, states, commands, coef, disturbance, out):  # type: ignore[no-untyped-def]  # pragma: no cover
-    """``out[n] = plant(states[n], commands[n]) + disturbance[n]`` on the acceleration rows."""
+def derivative_rows(plant, states, commands, coef, disturbance, air, out):  # type: ignore[no-untyped-def]  # pragma: no cover
+    """``out[n] = plant(states[n], commands[n], air[n]) + disturbance[n]`` on the acceleration
+    rows."""
     c = vehicle_tuple(coef)
     for n in range(states.shape[0]):
         s = states[n]
         v = commands[n]
         x = (s[0], s[1], s[2], s[3], s[4], s[5], s[6], s[7], s[8], s[9], s[10], s[11])
-        d, _ = plant(x, (v[0], v[1], v[2], v[3], v[4], v[5]), c)
+        wind = (air[n, 0], air[n, 1], air[n, 2])
+        d, _ = plant(x, (v[0], v[1], v[2], v[3], v[4], v[5]), c, wind)
         for i in range(12):
             out[n, i] = d[i]
         for k in range(6):

@@ -79,7 +79,7 @@ _INV_TWO_PI = 1.0 / _TWO_PI
 
 
 @inline
-def _cos_theta(y):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+def _third_row_and_cos_theta(y):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
     """``(R32, R33, cos theta)`` of the attitude in ``y``: ``R32 = cos theta sin phi``,
     ``R33 = cos theta cos phi``."""
     qw, qx, qy, qz = y[6], y[7], y[8], y[9]
@@ -96,7 +96,7 @@ def _signed_root(x):  # type: ignore[no-untyped-def]  # pragma: no cover - compi
 
 
 @inline
-def derivative(y, u, c):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+def derivative(y, u, c, air):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
     """Time derivative of the rigid-body state (module docstring), without disturbance.
 
     Parameters
@@ -108,6 +108,9 @@ def derivative(y, u, c):  # type: ignore[no-untyped-def]  # pragma: no cover - c
     c : tuple of float
         Vehicle coefficients (``c[C_LIMITED]``: rotor speeds clipped to
         ``[omega_min, omega_max]``).
+    air : tuple of 3 float
+        The air's velocity (the wind) in the earth frame [m/s]: the drag acts on the velocity
+        relative to it.
 
     Returns
     -------
@@ -153,9 +156,9 @@ def derivative(y, u, c):  # type: ignore[no-untyped-def]  # pragma: no cover - c
     dr = c[C_A5] * p * q + c[C_BZ] * u4 - c[C_F3] * r
     f = (
         y[3], y[4], y[5],
-        r13 * thrust - c[C_F5] * y[3],
-        r23 * thrust - c[C_F6] * y[4],
-        r33 * thrust - c[C_G] - c[C_F4] * y[5],
+        r13 * thrust - c[C_F5] * (y[3] - air[0]),
+        r23 * thrust - c[C_F6] * (y[4] - air[1]),
+        r33 * thrust - c[C_G] - c[C_F4] * (y[5] - air[2]),
         -0.5 * (qx * p + qy * q + qz * r),
         0.5 * (qw * p + qy * r - qz * q),
         0.5 * (qw * q + qz * p - qx * r),
@@ -193,7 +196,7 @@ def measure(y):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
     """
     qw, qx, qy, qz = y[6], y[7], y[8], y[9]
     p, q, r = y[10], y[11], y[12]
-    r32, r33, c_theta = _cos_theta(y)
+    r32, r33, c_theta = _third_row_and_cos_theta(y)
     r31 = 2.0 * (qx * qz - qw * qy)
     r21 = 2.0 * (qx * qy + qw * qz)
     r11 = 1.0 - 2.0 * (qy * qy + qz * qz)
@@ -232,12 +235,13 @@ def settle(y):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
 def events(y):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
     """:data:`~quadtrack.codes.EULER_SINGULAR` where the Euler-angle rates are singular
     (``cos theta`` below the floor), else 0."""
-    return EULER_SINGULAR if _cos_theta(y)[2] < EULER_COS_FLOOR else 0
+    return EULER_SINGULAR if _third_row_and_cos_theta(y)[2] < EULER_COS_FLOOR else 0
 
 
 @entry
-def derivative_rows(plant, states, commands, coef, out):  # type: ignore[no-untyped-def]  # pragma: no cover
-    """``out[n] = plant(states[n], commands[n])``: the rigid body's derivative, row by row."""
+def derivative_rows(plant, states, commands, coef, air, out):  # type: ignore[no-untyped-def]  # pragma: no cover
+    """``out[n] = plant(states[n], commands[n], air[n])``: the rigid body's derivative, row by
+    row."""
     c = vehicle_tuple(coef)
     for n in range(states.shape[0]):
         s = states[n]
@@ -246,7 +250,7 @@ def derivative_rows(plant, states, commands, coef, out):  # type: ignore[no-unty
             s[0], s[1], s[2], s[3], s[4], s[5], s[6], s[7], s[8],
             s[9], s[10], s[11], s[12], s[13], s[14], s[15], s[16], s[17],
         )  # fmt: skip
-        f, _ = plant(y, (v[0], v[1], v[2], v[3], 0.0, 0.0), c)
+        f, _ = plant(y, (v[0], v[1], v[2], v[3], 0.0, 0.0), c, (air[n, 0], air[n, 1], air[n, 2]))
         for i in range(18):
             out[n, i] = f[i]
 

@@ -16,6 +16,7 @@ from quadtrack.errors import ParameterError
 from quadtrack.params import QuadrotorParams
 from quadtrack.randomize import DEFAULT_SPREAD, Spread, check_reach
 from quadtrack.references import Reference, Trajectory
+from quadtrack.wind import Wind
 
 
 @dataclass(frozen=True)
@@ -60,6 +61,7 @@ class Scenario:
     plant: str = "euler"  # what is simulated (quadtrack.plants)
     measurement_delay: int = 0  # control periods between a measurement and the law using it
     tracking: Tracking = Tracking()
+    wind: Wind | None = None  # the air the runs fly in (quadtrack.wind); None: still air
     spread: Spread = DEFAULT_SPREAD  # what a Monte Carlo campaign randomises
     mc_runs: int = 1000  # default campaign size
     mc_chunk: int = 500  # runs per chunk (one task, one file)
@@ -125,8 +127,10 @@ class Scenario:
         return controllers.drives_position(self.controller(name))
 
     def timing(self) -> dict[str, Any]:
-        """The ``simulate`` arguments of how this scenario is integrated and recorded."""
+        """The ``simulate`` arguments every run of this scenario shares: how it is integrated
+        and recorded, on which plant, in which air."""
         return {
+            "wind": self.wind,
             "duration": self.duration,
             "dt": self.dt,
             "integrator": self.integrator,

@@ -47,6 +47,7 @@ TOP_KEYS = (
     "path",
     "tracking",
     "disturbance",
+    "wind",
     "noise",
     "cases",
     "gains",
@@ -81,11 +82,13 @@ def parse(data: dict[str, Any], source: str) -> Scenario:
             "[[reference]] steps have the step metrics): remove [tracking], or fly a [path]",
         )
     params, vehicle_origin = tables.parse_vehicle(r, r.table(data, "vehicle", ""))
+    wind = tables.parse_wind(r, r.table(data, "wind", ""), duration)
     scenario = Scenario(
         name=names,
         title=r.text(data, "title", "", default=names),
         params=params,
         vehicle_origin=vehicle_origin,
+        wind=wind,
         initial_state=x0,
         reference=reference,
         duration=duration,

@@ -44,6 +44,7 @@ from quadtrack.references import (
 from quadtrack.scenarios.model import Case, Tracking
 from quadtrack.scenarios.reader import _Reader
 from quadtrack.vehicles import FIELDS, Provenance, preset_names, vehicle_from_table
+from quadtrack.wind import INTENSITIES, Dryden, Gust, Wind
 
 PARAM_FIELDS = tuple(QuadrotorParams.__dataclass_fields__)
 
@@ -226,6 +227,94 @@ def parse_disturbance(r: _Reader, table: dict[str, Any], where: str) -> Disturba
             )
         )
     return Disturbance(bias=bias, sinusoids=tuple(terms))
+
+
+def parse_wind(r: _Reader, table: dict[str, Any], duration: float) -> Wind | None:
+    """``[wind]``: steady wind, gusts ``[[wind.gust]]`` and Dryden turbulence
+    ``[wind.dryden]`` (:mod:`quadtrack.wind`); ``None`` for an empty table."""
+    if not table:
+        return None
+    r.keys(table, ("steady", "gust", "dryden"), "wind.")
+    steady = tuple(r.numbers(table, "steady", "wind.", length=3)) if "steady" in table else (
+        0.0, 0.0, 0.0
+    )  # fmt: skip
+    speed = float(np.linalg.norm(steady))
+    gusts = []
+    for k, entry in enumerate(r.tables(table, "gust", "wind.")):
+        where = f"wind.gust[{k}]."
+        r.keys(entry, ("start", "rise", "length", "peak"), where)
+        start = r.number(entry, "start", where, minimum=0.0)
+        if start >= duration:
+            raise r.fail(
+                f"{where}start", f"must be before the run's end ({duration:g} s), got {start:g} s"
+            )
+        if ("rise" in entry) == ("length" in entry):
+            raise r.fail(where.rstrip("."), "give its rise time (rise [s]) or length [m], one")
+        if "length" in entry and speed == 0.0:
+            raise r.fail(
+                f"{where}length", "a length needs a mean wind (wind.steady) to pass it: give rise"
+            )
+        rise = (
+            r.number(entry, "rise", where, positive=True) if "rise" in entry
+            else r.number(entry, "length", where, positive=True) / speed
+        )  # fmt: skip
+        gusts.append(Gust(start, rise, tuple(r.numbers(entry, "peak", where, length=3))))
+    dryden = _parse_dryden(r, r.table(table, "dryden", "wind."), speed)
+    return Wind(steady=steady, gusts=tuple(gusts), dryden=dryden)  # type: ignore[arg-type]
+
+
+def _parse_dryden(r: _Reader, table: dict[str, Any], speed: float) -> Dryden | None:
+    """``[wind.dryden]``: MIL-F-8785C's low-altitude turbulence at ``height`` for the wind
+    speed ``w20`` at 6 m (or an ``intensity``), ``sigma`` and ``scale`` overriding it."""
+    if not table:
+        return None
+    where = "wind.dryden."
+    r.keys(
+        table, ("intensity", "w20", "height", "sigma", "scale", "airspeed", "sample_period"), where
+    )
+    if "intensity" in table and "w20" in table:
+        raise r.fail("wind.dryden", "give intensity or w20 (the wind speed at 6 m), not both")
+    if "intensity" in table:
+        w20 = INTENSITIES[r.text(table, "intensity", where, choices=tuple(INTENSITIES))]
+    else:
+        w20 = r.number(table, "w20", where, default=speed, minimum=0.0)
+    height = r.number(table, "height", where, default=10.0, positive=True)
+    airspeed = r.number(table, "airspeed", where, default=0.0, minimum=0.0)
+    period = r.number(table, "sample_period", where, default=0.05, positive=True)
+    try:
+        base = Dryden.low_altitude(height, w20, airspeed=airspeed, sample_period=period)
+    except ParameterError as error:  # the height beyond the low-altitude forms
+        raise r.fail("wind.dryden.height", str(error).removeprefix("Dryden.height ")) from None
+    sigma = _per_axis(r, table, "sigma", base.sigma, minimum=0.0)
+    scale = _per_axis(r, table, "scale", base.scale, minimum=None)
+    dryden = Dryden(sigma, scale, airspeed=airspeed, sample_period=period)
+    if any(dryden.sigma) and dryden.speed((speed, 0.0, 0.0)) == 0.0:
+        raise r.fail(
+            "wind.dryden",
+            "turbulence needs a mean wind or an airspeed: its time scales are L / V; give "
+            "wind.steady or wind.dryden.airspeed (> 0)",
+        )
+    return dryden
+
+
+def _per_axis(
+    r: _Reader, table: dict[str, Any], key: str, default: tuple[float, ...], minimum: float | None
+) -> tuple[float, float, float]:
+    """``key`` as one number for all three axes or three numbers (u, v, w); each >= ``minimum``
+    (> 0 when None)."""
+    where = "wind.dryden."
+    if key not in table:
+        return default  # type: ignore[return-value]
+    if isinstance(table[key], list):
+        values = r.numbers(table, key, where, length=3)
+    else:
+        values = [r.number(table, key, where)] * 3
+    for value in values:
+        if minimum is None and value <= 0.0:
+            raise r.fail(f"{where}{key}", f"must be > 0, got {value!r}")
+        if minimum is not None and value < minimum:
+            raise r.fail(f"{where}{key}", f"must be >= {minimum:g}, got {value!r}")
+    return values[0], values[1], values[2]
 
 
 def parse_noise(

@@ -1,0 +1,300 @@
+"""Wind: the velocity of the air the vehicle flies in, in the earth frame.
+
+The plants' translational drag acts on the velocity relative to the air, ``v - w(t)``
+(:mod:`quadtrack.kernels.model`, :mod:`quadtrack.kernels.rigid_body`). :class:`Wind` sums
+three models, each optional:
+
+* a steady wind, a constant vector [m/s];
+* discrete gusts (:class:`Gust`), each the ``1 - cos`` ramp of MIL-F-8785C: zero before its
+  start, ``peak (1 - cos(pi r)) / 2`` while it rises (``r`` the fraction of its rise time
+  gone), then ``peak`` for the rest of the run. A gust that passes is two gusts: the second,
+  later, with the opposite peak;
+* Dryden turbulence (:class:`Dryden`): the along-wind component a first-order, the cross-wind
+  and vertical components second-order Gauss-Markov processes with the autocorrelations of
+  MIL-F-8785C, ``R_u(tau) = sigma_u^2 exp(-V tau / L_u)`` and
+  ``R(tau) = sigma^2 (1 - V tau / (2 L)) exp(-V tau / L)``, where ``V`` is the speed at which
+  the frozen turbulence field passes the vehicle (Taylor's hypothesis): the mean wind's, or
+  ``airspeed`` where that is larger.
+
+Turbulence is sampled every ``sample_period`` from a stream made of ``(seed, run)`` only, so run
+*k* of a Monte Carlo campaign replays bit for bit, whatever its batch; the engine interpolates
+it linearly between samples. The samples are exact: the discrete process is the continuous one
+at the sample times (each filter's matrix exponential and its stationary covariance), started
+from its stationary distribution.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from quadtrack._validate import finite, non_negative, positive
+from quadtrack.errors import ParameterError
+
+FEET = 0.3048  # [m]
+KNOTS = 1852.0 / 3600.0  # [m/s]
+# MIL-F-8785C's wind speeds at 20 ft for light, moderate and severe low-altitude turbulence.
+INTENSITIES = {"light": 15.0 * KNOTS, "moderate": 30.0 * KNOTS, "severe": 45.0 * KNOTS}
+TURBULENCE_STREAM = 1  # spawn-key suffix: turbulence draws never share the noise's stream
+
+
+def _vector(owner: str, name: str, value: object) -> tuple[float, float, float]:
+    """Three finite numbers, as a tuple."""
+    values = tuple(np.asarray(value, dtype=object).ravel()) if value is not None else ()
+    if len(values) != 3:
+        raise ParameterError(f"{owner}.{name} must be 3 numbers [x, y, z], got {value!r}")
+    x, y, z = (finite(owner, name, v) for v in values)
+    return x, y, z
+
+
+@dataclass(frozen=True)
+class Gust:
+    """A discrete gust: the ``1 - cos`` ramp of MIL-F-8785C from ``start`` over ``rise``
+    seconds to ``peak`` (earth frame) [m/s], held after."""
+
+    start: float  # [s]
+    rise: float  # [s]
+    peak: tuple[float, float, float]  # [m/s]
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "start", non_negative("Gust", "start", self.start))
+        object.__setattr__(self, "rise", positive("Gust", "rise", self.rise))
+        object.__setattr__(self, "peak", _vector("Gust", "peak", self.peak))
+
+    def evaluate(self, t: object) -> np.ndarray:
+        """The gust's velocity at times ``t`` [s], shape ``(n, 3)``."""
+        times = np.atleast_1d(np.asarray(t, dtype=float))
+        rise = np.clip((times - self.start) * (1.0 / self.rise), 0.0, 1.0)
+        return 0.5 * (1.0 - np.cos(math.pi * rise))[:, None] * np.asarray(self.peak)
+
+
+@dataclass(frozen=True)
+class Dryden:
+    """Dryden turbulence with intensities ``sigma`` [m/s] and scale lengths ``scale`` [m],
+    each ``(along-wind u, cross-wind v, vertical w)``.
+
+    ``u`` is along the steady wind's horizontal direction (the x axis where it has none),
+    ``v`` horizontal to its left, ``w`` up. ``airspeed`` [m/s] is the least speed ``V`` of the
+    field past the vehicle, which sets the time scales ``L / V``.
+    """
+
+    sigma: tuple[float, float, float]
+    scale: tuple[float, float, float]
+    airspeed: float = 0.0
+    # [s]: 20 Hz, about 40 times the highest corner frequency V / (2 pi L) of the low-altitude
+    # forms (L_w >= 10 ft) in winds up to 10 m/s; the engine interpolates between samples.
+    sample_period: float = 0.05
+
+    def __post_init__(self) -> None:
+        sigma = _vector("Dryden", "sigma", self.sigma)
+        scale = _vector("Dryden", "scale", self.scale)
+        for name, values, check in (("sigma", sigma, non_negative), ("scale", scale, positive)):
+            for value in values:
+                check("Dryden", name, value)
+        object.__setattr__(self, "sigma", sigma)
+        object.__setattr__(self, "scale", scale)
+        object.__setattr__(self, "airspeed", non_negative("Dryden", "airspeed", self.airspeed))
+        object.__setattr__(
+            self, "sample_period", positive("Dryden", "sample_period", self.sample_period)
+        )
+
+    @classmethod
+    def low_altitude(
+        cls, height: float, w20: float, *, airspeed: float = 0.0, sample_period: float = 0.05
+    ) -> Dryden:
+        """MIL-F-8785C's low-altitude intensities and scales at ``height`` [m] for the wind
+        speed ``w20`` [m/s] at 20 ft (6.1 m).
+
+        In feet, with ``h`` floored at 10 ft (the form's lower limit):
+        ``L_w = h``, ``L_u = L_v = h / (0.177 + 0.000823 h)^1.2``; ``sigma_w = 0.1 W20``,
+        ``sigma_u = sigma_v = sigma_w / (0.177 + 0.000823 h)^0.4``. The forms hold below
+        1000 ft (305 m); a greater height is refused.
+        """
+        h = positive("Dryden", "height", height) / FEET
+        if h > 1000.0:
+            raise ParameterError(
+                f"Dryden.height must be <= {1000.0 * FEET:.1f} m (1000 ft, the low-altitude "
+                f"forms' limit), got {height!r}"
+            )
+        h = max(h, 10.0)
+        factor = 0.177 + 0.000823 * h
+        length = h / factor**1.2 * FEET
+        sigma_w = 0.1 * non_negative("Dryden", "w20", w20)
+        sigma_uv = sigma_w / factor**0.4
+        return cls(
+            sigma=(sigma_uv, sigma_uv, sigma_w),
+            scale=(length, length, h * FEET),
+            airspeed=airspeed,
+            sample_period=sample_period,
+        )
+
+    def speed(self, mean_wind: Sequence[float]) -> float:
+        """``V`` [m/s]: the mean wind's speed, or ``airspeed`` where that is larger."""
+        return max(float(np.linalg.norm(mean_wind)), self.airspeed)
+
+    def samples(
+        self, duration: float, mean_wind: Sequence[float], seed: int, runs: Sequence[int]
+    ) -> np.ndarray:
+        """Turbulence of each run in ``runs`` at ``0, sample_period, ...`` past ``duration``,
+        earth frame: shape ``(len(runs), n, 3)`` [m/s].
+
+        Every sample of run ``k`` comes from the stream ``(seed, k)`` alone, and the recursion
+        is evaluated elementwise over runs, so a run's samples do not depend on the others.
+        """
+        speed = self.speed(mean_wind)
+        if speed == 0.0 and any(self.sigma):
+            raise ParameterError(
+                "wind.dryden: turbulence needs a mean wind or an airspeed: its time scales are "
+                "L / V; give wind.steady or wind.dryden.airspeed (> 0)"
+            )
+        n = math.ceil(duration / self.sample_period) + 2
+        draws = [
+            np.random.default_rng(
+                np.random.SeedSequence(seed, spawn_key=(run, TURBULENCE_STREAM))
+            ).standard_normal((n, 5))
+            for run in runs
+        ]
+        # Time-major, (5, n, runs): each step of the recursions reads one contiguous row.
+        normals = np.ascontiguousarray(np.stack(draws).transpose(2, 1, 0))
+        h = self.sample_period
+        along = _first_order(self.sigma[0], self.scale[0] / speed, h, normals[0])
+        cross = _second_order(self.sigma[1], self.scale[1] / speed, h, normals[1:3])
+        up = _second_order(self.sigma[2], self.scale[2] / speed, h, normals[3:5])
+        e_u, e_v = _wind_axes(mean_wind)
+        out = np.empty((len(draws), n, 3))
+        for k in range(3):
+            out[:, :, k] = (along.T * e_u[k] + cross.T * e_v[k]) if k < 2 else up.T
+        return out
+
+
+def _wind_axes(mean_wind: Sequence[float]) -> tuple[np.ndarray, np.ndarray]:
+    """Unit vectors along the mean wind's horizontal direction and to its left."""
+    x, y = float(mean_wind[0]), float(mean_wind[1])
+    norm = math.hypot(x, y)
+    e_u = np.array([1.0, 0.0, 0.0]) if norm == 0.0 else np.array([x / norm, y / norm, 0.0])
+    return e_u, np.array([-e_u[1], e_u[0], 0.0])
+
+
+def _first_order(sigma: float, tau: float, h: float, normals: np.ndarray) -> np.ndarray:
+    """A stationary first-order Gauss-Markov process ``R(t) = sigma^2 exp(-t / tau)`` at steps
+    ``h``, one column per run (``normals`` is ``(steps, runs)``):
+    ``x' = a x + sigma sqrt(1 - a^2) n``, ``a = exp(-h / tau)``."""
+    a = math.exp(-h / tau)
+    gain = sigma * math.sqrt(1.0 - a * a)
+    out = np.empty(normals.shape)
+    out[0] = sigma * normals[0]
+    for k in range(1, normals.shape[0]):
+        out[k] = a * out[k - 1] + gain * normals[k]
+    return out
+
+
+def _second_order(sigma: float, tau: float, h: float, normals: np.ndarray) -> np.ndarray:
+    """A stationary process with ``R(t) = sigma^2 (1 - t / (2 tau)) exp(-t / tau)`` at steps
+    ``h``, one column per run (``normals`` is ``(2, steps, runs)``).
+
+    The Dryden filter ``(1 + sqrt(3) tau s) / (1 + tau s)^2`` on white noise: states ``x1``,
+    ``x2 = x1'`` with ``x2' = -x1 / tau^2 - 2 x2 / tau + w``, output
+    ``c (x1 + sqrt(3) tau x2)``. Exact steps: ``x' = Phi x + L n`` with
+    ``Phi = expm(A h)``, ``L L^T = P - Phi P Phi^T`` and ``P`` the stationary covariance;
+    ``c`` makes the output's variance ``sigma^2``.
+    """
+    from scipy.linalg import cholesky, expm, solve_continuous_lyapunov
+
+    a = np.array([[0.0, 1.0], [-1.0 / tau**2, -2.0 / tau]])
+    p = solve_continuous_lyapunov(a, -np.array([[0.0, 0.0], [0.0, 1.0]]))
+    row = np.array([1.0, math.sqrt(3.0) * tau])
+    c = sigma / math.sqrt(float(row @ p @ row)) * row
+    phi = expm(a * h)
+    start = cholesky(p, lower=True)
+    step = cholesky(p - phi @ p @ phi.T, lower=True)
+    x1 = start[0, 0] * normals[0, 0]
+    x2 = start[1, 0] * normals[0, 0] + start[1, 1] * normals[1, 0]
+    out = np.empty(normals.shape[1:])
+    out[0] = c[0] * x1 + c[1] * x2
+    for k in range(1, normals.shape[1]):
+        n1, n2 = normals[0, k], normals[1, k]
+        x1, x2 = (
+            phi[0, 0] * x1 + phi[0, 1] * x2 + step[0, 0] * n1,
+            phi[1, 0] * x1 + phi[1, 1] * x2 + step[1, 0] * n1 + step[1, 1] * n2,
+        )
+        out[k] = c[0] * x1 + c[1] * x2
+    return out
+
+
+@dataclass(frozen=True)
+class Wind:
+    """The air's velocity: ``steady`` [m/s] plus ``gusts`` plus ``dryden`` turbulence."""
+
+    steady: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    gusts: tuple[Gust, ...] = ()
+    dryden: Dryden | None = None
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "steady", _vector("Wind", "steady", self.steady))
+        object.__setattr__(self, "gusts", tuple(self.gusts))
+
+    @property
+    def still(self) -> bool:
+        """Whether the air is still: no steady wind, no gust, no turbulence."""
+        calm = self.dryden is None or not any(self.dryden.sigma)
+        return not any(self.steady) and not any(any(g.peak) for g in self.gusts) and calm
+
+    def deterministic(self, t: object) -> np.ndarray:
+        """Steady wind plus gusts at times ``t`` [s], shape ``(n, 3)`` (no turbulence)."""
+        times = np.atleast_1d(np.asarray(t, dtype=float))
+        out = np.tile(np.asarray(self.steady), (times.size, 1))
+        for gust in self.gusts:
+            out += gust.evaluate(times)
+        return out
+
+
+def lane_rows(winds: Sequence[Wind]) -> tuple[np.ndarray, int]:
+    """The engine's per-lane rows of the deterministic wind of each run.
+
+    Returns
+    -------
+    rows : ndarray, shape (3 + 5 n_gusts, n_runs)
+        Steady wind, then per gust its start [s], ``1 / rise`` [1/s] and peak [m/s]. Runs with
+        fewer gusts than the most get gusts of zero peak.
+    n_gusts : int
+    """
+    n_gusts = max(len(w.gusts) for w in winds)
+    rows = np.zeros((3 + 5 * n_gusts, len(winds)))
+    rows[3 + 1 :: 5] = 1.0
+    for k, wind in enumerate(winds):
+        rows[:3, k] = wind.steady
+        for q, gust in enumerate(wind.gusts):
+            rows[3 + 5 * q : 8 + 5 * q, k] = (gust.start, 1.0 / gust.rise, *gust.peak)
+    return rows, n_gusts
+
+
+def turbulence_table(
+    winds: Sequence[Wind], duration: float, seed: int, first_run: int
+) -> tuple[np.ndarray, float]:
+    """Each run's turbulence samples ``(n_runs, n, 3)`` and their period [s]; ``n = 0`` where
+    no run has turbulence. Run ``k`` draws from ``(seed, first_run + k)``."""
+    turbulent = [w.dryden for w in winds if w.dryden is not None and any(w.dryden.sigma)]
+    if not turbulent:
+        return np.zeros((len(winds), 0, 3)), 1.0
+    periods = {d.sample_period for d in turbulent}
+    if len(periods) > 1:
+        raise ParameterError(
+            "wind.dryden.sample_period must be the same for every run of a batch, got "
+            + ", ".join(f"{p:g}" for p in sorted(periods))
+        )
+    period = periods.pop()
+    n = math.ceil(duration / period) + 2
+    table = np.zeros((len(winds), n, 3))
+    # Runs with the same turbulence and mean wind are drawn together (the recursion runs over
+    # them elementwise, so each run's samples are its own either way).
+    groups: dict[tuple[Dryden, tuple[float, float, float]], list[int]] = {}
+    for k, wind in enumerate(winds):
+        if wind.dryden is not None and any(wind.dryden.sigma):
+            groups.setdefault((wind.dryden, wind.steady), []).append(k)
+    for (dryden, steady), members in groups.items():
+        runs = [first_run + k for k in members]
+        table[members] = dryden.samples(duration, steady, seed, runs)[:, :n]
+    return table, period
