@@ -180,11 +180,14 @@ def plot_responses(
     """
     styles = style.run_styles(results)
     masks = _masks(shading, list(results))
-    n = len(signals)
+    windy = next((r for r in results.values() if r.wind is not None), None)
+    n = len(signals) + (windy is not None)
     cols = 3 if n > 3 else n
     fig, panels, strips = _panels(n, cols, len(masks), 4.4, 3.0)
     kinds: set[str] = set()
     extra: list[Any] = []
+    if windy is not None:
+        _wind_panel(panels.pop(), strips.pop(), windy)
     for ax, below, (index, channel, label, unit) in zip(panels, strips, signals, strict=True):
         for name, result in results.items():
             s = styles[name]
@@ -208,6 +211,20 @@ def plot_responses(
                 below, {k: results[k].t for k in masks}, masks, {k: styles[k] for k in masks}
             )
     return _save(fig, path, title=title, extra=[*extra, *style.event_handles(kinds)])
+
+
+def _wind_panel(ax: Any, below: Any, result: SimResult) -> None:
+    """The wind a run flew in, earth frame, in its own panel (every run of a figure flies the
+    same air: one scenario, one seed)."""
+    assert result.wind is not None
+    for k, (label, look) in enumerate(style.WIND):
+        ax.plot(result.t, result.wind[:, k], lw=1.0, label=label, **look)
+    ax.set_ylabel("wind [m/s]")
+    ax.grid(True, alpha=0.3)
+    if below is not None:  # no events to show under it
+        below.set_visible(False)
+        ax.tick_params(labelbottom=True)
+        ax.set_xlabel("time [s]")
 
 
 def _clip_limits(values: np.ndarray) -> tuple[float, float, bool]:

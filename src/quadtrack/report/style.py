@@ -63,6 +63,12 @@ SPARE_COLOURS = (
 REFERENCE = {"color": "#000000", "lw": 1.0, "ls": (0, (5, 3)), "zorder": 5, "label": "reference"}
 # Shades of a controller's colour for its cases (case 0 the colour itself, then darker, then
 # lighter): all solid, since a dashed line means a command (inputs) or the reference.
+# The wind's components: greys apart from every controller's colour, told apart by dashes.
+WIND = (
+    ("wind x", {"color": "#444444", "ls": "-"}),
+    ("wind y", {"color": "#444444", "ls": "--"}),
+    ("wind z", {"color": "#999999", "ls": "-."}),
+)
 CASE_SHADES = (1.0, 0.55, 1.45, 0.35)
 EVENT_HATCHES = {"rotor saturated": "", "tilt clamp": "////"}
 EVENT_ALPHA = {"rotor saturated": 0.85, "tilt clamp": 0.45}
