@@ -1,0 +1,374 @@
+"""Linear model predictive control about hover, with the rotor limits and a tilt bound honoured.
+
+The model is :func:`quadtrack.dynamics.linearize` at hover (coupled variant), discretised
+exactly for a zero-order hold over the sample period ``h`` (:func:`discretize`). In the error
+coordinates ``e = X − X_ref`` and ``v = U − U_ref`` (``X_ref`` the reference's values and rates,
+``U_ref`` the reference's nominal input, or hover without feed-forward) the controller solves,
+once per run and sample,
+
+    minimise   Σ_{k<N} (e_kᵀ Q e_k + v_kᵀ R v_k) + e_Nᵀ P e_N
+    subject to e_{k+1} = A_d e_k + B_d v_k,   e_0 = measured error,
+               ω_min² ≤ M⁻¹ (U_ref + v_k) ≤ ω_max²   (k < N; M the mixer, U = M Ω²),
+               |φ_ref + e_φ,k|, |θ_ref + e_θ,k| ≤ tilt   (k = 1 … N),
+
+with ``Q``, ``R`` the LQR's weights and ``P`` the discrete Riccati solution (so that, where no
+constraint is active, the first move is the discrete LQR's), and applies ``U_ref + v_0``. The
+reference is held over the horizon (as the LQR holds it). The QP is sparse in the stacked
+states and inputs and solved by OSQP; only its bounds change between runs and samples, so one
+factorisation serves the whole batch. Each run's solve is warm-started from its own last
+solution shifted by one sample. A solve that does not end ``solved`` replays the run's last
+feasible plan (then, once that is used up, the discrete LQR move brought inside the rotor
+limits) and records an :class:`MPCEvent`. Derivation: ``docs/derivations/mpc.md``.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from scipy import sparse
+
+from quadtrack import dynamics
+from quadtrack._extras import require
+from quadtrack._validate import non_negative, positive
+from quadtrack.controllers.lqr import LQRGains
+from quadtrack.errors import ConfigurationError, ParameterError
+from quadtrack.params import QuadrotorParams
+
+# Positions in the 18-long reference (channels phi, theta, psi, z, x, y × value, rate,
+# acceleration) of the 12 states in eq. (5) order: each channel's value and rate.
+STATE_OF_REFERENCE = np.array([0, 1, 3, 4, 6, 7, 9, 10, 12, 13, 15, 16])
+ANGULAR_ACCELERATIONS = np.array([2, 5, 8])  # phi, theta, psi accelerations in the reference
+TILT_STATES = (0, 2)  # phi, theta in eq. (5) order
+SOLVED = 1  # OSQP's status value for "solved" (osqp.SolverStatus.OSQP_SOLVED)
+
+
+@dataclass(frozen=True)
+class MPCOptions:
+    """What :class:`LinearMPC` optimises and how (module docstring).
+
+    The defaults were chosen by measurement (``docs/derivations/mpc.md``): 20 samples at 50 Hz
+    look 0.4 s ahead, longer than the attitude loop's settling, and solve well within the 20 ms
+    period.
+    """
+
+    horizon: int = 20  # prediction samples N [-]
+    sample_rate: float = 50.0  # samples per second [Hz]
+    weights: LQRGains = field(default_factory=LQRGains)  # Q and R (r_literal unused)
+    max_tilt_deg: float = 45.0  # bound on |phi|, |theta| of the predicted states [deg]
+    feedforward: bool = True  # U_ref: the reference's nominal input instead of hover
+    rotor_margin: float = 1e-3  # back-off from the rotor limits [fraction of hover omega^2]
+    eps_abs: float = 1e-6  # OSQP absolute tolerance (constraint rows scaled to O(1)) [-]
+    eps_rel: float = 1e-6  # OSQP relative tolerance [-]
+    max_iter: int = 4000  # OSQP iterations per solve before it gives up [-]
+    polishing: bool = True  # OSQP's active-set refinement: exact where it identifies the set
+
+    def __post_init__(self) -> None:
+        for name in ("horizon", "max_iter"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+                raise ParameterError(f"MPCOptions.{name} must be an integer >= 1, got {value!r}")
+        for name in ("sample_rate", "eps_abs", "eps_rel"):
+            object.__setattr__(self, name, positive("MPCOptions", name, getattr(self, name)))
+        tilt = positive("MPCOptions", "max_tilt_deg", self.max_tilt_deg)
+        if tilt >= 90.0:
+            raise ParameterError(f"MPCOptions.max_tilt_deg must be < 90, got {tilt!r}")
+        object.__setattr__(self, "max_tilt_deg", tilt)
+        margin = non_negative("MPCOptions", "rotor_margin", self.rotor_margin)
+        object.__setattr__(self, "rotor_margin", margin)
+        if not isinstance(self.weights, LQRGains):
+            raise ConfigurationError(
+                f"MPCOptions.weights must be an LQRGains, got {type(self.weights).__name__}"
+            )
+
+
+@dataclass(frozen=True)
+class MPCEvent:
+    """A sample at which a run's QP did not end ``solved`` and a fallback was applied."""
+
+    t: float  # sample time [s]
+    run: int  # run index in the batch
+    status: str  # OSQP's status text, e.g. "primal infeasible"
+    action: str  # "last_plan": the stored plan's next move; "lqr": the discrete LQR move
+
+
+def discretize(a: np.ndarray, b: np.ndarray, h: float) -> tuple[np.ndarray, np.ndarray]:
+    """Exact zero-order-hold discretisation of ``ẋ = A x + B u`` over ``h`` [s].
+
+    ``exp([[A, B], [0, 0]] h) = [[A_d, B_d], [0, I]]``: the input held over the period.
+
+    Returns
+    -------
+    A_d : ndarray, shape (n, n)
+    B_d : ndarray, shape (n, m)
+    """
+    from scipy.linalg import expm
+
+    n, m = b.shape
+    block = np.zeros((n + m, n + m))
+    block[:n, :n] = a
+    block[:n, n:] = b
+    phi = expm(block * h)
+    return phi[:n, :n], phi[:n, n:]
+
+
+def discrete_lqr(
+    a_d: np.ndarray, b_d: np.ndarray, q: np.ndarray, r: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """``K, P`` of the infinite-horizon discrete LQR: ``P`` solves the DARE and
+    ``K = (R + B_dᵀ P B_d)⁻¹ B_dᵀ P A_d`` (the move is ``v = −K e``)."""
+    from scipy.linalg import solve_discrete_are
+
+    p = solve_discrete_are(a_d, b_d, q, r)
+    k = np.linalg.solve(r + b_d.T @ p @ b_d, b_d.T @ p @ a_d)
+    return k, p
+
+
+def mixer_matrix(params: QuadrotorParams) -> np.ndarray:
+    """``M`` with ``U = M (Ω1², Ω2², Ω3², Ω4²)`` (:func:`quadtrack.dynamics.unmix`), (4, 4)."""
+    # Columns are unmix of unit squared speeds: unmix is linear in the squares.
+    return np.stack([dynamics.unmix(np.sqrt(np.eye(4)[i]), params) for i in range(4)], axis=1)
+
+
+def nominal_input(ref: np.ndarray, params: QuadrotorParams) -> np.ndarray:
+    """The input that holds the model on the reference, ``(U1, U2, U3, U4)`` [N, N, N, N m].
+
+    ``U1 = m |p̈ + D ṗ + g e3|`` (the thrust the path's acceleration and drag need), and U2-U4
+    make the model's angular accelerations at the reference state equal the reference's.
+    Those are linear in U2-U4 but for the rotors' gyroscopic term (through ``Omega_r``, a small
+    coupling), so corrections through :func:`quadtrack.dynamics.derivatives` converge
+    geometrically; they stop once below 1e-13 of the hover thrust (or after 10).
+    """
+    drag = np.array([params.K5, params.K6, params.K4]) * params.l / params.m
+    rates = ref[[13, 16, 10]]
+    accel = ref[[14, 17, 11]] + drag * rates + np.array([0.0, 0.0, params.g])
+    u = np.array([params.m * params.g * float(np.linalg.norm(accel)) / params.g, 0.0, 0.0, 0.0])
+    gain = np.array([params.l / params.Ix, params.l / params.Iy, 1.0 / params.Iz])
+    state = ref[STATE_OF_REFERENCE]
+    for _ in range(10):
+        model_accel = dynamics.derivatives(state, u, params)[[1, 3, 5]]
+        correction = (ref[ANGULAR_ACCELERATIONS] - model_accel) / gain
+        u[1:] += correction
+        if np.max(np.abs(correction)) < 1e-13 * params.m * params.g:
+            break
+    return u
+
+
+def _shift(solution: np.ndarray, blocks: tuple[tuple[int, int, int], ...]) -> np.ndarray:
+    """One sample later: each ``(start, count, width)`` block of stages moves up one stage and
+    repeats its last (what a warm start guesses for the stage that enters the horizon)."""
+    out = solution.copy()
+    for start, count, width in blocks:
+        stages = solution[start : start + count * width].reshape(count, width)
+        out[start : start + (count - 1) * width] = stages[1:].ravel()
+    return out
+
+
+class LinearMPC:
+    """Hover-linearised MPC, one sparse QP per run and sample (module docstring).
+
+    The engine calls :meth:`start` once with the design vehicle and the batch size, then the
+    object once per sample for all runs. After a run, :attr:`solve_times` and
+    :attr:`statuses` hold one entry per sample and run, and :attr:`events` the fallbacks.
+    """
+
+    def __init__(self, options: MPCOptions | None = None, name: str = "mpc") -> None:
+        self.options = options or MPCOptions()
+        self.name = name
+        self.sample_rate = self.options.sample_rate
+        self.events: list[MPCEvent] = []
+        self._times: list[np.ndarray] = []
+        self._statuses: list[np.ndarray] = []
+        self._solver: Any = None
+        self._n_runs = 0
+
+    @property
+    def solve_times(self) -> np.ndarray:
+        """Wall time of each QP update, warm start and solve [s], shape (n_samples, n_runs)."""
+        return np.array(self._times).reshape(len(self._times), self._n_runs)
+
+    @property
+    def statuses(self) -> np.ndarray:
+        """OSQP's status value of each solve (1: solved), shape (n_samples, n_runs)."""
+        return np.array(self._statuses, dtype=int).reshape(len(self._statuses), self._n_runs)
+
+    def start(self, params: QuadrotorParams, n_runs: int) -> None:
+        """Linearise, discretise and set up the QP for ``params``; clear the records."""
+        if not isinstance(params, QuadrotorParams):
+            raise ConfigurationError(
+                f"params must be a QuadrotorParams, got {type(params).__name__}"
+            )
+        if isinstance(n_runs, bool) or not isinstance(n_runs, int) or n_runs < 1:
+            raise ParameterError(f"n_runs must be an integer >= 1, got {n_runs!r}")
+        opts = self.options
+        self.params, self._n_runs = params, n_runs
+        self.hover = dynamics.hover_inputs(params)
+        a, b = dynamics.linearize(np.zeros(12), self.hover, params)
+        self.a_d, self.b_d = discretize(a, b, 1.0 / opts.sample_rate)
+        q, r = np.diag(opts.weights.q), np.diag(opts.weights.r)
+        self.k_d, self.p_terminal = discrete_lqr(self.a_d, self.b_d, q, r)
+        # Squared-speed rows in units of the hover square, so OSQP's tolerances are relative.
+        w_hover = params.hover_rotor_speed**2
+        self._rotor_rows = np.linalg.inv(mixer_matrix(params)) / w_hover
+        low = (params.omega_min or 0.0) ** 2 / w_hover + opts.rotor_margin
+        high = math.inf if params.omega_max is None else params.omega_max**2 / w_hover
+        self._rotor_bounds = (low, high - opts.rotor_margin)
+        self._setup_qp(q, r)
+        n = self._n_vars
+        self._primal = np.zeros((n_runs, n))
+        self._dual = np.zeros((n_runs, self._n_rows))
+        self._plans: np.ndarray = np.tile(self.hover, (n_runs, opts.horizon, 1))
+        self._plan_age = np.full(n_runs, opts.horizon)  # no plan yet: the LQR move is next
+        self.events, self._times, self._statuses = [], [], []
+
+    def _setup_qp(self, q: np.ndarray, r: np.ndarray) -> None:
+        """Stack the horizon into OSQP's ``min ½ zᵀ P z  s.t.  l ≤ A z ≤ u``,
+        ``z = (e_0 … e_N, v_0 … v_{N−1})``."""
+        horizon = self.options.horizon
+        nx, nu = 12, 4
+        n_states = nx * (horizon + 1)
+        hessian = sparse.block_diag(
+            [sparse.kron(sparse.eye(horizon), q), self.p_terminal,
+             sparse.kron(sparse.eye(horizon), r)],
+            format="csc",
+        )  # fmt: skip
+        # e_{k+1} = A_d e_k + B_d v_k as rows −e_{k+1} + A_d e_k + B_d v_k = 0, and −e_0 = −e.
+        dynamics_rows = sparse.hstack(
+            [
+                sparse.kron(sparse.eye(horizon + 1), -sparse.eye(nx))
+                + sparse.kron(sparse.eye(horizon + 1, k=-1), self.a_d),
+                sparse.kron(sparse.vstack([sparse.csc_matrix((1, horizon)), sparse.eye(horizon)]),
+                            self.b_d),
+            ]
+        )  # fmt: skip
+        rotor_rows = sparse.hstack(
+            [sparse.csc_matrix((nu * horizon, n_states)),
+             sparse.kron(sparse.eye(horizon), self._rotor_rows)]
+        )  # fmt: skip
+        pick = np.zeros((2, nx))
+        pick[0, TILT_STATES[0]] = pick[1, TILT_STATES[1]] = 1.0
+        tilt_rows = sparse.hstack(
+            [sparse.csc_matrix((2 * horizon, nx)), sparse.kron(sparse.eye(horizon), pick),
+             sparse.csc_matrix((2 * horizon, nu * horizon))]
+        )  # fmt: skip
+        constraints = sparse.vstack([dynamics_rows, rotor_rows, tilt_rows], format="csc")
+        self._n_vars, self._n_rows = constraints.shape[1], constraints.shape[0]
+        self._blocks = {
+            "primal": ((0, horizon + 1, nx), (n_states, horizon, nu)),
+            "dual": ((0, horizon + 1, nx), (n_states, horizon, nu),
+                     (n_states + nu * horizon, horizon, 2)),
+        }  # fmt: skip
+        self._lower = np.zeros(self._n_rows)
+        self._upper = np.zeros(self._n_rows)
+        osqp = require("osqp", "mpc")
+        self._solver = osqp.OSQP()
+        opts = self.options
+        self._solver.setup(
+            sparse.triu(hessian, format="csc"), np.zeros(self._n_vars), constraints,
+            self._lower, self._upper, eps_abs=opts.eps_abs, eps_rel=opts.eps_rel,
+            max_iter=opts.max_iter, polishing=opts.polishing, warm_starting=True, verbose=False,
+        )  # fmt: skip
+
+    def _bounds(self, ref: np.ndarray, u_ref: np.ndarray) -> None:
+        """The rotor and tilt rows' bounds for this sample (the reference held over N)."""
+        horizon, rows = self.options.horizon, 12 * (self.options.horizon + 1)
+        rotor_ref = self._rotor_rows @ u_ref
+        low, high = self._rotor_bounds
+        self._lower[rows : rows + 4 * horizon] = np.tile(low - rotor_ref, horizon)
+        self._upper[rows : rows + 4 * horizon] = np.tile(high - rotor_ref, horizon)
+        tilt = math.radians(self.options.max_tilt_deg)
+        angles = ref[[0, 3]]
+        self._lower[rows + 4 * horizon :] = np.tile(-tilt - angles, horizon)
+        self._upper[rows + 4 * horizon :] = np.tile(tilt - angles, horizon)
+
+    def __call__(self, t: float, x: np.ndarray, ref: np.ndarray) -> np.ndarray:
+        """Commands for every run at sample time ``t``.
+
+        Parameters
+        ----------
+        t : float
+            Sample time [s].
+        x : ndarray, shape (n_runs, 12)
+            Measured states in eq. (5) order [rad, rad/s, m, m/s].
+        ref : ndarray, shape (18,)
+            The reference at ``t``: channels (phi, theta, psi, z, x, y) × (value, rate,
+            acceleration).
+
+        Returns
+        -------
+        ndarray, shape (n_runs, 4)
+            ``(U1, U2, U3, U4)`` [N, N, N, N m].
+        """
+        if self._solver is None:
+            raise ConfigurationError("LinearMPC.start(params, n_runs) must be called first")
+        states = np.asarray(x, dtype=float)
+        if states.shape != (self._n_runs, 12):
+            raise ConfigurationError(
+                f"x must have shape ({self._n_runs}, 12), got shape {states.shape}"
+            )
+        ref = np.asarray(ref, dtype=float)
+        u_ref = nominal_input(ref, self.params) if self.options.feedforward else self.hover
+        self._bounds(ref, u_ref)
+        errors = states - ref[STATE_OF_REFERENCE]
+        commands = np.empty((self._n_runs, 4))
+        times = np.empty(self._n_runs)
+        statuses = np.empty(self._n_runs, dtype=int)
+        for run in range(self._n_runs):
+            began = time.perf_counter()
+            statuses[run], status, moves = self._solve(run, errors[run])
+            times[run] = time.perf_counter() - began
+            commands[run] = self._command(t, run, errors[run], u_ref, moves, status)
+        self._times.append(times)
+        self._statuses.append(statuses)
+        return commands
+
+    def _solve(self, run: int, error: np.ndarray) -> tuple[int, str, np.ndarray | None]:
+        """Solve run ``run``'s QP from its shifted last solution.
+
+        Returns OSQP's status value and text, and the plan's moves ``v_0 … v_{N−1}``, shape
+        (N, 4), where it solved (None otherwise).
+        """
+        if not np.all(np.isfinite(error)):
+            return -1, "non-finite state", None
+        self._lower[:12] = self._upper[:12] = -error
+        self._solver.update(l=self._lower, u=self._upper)
+        self._solver.warm_start(x=self._primal[run], y=self._dual[run])
+        result = self._solver.solve(raise_error=False)
+        status = int(result.info.status_val)
+        if status != SOLVED:
+            return status, str(result.info.status), None
+        moves = result.x[12 * (self.options.horizon + 1) :].reshape(-1, 4).copy()
+        self._primal[run] = _shift(result.x, self._blocks["primal"])
+        self._dual[run] = _shift(result.y, self._blocks["dual"])
+        return status, str(result.info.status), moves
+
+    def _command(
+        self,
+        t: float,
+        run: int,
+        error: np.ndarray,
+        u_ref: np.ndarray,
+        moves: np.ndarray | None,
+        status: str,
+    ) -> np.ndarray:
+        """The move to apply: the new plan's first, or a fallback recorded as an event."""
+        plans = self._plans[run]
+        if moves is not None:
+            plans[:] = u_ref + moves
+            self._plan_age[run] = 0
+            return np.array(plans[0])
+        self._plan_age[run] += 1
+        if self._plan_age[run] < self.options.horizon:
+            self.events.append(MPCEvent(t, run, status, "last_plan"))
+            return np.array(plans[self._plan_age[run]])
+        self.events.append(MPCEvent(t, run, status, "lqr"))
+        return self._inside_rotor_limits(u_ref - self.k_d @ np.nan_to_num(error))
+
+    def _inside_rotor_limits(self, command: np.ndarray) -> np.ndarray:
+        """``command`` with its squared rotor speeds clipped to the (backed-off) limits."""
+        low, high = self._rotor_bounds
+        squares = np.clip(self._rotor_rows @ command, low, high)
+        return np.linalg.solve(self._rotor_rows, squares)
