@@ -14,6 +14,7 @@ import quadtrack as qt
 from quadtrack import dynamics, scenarios
 from quadtrack.controllers.mpc import (
     SOLVED,
+    UNCONSTRAINED,
     LinearMPC,
     MPCOptions,
     discretize,
@@ -54,23 +55,40 @@ def test_mixer_matrix_is_unmix() -> None:
     )
 
 
+@pytest.mark.parametrize(("first", "status"), [(False, SOLVED), (True, UNCONSTRAINED)])
 def test_unconstrained_first_move_is_the_discrete_lqr_move(
-    fast_vehicle: qt.QuadrotorParams,
+    fast_vehicle: qt.QuadrotorParams, first: bool, status: int
 ) -> None:
     """Constraints present but inactive: with the DARE as terminal cost the horizon's optimum
-    is the infinite-horizon one, so the first move is python-control's dlqr move."""
-    mpc = LinearMPC()
+    is the infinite-horizon one, so the first move is python-control's dlqr move, from the QP
+    (OSQP, polished) and from the rollout check that skips it."""
+    mpc = LinearMPC(MPCOptions(unconstrained_first=first))
     mpc.start(fast_vehicle, 6)
     weights = mpc.options.weights
     k, _, _ = control.dlqr(mpc.a_d, mpc.b_d, np.diag(weights.q), np.diag(weights.r))
     errors = np.random.default_rng(7).normal(scale=0.02, size=(6, 12))
     commands = mpc(0.0, errors, HOVER_REF)
-    assert np.all(mpc.statuses == SOLVED)
+    assert np.all(mpc.statuses == status)
     np.testing.assert_allclose(
         commands - dynamics.hover_inputs(fast_vehicle), -errors @ k.T, rtol=1e-6, atol=1e-12
     )
     # Inactive indeed: the rotor speeds of these moves are well inside the limits.
     assert dynamics.mix(commands, fast_vehicle).max() < 0.9 * 200.0
+
+
+def test_skipping_the_qp_where_no_constraint_is_active_changes_no_move(
+    fast_vehicle: qt.QuadrotorParams,
+) -> None:
+    """States from well inside to far outside the constraints: the same moves either way."""
+    states = np.random.default_rng(11).normal(size=(40, 12)) * np.geomspace(0.01, 0.6, 40)[:, None]
+    moves = []
+    for first in (False, True):
+        mpc = LinearMPC(MPCOptions(unconstrained_first=first))
+        mpc.start(fast_vehicle, 40)
+        moves.append(mpc(0.0, states, HOVER_REF))
+        statuses = mpc.statuses
+    assert np.sum(statuses == UNCONSTRAINED) >= 5 and np.sum(statuses == SOLVED) >= 5
+    np.testing.assert_allclose(moves[1], moves[0], rtol=1e-6, atol=1e-9)
 
 
 def test_nominal_input_keeps_the_model_on_a_path(fast_vehicle: qt.QuadrotorParams) -> None:
@@ -121,7 +139,7 @@ def test_closed_loop_keeps_every_rotor_within_its_limit(fast_vehicle: qt.Quadrot
     mpc = LinearMPC()
     speeds = _closed_loop(mpc, fast_vehicle, 2.0, offset)
     assert mpc.events == []
-    assert np.all(mpc.statuses == SOLVED)
+    assert set(np.unique(mpc.statuses)) == {SOLVED, UNCONSTRAINED}  # both paths were taken
     assert speeds.max() <= 200.0
     assert speeds.max() > 0.99 * 200.0  # the limit was reached: the constraint did the work
 
@@ -134,7 +152,8 @@ def test_infeasible_start_falls_back_without_crashing(fast_vehicle: qt.Quadrotor
     state = np.zeros((2, 12))
     state[0, 2] = math.radians(mpc.options.max_tilt_deg + 15.0)
     commands = mpc(0.0, state, HOVER_REF)
-    assert mpc.statuses[0, 0] != SOLVED and mpc.statuses[0, 1] == SOLVED
+    assert mpc.statuses[0, 0] not in (SOLVED, UNCONSTRAINED)
+    assert mpc.statuses[0, 1] == UNCONSTRAINED
     assert [(event.run, event.action) for event in mpc.events] == [(0, "lqr")]
     assert "infeasible" in mpc.events[0].status
     speeds = np.sqrt(np.linalg.solve(mixer_matrix(fast_vehicle), commands[0]))

@@ -16,9 +16,12 @@ constraint is active, the first move is the discrete LQR's), and applies ``U_ref
 reference is held over the horizon (as the LQR holds it). The QP is sparse in the stacked
 states and inputs and solved by OSQP; only its bounds change between runs and samples, so one
 factorisation serves the whole batch. Each run's solve is warm-started from its own last
-solution shifted by one sample. A solve that does not end ``solved`` replays the run's last
-feasible plan (then, once that is used up, the discrete LQR move brought inside the rotor
-limits) and records an :class:`MPCEvent`. Derivation: ``docs/derivations/mpc.md``.
+solution shifted by one sample. Before solving, the discrete LQR rollout from each run's state
+is checked against the constraints (one matrix product for the batch): where it meets them all
+it *is* the QP's solution, and no QP is solved (``unconstrained_first``). A solve that does not
+end ``solved`` replays the run's last feasible plan (then, once that is used up, the discrete
+LQR move brought inside the rotor limits) and records an :class:`MPCEvent`.
+Derivation: ``docs/derivations/mpc.md``.
 """
 
 from __future__ import annotations
@@ -44,6 +47,8 @@ STATE_OF_REFERENCE = np.array([0, 1, 3, 4, 6, 7, 9, 10, 12, 13, 15, 16])
 ANGULAR_ACCELERATIONS = np.array([2, 5, 8])  # phi, theta, psi accelerations in the reference
 TILT_STATES = (0, 2)  # phi, theta in eq. (5) order
 SOLVED = 1  # OSQP's status value for "solved" (osqp.SolverStatus.OSQP_SOLVED)
+UNCONSTRAINED = 0  # no QP solved: the unconstrained optimum met every constraint (OSQP: unused)
+NON_FINITE = -1  # no QP solved: the measured state was not finite
 
 
 @dataclass(frozen=True)
@@ -61,10 +66,11 @@ class MPCOptions:
     max_tilt_deg: float = 45.0  # bound on |phi|, |theta| of the predicted states [deg]
     feedforward: bool = True  # U_ref: the reference's nominal input instead of hover
     rotor_margin: float = 1e-3  # back-off from the rotor limits [fraction of hover omega^2]
-    eps_abs: float = 1e-6  # OSQP absolute tolerance (constraint rows scaled to O(1)) [-]
-    eps_rel: float = 1e-6  # OSQP relative tolerance [-]
+    eps_abs: float = 1e-4  # OSQP absolute tolerance (constraint rows scaled to O(1)) [-]
+    eps_rel: float = 1e-4  # OSQP relative tolerance [-]
     max_iter: int = 4000  # OSQP iterations per solve before it gives up [-]
     polishing: bool = True  # OSQP's active-set refinement: exact where it identifies the set
+    unconstrained_first: bool = True  # skip the QP where the LQR rollout meets every constraint
 
     def __post_init__(self) -> None:
         for name in ("horizon", "max_iter"):
@@ -181,18 +187,28 @@ class LinearMPC:
         self.sample_rate = self.options.sample_rate
         self.events: list[MPCEvent] = []
         self._times: list[np.ndarray] = []
+        self._sample_times: list[float] = []
         self._statuses: list[np.ndarray] = []
         self._solver: Any = None
         self._n_runs = 0
 
     @property
     def solve_times(self) -> np.ndarray:
-        """Wall time of each QP update, warm start and solve [s], shape (n_samples, n_runs)."""
+        """Wall time of each run's move [s], shape (n_samples, n_runs): its share of the batch's
+        unconstrained check, plus its QP's update, warm start and solve where it needed one."""
         return np.array(self._times).reshape(len(self._times), self._n_runs)
 
     @property
+    def sample_times(self) -> np.ndarray:
+        """Wall time of each call for the whole batch [s], shape (n_samples,): the runs' moves
+        and what they share (the nominal input, the bounds)."""
+        return np.array(self._sample_times)
+
+    @property
     def statuses(self) -> np.ndarray:
-        """OSQP's status value of each solve (1: solved), shape (n_samples, n_runs)."""
+        """How each run's move was found, shape (n_samples, n_runs): OSQP's status value
+        (:data:`SOLVED`, 3 primal infeasible, 7 iteration limit, …), :data:`UNCONSTRAINED` or
+        :data:`NON_FINITE`."""
         return np.array(self._statuses, dtype=int).reshape(len(self._statuses), self._n_runs)
 
     def start(self, params: QuadrotorParams, n_runs: int) -> None:
@@ -222,7 +238,7 @@ class LinearMPC:
         self._dual = np.zeros((n_runs, self._n_rows))
         self._plans: np.ndarray = np.tile(self.hover, (n_runs, opts.horizon, 1))
         self._plan_age = np.full(n_runs, opts.horizon)  # no plan yet: the LQR move is next
-        self.events, self._times, self._statuses = [], [], []
+        self.events, self._times, self._statuses, self._sample_times = [], [], [], []
 
     def _setup_qp(self, q: np.ndarray, r: np.ndarray) -> None:
         """Stack the horizon into OSQP's ``min ½ zᵀ P z  s.t.  l ≤ A z ≤ u``,
@@ -256,6 +272,16 @@ class LinearMPC:
         )  # fmt: skip
         constraints = sparse.vstack([dynamics_rows, rotor_rows, tilt_rows], format="csc")
         self._n_vars, self._n_rows = constraints.shape[1], constraints.shape[0]
+        # Without constraints the optimum from e_0 is the discrete LQR rollout (the DARE cost-to-go
+        # makes the horizon's optimum the infinite one's): z = rollout e_0, and its inequality
+        # rows are G e_0. Where G e_0 is within the bounds it is the QP's unique solution.
+        closed_loop = self.a_d - self.b_d @ self.k_d
+        powers = [np.eye(nx)]
+        for _ in range(horizon):
+            powers.append(closed_loop @ powers[-1])
+        moves = [-self.k_d @ power for power in powers[:-1]]
+        self._rollout = np.vstack(powers + moves)
+        self._rollout_rows = constraints[n_states:] @ self._rollout
         self._blocks = {
             "primal": ((0, horizon + 1, nx), (n_states, horizon, nu)),
             "dual": ((0, horizon + 1, nx), (n_states, horizon, nu),
@@ -304,6 +330,7 @@ class LinearMPC:
         """
         if self._solver is None:
             raise ConfigurationError("LinearMPC.start(params, n_runs) must be called first")
+        called = time.perf_counter()
         states = np.asarray(x, dtype=float)
         if states.shape != (self._n_runs, 12):
             raise ConfigurationError(
@@ -314,16 +341,41 @@ class LinearMPC:
         self._bounds(ref, u_ref)
         errors = states - ref[STATE_OF_REFERENCE]
         commands = np.empty((self._n_runs, 4))
-        times = np.empty(self._n_runs)
+        began = time.perf_counter()
+        free = self._unconstrained_optimal(errors)
+        # The check is one product for the whole batch: each run is charged its share.
+        times = np.full(self._n_runs, (time.perf_counter() - began) / self._n_runs)
         statuses = np.empty(self._n_runs, dtype=int)
         for run in range(self._n_runs):
             began = time.perf_counter()
-            statuses[run], status, moves = self._solve(run, errors[run])
-            times[run] = time.perf_counter() - began
+            if free[run]:
+                statuses[run], status, moves = self._rollout_plan(run, errors[run])
+            else:
+                statuses[run], status, moves = self._solve(run, errors[run])
+            times[run] += time.perf_counter() - began
             commands[run] = self._command(t, run, errors[run], u_ref, moves, status)
         self._times.append(times)
         self._statuses.append(statuses)
+        self._sample_times.append(time.perf_counter() - called)
         return commands
+
+    def _unconstrained_optimal(self, errors: np.ndarray) -> np.ndarray:
+        """Which runs' LQR rollouts meet every constraint, shape (n_runs,) bool."""
+        if not self.options.unconstrained_first:
+            return np.zeros(self._n_runs, dtype=bool)
+        rows = 12 * (self.options.horizon + 1)
+        values = errors @ self._rollout_rows.T
+        inside = (values >= self._lower[rows:]) & (values <= self._upper[rows:])
+        result: np.ndarray = np.all(inside, axis=1)  # a NaN state compares False: the QP path
+        return result
+
+    def _rollout_plan(self, run: int, error: np.ndarray) -> tuple[int, str, np.ndarray | None]:
+        """The QP's solution where no constraint is active: the LQR rollout (warm start kept)."""
+        solution = self._rollout @ error
+        self._primal[run] = _shift(solution, self._blocks["primal"])
+        self._dual[run] = 0.0
+        moves = solution[12 * (self.options.horizon + 1) :].reshape(-1, 4)
+        return UNCONSTRAINED, "unconstrained optimum", moves
 
     def _solve(self, run: int, error: np.ndarray) -> tuple[int, str, np.ndarray | None]:
         """Solve run ``run``'s QP from its shifted last solution.
@@ -332,7 +384,7 @@ class LinearMPC:
         (N, 4), where it solved (None otherwise).
         """
         if not np.all(np.isfinite(error)):
-            return -1, "non-finite state", None
+            return NON_FINITE, "non-finite state", None
         self._lower[:12] = self._upper[:12] = -error
         self._solver.update(l=self._lower, u=self._upper)
         self._solver.warm_start(x=self._primal[run], y=self._dual[run])
