@@ -79,16 +79,17 @@ def test_unconstrained_first_move_is_the_discrete_lqr_move(
 def test_skipping_the_qp_where_no_constraint_is_active_changes_no_move(
     fast_vehicle: qt.QuadrotorParams,
 ) -> None:
-    """States from well inside to far outside the constraints: the same moves either way."""
+    """States from well inside to far outside the constraints: the same plans either way."""
     states = np.random.default_rng(11).normal(size=(40, 12)) * np.geomspace(0.01, 0.6, 40)[:, None]
-    moves = []
+    plans = []
     for first in (False, True):
         mpc = LinearMPC(MPCOptions(unconstrained_first=first))
         mpc.start(fast_vehicle, 40)
-        moves.append(mpc(0.0, states, HOVER_REF))
+        mpc(0.0, states, HOVER_REF)
+        plans.append(mpc.plans)
         statuses = mpc.statuses
     assert np.sum(statuses == UNCONSTRAINED) >= 5 and np.sum(statuses == SOLVED) >= 5
-    np.testing.assert_allclose(moves[1], moves[0], rtol=1e-6, atol=1e-9)
+    np.testing.assert_allclose(plans[1], plans[0], rtol=1e-6, atol=1e-9)
 
 
 def test_nominal_input_keeps_the_model_on_a_path(fast_vehicle: qt.QuadrotorParams) -> None:
@@ -166,7 +167,7 @@ def test_failed_solve_replays_the_last_feasible_plan(fast_vehicle: qt.QuadrotorP
     state = np.zeros((1, 12))
     state[0, 7] = 0.5  # climbing: a non-trivial plan
     mpc(0.0, state, HOVER_REF)
-    plan = mpc._plans[0].copy()
+    plan = mpc.plans[0]
     state[0, 0] = math.radians(mpc.options.max_tilt_deg + 15.0)
     second = mpc(0.02, state, HOVER_REF)
     third = mpc(0.04, state, HOVER_REF)

@@ -199,6 +199,12 @@ class LinearMPC:
         return np.array(self._times).reshape(len(self._times), self._n_runs)
 
     @property
+    def plans(self) -> np.ndarray:
+        """Each run's last feasible plan, the inputs ``U_0 … U_{N−1}`` it found for its horizon
+        [N, N, N, N m], shape (n_runs, N, 4) (hover before the first)."""
+        return self._plans.copy()
+
+    @property
     def sample_times(self) -> np.ndarray:
         """Wall time of each call for the whole batch [s], shape (n_samples,): the runs' moves
         and what they share (the nominal input, the bounds)."""
