@@ -39,13 +39,30 @@ from quadtrack._extras import require
 from quadtrack._validate import non_negative, positive
 from quadtrack.controllers.lqr import LQRGains
 from quadtrack.errors import ConfigurationError, ParameterError
+from quadtrack.layout import (
+    C_A1,
+    C_A2,
+    C_A3,
+    C_A4,
+    C_A5,
+    C_BX,
+    C_BY,
+    C_BZ,
+    C_F1,
+    C_F2,
+    C_F3,
+    C_F4,
+    C_F5,
+    C_F6,
+    coefficients,
+)
 from quadtrack.params import QuadrotorParams
 
 # Positions in the 18-long reference (channels phi, theta, psi, z, x, y × value, rate,
 # acceleration) of the 12 states in eq. (5) order: each channel's value and rate.
 STATE_OF_REFERENCE = np.array([0, 1, 3, 4, 6, 7, 9, 10, 12, 13, 15, 16])
-ANGULAR_ACCELERATIONS = np.array([2, 5, 8])  # phi, theta, psi accelerations in the reference
 TILT_STATES = (0, 2)  # phi, theta in eq. (5) order
+ROTOR_SIGNS = np.array([-1.0, 1.0, -1.0, 1.0])  # spin directions in Omega_r (dynamics.py)
 SOLVED = 1  # OSQP's status value for "solved" (osqp.SolverStatus.OSQP_SOLVED)
 UNCONSTRAINED = 0  # no QP solved: the unconstrained optimum met every constraint (OSQP: unused)
 NON_FINITE = -1  # no QP solved: the measured state was not finite
@@ -142,23 +159,34 @@ def mixer_matrix(params: QuadrotorParams) -> np.ndarray:
 def nominal_input(ref: np.ndarray, params: QuadrotorParams) -> np.ndarray:
     """The input that holds the model on the reference, ``(U1, U2, U3, U4)`` [N, N, N, N m].
 
-    ``U1 = m |p̈ + D ṗ + g e3|`` (the thrust the path's acceleration and drag need), and U2-U4
-    make the model's angular accelerations at the reference state equal the reference's.
-    Those are linear in U2-U4 but for the rotors' gyroscopic term (through ``Omega_r``, a small
-    coupling), so corrections through :func:`quadtrack.dynamics.derivatives` converge
-    geometrically; they stop once below 1e-13 of the hover thrust (or after 10).
+    ``U1 = m |p̈ + D ṗ + g e3|``: the thrust the path's acceleration and drag need. U2-U4 solve
+    the model's attitude equations at the reference's angles, rates and accelerations,
+
+        φ̈ = a1 θ̇ψ̇ − a2 θ̇ Ω_r + (l/Ix) U2 − f1 φ̇,   θ̈ = a3 φ̇ψ̇ + a4 φ̇ Ω_r + (l/Iy) U3 − f2 θ̇,
+        ψ̈ = a5 φ̇θ̇ + U4/Iz − f3 ψ̇,
+
+    linear in U but for the rotor-speed sum ``Ω_r = Σ ∓ sqrt(W_i)`` (``W = M⁻¹ U``, signs
+    ``(−, +, −, +)``), a small coupling: fixed-point steps converge geometrically and stop once
+    below 1e-13 of the hover thrust (or after 10). NumPy only, so that a call costs microseconds
+    and never waits for the compiled model to load.
     """
-    drag = np.array([params.K5, params.K6, params.K4]) * params.l / params.m
-    rates = ref[[13, 16, 10]]
-    accel = ref[[14, 17, 11]] + drag * rates + np.array([0.0, 0.0, params.g])
-    u = np.array([params.m * params.g * float(np.linalg.norm(accel)) / params.g, 0.0, 0.0, 0.0])
-    gain = np.array([params.l / params.Ix, params.l / params.Iy, 1.0 / params.Iz])
-    state = ref[STATE_OF_REFERENCE]
+    c = coefficients(params)
+    drag = np.array([c[C_F5], c[C_F6], c[C_F4]])
+    accel = ref[[14, 17, 11]] + drag * ref[[13, 16, 10]] + np.array([0.0, 0.0, params.g])
+    u1 = params.m * params.g * float(np.linalg.norm(accel)) / params.g  # exactly m g at rest
+    dphi, dtheta, dpsi = ref[1], ref[4], ref[7]
+    v_phi = ref[2] - c[C_A1] * dtheta * dpsi + c[C_F1] * dphi
+    v_theta = ref[5] - c[C_A3] * dphi * dpsi + c[C_F2] * dtheta
+    u = np.array([u1, v_phi / c[C_BX], v_theta / c[C_BY], (ref[8] - c[C_A5] * dphi * dtheta
+                  + c[C_F3] * dpsi) / c[C_BZ]])  # fmt: skip
+    to_squares = np.linalg.inv(mixer_matrix(params))
     for _ in range(10):
-        model_accel = dynamics.derivatives(state, u, params)[[1, 3, 5]]
-        correction = (ref[ANGULAR_ACCELERATIONS] - model_accel) / gain
-        u[1:] += correction
-        if np.max(np.abs(correction)) < 1e-13 * params.m * params.g:
+        omega_r = float(ROTOR_SIGNS @ np.sqrt(np.maximum(to_squares @ u, 0.0)))
+        roll_pitch = np.array([(v_phi + c[C_A2] * dtheta * omega_r) / c[C_BX],
+                               (v_theta - c[C_A4] * dphi * omega_r) / c[C_BY]])  # fmt: skip
+        change = float(np.max(np.abs(roll_pitch - u[1:3])))
+        u[1:3] = roll_pitch
+        if change < 1e-13 * params.m * params.g:
             break
     return u
 
