@@ -29,6 +29,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, field
+from functools import lru_cache
 from typing import Any
 
 import numpy as np
@@ -156,6 +157,16 @@ def mixer_matrix(params: QuadrotorParams) -> np.ndarray:
     return np.stack([dynamics.unmix(np.sqrt(np.eye(4)[i]), params) for i in range(4)], axis=1)
 
 
+@lru_cache(maxsize=16)
+def _vehicle_constants(params: QuadrotorParams) -> tuple[np.ndarray, np.ndarray]:
+    """The model's coefficient vector and ``M⁻¹`` (read-only): once per vehicle, not per
+    sample (building them took most of a sample's time)."""
+    c, to_squares = coefficients(params), np.linalg.inv(mixer_matrix(params))
+    c.setflags(write=False)
+    to_squares.setflags(write=False)
+    return c, to_squares
+
+
 def nominal_input(ref: np.ndarray, params: QuadrotorParams) -> np.ndarray:
     """The input that holds the model on the reference, ``(U1, U2, U3, U4)`` [N, N, N, N m].
 
@@ -170,7 +181,7 @@ def nominal_input(ref: np.ndarray, params: QuadrotorParams) -> np.ndarray:
     below 1e-13 of the hover thrust (or after 10). NumPy only, so that a call costs microseconds
     and never waits for the compiled model to load.
     """
-    c = coefficients(params)
+    c, to_squares = _vehicle_constants(params)
     drag = np.array([c[C_F5], c[C_F6], c[C_F4]])
     accel = ref[[14, 17, 11]] + drag * ref[[13, 16, 10]] + np.array([0.0, 0.0, params.g])
     u1 = params.m * params.g * float(np.linalg.norm(accel)) / params.g  # exactly m g at rest
@@ -179,7 +190,6 @@ def nominal_input(ref: np.ndarray, params: QuadrotorParams) -> np.ndarray:
     v_theta = ref[5] - c[C_A3] * dphi * dpsi + c[C_F2] * dtheta
     u = np.array([u1, v_phi / c[C_BX], v_theta / c[C_BY], (ref[8] - c[C_A5] * dphi * dtheta
                   + c[C_F3] * dpsi) / c[C_BZ]])  # fmt: skip
-    to_squares = np.linalg.inv(mixer_matrix(params))
     for _ in range(10):
         omega_r = float(ROTOR_SIGNS @ np.sqrt(np.maximum(to_squares @ u, 0.0)))
         roll_pitch = np.array([(v_phi + c[C_A2] * dtheta * omega_r) / c[C_BX],
@@ -337,12 +347,14 @@ class LinearMPC:
         horizon, rows = self.options.horizon, 12 * (self.options.horizon + 1)
         rotor_ref = self._rotor_rows @ u_ref
         low, high = self._rotor_bounds
-        self._lower[rows : rows + 4 * horizon] = np.tile(low - rotor_ref, horizon)
-        self._upper[rows : rows + 4 * horizon] = np.tile(high - rotor_ref, horizon)
         tilt = math.radians(self.options.max_tilt_deg)
         angles = ref[[0, 3]]
-        self._lower[rows + 4 * horizon :] = np.tile(-tilt - angles, horizon)
-        self._upper[rows + 4 * horizon :] = np.tile(tilt - angles, horizon)
+        tilt_rows = rows + 4 * horizon
+        # Stage-by-stage views of the bound vectors: one broadcast assignment each.
+        self._lower[rows:tilt_rows].reshape(horizon, 4)[:] = low - rotor_ref
+        self._upper[rows:tilt_rows].reshape(horizon, 4)[:] = high - rotor_ref
+        self._lower[tilt_rows:].reshape(horizon, 2)[:] = -tilt - angles
+        self._upper[tilt_rows:].reshape(horizon, 2)[:] = tilt - angles
 
     def __call__(self, t: float, x: np.ndarray, ref: np.ndarray) -> np.ndarray:
         """Commands for every run at sample time ``t``.
