@@ -1,18 +1,20 @@
 """Nonlinear MPC: quadtrack's model in CasADi, multiple shooting with RK4, solved by IPOPT.
 
 The same problem as :mod:`quadtrack.controllers.mpc` with the linear prediction replaced by
-the nonlinear model: the states ``X_0 … X_N`` and inputs ``U_0 … U_{N−1}`` are the variables,
+the nonlinear model: the states ``X_0 … X_N`` and the inputs ``U_0 … U_{N−1}`` (as their
+squared rotor speeds) are the variables,
 
-    minimise   Σ_{k<N} ((X_k − X_ref)ᵀ Q (X_k − X_ref) + (U_k − U_ref)ᵀ R (U_k − U_ref))
-               + (X_N − X_ref)ᵀ P (X_N − X_ref)
+    minimise   Σ_{k<N} ((X_k − X̄_k)ᵀ Q (X_k − X̄_k) + (U_k − U_ref)ᵀ R (U_k − U_ref))
+               + (X_N − X̄_N)ᵀ P (X_N − X̄_N)
     subject to X_0 = measured,   X_{k+1} = RK4(X_k, U_k)   (``rk4_steps`` steps over h),
                ω_min² ≤ M⁻¹ U_k ≤ ω_max²,   |φ_k|, |θ_k| ≤ tilt   (k = 1 … N),
 
-with ``P`` the hover discrete Riccati solution, the reference held over the horizon. The
-model (:func:`model`) is the coupled Euler model of :mod:`quadtrack.kernels.model` written in
-CasADi's symbols, inside the rotor limits (where the plant's clipping does not act). Each run's
-solve is a full IPOPT solve warm-started from its last solution shifted by one sample, primal
-and dual; a solve that does not succeed falls back as the linear MPC's does.
+with ``P`` the hover discrete Riccati solution and ``X̄_0 = X_ref``, ``X̄_{k+1} = RK4(X̄_k, U_ref)``
+the model's own continuation of the reference at ``t``. The model (:func:`model`) is the
+coupled Euler model of :mod:`quadtrack.kernels.model` written in CasADi's symbols, inside the
+rotor limits (where the plant's clipping does not act). Each run's solve is a full IPOPT solve
+warm-started from its last solution shifted by one sample, primal and dual; a solve that does
+not succeed records :data:`NLP_FAILED` and falls back as the linear MPC's does.
 Derivation: ``docs/derivations/mpc.md`` (section "Nonlinear MPC").
 """
 
