@@ -73,8 +73,9 @@ NON_FINITE = -1  # no QP solved: the measured state was not finite
 class MPCOptions:
     """What :class:`LinearMPC` optimises and how (module docstring).
 
-    The defaults were chosen by measurement (``docs/derivations/mpc.md``): 20 samples at 50 Hz
-    look 0.4 s ahead, longer than the attitude loop's settling, and solve well within the 20 ms
+    The defaults were chosen by measurement (``docs/derivations/mpc.md``, "Defaults"): at 50 Hz
+    the error is half that at 25 Hz; 20 samples (0.4 s) tracked as well as 10 and 40, and 40
+    took three times the OSQP iterations; one run's move took 0.1 ms (median) of the 20 ms
     period.
     """
 
