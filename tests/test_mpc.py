@@ -21,6 +21,7 @@ from quadtrack.controllers.mpc import (
     mixer_matrix,
     nominal_input,
 )
+from quadtrack.controllers.mpc_path import PathMPC
 from quadtrack.errors import ParameterError
 
 HOVER_REF = np.zeros(18)
@@ -143,6 +144,35 @@ def test_closed_loop_keeps_every_rotor_within_its_limit(fast_vehicle: qt.Quadrot
     assert set(np.unique(mpc.statuses)) == {SOLVED, UNCONSTRAINED}  # both paths were taken
     assert speeds.max() <= 200.0
     assert speeds.max() > 0.99 * 200.0  # the limit was reached: the constraint did the work
+
+
+@pytest.mark.parametrize(("first", "status"), [(False, SOLVED), (True, UNCONSTRAINED)])
+def test_path_mpc_first_move_is_the_local_models_discrete_lqr_move(
+    fast_vehicle: qt.QuadrotorParams, first: bool, status: int
+) -> None:
+    """Linearised at a fast path's reference (21° pitch, 1.8 rad/s roll rate): where nothing
+    is active, the first move is python-control's dlqr move for that point's exact ZOH model."""
+    ref = scenarios.load("figure8-fast").reference.evaluate([1.0], fast_vehicle).reshape(18)
+    state, u_ref = ref[[0, 1, 3, 4, 6, 7, 9, 10, 12, 13, 15, 16]], nominal_input(ref, fast_vehicle)
+    a, b = dynamics.linearize(state, u_ref, fast_vehicle)
+    a_d, b_d, *_ = cont2discrete((a, b, np.eye(12), np.zeros((12, 4))), 0.02, method="zoh")
+    mpc = PathMPC(MPCOptions(unconstrained_first=first))
+    weights = mpc.options.weights
+    k, _, _ = control.dlqr(a_d, b_d, np.diag(weights.q), np.diag(weights.r))
+    errors = np.random.default_rng(8).normal(scale=0.01, size=(5, 12))
+    mpc.start(fast_vehicle, 5)
+    commands = mpc(1.0, state + errors, ref)
+    assert np.all(mpc.statuses == status)
+    np.testing.assert_allclose(commands - u_ref, -errors @ k.T, rtol=1e-6, atol=1e-10)
+
+
+def test_path_mpc_keeps_every_rotor_within_its_limit(fast_vehicle: qt.QuadrotorParams) -> None:
+    offset = np.zeros(12)
+    offset[6], offset[8] = -0.5, 0.5
+    mpc = PathMPC()
+    speeds = _closed_loop(mpc, fast_vehicle, 2.0, offset)
+    assert mpc.events == []
+    assert 0.99 * 200.0 < speeds.max() <= 200.0
 
 
 def test_infeasible_start_falls_back_without_crashing(fast_vehicle: qt.QuadrotorParams) -> None:

@@ -285,9 +285,9 @@ class LinearMPC:
         self._plan_age = np.full(n_runs, opts.horizon)  # no plan yet: the LQR move is next
         self.events, self._times, self._statuses, self._sample_times = [], [], [], []
 
-    def _setup_qp(self, q: np.ndarray, r: np.ndarray) -> None:
-        """Stack the horizon into OSQP's ``min ½ zᵀ P z  s.t.  l ≤ A z ≤ u``,
-        ``z = (e_0 … e_N, v_0 … v_{N−1})``."""
+    def _matrices(self, q: np.ndarray, r: np.ndarray) -> tuple[Any, Any]:
+        """The horizon stacked into OSQP's ``min ½ zᵀ P z  s.t.  l ≤ A z ≤ u``,
+        ``z = (e_0 … e_N, v_0 … v_{N−1})``, for the present ``A_d``, ``B_d``, ``P``: P and A."""
         horizon = self.options.horizon
         nx, nu = 12, 4
         n_states = nx * (horizon + 1)
@@ -315,8 +315,11 @@ class LinearMPC:
             [sparse.csc_matrix((2 * horizon, nx)), sparse.kron(sparse.eye(horizon), pick),
              sparse.csc_matrix((2 * horizon, nu * horizon))]
         )  # fmt: skip
-        constraints = sparse.vstack([dynamics_rows, rotor_rows, tilt_rows], format="csc")
-        self._n_vars, self._n_rows = constraints.shape[1], constraints.shape[0]
+        return hessian, sparse.vstack([dynamics_rows, rotor_rows, tilt_rows], format="csc")
+
+    def _set_rollout(self, constraints: Any) -> None:
+        """The unconstrained optimum's map from ``e_0`` and its inequality rows."""
+        horizon, nx = self.options.horizon, 12
         # Without constraints the optimum from e_0 is the discrete LQR rollout (the DARE cost-to-go
         # makes the horizon's optimum the infinite one's): z = rollout e_0, and its inequality
         # rows are G e_0. Where G e_0 is within the bounds it is the QP's unique solution.
@@ -326,7 +329,14 @@ class LinearMPC:
             powers.append(closed_loop @ powers[-1])
         moves = [-self.k_d @ power for power in powers[:-1]]
         self._rollout = np.vstack(powers + moves)
-        self._rollout_rows = constraints[n_states:] @ self._rollout
+        self._rollout_rows = constraints[nx * (horizon + 1) :] @ self._rollout
+
+    def _setup_qp(self, q: np.ndarray, r: np.ndarray) -> None:
+        """Set OSQP up with the QP of :meth:`_matrices` (one factorisation for the batch)."""
+        horizon, nx, nu, n_states = self.options.horizon, 12, 4, 12 * (self.options.horizon + 1)
+        hessian, constraints = self._matrices(q, r)
+        self._n_vars, self._n_rows = constraints.shape[1], constraints.shape[0]
+        self._set_rollout(constraints)
         self._blocks = {
             "primal": ((0, horizon + 1, nx), (n_states, horizon, nu)),
             "dual": ((0, horizon + 1, nx), (n_states, horizon, nu),
@@ -342,6 +352,9 @@ class LinearMPC:
             self._lower, self._upper, eps_abs=opts.eps_abs, eps_rel=opts.eps_rel,
             max_iter=opts.max_iter, polishing=opts.polishing, warm_starting=True, verbose=False,
         )  # fmt: skip
+
+    def _linearise(self, ref: np.ndarray, u_ref: np.ndarray) -> None:
+        """Nothing: the model is the hover linearisation (a subclass may move it)."""
 
     def _bounds(self, ref: np.ndarray, u_ref: np.ndarray) -> None:
         """The rotor and tilt rows' bounds for this sample (the reference held over N)."""
@@ -385,6 +398,7 @@ class LinearMPC:
             )
         ref = np.asarray(ref, dtype=float)
         u_ref = nominal_input(ref, self.params) if self.options.feedforward else self.hover
+        self._linearise(ref, u_ref)
         self._bounds(ref, u_ref)
         errors = states - ref[STATE_OF_REFERENCE]
         commands = np.empty((self._n_runs, 4))
