@@ -22,6 +22,7 @@ import pytest
 import quadtrack as qt
 from quadtrack import _extras, cli, flatness, interop, sweep, vehicles
 from quadtrack.controllers import PD
+from quadtrack.controllers.mpc import LinearMPC, MPCOptions
 from quadtrack.disturbances import Disturbance, Sinusoid
 from quadtrack.errors import QuadtrackError
 from quadtrack.references import Lemniscate, Waypoints, Yaw
@@ -304,6 +305,12 @@ def _default_spreads_cannot_hover() -> object:
         return montecarlo.run_campaign(tight, Path(folder) / "campaign", n=16)
 
 
+def _mpc_wrong_batch() -> object:
+    mpc = LinearMPC()
+    mpc.start(qt.QuadrotorParams.preset("paper"), 2)
+    return mpc(0.0, np.zeros((3, 12)), np.zeros(18))
+
+
 PYTHON_TRIGGERS: dict[str, Callable[[], object]] = {
     "simulate.dt must be > 0, got VALUE": lambda: qt.simulate(PD(), dt=0.0),
     "duration must be a whole multiple of dt=… s, got … s":
@@ -335,6 +342,13 @@ PYTHON_TRIGGERS: dict[str, Callable[[], object]] = {
     "tracking metrics need a completed run; this one ended early": _ended_early,
 }  # fmt: skip
 PYTHON_TRIGGERS.update({
+    "MPCOptions.FIELD must be an integer >= 1, got VALUE": lambda: MPCOptions(horizon=0),
+    "MPCOptions.max_tilt_deg must be < 90, got VALUE": lambda: MPCOptions(max_tilt_deg=95.0),
+    "MPCOptions.weights must be an LQRGains, got TYPE":
+        lambda: MPCOptions(weights=3),  # type: ignore[arg-type]
+    "LinearMPC.start(params, n_runs) must be called first":
+        lambda: LinearMPC()(0.0, np.zeros((1, 12)), np.zeros(18)),
+    "x must have shape (N, 12), got shape …": _mpc_wrong_batch,
     "wind[N] must be a Wind, got TYPE":
         lambda: qt.simulate(PD(), duration=0.1, wind=[Wind(), 3], n_runs=2),  # type: ignore[list-item]
     "wind.gust[N].start must be before the run's end (N s), got N s":
