@@ -35,4 +35,38 @@ STUDIES: dict[str, Study] = {
         controllers=("smc-bs", "lqr", "backstepping", "pid", "pd", "sta-smc", "ntsmc", "geometric"),
         against="peak-speed",
     ),
+    # The same speeds on two real vehicles (docs/vehicles.md), each on the rigid body with its
+    # own motor lag and rotor limits: where each controller loses the path is now also where
+    # the rotors run out.
+    "speed": Study(
+        scenario="figure8",
+        sets=(
+            "path.period=36,18,12,9,6,4.5,3.6,3,2.6,2.25",
+            "vehicle.preset=crazyflie-2.1,hummingbird",
+            "plant=rigid-body",
+        ),
+        about="the figure-8 on the Crazyflie 2.1 and the AscTec Hummingbird at peak speeds "
+        "0.5-7.9 m/s: tracking error against speed",
+        controllers=("smc-bs", "lqr", "backstepping", "pid", "sta-smc", "ntsmc", "geometric"),
+        against="peak-speed",
+    ),
+    # The helix in a mean wind along x of 0-10 m/s with moderate Dryden turbulence at 10 m, on
+    # the PX4 SIH quadrotor (its linear drag is what the wind pushes on; the Crazyflie and
+    # Hummingbird presets carry no linear drag), 100 perturbed runs per point. The airspeed
+    # floor of 1 m/s gives the turbulence a time scale in still air.
+    "wind": Study(
+        scenario="helix",
+        sets=(
+            "wind.steady=[0.0,0.0,0.0],[2.0,0.0,0.0],[4.0,0.0,0.0],[6.0,0.0,0.0],[8.0,0.0,0.0],"
+            "[10.0,0.0,0.0]",
+            'wind.dryden.intensity="moderate"',
+            "wind.dryden.airspeed=1.0",
+            "vehicle.preset=px4-sih-1kg",
+            "plant=rigid-body",
+        ),
+        about="the helix on the PX4 SIH quadrotor in a mean wind of 0-10 m/s with moderate "
+        "Dryden turbulence: success rate and tracking error over 100 perturbed runs per point",
+        controllers=("smc-bs", "lqr", "backstepping", "pid", "sta-smc", "ntsmc", "geometric"),
+        montecarlo=100,
+    ),
 }
