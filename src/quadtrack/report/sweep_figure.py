@@ -81,7 +81,11 @@ def plot_metric(
         ax.set_title(style.wrap(panels[k], 4.0, 9.0), fontsize=9)
         ax.set_xlabel(x_label)
         if ticks:
-            ax.set_xticks([t for t, _ in ticks], [label for _, label in ticks], fontsize=7)
+            labels = [label for _, label in ticks]
+            # Long labels (arrays, names) would run into each other level: tilt them.
+            tilt = 30 if sum(len(label) for label in labels) > 60 else 0
+            ax.set_xticks([t for t, _ in ticks], labels, fontsize=7, rotation=tilt,
+                          ha="right" if tilt else "center")  # fmt: skip
         ax.grid(True, alpha=0.3)
     axes[0, 0].set_ylabel(f"{metric.label} [{metric.unit}]")
     _scale(axes[0, 0], [c["value"] for c in cells])
