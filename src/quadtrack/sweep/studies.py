@@ -50,22 +50,23 @@ STUDIES: dict[str, Study] = {
         controllers=("smc-bs", "lqr", "backstepping", "pid", "sta-smc", "ntsmc", "geometric"),
         against="peak-speed",
     ),
-    # The helix in a mean wind along x of 0-10 m/s with moderate Dryden turbulence at 10 m, on
-    # the PX4 SIH quadrotor (its linear drag is what the wind pushes on; the Crazyflie and
-    # Hummingbird presets carry no linear drag), 100 perturbed runs per point. The airspeed
-    # floor of 1 m/s gives the turbulence a time scale in still air.
+    # The helix in a mean wind along x of 0-10 m/s with Dryden turbulence at 10 m whose wind
+    # speed at 6 m is the mean wind's (w20 left to its default: calm air is still, a 10 m/s
+    # wind carries sigma_u = 1.9 m/s), on the PX4 SIH quadrotor (its linear drag is what the
+    # wind pushes on; the Crazyflie and Hummingbird presets carry no linear drag), 100
+    # perturbed runs per point.
     "wind": Study(
         scenario="helix",
         sets=(
-            "wind.steady=[0.0,0.0,0.0],[2.0,0.0,0.0],[4.0,0.0,0.0],[6.0,0.0,0.0],[8.0,0.0,0.0],"
-            "[10.0,0.0,0.0]",
-            'wind.dryden.intensity="moderate"',
-            "wind.dryden.airspeed=1.0",
+            "wind.steady=[0.0,0.0,0.0],[1.0,0.0,0.0],[2.0,0.0,0.0],[4.0,0.0,0.0],"
+            "[6.0,0.0,0.0],[8.0,0.0,0.0],[10.0,0.0,0.0]",
+            "wind.dryden.height=10.0",
             "vehicle.preset=px4-sih-1kg",
             "plant=rigid-body",
         ),
-        about="the helix on the PX4 SIH quadrotor in a mean wind of 0-10 m/s with moderate "
-        "Dryden turbulence: success rate and tracking error over 100 perturbed runs per point",
+        about="the helix on the PX4 SIH quadrotor in a mean wind of 0-10 m/s with Dryden "
+        "turbulence of that wind: success rate and tracking error over 100 perturbed runs "
+        "per point",
         controllers=("smc-bs", "lqr", "backstepping", "pid", "sta-smc", "ntsmc", "geometric"),
         montecarlo=100,
     ),
