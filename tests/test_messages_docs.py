@@ -23,6 +23,7 @@ import quadtrack as qt
 from quadtrack import _extras, cli, flatness, interop
 from quadtrack.controllers import PD
 from quadtrack.disturbances import Disturbance, Sinusoid
+from quadtrack.engine.stepper import RateLoop
 from quadtrack.errors import QuadtrackError
 from quadtrack.references import Lemniscate, Waypoints, Yaw
 from test_bad_inputs import BASE, RIGID, mutate
@@ -319,6 +320,18 @@ PYTHON_TRIGGERS.update({
     "at: unknown operating point VALUE; allowed: hover":
         lambda: interop.linearize(qt.QuadrotorParams.preset("paper"), at="trim"),
     "MODULE is needed for this command: pip install 'quadtrack[NAME]'": _without_control,
+    "Stepper: NAME must be an integer >= N, got VALUE": lambda: qt.Stepper(0),
+    "unknown command level 'X'; allowed: inputs, rotor-speeds, ctbr":
+        lambda: qt.Stepper(2, command="attitude"),
+    "Stepper.step: commands must have shape (N, 4), got …":
+        lambda: qt.Stepper(2).step(np.zeros((2, 3))),
+    "Stepper.reset: mask must be booleans of shape (N,), got …":
+        lambda: qt.Stepper(2).reset(np.ones(2)),
+    "Stepper.reset: states must have shape (12,), (N, 12) or (N, 12), got …":
+        lambda: qt.Stepper(2).reset(states=np.zeros(6)),
+    "Stepper.reset: states must be finite":
+        lambda: qt.Stepper(2).reset(states=np.full(12, np.nan)),
+    "RateLoop.FIELD must be > 0, got VALUE": lambda: RateLoop(k_yaw=0.0),
 })  # fmt: skip
 
 

@@ -21,6 +21,7 @@ _EXPORTS = {
     "Segment": ("quadtrack.references", "Segment"),
     "SimResult": ("quadtrack.engine.result", "SimResult"),
     "Status": ("quadtrack.engine.result", "Status"),
+    "Stepper": ("quadtrack.engine.stepper", "Stepper"),
     "load_results": ("quadtrack.storage", "load"),
     "save_results": ("quadtrack.storage", "save"),
     "simulate": ("quadtrack.engine.simulate", "simulate"),
@@ -35,6 +36,7 @@ if TYPE_CHECKING:
     from quadtrack.disturbances import Disturbance, MeasurementNoise
     from quadtrack.engine.result import Event, SimResult, Status
     from quadtrack.engine.simulate import simulate
+    from quadtrack.engine.stepper import Stepper
     from quadtrack.metrics import step_info, tracking_metrics
     from quadtrack.params import QuadrotorParams
     from quadtrack.references import Reference, Segment, Trajectory
@@ -67,6 +69,7 @@ __all__ = [
     "Segment",
     "SimResult",
     "Status",
+    "Stepper",
     "Trajectory",
     "__version__",
     "controllers",

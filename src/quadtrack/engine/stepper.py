@@ -1,0 +1,336 @@
+"""``Stepper``: N vehicles advanced a few integration steps at a time, control back in Python.
+
+``simulate`` hands a whole run to the compiled loop, the law compiled inside it. A controller
+that is not a numba function (an MPC, an estimator, a policy network) or a reinforcement-learning
+environment needs the plant advanced ``K`` steps with the commands held and control returned in
+between; :class:`Stepper` does that for a batch of vehicles, in one compiled call per
+:meth:`Stepper.step` (no Python per vehicle or per step), with the passes ``simulate``'s sampled
+mode runs (:mod:`quadtrack.engine.stepper_loop`): the same commands from the same state give
+the same states, bit for bit.
+
+Command levels (``command=``), each ``(n_vehicles, 4)`` per call:
+
+- ``"inputs"``: ``(U1, U2, U3, U4)`` [N, N, N, N m];
+- ``"rotor-speeds"``: ``(Omega1 .. Omega4)`` [rad/s], mixed with each vehicle's ``b``, ``d``;
+- ``"ctbr"``: collective thrust ``U1`` [N] and body rates ``(p, q, r)`` [rad/s], tracked by an
+  inner rate loop at every integration step (:class:`RateLoop`), the interface PX4, Betaflight
+  and the Crazyflie firmware expose.
+
+A vehicle ends (its :attr:`~Stepper.status` leaves ``RUNNING``) as a ``simulate`` run does:
+diverged, left the envelope or ran away; it then keeps its last good state and time until
+:meth:`~Stepper.reset`.
+"""
+
+from __future__ import annotations
+
+import itertools
+from collections.abc import Callable, Sequence
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from quadtrack import codes, layout, plants
+from quadtrack._validate import positive
+from quadtrack.engine import rows
+from quadtrack.engine.job import _run_limits, _vehicles  # the checks simulate makes
+from quadtrack.engine.tableau import scheme
+from quadtrack.errors import ConfigurationError, ParameterError
+from quadtrack.params import QuadrotorParams
+
+COMMAND_LEVELS = ("inputs", "rotor-speeds", "ctbr")
+
+
+@dataclass(frozen=True)
+class RateLoop:
+    """Gains of the ``ctbr`` level's inner rate loop.
+
+    Torque ``tau = I k (omega_c - omega) + omega x (I omega)`` with ``I`` the design vehicle's
+    inertia (``nominal``, the first vehicle by default, as a flight controller is tuned for its
+    airframe): each body rate then follows its command at first order with time constant
+    ``1/k`` on a rigid body without drag, rotor inertia or motor lag.
+    """
+
+    k_roll_pitch: float = 20.0  # rate bandwidth of p and q [1/s]
+    k_yaw: float = 10.0  # rate bandwidth of r [1/s]
+
+    def __post_init__(self) -> None:
+        for name in ("k_roll_pitch", "k_yaw"):
+            object.__setattr__(self, name, positive("RateLoop", name, getattr(self, name)))
+
+    def packed(self, params: QuadrotorParams) -> tuple[float, ...]:
+        """The gain tuple :func:`quadtrack.engine.stepper_loop.rate_loop` reads."""
+        k, kz = self.k_roll_pitch, self.k_yaw
+        return (k, k, kz, params.Ix, params.Iy, params.Iz, 1.0 / params.l)
+
+
+def _count(name: str, value: object, least: int) -> int:
+    if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < least:
+        raise ParameterError(f"Stepper: {name} must be an integer >= {least}, got {value!r}")
+    return int(value)
+
+
+class Stepper:
+    """N vehicles on a plant, advanced ``substeps`` integration steps per :meth:`step`.
+
+    Parameters
+    ----------
+    n_vehicles : int
+        Vehicles in the batch.
+    params : QuadrotorParams or sequence of them, optional
+        The vehicle, or one per vehicle. Default: ``QuadrotorParams.preset("paper")``.
+    plant : {"euler", "rigid-body"}
+        The Euler plant in its coupled variant, or the rigid body (:mod:`quadtrack.plants`).
+    integrator : {"rk4", "rk2", "euler"}
+    dt : float
+        Integration step [s].
+    command : {"inputs", "rotor-speeds", "ctbr"}
+        What :meth:`step` receives (module docstring).
+    rate_loop : RateLoop, optional
+        The ``ctbr`` level's gains (default ``RateLoop()``).
+    nominal : QuadrotorParams, optional
+        The vehicle the rate loop is tuned for (default: the first vehicle).
+    initial_state : array_like, shape (12,) or (n_vehicles, 12), optional
+        Eq. (5) states to start from [rad, rad/s, m, m/s]; default at rest at the origin.
+    envelope_deg, runaway : float
+        Where a vehicle ends: ``|phi|`` or ``|theta|`` [deg], in (0, 90]; any plant state [SI].
+    threads : int, optional
+        Threads per call (default ``numba.get_num_threads()``).
+    """
+
+    def __init__(
+        self,
+        n_vehicles: int,
+        *,
+        params: QuadrotorParams | Sequence[QuadrotorParams] | None = None,
+        plant: str = "euler",
+        integrator: str = "rk4",
+        dt: float = 1e-3,
+        command: str = "inputs",
+        rate_loop: RateLoop | None = None,
+        nominal: QuadrotorParams | None = None,
+        initial_state: object = None,
+        envelope_deg: float = 90.0,
+        runaway: float = 1e4,
+        threads: int | None = None,
+    ) -> None:
+        self.n_vehicles = _count("n_vehicles", n_vehicles, 1)
+        plants.check_plant(plant, "coupled")
+        if command not in COMMAND_LEVELS:
+            raise ConfigurationError(
+                f"unknown command level {command!r}; allowed: {', '.join(COMMAND_LEVELS)}"
+            )
+        self.plant, self.command, self.dt = plant, command, positive("Stepper", "dt", dt)
+        self.integrator = scheme(integrator).name
+        vehicles = _vehicles(params, self.n_vehicles)
+        plants.check_motors(plant, vehicles, self.dt, self.integrator)
+        self.vehicles = vehicles
+        self.envelope, self.runaway = _run_limits(envelope_deg, runaway)
+        self.rate_loop = RateLoop() if rate_loop is None else rate_loop
+        self.nominal = vehicles[0] if nominal is None else nominal
+        from quadtrack.kernels import default_threads
+
+        self.threads = _count("threads", default_threads() if threads is None else threads, 1)
+        self._lay_out(vehicles)
+        self.reset(states=initial_state)
+
+    # ---- layout ---------------------------------------------------------------------------
+
+    def _lay_out(self, vehicles: list[QuadrotorParams]) -> None:
+        from quadtrack.engine import kernel, stepper_loop
+        from quadtrack.kernels.plants import PLANTS
+
+        B = codes.BLOCK
+        self._n_blocks = -(-self.n_vehicles // B)
+        n_pad = self._n_blocks * B
+        own = any(p != vehicles[0] for p in vehicles[1:])
+        coef = np.stack([layout.coefficients(p) for p in vehicles], axis=1)
+        coef = np.concatenate([coef, np.repeat(coef[:, -1:], n_pad - self.n_vehicles, 1)], 1)
+        self._work = np.zeros((self._n_blocks, rows.DL_ROW * B))
+        # Every vehicle's coefficients sit in its buffer (the command pass mixes with them),
+        # whether or not the loop reads them there (own) or as loop constants (shared).
+        view = self._rows()
+        view[:, rows.C_ROW : rows.C_ROW + rows.NC, :] = coef.reshape(
+            rows.NC, self._n_blocks, B
+        ).transpose(1, 0, 2)
+        self._vehicles = np.ascontiguousarray(coef if own else coef[:, :1])
+        self._width = 12 if self.plant == "euler" else len(plants.RIGID_BODY_STATE_NAMES)
+        self._status = np.zeros(n_pad, dtype=np.int64)
+        self._seen = np.zeros(n_pad, dtype=np.int64)
+        self._steps = np.zeros(n_pad, dtype=np.int64)
+        self._event_t = np.full((n_pad, codes.N_EVENTS), np.nan)
+        self._event_x = np.full((n_pad, codes.N_EVENTS, rows.NX), np.nan)
+        self._scratch = (np.zeros(n_pad), np.zeros((n_pad, rows.NX)))  # the loop's end records
+        self._commands = np.zeros((n_pad, 4))
+        plant = PLANTS[self.plant, "coupled"]
+        integrator = kernel.INTEGRATORS[self.integrator]
+        self._step_entry = stepper_loop.entry_point(
+            "step", self.command, plant, integrator, own_vehicles=own, lanes=B
+        )
+        self._reset_entry = stepper_loop.entry_point(
+            "reset", self.command, plant, integrator, own_vehicles=own, lanes=B
+        )
+        gains = self.rate_loop.packed(self.nominal)
+        self._control = (0, self.dt, self.envelope, self.runaway, self._width, gains)
+        self._pool = ThreadPoolExecutor(self.threads) if self.threads > 1 else None
+
+    def _rows(self) -> np.ndarray:
+        """The work buffers as ``(block, row, lane)`` (a view)."""
+        return self._work.reshape(self._n_blocks, rows.DL_ROW, codes.BLOCK)
+
+    def _lanes(self, first: int, width: int) -> np.ndarray:
+        """Rows ``[first, first + width)`` of every vehicle, ``(n_vehicles, width)`` (a copy)."""
+        block = self._rows()[:, first : first + width, :]
+        return block.transpose(0, 2, 1).reshape(-1, width)[: self.n_vehicles].copy()
+
+    def _run(self, entry: Callable[..., Any], *args: Any) -> None:
+        """``entry(*args, first_block, last_block)`` over every block, on the threads."""
+        n = self._n_blocks
+        if self._pool is None or n == 1:
+            entry(*args, 0, n)
+            return
+        edges = np.linspace(0, n, min(n, 4 * self.threads) + 1).astype(int)
+        futures = [self._pool.submit(entry, *args, int(a), int(b))
+                   for a, b in itertools.pairwise(edges)]  # fmt: skip
+        for future in futures:
+            future.result()
+
+    # ---- stepping -------------------------------------------------------------------------
+
+    def step(self, commands: object, substeps: int = 1) -> None:
+        """Advance every running vehicle ``substeps`` integration steps, its command held.
+
+        Parameters
+        ----------
+        commands : array_like, shape (n_vehicles, 4)
+            One command per vehicle, at the stepper's level (module docstring).
+        substeps : int
+            Integration steps (>= 0). With 0 the command is applied (its realised inputs,
+            rotor speeds and events) and nothing is integrated.
+        """
+        u = np.asarray(commands, dtype=float)
+        if u.shape != (self.n_vehicles, 4):
+            raise ConfigurationError(
+                f"Stepper.step: commands must have shape ({self.n_vehicles}, 4), got {u.shape}"
+            )
+        self._commands[: self.n_vehicles] = u
+        control = (_count("substeps", substeps, 0), *self._control[1:])
+        buffers = (self._work, self._status, self._seen, self._steps, self._event_t,
+                   self._event_x, *self._scratch)  # fmt: skip
+        self._run(self._step_entry, self._vehicles, self._commands, control, buffers)
+
+    def reset(self, mask: object = None, states: object = None) -> None:
+        """Start vehicles again: state, time, status and events.
+
+        Parameters
+        ----------
+        mask : array_like of bool, shape (n_vehicles,), optional
+            Which vehicles (default: all). The others are left exactly as they are.
+        states : array_like, shape (12,) or (n_selected, 12) or (n_vehicles, 12), optional
+            Eq. (5) states to start from (default: at rest at the origin).
+        """
+        n = self.n_vehicles
+        chosen = np.ones(n, bool) if mask is None else np.asarray(mask)
+        if chosen.shape != (n,) or chosen.dtype != bool:
+            raise ConfigurationError(
+                f"Stepper.reset: mask must be booleans of shape ({n},), got "
+                f"{chosen.dtype} of shape {chosen.shape}"
+            )
+        index = np.flatnonzero(chosen)
+        x0 = np.zeros(rows.NX) if states is None else np.asarray(states, dtype=float)
+        if x0.shape not in ((rows.NX,), (index.size, rows.NX), (n, rows.NX)):
+            raise ConfigurationError(
+                f"Stepper.reset: states must have shape (12,), ({index.size}, 12) or "
+                f"({n}, 12), got {x0.shape}"
+            )
+        if not np.all(np.isfinite(x0)):
+            raise ParameterError("Stepper.reset: states must be finite")
+        if x0.ndim == 2 and x0.shape[0] == n and n != index.size:
+            x0 = x0[index]
+        x0 = np.broadcast_to(x0, (index.size, rows.NX))
+        start = np.zeros((self._n_blocks * codes.BLOCK, self._width))
+        start[index] = plants.initial_state(self.plant, x0, [self.vehicles[k] for k in index])
+        padded = np.zeros(self._n_blocks * codes.BLOCK, bool)
+        padded[index] = True
+        self._run(self._reset_entry, self._work, padded, start)
+        self._status[index] = codes.RUNNING
+        self._seen[index] = 0
+        self._steps[index] = 0
+        self._event_t[index] = np.nan
+        self._event_x[index] = np.nan
+
+    # ---- what the vehicles are doing ------------------------------------------------------
+
+    @property
+    def state(self) -> np.ndarray:
+        """Measured states in eq. (5) order, ``(n_vehicles, 12)`` [rad, rad/s, m, m/s]."""
+        first = rows.X_ROW if self.plant == "euler" else rows.YM_ROW
+        return self._lanes(first, rows.NX)
+
+    @property
+    def plant_state(self) -> np.ndarray:
+        """The plant's own states, ``(n_vehicles, width)`` (12 for the Euler plant, the rigid
+        body's 18 of :data:`quadtrack.plants.RIGID_BODY_STATE_NAMES`)."""
+        return self._lanes(rows.X_ROW, self._width)
+
+    @property
+    def applied(self) -> np.ndarray:
+        """``U1 .. U4`` the rotors realised at the last step, ``(n_vehicles, 4)``."""
+        return self._lanes(rows.HA_ROW, 4)
+
+    @property
+    def rotor_speeds(self) -> np.ndarray:
+        """Rotor speeds at the last step, ``(n_vehicles, 4)`` [rad/s]."""
+        return self._lanes(rows.HA_ROW + 4, 4)
+
+    @property
+    def time(self) -> np.ndarray:
+        """Each vehicle's time since its reset, ``(n_vehicles,)`` [s]: its steps times dt."""
+        return self._steps[: self.n_vehicles] * self.dt
+
+    @property
+    def steps(self) -> np.ndarray:
+        """Integration steps each vehicle made since its reset, ``(n_vehicles,)``."""
+        return self._steps[: self.n_vehicles].copy()
+
+    @property
+    def status(self) -> np.ndarray:
+        """Each vehicle's status code, ``(n_vehicles,)``: ``quadtrack.codes.RUNNING`` (0) or
+        how it ended (:class:`quadtrack.Status`)."""
+        return self._status[: self.n_vehicles].copy()
+
+    @property
+    def events(self) -> np.ndarray:
+        """Event bits each vehicle met since its reset (:mod:`quadtrack.codes`)."""
+        return self._seen[: self.n_vehicles].copy()
+
+    @property
+    def event_time(self) -> np.ndarray:
+        """When each vehicle first met each event, ``(n_vehicles, 4)`` [s]; NaN if never."""
+        return self._event_t[: self.n_vehicles].copy()
+
+    @property
+    def event_state(self) -> np.ndarray:
+        """The measured state at each first event, ``(n_vehicles, 4, 12)``; NaN if never."""
+        return self._event_x[: self.n_vehicles].copy()
+
+    def hover_command(self) -> np.ndarray:
+        """The command that holds each vehicle level at hover, ``(n_vehicles, 4)``, at this
+        stepper's level."""
+        weight = np.array([p.m * p.g for p in self.vehicles])
+        if self.command == "rotor-speeds":
+            speed = np.array([p.hover_rotor_speed for p in self.vehicles])
+            return np.repeat(speed[:, None], 4, axis=1)
+        return np.column_stack([weight, np.zeros((self.n_vehicles, 3))])
+
+    def close(self) -> None:
+        """Stop the stepper's threads."""
+        if self._pool is not None:
+            self._pool.shutdown()
+            self._pool = None
+
+    def __del__(self) -> None:
+        pool = getattr(self, "_pool", None)
+        if pool is not None:
+            pool.shutdown(wait=False)
