@@ -22,6 +22,7 @@ import pytest
 import quadtrack as qt
 from quadtrack import _extras, cli, flatness, interop
 from quadtrack.controllers import PD
+from quadtrack.controllers.vectorized import NumpyPD
 from quadtrack.disturbances import Disturbance, Sinusoid
 from quadtrack.engine.stepper import RateLoop
 from quadtrack.errors import QuadtrackError
@@ -236,6 +237,13 @@ def _ended_early() -> object:
     return qt.tracking_metrics(run, 0.0)
 
 
+class _ThreeCommands(NumpyPD):
+    """A vectorised controller that returns three commands per run, not four."""
+
+    def __call__(self, t: float, x: np.ndarray, ref: np.ndarray) -> np.ndarray:
+        return super().__call__(t, x, ref)[:, :3]
+
+
 def _without_control() -> object:
     real = _extras.importlib.import_module
 
@@ -332,6 +340,16 @@ PYTHON_TRIGGERS.update({
     "Stepper.reset: states must be finite":
         lambda: qt.Stepper(2).reset(states=np.full(12, np.nan)),
     "RateLoop.FIELD must be > 0, got VALUE": lambda: RateLoop(k_yaw=0.0),
+    "controller 'NAME': sample_rate must be a number > 0 [Hz], got VALUE":
+        lambda: qt.simulate(NumpyPD(sample_rate=-1.0)),
+    "control_period=… s contradicts the controller's sample_rate … Hz; leave control_period out":
+        lambda: qt.simulate(NumpyPD(), control_period=0.02),
+    "NAME= is not available with a vectorised Python controller":
+        lambda: qt.simulate(NumpyPD(), disturbance=Disturbance()),
+    "variant 'X' needs a compiled law (its thrust direction commands); a vectorised Python "
+    "controller flies variant 'coupled'": lambda: qt.simulate(NumpyPD(), variant="paper-literal"),
+    "controller 'NAME' returned commands of shape … at t = … s; expected (N, 4) (U1..U4 per run)":
+        lambda: qt.simulate(_ThreeCommands()),
 })  # fmt: skip
 
 

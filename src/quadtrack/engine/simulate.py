@@ -13,6 +13,9 @@ What the arguments of :func:`simulate` set, at length:
   a Simulink continuous model. Sampled: the law runs every ``control_period`` seconds and its
   command is held in between; ``measurement_delay`` makes it see the measurement taken that
   many control periods earlier.
+- **Python controllers.** A vectorised controller (:mod:`quadtrack.controllers.vectorized`)
+  is called at its ``sample_rate`` once for every run of the batch, and the runs are
+  integrated between samples in compiled code (:mod:`quadtrack.engine.vectorized`).
 - **Plants.** ``"euler"`` is the paper's Euler-angle model, in its ``variant``
   (:mod:`quadtrack.dynamics`); ``"rigid-body"`` a rigid body with quaternion attitude, body
   rates and motor lag (``tau_m`` of the vehicle), always coupled (:mod:`quadtrack.plants`).
@@ -46,7 +49,9 @@ import numpy as np
 
 from quadtrack import codes, dynamics, layout, plants
 from quadtrack.controllers.base import Controller
+from quadtrack.controllers.vectorized import VectorizedController, is_vectorized
 from quadtrack.disturbances import Disturbance, MeasurementNoise, lane_table
+from quadtrack.engine import vectorized
 from quadtrack.engine.job import Job, check_job
 from quadtrack.engine.result import SimResult
 from quadtrack.layout import MEMORY_SIZE
@@ -55,7 +60,7 @@ from quadtrack.references import Reference, Trajectory
 
 
 def simulate(
-    controller: Controller | Callable[..., Any],
+    controller: Controller | VectorizedController | Callable[..., Any],
     *,
     params: QuadrotorParams | Sequence[QuadrotorParams] | None = None,
     initial_state: object = None,
@@ -85,8 +90,8 @@ def simulate(
     Parameters
     ----------
     controller : controller object or callable
-        A controller of :mod:`quadtrack.controllers` (anything with ``bind``), or a control
-        function ``(t, state, reference, gains, memory) -> inputs``, compiled or plain Python.
+        A controller (with ``bind``), a control law (:mod:`quadtrack.controllers.base`), or a
+        vectorised Python controller for the batch (:mod:`quadtrack.controllers.vectorized`).
     params : QuadrotorParams or sequence of them, optional
         The vehicle, or one per run. Default: ``QuadrotorParams.preset("paper")``.
     initial_state : array_like, shape (12,) or (n_runs, 12), optional
@@ -129,10 +134,18 @@ def simulate(
     -------
     SimResult
     """
-    job = check_job(**locals())  # the first statement: locals() holds the arguments only
-    layout = _prepare(job)
-    _run(job, layout)
-    result = _wrap(job, layout)
+    if is_vectorized(controller):  # locals() holds the arguments only, so far
+        return _vectorized(controller, locals())  # type: ignore[arg-type]
+    job = check_job(**locals())
+    result = _wrap(job, _run(job, _prepare(job)))
+    return result if job.batch else result.run(0)
+
+
+def _vectorized(controller: VectorizedController, arguments: dict[str, Any]) -> SimResult:
+    """:func:`simulate` with a vectorised Python controller (:mod:`.vectorized`)."""
+    job, out = vectorized.run(controller, arguments)
+    result = _wrap(job, _Layout(job.n_runs, (), out, False, False))
+    result.metadata.update(vectorized.metadata(controller))
     return result if job.batch else result.run(0)
 
 
@@ -275,13 +288,14 @@ def _entry(job: Job, layout: _Layout) -> Callable[..., Any]:
     return entry  # type: ignore[no-any-return]
 
 
-def _run(job: Job, layout: _Layout) -> None:
-    """Run the compiled loop over all blocks, in chunks across ``job.threads`` threads."""
+def _run(job: Job, layout: _Layout) -> _Layout:
+    """Run the compiled loop over all blocks, in chunks across ``job.threads`` threads, and
+    return ``layout``, its outputs filled."""
     entry = _entry(job, layout)
     n_blocks = layout.n_pad // job.block
     if job.threads <= 1 or n_blocks == 1:
         entry(layout.data, layout.out, 0, n_blocks)
-        return
+        return layout
     # Several chunks per thread even out blocks that finish early (diverged runs).
     n_chunks = min(n_blocks, 4 * job.threads)
     edges = np.linspace(0, n_blocks, n_chunks + 1).astype(int)
@@ -292,6 +306,7 @@ def _run(job: Job, layout: _Layout) -> None:
         ]
         for future in futures:
             future.result()
+    return layout
 
 
 def _wrap(job: Job, layout: _Layout) -> SimResult:

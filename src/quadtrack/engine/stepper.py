@@ -144,9 +144,12 @@ class Stepper:
         B = codes.BLOCK
         self._n_blocks = -(-self.n_vehicles // B)
         n_pad = self._n_blocks * B
-        own = any(p != vehicles[0] for p in vehicles[1:])
-        coef = np.stack([layout.coefficients(p) for p in vehicles], axis=1)
-        coef = np.concatenate([coef, np.repeat(coef[:, -1:], n_pad - self.n_vehicles, 1)], 1)
+        own = any(p is not vehicles[0] and p != vehicles[0] for p in vehicles[1:])
+        if own:
+            coef = np.stack([layout.coefficients(p) for p in vehicles], axis=1)
+            coef = np.concatenate([coef, np.repeat(coef[:, -1:], n_pad - self.n_vehicles, 1)], 1)
+        else:
+            coef = np.repeat(layout.coefficients(vehicles[0])[:, None], n_pad, axis=1)
         self._work = np.zeros((self._n_blocks, rows.DL_ROW * B))
         # Every vehicle's coefficients sit in its buffer (the command pass mixes with them),
         # whether or not the loop reads them there (own) or as loop constants (shared).
@@ -163,6 +166,8 @@ class Stepper:
         self._event_x = np.full((n_pad, codes.N_EVENTS, rows.NX), np.nan)
         self._scratch = (np.zeros(n_pad), np.zeros((n_pad, rows.NX)))  # the loop's end records
         self._commands = np.zeros((n_pad, 4))
+        # Measured states and what the rotors realise, as the compiled passes leave them.
+        self._published = (np.zeros((n_pad, rows.NX)), np.zeros((n_pad, rows.NA)))
         plant = PLANTS[self.plant, "coupled"]
         integrator = kernel.INTEGRATORS[self.integrator]
         self._step_entry = stepper_loop.entry_point(
@@ -217,7 +222,7 @@ class Stepper:
         self._commands[: self.n_vehicles] = u
         control = (_count("substeps", substeps, 0), *self._control[1:])
         buffers = (self._work, self._status, self._seen, self._steps, self._event_t,
-                   self._event_x, *self._scratch)  # fmt: skip
+                   self._event_x, *self._scratch, self._published)  # fmt: skip
         self._run(self._step_entry, self._vehicles, self._commands, control, buffers)
 
     def reset(self, mask: object = None, states: object = None) -> None:
@@ -253,7 +258,7 @@ class Stepper:
         start[index] = plants.initial_state(self.plant, x0, [self.vehicles[k] for k in index])
         padded = np.zeros(self._n_blocks * codes.BLOCK, bool)
         padded[index] = True
-        self._run(self._reset_entry, self._work, padded, start)
+        self._run(self._reset_entry, self._work, padded, start, self._published)
         self._status[index] = codes.RUNNING
         self._seen[index] = 0
         self._steps[index] = 0
@@ -265,8 +270,7 @@ class Stepper:
     @property
     def state(self) -> np.ndarray:
         """Measured states in eq. (5) order, ``(n_vehicles, 12)`` [rad, rad/s, m, m/s]."""
-        first = rows.X_ROW if self.plant == "euler" else rows.YM_ROW
-        return self._lanes(first, rows.NX)
+        return self._published[0][: self.n_vehicles].copy()
 
     @property
     def plant_state(self) -> np.ndarray:
@@ -277,12 +281,12 @@ class Stepper:
     @property
     def applied(self) -> np.ndarray:
         """``U1 .. U4`` the rotors realised at the last step, ``(n_vehicles, 4)``."""
-        return self._lanes(rows.HA_ROW, 4)
+        return self._published[1][: self.n_vehicles, :4].copy()
 
     @property
     def rotor_speeds(self) -> np.ndarray:
         """Rotor speeds at the last step, ``(n_vehicles, 4)`` [rad/s]."""
-        return self._lanes(rows.HA_ROW + 4, 4)
+        return self._published[1][: self.n_vehicles, 4:].copy()
 
     @property
     def time(self) -> np.ndarray:

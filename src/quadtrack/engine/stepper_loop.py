@@ -32,7 +32,7 @@ import numpy as np
 
 from quadtrack.codes import N_EVENTS, RUNNING
 from quadtrack.engine.kernel import _advance, _end_failed_lanes, off, on
-from quadtrack.engine.rows import C_ROW, EV_ROW, NP, NX, X_ROW, YM_ROW
+from quadtrack.engine.rows import C_ROW, EV_ROW, HA_ROW, NA, NP, NX, X_ROW, YM_ROW
 from quadtrack.engine.steps import held_step, sampled_command
 from quadtrack.kernels import entry, internal, passing
 from quadtrack.kernels.lanes import at, lane25
@@ -145,13 +145,27 @@ def _command(law, plant, own_vehicles, w, B, base, gains, shared, sensors, dt, b
 
 
 @passing
+def _publish(plant, w, B, base, published):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+    """Copy each vehicle's measured state and what its rotors realise out of the block, so that
+    Python reads them without gathering lanes."""
+    measured, actuated = published
+    for j in range(B):
+        g = base + j
+        ym = plant.recall(w, X_ROW, YM_ROW, j, B)
+        for i in range(NX):
+            measured[g, i] = ym[i]
+        for i in range(NA):
+            actuated[g, i] = w[at(HA_ROW + i, j, B)]
+
+
+@passing
 def _step_blocks(  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
     law, convert, every_step, plant, integrator, own_vehicles, vehicles, commands, control,
     buffers, first_block, last_block, B,
 ):  # fmt: skip
     """Advance blocks ``[first_block, last_block)`` by ``substeps`` steps, commands held."""
     substeps, dt, bound, runaway, width, gains = control
-    work, status, seen, steps, event_t, event_x, t_end, x_end = buffers
+    work, status, seen, steps, event_t, event_x, t_end, x_end, published = buffers
     shared = vehicle_tuple(vehicles[:, 0])
     sensors = (np.zeros(NX * B), 0, np.zeros(B, dtype=np.int64), 0)  # no delay: one slot
     for blk in range(first_block, last_block):
@@ -173,10 +187,11 @@ def _step_blocks(  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
             _advance(plant, off, w, B, stat, width)
             for j in range(B):
                 steps[base + j] += 1 if stat[j] == RUNNING else 0
+        _publish(plant, w, B, base, published)
 
 
 @passing
-def _reset_blocks(plant, work, mask, states, first_block, last_block, B):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+def _reset_blocks(plant, work, mask, states, published, first_block, last_block, B):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
     """Load ``states[g]`` (plant states) into every vehicle ``g`` with ``mask[g]``, and what
     it measures, as the loop loads a block."""
     for blk in range(first_block, last_block):
@@ -190,6 +205,7 @@ def _reset_blocks(plant, work, mask, states, first_block, last_block, B):  # typ
             ym = plant.measure(plant.state(w, X_ROW, j, B))
             if mask[base + j]:
                 plant.keep(w, YM_ROW, j, B, ym)
+        _publish(plant, w, B, base, published)
 
 
 # ---- entry points -------------------------------------------------------------------------
@@ -203,8 +219,8 @@ def _step(vehicles, commands, control, buffers, first_block, last_block):  # typ
     )  # fmt: skip
 
 
-def _reset(work, mask, states, first_block, last_block):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
-    _reset_blocks(PLANT, work, mask, states, first_block, last_block, LANES)
+def _reset(work, mask, states, published, first_block, last_block):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+    _reset_blocks(PLANT, work, mask, states, published, first_block, last_block, LANES)
 
 
 _ENTRIES: dict[tuple[Any, ...], Any] = {}
@@ -214,8 +230,8 @@ def entry_point(
     what: str, level: str, plant: Any, integrator: Any, *, own_vehicles: bool, lanes: int
 ) -> Any:
     """The compiled ``"step"`` entry ``(vehicles, commands, control, buffers, first_block,
-    last_block)`` or ``"reset"`` entry ``(work, mask, states, first_block, last_block)`` for
-    these choices, under a name made of them all (its own on-disk cache entry)."""
+    last_block)`` or ``"reset"`` entry ``(work, mask, states, published, first_block,
+    last_block)`` for these choices, under a name made of them all (its own cache entry)."""
     # A reset is the same for every level, integrator and vehicle.
     key: tuple[Any, ...] = (
         (what, level, plant, integrator, own_vehicles, lanes) if what == "step"

@@ -1,0 +1,114 @@
+"""Plain-Python vectorised controllers in ``simulate``: the compiled law's run, sample by sample."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import pytest
+
+import quadtrack as qt
+from quadtrack.controllers import PD
+from quadtrack.controllers.vectorized import NumpyPD, VectorizedController
+from quadtrack.errors import QuadtrackError
+
+N = 21
+
+
+def _starts(n: int) -> np.ndarray:
+    rng = np.random.default_rng(4)
+    x0 = np.zeros((n, 12))
+    x0[:, [0, 2, 4]] = rng.uniform(-0.4, 0.4, (n, 3))
+    x0[:, 6] = rng.uniform(-1.0, 1.0, n)
+    return x0
+
+
+def _close(a: qt.SimResult, b: qt.SimResult) -> None:
+    # rtol 1e-12 is the two cosines' difference (np.cos against the compiled law's own)
+    # grown over the run; atol for the values that pass through zero.
+    for name in ("state", "inputs", "rotor_speeds", "final_state", "t_end"):
+        np.testing.assert_allclose(getattr(b, name), getattr(a, name), rtol=1e-12, atol=1e-12,
+                                   err_msg=name)  # fmt: skip
+    assert a.statuses() == b.statuses()
+    assert np.array_equal(a.events, b.events)
+
+
+@pytest.mark.parametrize(("plant", "record_every"), [("euler", 1), ("rigid-body", 3)])
+def test_numpy_pd_at_100_hz_equals_the_compiled_pd_sampled_at_100_hz(
+    plant: str, record_every: int
+) -> None:
+    reference = qt.Reference.constant(z=1.0, psi=0.3)
+    common = {"initial_state": _starts(N), "n_runs": N, "duration": 1.5, "plant": plant,
+              "reference": reference, "record_every": record_every}  # fmt: skip
+    compiled = qt.simulate(PD(), control_period=0.01, **common)
+    python = qt.simulate(NumpyPD(sample_rate=100.0), **common)
+    _close(compiled, python)
+    assert python.metadata["controller"] == "numpy-pd" and python.metadata["sample_rate"] == 100
+
+
+def test_runs_that_end_early_end_as_the_compiled_ones_do() -> None:
+    x0 = _starts(N)
+    x0[::3, 0] = 0.5  # these start beyond the envelope's reach and tip over
+    x0[::3, 1] = 8.0
+    common = {"initial_state": x0, "n_runs": N, "duration": 1.0, "envelope_deg": 30.0}
+    compiled = qt.simulate(PD(), control_period=0.01, **common)
+    python = qt.simulate(NumpyPD(), **common)
+    assert qt.Status.LEFT_ENVELOPE in compiled.statuses()
+    _close(compiled, python)
+
+
+@dataclass
+class _Recorder:
+    """Hover thrust, no torque; records every call."""
+
+    name: str = "recorder"
+    sample_rate: float = 50.0
+    calls: list[tuple[float, tuple[int, ...], tuple[int, ...]]] = field(default_factory=list)
+
+    def start(self, params: qt.QuadrotorParams, n_runs: int) -> None:
+        self.weight = params.m * params.g
+        self.started = (params, n_runs)
+
+    def __call__(self, t: float, x: np.ndarray, ref: np.ndarray) -> np.ndarray:
+        self.calls.append((t, x.shape, ref.shape))
+        return np.column_stack([np.full(len(x), self.weight), np.zeros((len(x), 3))])
+
+
+def test_the_controller_is_called_once_per_sample_for_the_whole_batch() -> None:
+    recorder = _Recorder()
+    assert isinstance(recorder, VectorizedController)
+    nominal = qt.QuadrotorParams.preset("os4")
+    qt.simulate(recorder, n_runs=5, duration=0.5, nominal=nominal)
+    assert recorder.started == (nominal, 5)
+    assert [t for t, _, _ in recorder.calls] == pytest.approx(np.arange(26) * 0.02, abs=1e-15)
+    assert {(x, ref) for _, x, ref in recorder.calls} == {((5, 12), (18,))}
+
+
+@dataclass
+class _Broken:
+    name: str = "broken"
+    sample_rate: float = 100.0
+
+    def start(self, params: qt.QuadrotorParams, n_runs: int) -> None:
+        pass
+
+    def __call__(self, t: float, x: np.ndarray, ref: np.ndarray) -> np.ndarray:
+        return np.zeros((len(x), 3))
+
+
+@pytest.mark.parametrize(
+    ("controller", "options", "message"),
+    [
+        (_Broken(), {}, r"returned commands of shape \(2, 3\) at t = 0 s; expected \(2, 4\)"),
+        (_Broken(sample_rate=0.0), {}, "sample_rate must be a number > 0"),
+        (NumpyPD(), {"control_period": 0.02}, "contradicts the controller's sample_rate"),
+        (NumpyPD(), {"noise": qt.MeasurementNoise({"phi": 1e-6}, 0.01)}, "noise= is not available"),
+        (NumpyPD(), {"measurement_delay": 1}, "measurement_delay= is not available"),
+        (NumpyPD(), {"variant": "paper-literal"}, "needs a compiled law"),
+    ],
+)
+def test_what_a_vectorised_controller_cannot_do_is_refused_in_one_line(
+    controller: VectorizedController, options: dict[str, object], message: str
+) -> None:
+    with pytest.raises(QuadtrackError, match=message):
+        qt.simulate(controller, n_runs=2, duration=0.1, **options)  # type: ignore[arg-type]
