@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-HEAVY = ("control", "matplotlib", "scipy.signal", "optuna", "dask", "pyarrow")
+HEAVY = ("control", "matplotlib", "scipy.signal", "optuna", "dask", "pyarrow", "gymnasium")
 
 # Simulates the named controllers in order (a 0.2 s single run from a tilt), saves the last
 # one's states and prints the entry point's cache statistics.
@@ -137,11 +137,12 @@ def test_results_do_not_depend_on_compile_order(tmp_path: Path) -> None:
     "code",
     [
         "import quadtrack",
+        "import quadtrack\nquadtrack.Stepper, quadtrack.simulate",
         "import quadtrack.cli as c\ntry:\n    c.main(['--version'])\nexcept SystemExit:\n    pass",
         "import quadtrack.cli as c\ntry:\n    c.main(['list'])\nexcept SystemExit:\n    pass",
         "import quadtrack.cli as c\ntry:\n    c.main(['show', 'I'])\nexcept SystemExit:\n    pass",
     ],
-    ids=["import", "--version", "list", "show"],
+    ids=["import", "stepper", "--version", "list", "show"],
 )
 def test_nothing_heavy_is_imported_at_start(code: str) -> None:
     probe = f"{code}\nimport sys, json\nprint(json.dumps(sorted(sys.modules)))"

@@ -237,6 +237,14 @@ def _ended_early() -> object:
     return qt.tracking_metrics(run, 0.0)
 
 
+def _gym() -> Any:
+    """quadtrack.gym, where gymnasium is installed (the test skips otherwise)."""
+    pytest.importorskip("gymnasium")
+    import quadtrack.gym
+
+    return quadtrack.gym
+
+
 class _ThreeCommands(NumpyPD):
     """A vectorised controller that returns three commands per run, not four."""
 
@@ -340,6 +348,10 @@ PYTHON_TRIGGERS.update({
     "Stepper.reset: states must be finite":
         lambda: qt.Stepper(2).reset(states=np.full(12, np.nan)),
     "RateLoop.FIELD must be > 0, got VALUE": lambda: RateLoop(k_yaw=0.0),
+    "unknown task 'X'; allowed: hover, recover": lambda: _gym().QuadrotorVectorEnv(task="land"),
+    "control_rate: 1 / N Hz must be a whole multiple of dt=… s":
+        lambda: _gym().QuadrotorVectorEnv(control_rate=300.0),
+    "ActionScale.FIELD must be > 0, got VALUE": lambda: _gym().ActionScale(max_rate_yaw=-1.0),
     "controller 'NAME': sample_rate must be a number > 0 [Hz], got VALUE":
         lambda: qt.simulate(NumpyPD(sample_rate=-1.0)),
     "control_period=… s contradicts the controller's sample_rate … Hz; leave control_period out":

@@ -178,7 +178,7 @@ class Stepper:
         )
         gains = self.rate_loop.packed(self.nominal)
         self._control = (0, self.dt, self.envelope, self.runaway, self._width, gains)
-        self._pool = ThreadPoolExecutor(self.threads) if self.threads > 1 else None
+        self._pool = ThreadPoolExecutor(self.threads - 1) if self.threads > 1 else None
 
     def _rows(self) -> np.ndarray:
         """The work buffers as ``(block, row, lane)`` (a view)."""
@@ -190,14 +190,17 @@ class Stepper:
         return block.transpose(0, 2, 1).reshape(-1, width)[: self.n_vehicles].copy()
 
     def _run(self, entry: Callable[..., Any], *args: Any) -> None:
-        """``entry(*args, first_block, last_block)`` over every block, on the threads."""
+        """``entry(*args, first_block, last_block)`` over every block, on the threads (one
+        chunk each: every block does the same work)."""
         n = self._n_blocks
         if self._pool is None or n == 1:
             entry(*args, 0, n)
             return
-        edges = np.linspace(0, n, min(n, 4 * self.threads) + 1).astype(int)
-        futures = [self._pool.submit(entry, *args, int(a), int(b))
-                   for a, b in itertools.pairwise(edges)]  # fmt: skip
+        edges = np.linspace(0, n, min(n, self.threads) + 1).astype(int)
+        chunks = list(itertools.pairwise(edges.tolist()))
+        # The calling thread takes the first chunk itself: a hand-over less per call.
+        futures = [self._pool.submit(entry, *args, a, b) for a, b in chunks[1:]]
+        entry(*args, *chunks[0])
         for future in futures:
             future.result()
 
@@ -258,7 +261,9 @@ class Stepper:
         start[index] = plants.initial_state(self.plant, x0, [self.vehicles[k] for k in index])
         padded = np.zeros(self._n_blocks * codes.BLOCK, bool)
         padded[index] = True
-        self._run(self._reset_entry, self._work, padded, start, self._published)
+        if index.size:  # one thread, over the blocks that hold the vehicles reset
+            blocks = index[[0, -1]] // codes.BLOCK
+            self._reset_entry(self._work, padded, start, self._published, blocks[0], blocks[1] + 1)
         self._status[index] = codes.RUNNING
         self._seen[index] = 0
         self._steps[index] = 0

@@ -196,6 +196,8 @@ def _reset_blocks(plant, work, mask, states, published, first_block, last_block,
     it measures, as the loop loads a block."""
     for blk in range(first_block, last_block):
         base = blk * B
+        if not mask[base : base + B].any():
+            continue
         w = work[blk]
         for j in range(B):
             if mask[base + j]:

@@ -1,0 +1,220 @@
+"""Gymnasium environments on the stepper: a native vector environment and a single one.
+
+:class:`QuadrotorVectorEnv` flies ``num_envs`` vehicles on one :class:`quadtrack.Stepper`
+(collective thrust and body rates, the rate loop compiled inside the step): one compiled call
+per :meth:`~QuadrotorVectorEnv.step` for every environment, and NumPy over the batch for
+observations, rewards and ends, so no Python runs per environment per step (only per
+environment that starts a new episode). Autoreset is Gymnasium's default ``NEXT_STEP``: the
+step after an environment's episode ended starts its next one (its action is ignored, its
+reward 0, neither terminated nor truncated). :class:`QuadrotorEnv` is one environment, the
+same vehicle and streams as environment 0 of a vector.
+
+Seeding: ``reset(seed=s)`` gives environment ``k`` the stream
+``SeedSequence(s).spawn(...)[k]``, which does not depend on ``num_envs``; each episode's start
+is drawn from its environment's own stream.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+from gymnasium.vector import AutoresetMode, VectorEnv
+from gymnasium.vector.utils import batch_space
+
+from quadtrack import codes
+from quadtrack._validate import positive, whole_multiple
+from quadtrack.engine.stepper import RateLoop, Stepper
+from quadtrack.errors import ConfigurationError, ParameterError
+from quadtrack.gym.tasks import TASKS, ActionScale, Task
+from quadtrack.kernels.observations import ctbr_commands, hover_observations
+from quadtrack.params import QuadrotorParams
+
+RUNAWAY = 100.0  # any state beyond this [SI] ends the episode: the observation stays bounded
+OBSERVATION_BOUND = 10.0 * RUNAWAY
+N_OBS = 13
+
+
+def _observation_space() -> spaces.Box:
+    """Position error (3) [m], velocity (3) [m/s], roll and pitch [rad], sin and cos of yaw,
+    body rates (3) [rad/s]."""
+    high = np.full(N_OBS, OBSERVATION_BOUND, dtype=np.float32)
+    high[6:8] = np.pi
+    high[8:10] = 1.0
+    return spaces.Box(-high, high, dtype=np.float32)
+
+
+class QuadrotorVectorEnv(VectorEnv):  # type: ignore[misc]
+    """``num_envs`` quadrotors flying a :class:`~quadtrack.gym.tasks.Task` (module docstring).
+
+    Parameters
+    ----------
+    num_envs : int
+    task : str or Task
+        ``"hover"``, ``"recover"`` (:data:`quadtrack.gym.tasks.TASKS`) or a task of your own.
+    vehicle : str or QuadrotorParams
+        A preset name or a vehicle.
+    plant : {"rigid-body", "euler"}
+    control_rate : float
+        Actions per second [Hz]; ``1 / (control_rate dt)`` integration steps each.
+    dt : float
+        Integration step [s].
+    integrator : {"rk4", "rk2", "euler"}
+    action_scale : ActionScale, optional
+    rate_loop : RateLoop, optional
+        The inner body-rate loop's gains.
+    threads : int, optional
+    """
+
+    # Gymnasium declares metadata an instance attribute with a class-level default.
+    metadata: dict[str, Any] = {  # noqa: RUF012
+        "autoreset_mode": AutoresetMode.NEXT_STEP,
+        "render_modes": [],
+    }
+
+    def __init__(
+        self,
+        num_envs: int = 1,
+        *,
+        task: str | Task = "hover",
+        vehicle: str | QuadrotorParams = "paper",
+        plant: str = "rigid-body",
+        control_rate: float = 100.0,
+        dt: float = 1e-3,
+        integrator: str = "rk4",
+        action_scale: ActionScale | None = None,
+        rate_loop: RateLoop | None = None,
+        threads: int | None = None,
+    ) -> None:
+        if isinstance(task, str) and task not in TASKS:
+            raise ConfigurationError(f"unknown task {task!r}; allowed: {', '.join(TASKS)}")
+        self.task = TASKS[task] if isinstance(task, str) else task
+        self.params = QuadrotorParams.preset(vehicle) if isinstance(vehicle, str) else vehicle
+        period = 1.0 / positive("QuadrotorVectorEnv", "control_rate", control_rate)
+        substeps = whole_multiple(period, dt)
+        if substeps is None:
+            raise ParameterError(
+                f"control_rate: 1 / {control_rate:g} Hz must be a whole multiple of dt={dt:g} s"
+            )
+        self.substeps = substeps
+        self.stepper = Stepper(
+            num_envs, params=self.params, plant=plant, integrator=integrator, dt=dt,
+            command="ctbr", rate_loop=rate_loop, envelope_deg=self.task.envelope_deg,
+            runaway=RUNAWAY, threads=threads,
+        )  # fmt: skip
+        self.num_envs = self.stepper.n_vehicles
+        self.scale = ActionScale() if action_scale is None else action_scale
+        self.max_steps = max(1, round(self.task.duration * control_rate))
+        self.single_observation_space = _observation_space()
+        self.single_action_space = spaces.Box(-1.0, 1.0, (4,), dtype=np.float32)
+        self.observation_space = batch_space(self.single_observation_space, self.num_envs)
+        self.action_space = batch_space(self.single_action_space, self.num_envs)
+        self._target = np.asarray(self.task.target, dtype=float)
+        w, k = self.task.reward, self.scale
+        self._weights = (w.alive, w.position, w.velocity, w.rate, w.effort)
+        weight = self.params.m * self.params.g
+        self._scale = (weight, k.thrust_to_weight, k.max_rate_roll_pitch, k.max_rate_yaw)
+        self._generators: list[np.random.Generator] = []
+        self._episode_steps = np.zeros(self.num_envs, dtype=np.int64)
+        self._ended = np.zeros(self.num_envs, dtype=bool)  # to start again at the next step
+
+    # ---- episodes -------------------------------------------------------------------------
+
+    def _start(self, index: np.ndarray) -> None:
+        """Start a new episode of the environments ``index``, from their own streams."""
+        starts = np.stack([self.task.starts(self._generators[k]) for k in index])
+        mask = np.zeros(self.num_envs, dtype=bool)
+        mask[index] = True
+        self.stepper.reset(mask, starts)
+        self._episode_steps[index] = 0
+        self._ended[index] = False
+
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[np.ndarray, dict[str, Any]]:
+        """Start every environment's episode; a ``seed`` gives each its stream anew."""
+        if seed is not None or not self._generators:
+            streams = np.random.SeedSequence(seed).spawn(self.num_envs)
+            self._generators = [np.random.default_rng(s) for s in streams]
+        self._start(np.arange(self.num_envs))
+        return self._observe(self.stepper.state, np.zeros((self.num_envs, 4)))[0], {}
+
+    # ---- steps ----------------------------------------------------------------------------
+
+    def _observe(self, x: np.ndarray, actions: np.ndarray) -> tuple[np.ndarray, ...]:
+        """Observations (float32), rewards and distances to the target of measured states
+        ``x`` (eq. 5 order) reached with the normalised ``actions``."""
+        n = x.shape[0]
+        obs = np.empty((n, N_OBS), dtype=np.float32)
+        reward, distance = np.empty(n), np.empty(n)
+        hover_observations(x, self._target, actions, self._weights, obs, reward, distance)
+        return obs, reward, distance
+
+    def step(
+        self, actions: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
+        """Hold each environment's action for one control period (clipped to [-1, 1]; a NaN
+        action ends its environment's episode, with a message in ``info["message"]``)."""
+        a = np.array(actions, dtype=float).reshape(self.num_envs, 4)
+        commands, nan = np.empty((self.num_envs, 4)), np.empty(self.num_envs, dtype=bool)
+        ctbr_commands(a, self._scale, commands, nan)  # clips a in place
+        nan &= ~self._ended
+        self.stepper.step(commands, self.substeps)
+        x = self.stepper.state
+        obs, reward, distance = self._observe(x, a)
+        self._episode_steps += 1
+        status = self.stepper.status
+        far = distance > self.task.max_distance
+        terminated = (status != codes.RUNNING) | (x[:, 6] <= 0.0) | far | nan
+        truncated = (self._episode_steps >= self.max_steps) & ~terminated
+        info: dict[str, Any] = {"status": status, "_status": np.ones(self.num_envs, bool),
+                                "events": self.stepper.events,
+                                "_events": np.ones(self.num_envs, bool)}  # fmt: skip
+        if nan.any():
+            info["message"] = np.where(nan, "NaN action: the episode ended", "").astype(object)
+            info["_message"] = nan
+        again = np.flatnonzero(self._ended)
+        if again.size:  # NEXT_STEP autoreset: these start over, this step is their first obs
+            self._start(again)
+            obs[again] = self._observe(self.stepper.state[again], np.zeros((again.size, 4)))[0]
+            reward[again] = 0.0
+            terminated[again] = truncated[again] = False
+        self._ended = terminated | truncated
+        return obs, reward, terminated, truncated, info
+
+    def close(self, **kwargs: Any) -> None:
+        """Stop the stepper's threads."""
+        self.stepper.close()
+
+
+class QuadrotorEnv(gym.Env):  # type: ignore[misc]
+    """One quadrotor flying a task: environment 0 of a :class:`QuadrotorVectorEnv` (the same
+    arguments, ``num_envs`` aside)."""
+
+    metadata: dict[str, Any] = {"render_modes": []}  # noqa: RUF012
+
+    def __init__(self, **kwargs: Any) -> None:
+        self._vector = QuadrotorVectorEnv(1, threads=1, **kwargs)
+        self.observation_space = self._vector.single_observation_space
+        self.action_space = self._vector.single_action_space
+
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[np.ndarray, dict[str, Any]]:
+        """Start an episode (``seed``: the stream of environment 0 of a vector so seeded)."""
+        super().reset(seed=seed)
+        obs, _ = self._vector.reset(seed=seed)
+        self._np_random = self._vector._generators[0]
+        return obs[0], {}
+
+    def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        """One control period with ``action`` held (see :meth:`QuadrotorVectorEnv.step`)."""
+        obs, reward, terminated, truncated, info = self._vector.step(np.asarray(action)[None])
+        one = {k: v[0] for k, v in info.items() if not k.startswith("_")}
+        return obs[0], float(reward[0]), bool(terminated[0]), bool(truncated[0]), one
+
+    def close(self) -> None:
+        """Stop the stepper."""
+        self._vector.close()

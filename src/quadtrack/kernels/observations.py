@@ -1,0 +1,72 @@
+"""What a reinforcement-learning environment computes per vehicle and step, compiled.
+
+:mod:`quadtrack.gym.envs` turns each vehicle's measured state into its observation and reward,
+and each normalised action into a collective-thrust-and-body-rate command, for thousands of
+vehicles per step; one compiled pass each keeps that a small part of the step
+(``benchmarks/gym.py``).
+"""
+
+from __future__ import annotations
+
+import math
+
+from quadtrack.kernels import entry
+from quadtrack.kernels.trig import sincos
+
+
+@entry
+def ctbr_commands(actions, scale, commands, nan):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+    """``commands[n]`` = collective thrust [N] and body rates [rad/s] of the normalised
+    ``actions[n]``, clipped to [-1, 1] (a NaN entry counts as 0, and ``nan[n]`` is set).
+
+    ``scale`` is ``(m g [N], thrust_to_weight, max rate of p and q, max rate of r [rad/s])``:
+    thrust ``m g (1 + a0)`` for ``a0 < 0``, ``m g (1 + a0 (thrust_to_weight - 1))`` above.
+    """
+    weight, t2w, rate_pq, rate_r = scale
+    for n in range(actions.shape[0]):
+        bad = False
+        a = [0.0, 0.0, 0.0, 0.0]
+        for i in range(4):
+            v = float(actions[n, i])
+            bad = bad or v != v
+            a[i] = 0.0 if v != v else min(max(v, -1.0), 1.0)
+            actions[n, i] = a[i]
+        nan[n] = bad
+        gain = t2w - 1.0 if a[0] > 0.0 else 1.0
+        commands[n, 0] = weight * (1.0 + a[0] * gain)
+        commands[n, 1] = a[1] * rate_pq
+        commands[n, 2] = a[2] * rate_pq
+        commands[n, 3] = a[3] * rate_r
+
+
+@entry
+def hover_observations(x, target, actions, weights, obs, reward, distance):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+    """Observation, reward and distance to ``target`` of each measured state ``x[n]`` (eq. 5).
+
+    ``obs[n]``: position error (3) [m], velocity (3) [m/s], roll, pitch [rad], sin and cos of
+    yaw, body rates ``p = dphi - sin(theta) dpsi``, ``q = cos(phi) dtheta + sin(phi) cos(theta)
+    dpsi``, ``r = cos(phi) cos(theta) dpsi - sin(phi) dtheta`` [rad/s]. ``weights`` is
+    ``(alive, position, velocity, rate, effort)``: ``reward[n] = alive - position |e| -
+    velocity |v| - rate |omega| - effort |a|`` (:class:`quadtrack.gym.tasks.Reward`).
+    """
+    alive, w_p, w_v, w_w, w_a = weights
+    for n in range(x.shape[0]):
+        s = x[n]
+        ex, ey, ez = s[8] - target[0], s[10] - target[1], s[6] - target[2]
+        s_phi, c_phi = sincos(s[0])
+        s_theta, c_theta = sincos(s[2])
+        s_psi, c_psi = sincos(s[4])
+        turn = c_theta * s[5]
+        p = s[1] - s_theta * s[5]
+        q = c_phi * s[3] + s_phi * turn
+        r = c_phi * turn - s_phi * s[3]
+        row = (ex, ey, ez, s[9], s[11], s[7], s[0], s[2], s_psi, c_psi, p, q, r)
+        for i in range(13):
+            obs[n, i] = row[i]
+        a = actions[n]
+        d = math.sqrt(ex * ex + ey * ey + ez * ez)
+        speed = math.sqrt(s[9] * s[9] + s[11] * s[11] + s[7] * s[7])
+        spin = math.sqrt(p * p + q * q + r * r)
+        effort = math.sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2] + a[3] * a[3])
+        distance[n] = d
+        reward[n] = alive - w_p * d - w_v * speed - w_w * spin - w_a * effort

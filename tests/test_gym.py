@@ -1,0 +1,125 @@
+"""The Gymnasium environments: the checker, seeding, a hover policy, clipping and NaN actions."""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+import pytest
+
+gym = pytest.importorskip("gymnasium")
+
+from gymnasium.utils.env_checker import check_env  # noqa: E402
+
+import quadtrack.gym  # noqa: E402
+from quadtrack import codes  # noqa: E402
+from quadtrack.gym import QuadrotorVectorEnv  # noqa: E402
+
+
+def hover_policy(obs: np.ndarray, g: float = 9.8) -> np.ndarray:
+    """CTBR from a position PD (2 s^-2, 2.5 s^-1) through small-angle tilt commands and an
+    attitude loop (8 s^-1), normalised as :class:`quadtrack.gym.ActionScale` (defaults)."""
+    e, v = obs[:, 0:3].astype(float), obs[:, 3:6].astype(float)
+    accel = -2.0 * e - 2.5 * v
+    s_psi, c_psi = obs[:, 8], obs[:, 9]
+    roll = (accel[:, 0] * s_psi - accel[:, 1] * c_psi) / g
+    pitch = (accel[:, 0] * c_psi + accel[:, 1] * s_psi) / g
+    thrust = (1.0 + accel[:, 2] / g) / (np.cos(obs[:, 6]) * np.cos(obs[:, 7]))  # weights
+    a = np.empty((len(obs), 4))
+    a[:, 0] = thrust - 1.0  # thrust_to_weight 2: one weight per unit either side of hover
+    a[:, 1] = 8.0 * (roll - obs[:, 6]) / 5.0
+    a[:, 2] = 8.0 * (pitch - obs[:, 7]) / 5.0
+    a[:, 3] = -2.0 * np.arctan2(s_psi, c_psi) / 2.0
+    return np.clip(a, -1.0, 1.0).astype(np.float32)
+
+
+@pytest.mark.parametrize("name", sorted(quadtrack.gym.IDS))
+def test_the_single_environment_passes_the_checker_without_a_warning(name: str) -> None:
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        env = gym.make(name)
+        check_env(env.unwrapped)
+        env.reset(seed=1)
+        env.step(env.action_space.sample())
+    env.close()
+
+
+def test_make_vec_gives_the_native_vector_environment() -> None:
+    env = gym.make_vec("quadtrack/Hover-v0", num_envs=40, vectorization_mode="vector_entry_point")
+    assert isinstance(env, QuadrotorVectorEnv) and env.num_envs == 40
+    assert env.metadata["autoreset_mode"] == gym.vector.AutoresetMode.NEXT_STEP
+    obs, _ = env.reset(seed=0)
+    assert obs.shape == (40, 13) and obs.dtype == np.float32
+    assert env.single_action_space.dtype == np.float32
+    assert env.observation_space.contains(obs)
+    env.close()
+
+
+def _first_observations(n_envs: int, k: int, actions: np.ndarray) -> np.ndarray:
+    """Environment ``k``'s first observations, of a vector of ``n_envs`` seeded 11, each
+    environment ``j`` sent ``actions[j]``."""
+    env = QuadrotorVectorEnv(n_envs)
+    obs, _ = env.reset(seed=11)
+    seen = [obs[k]]
+    for t in range(actions.shape[1] - 1):
+        obs, *_ = env.step(actions[:n_envs, t])
+        seen.append(obs[k])
+    env.close()
+    return np.array(seen)
+
+
+def test_an_environments_stream_does_not_depend_on_the_number_of_environments() -> None:
+    # Random actions crash many episodes: the autoreset starts come from the streams too.
+    actions = np.random.default_rng(5).uniform(-1, 1, (64, 100, 4)).astype(np.float32)
+    for k, n in ((0, 1), (5, 8), (37, 40)):
+        alone = _first_observations(n, k, actions)
+        among = _first_observations(64, k, actions)
+        assert np.array_equal(alone, among), (k, n)
+    single = gym.make("quadtrack/Hover-v0").unwrapped
+    obs, _ = single.reset(seed=11)
+    first = [obs]
+    for t in range(99):
+        first.append(single.step(actions[0, t])[0])
+    assert np.array_equal(np.array(first), _first_observations(1, 0, actions))
+
+
+@pytest.mark.parametrize("name", sorted(quadtrack.gym.IDS))
+def test_a_hover_policy_keeps_every_environment_alive_for_the_episode(name: str) -> None:
+    env = gym.make_vec(name, num_envs=64, vectorization_mode="vector_entry_point")
+    obs, _ = env.reset(seed=2)
+    for t in range(env.max_steps):
+        obs, reward, terminated, truncated, _ = env.step(hover_policy(obs))
+        assert not terminated.any(), t
+        assert truncated.all() == (t == env.max_steps - 1)
+    assert np.all(np.linalg.norm(obs[:, 0:3], axis=1) < 0.01)  # at the target, in 5 s
+    assert np.all(reward > 0.99)
+    env.close()
+
+
+def test_actions_are_clipped_and_a_nan_ends_only_its_environment() -> None:
+    env = QuadrotorVectorEnv(3)
+    other = QuadrotorVectorEnv(3)
+    env.reset(seed=4)
+    other.reset(seed=4)
+    wild = np.array([[5.0, -3.0, 2.0, -9.0], [0.1, 0.0, 0.0, 0.0], [np.nan, 0.0, 0.0, 0.0]])
+    obs, _, terminated, _, info = env.step(wild.astype(np.float32))
+    clipped, *_ = other.step(np.clip(np.nan_to_num(wild), -1, 1).astype(np.float32))
+    assert np.array_equal(obs[:2], clipped[:2])
+    assert list(terminated) == [False, False, True]
+    assert info["_message"].tolist() == [False, False, True]
+    assert info["message"][2] == "NaN action: the episode ended"
+    obs, reward, terminated, truncated, _ = env.step(np.zeros((3, 4), np.float32))
+    assert reward[2] == 0.0 and not terminated[2] and not truncated[2]  # its next episode
+    assert np.all(np.isfinite(obs))
+
+
+def test_leaving_the_envelope_terminates_with_the_stepper_status() -> None:
+    env = QuadrotorVectorEnv(2)
+    env.reset(seed=0)
+    spin = np.array([[0.0, 1.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0]], np.float32)
+    for _ in range(60):
+        _, _, terminated, _, info = env.step(spin)
+        if terminated[0]:
+            break
+    assert terminated.tolist() == [True, False]
+    assert info["status"][0] == codes.LEFT_ENVELOPE
