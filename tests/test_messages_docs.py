@@ -352,6 +352,8 @@ PYTHON_TRIGGERS.update({
     "control_rate: 1 / N Hz must be a whole multiple of dt=… s":
         lambda: _gym().QuadrotorVectorEnv(control_rate=300.0),
     "ActionScale.FIELD must be > 0, got VALUE": lambda: _gym().ActionScale(max_rate_yaw=-1.0),
+    "actions must have shape (N, 4), got …":
+        lambda: _gym().QuadrotorVectorEnv(2).step(np.zeros((2, 3))),
     "controller 'NAME': sample_rate must be a number > 0 [Hz], got VALUE":
         lambda: qt.simulate(NumpyPD(sample_rate=-1.0)),
     "control_period=… s contradicts the controller's sample_rate … Hz; leave control_period out":

@@ -157,7 +157,9 @@ class QuadrotorVectorEnv(VectorEnv):  # type: ignore[misc]
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
         """Hold each environment's action for one control period (clipped to [-1, 1]; a NaN
         action ends its environment's episode, with a message in ``info["message"]``)."""
-        a = np.array(actions, dtype=float).reshape(self.num_envs, 4)
+        a = np.array(actions, dtype=float)
+        if a.shape != (self.num_envs, 4):
+            raise ConfigurationError(f"actions must have shape ({self.num_envs}, 4), got {a.shape}")
         commands, nan = np.empty((self.num_envs, 4)), np.empty(self.num_envs, dtype=bool)
         ctbr_commands(a, self._scale, commands, nan)  # clips a in place
         nan &= ~self._ended
