@@ -16,11 +16,12 @@ from quadtrack import codes  # noqa: E402
 from quadtrack.gym import QuadrotorVectorEnv  # noqa: E402
 
 
-def hover_policy(obs: np.ndarray, g: float = 9.8) -> np.ndarray:
-    """CTBR from a position PD (2 s^-2, 2.5 s^-1) through small-angle tilt commands and an
-    attitude loop (8 s^-1), normalised as :class:`quadtrack.gym.ActionScale` (defaults)."""
+def hover_policy(obs: np.ndarray, g: float = 9.8, feedforward: bool = False) -> np.ndarray:
+    """CTBR from a position PD (2 s^-2, 2.5 s^-1, plus a path's acceleration with
+    ``feedforward``) through small-angle tilt commands and an attitude loop (8 s^-1),
+    normalised as :class:`quadtrack.gym.ActionScale` (defaults)."""
     e, v = obs[:, 0:3].astype(float), obs[:, 3:6].astype(float)
-    accel = -2.0 * e - 2.5 * v
+    accel = -2.0 * e - 2.5 * v + (obs[:, 13:16] if feedforward else 0.0)
     s_psi, c_psi = obs[:, 8], obs[:, 9]
     roll = (accel[:, 0] * s_psi - accel[:, 1] * c_psi) / g
     pitch = (accel[:, 0] * c_psi + accel[:, 1] * s_psi) / g
@@ -83,7 +84,7 @@ def test_an_environments_stream_does_not_depend_on_the_number_of_environments() 
     assert np.array_equal(np.array(first), _first_observations(1, 0, actions))
 
 
-@pytest.mark.parametrize("name", sorted(quadtrack.gym.IDS))
+@pytest.mark.parametrize("name", ["quadtrack/Hover-v0", "quadtrack/Recover-v0"])
 def test_a_hover_policy_keeps_every_environment_alive_for_the_episode(name: str) -> None:
     env = gym.make_vec(name, num_envs=64, vectorization_mode="vector_entry_point")
     obs, _ = env.reset(seed=2)
@@ -123,3 +124,28 @@ def test_leaving_the_envelope_terminates_with_the_stepper_status() -> None:
             break
     assert terminated.tolist() == [True, False]
     assert info["status"][0] == codes.LEFT_ENVELOPE
+
+
+def _tracking_error(feedforward: bool) -> float:
+    """Largest position error from 5 s on of the policy along the figure-8 path."""
+    env = gym.make_vec("quadtrack/Track-v0", num_envs=16, vectorization_mode="vector_entry_point")
+    obs, _ = env.reset(seed=6)
+    assert obs.shape == (16, 16)
+    worst = 0.0
+    for t in range(env.max_steps):
+        obs, _, terminated, truncated, _ = env.step(hover_policy(obs, feedforward=feedforward))
+        assert not terminated.any(), t
+        if t >= 500:
+            worst = max(worst, float(np.abs(obs[:, 0:3]).max()))
+    assert truncated.all()
+    env.close()
+    return worst
+
+
+def test_track_observes_the_path_and_its_feed_forward() -> None:
+    # The path's acceleration in the observation is what the policy needs to keep up: with it
+    # the error is that of the attitude loop's lag, without it the PD's steady lag behind
+    # a moving target.
+    with_ff, without = _tracking_error(True), _tracking_error(False)
+    assert with_ff < 0.03
+    assert without > 2.0 * with_ff

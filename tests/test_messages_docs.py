@@ -348,7 +348,10 @@ PYTHON_TRIGGERS.update({
     "Stepper.reset: states must be finite":
         lambda: qt.Stepper(2).reset(states=np.full(12, np.nan)),
     "RateLoop.FIELD must be > 0, got VALUE": lambda: RateLoop(k_yaw=0.0),
-    "unknown task 'X'; allowed: hover, recover": lambda: _gym().QuadrotorVectorEnv(task="land"),
+    "unknown task 'X'; allowed: hover, recover, track":
+        lambda: _gym().QuadrotorVectorEnv(task="land"),
+    "path: scenario 'X' has per-channel segments, not a path; Track-v0 follows a path (…)":
+        lambda: _gym().QuadrotorVectorEnv(task="track", path="I"),
     "control_rate: 1 / N Hz must be a whole multiple of dt=… s":
         lambda: _gym().QuadrotorVectorEnv(control_rate=300.0),
     "ActionScale.FIELD must be > 0, got VALUE": lambda: _gym().ActionScale(max_rate_yaw=-1.0),

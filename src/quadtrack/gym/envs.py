@@ -28,7 +28,7 @@ from quadtrack import codes
 from quadtrack._validate import positive, whole_multiple
 from quadtrack.engine.stepper import RateLoop, Stepper
 from quadtrack.errors import ConfigurationError, ParameterError
-from quadtrack.gym.tasks import TASKS, ActionScale, Task
+from quadtrack.gym.tasks import TASKS, ActionScale, Task, tracking
 from quadtrack.kernels.observations import ctbr_commands, hover_observations
 from quadtrack.params import QuadrotorParams
 
@@ -37,10 +37,10 @@ OBSERVATION_BOUND = 10.0 * RUNAWAY
 N_OBS = 13
 
 
-def _observation_space() -> spaces.Box:
-    """Position error (3) [m], velocity (3) [m/s], roll and pitch [rad], sin and cos of yaw,
-    body rates (3) [rad/s]."""
-    high = np.full(N_OBS, OBSERVATION_BOUND, dtype=np.float32)
+def _observation_space(width: int) -> spaces.Box:
+    """Position error (3) [m], velocity error (3) [m/s], roll and pitch [rad], sin and cos of
+    yaw, body rates (3) [rad/s]; on a path its acceleration (3) [m/s^2] after them."""
+    high = np.full(width, OBSERVATION_BOUND, dtype=np.float32)
     high[6:8] = np.pi
     high[8:10] = 1.0
     return spaces.Box(-high, high, dtype=np.float32)
@@ -79,6 +79,7 @@ class QuadrotorVectorEnv(VectorEnv):  # type: ignore[misc]
         num_envs: int = 1,
         *,
         task: str | Task = "hover",
+        path: str = "figure8",
         vehicle: str | QuadrotorParams = "paper",
         plant: str = "rigid-body",
         control_rate: float = 100.0,
@@ -88,8 +89,11 @@ class QuadrotorVectorEnv(VectorEnv):  # type: ignore[misc]
         rate_loop: RateLoop | None = None,
         threads: int | None = None,
     ) -> None:
-        if isinstance(task, str) and task not in TASKS:
-            raise ConfigurationError(f"unknown task {task!r}; allowed: {', '.join(TASKS)}")
+        if isinstance(task, str) and task not in (*TASKS, "track"):
+            allowed = ", ".join((*TASKS, "track"))
+            raise ConfigurationError(f"unknown task {task!r}; allowed: {allowed}")
+        if task == "track":
+            task = tracking(path)
         self.task = TASKS[task] if isinstance(task, str) else task
         self.params = QuadrotorParams.preset(vehicle) if isinstance(vehicle, str) else vehicle
         period = 1.0 / positive("QuadrotorVectorEnv", "control_rate", control_rate)
@@ -107,11 +111,21 @@ class QuadrotorVectorEnv(VectorEnv):  # type: ignore[misc]
         self.num_envs = self.stepper.n_vehicles
         self.scale = ActionScale() if action_scale is None else action_scale
         self.max_steps = max(1, round(self.task.duration * control_rate))
-        self.single_observation_space = _observation_space()
+        tracks = self.task.reference is not None
+        self._width = N_OBS + (3 if tracks else 0)
+        self.single_observation_space = _observation_space(self._width)
         self.single_action_space = spaces.Box(-1.0, 1.0, (4,), dtype=np.float32)
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
         self.action_space = batch_space(self.single_action_space, self.num_envs)
-        self._target = np.asarray(self.task.target, dtype=float)
+        # The target and its velocity per environment, where they do not move.
+        self._target = np.tile(np.asarray(self.task.target, dtype=float), (self.num_envs, 1))
+        self._still = np.zeros((self.num_envs, 3))
+        # A path's (x, y, z) (value, rate, acceleration) at every control sample of an episode.
+        self._path = None
+        if tracks:
+            times = np.arange(self.max_steps + 1) * (self.substeps * dt)
+            path = self.task.reference.evaluate(times, self.params)[:, [4, 5, 3], :]
+            self._path = np.ascontiguousarray(path)
         w, k = self.task.reward, self.scale
         self._weights = (w.alive, w.position, w.velocity, w.rate, w.effort)
         weight = self.params.m * self.params.g
@@ -143,13 +157,23 @@ class QuadrotorVectorEnv(VectorEnv):  # type: ignore[misc]
 
     # ---- steps ----------------------------------------------------------------------------
 
-    def _observe(self, x: np.ndarray, actions: np.ndarray) -> tuple[np.ndarray, ...]:
-        """Observations (float32), rewards and distances to the target of measured states
-        ``x`` (eq. 5 order) reached with the normalised ``actions``."""
+    def _observe(
+        self, x: np.ndarray, actions: np.ndarray, index: np.ndarray | slice = slice(None)
+    ) -> tuple[np.ndarray, ...]:
+        """Observations (float32), rewards and distances to the target of the measured states
+        ``x`` (eq. 5 order) of environments ``index``, reached with the normalised
+        ``actions``."""
         n = x.shape[0]
-        obs = np.empty((n, N_OBS), dtype=np.float32)
+        obs = np.empty((n, self._width), dtype=np.float32)
         reward, distance = np.empty(n), np.empty(n)
-        hover_observations(x, self._target, actions, self._weights, obs, reward, distance)
+        target, velocity = self._target[index], self._still[index]
+        if self._path is not None:  # the path at each environment's own time
+            sample = np.minimum(self.stepper.steps[index] // self.substeps, self.max_steps)
+            ref = self._path[sample]
+            target = np.ascontiguousarray(ref[:, :, 0])
+            velocity = np.ascontiguousarray(ref[:, :, 1])
+            obs[:, N_OBS:] = ref[:, :, 2]  # its acceleration: the feed-forward
+        hover_observations(x, target, velocity, actions, self._weights, obs, reward, distance)
         return obs, reward, distance
 
     def step(
@@ -180,7 +204,8 @@ class QuadrotorVectorEnv(VectorEnv):  # type: ignore[misc]
         again = np.flatnonzero(self._ended)
         if again.size:  # NEXT_STEP autoreset: these start over, this step is their first obs
             self._start(again)
-            obs[again] = self._observe(self.stepper.state[again], np.zeros((again.size, 4)))[0]
+            start = self.stepper.state[again]
+            obs[again] = self._observe(start, np.zeros((again.size, 4)), again)[0]
             reward[again] = 0.0
             terminated[again] = truncated[again] = False
         self._ended = terminated | truncated

@@ -17,10 +17,12 @@ from __future__ import annotations
 
 import functools
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
 from quadtrack._validate import positive
+from quadtrack.errors import ConfigurationError
 
 
 @dataclass(frozen=True)
@@ -72,6 +74,9 @@ class Task:
     max_distance: float = 3.0  # from the target [m]
     envelope_deg: float = 80.0  # |roll| or |pitch| that ends an episode [deg]
     reward: Reward = field(default_factory=Reward)
+    # A path to follow (quadtrack.Trajectory), else None: the target is held. With a path the
+    # target moves along it, the observation is relative to it and carries its acceleration.
+    reference: Any = None
 
     def starts(self, rng: np.random.Generator) -> np.ndarray:
         """One start in eq. (5) order, drawn from ``rng`` (12 uniform draws, always)."""
@@ -91,6 +96,27 @@ class Task:
         half_width[[8, 10, 6]] = self.position_spread
         half_width[[9, 11, 7]] = self.velocity_spread
         return centre, half_width
+
+
+def tracking(path: str) -> Task:
+    """Follow the path of a built-in scenario (``"figure8"``, ``"helix"``, ...) or of a
+    scenario file, from a start near its first point, for the scenario's duration."""
+    from quadtrack.references import Trajectory
+    from quadtrack.scenarios import load
+
+    scenario = load(path)
+    if not isinstance(scenario.reference, Trajectory):
+        raise ConfigurationError(
+            f"path: scenario {path!r} has per-channel segments, not a path; Track-v0 follows "
+            "a path (figure8, helix, waypoints, figure8-fast or a file with [path])"
+        )
+    start = scenario.reference.evaluate(np.zeros(1), scenario.params)[0, [4, 5, 3], 0]
+    return Task(
+        f"track:{path}", target=(float(start[0]), float(start[1]), float(start[2])),
+        position_spread=0.2,
+        velocity_spread=0.2, tilt_spread=np.radians(10.0), duration=scenario.duration,
+        reference=scenario.reference,
+    )  # fmt: skip
 
 
 TASKS = {

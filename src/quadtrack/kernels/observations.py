@@ -40,11 +40,12 @@ def ctbr_commands(actions, scale, commands, nan):  # type: ignore[no-untyped-def
 
 
 @entry
-def hover_observations(x, target, actions, weights, obs, reward, distance):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
-    """Observation, reward and distance to ``target`` of each measured state ``x[n]`` (eq. 5).
+def hover_observations(x, target, velocity, actions, weights, obs, reward, distance):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+    """Observation, reward and distance to ``target[n]`` of each measured state ``x[n]``
+    (eq. 5), the target moving at ``velocity[n]``.
 
-    ``obs[n]``: position error (3) [m], velocity (3) [m/s], roll, pitch [rad], sin and cos of
-    yaw, body rates ``p = dphi - sin(theta) dpsi``, ``q = cos(phi) dtheta + sin(phi) cos(theta)
+    ``obs[n, :13]``: position error (3) [m], velocity error (3) [m/s], roll, pitch [rad], sin
+    and cos of yaw, body rates ``p = dphi - sin(theta) dpsi``, ``q = cos(phi) dtheta + sin(phi) cos(theta)
     dpsi``, ``r = cos(phi) cos(theta) dpsi - sin(phi) dtheta`` [rad/s]. ``weights`` is
     ``(alive, position, velocity, rate, effort)``: ``reward[n] = alive - position |e| -
     velocity |v| - rate |omega| - effort |a|`` (:class:`quadtrack.gym.tasks.Reward`).
@@ -52,7 +53,8 @@ def hover_observations(x, target, actions, weights, obs, reward, distance):  # t
     alive, w_p, w_v, w_w, w_a = weights
     for n in range(x.shape[0]):
         s = x[n]
-        ex, ey, ez = s[8] - target[0], s[10] - target[1], s[6] - target[2]
+        ex, ey, ez = s[8] - target[n, 0], s[10] - target[n, 1], s[6] - target[n, 2]
+        vx, vy, vz = s[9] - velocity[n, 0], s[11] - velocity[n, 1], s[7] - velocity[n, 2]
         s_phi, c_phi = sincos(s[0])
         s_theta, c_theta = sincos(s[2])
         s_psi, c_psi = sincos(s[4])
@@ -60,12 +62,12 @@ def hover_observations(x, target, actions, weights, obs, reward, distance):  # t
         p = s[1] - s_theta * s[5]
         q = c_phi * s[3] + s_phi * turn
         r = c_phi * turn - s_phi * s[3]
-        row = (ex, ey, ez, s[9], s[11], s[7], s[0], s[2], s_psi, c_psi, p, q, r)
+        row = (ex, ey, ez, vx, vy, vz, s[0], s[2], s_psi, c_psi, p, q, r)
         for i in range(13):
             obs[n, i] = row[i]
         a = actions[n]
         d = math.sqrt(ex * ex + ey * ey + ez * ez)
-        speed = math.sqrt(s[9] * s[9] + s[11] * s[11] + s[7] * s[7])
+        speed = math.sqrt(vx * vx + vy * vy + vz * vz)
         spin = math.sqrt(p * p + q * q + r * r)
         effort = math.sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2] + a[3] * a[3])
         distance[n] = d
