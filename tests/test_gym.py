@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+import runpy
+import sys
 import warnings
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -14,6 +17,8 @@ from gymnasium.utils.env_checker import check_env  # noqa: E402
 import quadtrack.gym  # noqa: E402
 from quadtrack import codes  # noqa: E402
 from quadtrack.gym import QuadrotorVectorEnv  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[1]
 
 
 def hover_policy(obs: np.ndarray, g: float = 9.8, feedforward: bool = False) -> np.ndarray:
@@ -149,3 +154,15 @@ def test_track_observes_the_path_and_its_feed_forward() -> None:
     with_ff, without = _tracking_error(True), _tracking_error(False)
     assert with_ff < 0.03
     assert without > 2.0 * with_ff
+
+
+def test_the_training_example_runs(
+    monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
+    curve = tmp_path / "curve.csv"
+    argv = ["train_hover.py", "--generations", "2", "--population", "4", "--episodes", "2",
+            "--held-out", "8", "--curve", str(curve)]  # fmt: skip
+    monkeypatch.setattr(sys, "argv", argv)
+    runpy.run_path(str(ROOT / "examples" / "train_hover.py"), run_name="__main__")
+    assert "held-out starts:" in capsys.readouterr().out
+    assert len(curve.read_text().splitlines()) == 3
