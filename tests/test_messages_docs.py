@@ -23,7 +23,9 @@ import quadtrack as qt
 from quadtrack import _extras, cli, flatness, interop, sweep, vehicles
 from quadtrack.controllers import PD
 from quadtrack.controllers.mpc import LinearMPC, MPCOptions
+from quadtrack.controllers.vectorized import NumpyPD
 from quadtrack.disturbances import Disturbance, Sinusoid
+from quadtrack.engine.stepper import RateLoop
 from quadtrack.errors import QuadtrackError
 from quadtrack.references import Lemniscate, Waypoints, Yaw
 from quadtrack.wind import Dryden, Gust, Wind
@@ -282,6 +284,21 @@ def _ended_early() -> object:
     return qt.tracking_metrics(run, 0.0)
 
 
+def _gym() -> Any:
+    """quadtrack.gym, where gymnasium is installed (the test skips otherwise)."""
+    pytest.importorskip("gymnasium")
+    import quadtrack.gym
+
+    return quadtrack.gym
+
+
+class _ThreeCommands(NumpyPD):
+    """A vectorised controller that returns three commands per run, not four."""
+
+    def __call__(self, t: float, x: np.ndarray, ref: np.ndarray) -> np.ndarray:
+        return super().__call__(t, x, ref)[:, :3]
+
+
 def _without_control() -> object:
     real = _extras.importlib.import_module
 
@@ -411,6 +428,37 @@ PYTHON_TRIGGERS.update({
         lambda: sweep.points(qt.scenarios.load("figure8"), []),
     "--against: got 'X'; allowed: value, peak-speed":
         lambda: sweep.run("figure8", [sweep.Axis("duration", (5.0,))], "never", against="time"),
+    "Stepper: NAME must be an integer >= N, got VALUE": lambda: qt.Stepper(0),
+    "unknown command level 'X'; allowed: inputs, rotor-speeds, ctbr":
+        lambda: qt.Stepper(2, command="attitude"),
+    "Stepper.step: commands must have shape (N, 4), got …":
+        lambda: qt.Stepper(2).step(np.zeros((2, 3))),
+    "Stepper.reset: mask must be booleans of shape (N,), got …":
+        lambda: qt.Stepper(2).reset(np.ones(2)),
+    "Stepper.reset: states must have shape (12,), (N, 12) or (N, 12), got …":
+        lambda: qt.Stepper(2).reset(states=np.zeros(6)),
+    "Stepper.reset: states must be finite":
+        lambda: qt.Stepper(2).reset(states=np.full(12, np.nan)),
+    "RateLoop.FIELD must be > 0, got VALUE": lambda: RateLoop(k_yaw=0.0),
+    "unknown task 'X'; allowed: hover, recover, track":
+        lambda: _gym().QuadrotorVectorEnv(task="land"),
+    "path: scenario 'X' has per-channel segments, not a path; Track-v0 follows a path (…)":
+        lambda: _gym().QuadrotorVectorEnv(task="track", path="I"),
+    "control_rate: 1 / N Hz must be a whole multiple of dt=… s":
+        lambda: _gym().QuadrotorVectorEnv(control_rate=300.0),
+    "ActionScale.FIELD must be > 0, got VALUE": lambda: _gym().ActionScale(max_rate_yaw=-1.0),
+    "actions must have shape (N, 4), got …":
+        lambda: _gym().QuadrotorVectorEnv(2).step(np.zeros((2, 3))),
+    "controller 'NAME': sample_rate must be a number > 0 [Hz], got VALUE":
+        lambda: qt.simulate(NumpyPD(sample_rate=-1.0)),
+    "control_period=… s contradicts the controller's sample_rate … Hz; leave control_period out":
+        lambda: qt.simulate(NumpyPD(), control_period=0.02),
+    "NAME= is not available with a vectorised Python controller":
+        lambda: qt.simulate(NumpyPD(), disturbance=Disturbance()),
+    "variant 'X' needs a compiled law (its thrust direction commands); a vectorised Python "
+    "controller flies variant 'coupled'": lambda: qt.simulate(NumpyPD(), variant="paper-literal"),
+    "controller 'NAME' returned commands of shape … at t = … s; expected (N, 4) (U1..U4 per run)":
+        lambda: qt.simulate(_ThreeCommands()),
 })  # fmt: skip
 
 

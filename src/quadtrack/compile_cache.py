@@ -37,6 +37,7 @@ COMPILED_SOURCES = (
     "engine/integrators.py",
     "engine/rows.py",
     "engine/steps.py",
+    "engine/stepper_loop.py",
     "codes.py",
     "layout.py",
 )

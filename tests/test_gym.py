@@ -1,0 +1,168 @@
+"""The Gymnasium environments: the checker, seeding, a hover policy, clipping and NaN actions."""
+
+from __future__ import annotations
+
+import runpy
+import sys
+import warnings
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+gym = pytest.importorskip("gymnasium")
+
+from gymnasium.utils.env_checker import check_env  # noqa: E402
+
+import quadtrack.gym  # noqa: E402
+from quadtrack import codes  # noqa: E402
+from quadtrack.gym import QuadrotorVectorEnv  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def hover_policy(obs: np.ndarray, g: float = 9.8, feedforward: bool = False) -> np.ndarray:
+    """CTBR from a position PD (2 s^-2, 2.5 s^-1, plus a path's acceleration with
+    ``feedforward``) through small-angle tilt commands and an attitude loop (8 s^-1),
+    normalised as :class:`quadtrack.gym.ActionScale` (defaults)."""
+    e, v = obs[:, 0:3].astype(float), obs[:, 3:6].astype(float)
+    accel = -2.0 * e - 2.5 * v + (obs[:, 13:16] if feedforward else 0.0)
+    s_psi, c_psi = obs[:, 8], obs[:, 9]
+    roll = (accel[:, 0] * s_psi - accel[:, 1] * c_psi) / g
+    pitch = (accel[:, 0] * c_psi + accel[:, 1] * s_psi) / g
+    thrust = (1.0 + accel[:, 2] / g) / (np.cos(obs[:, 6]) * np.cos(obs[:, 7]))  # weights
+    a = np.empty((len(obs), 4))
+    a[:, 0] = thrust - 1.0  # thrust_to_weight 2: one weight per unit either side of hover
+    a[:, 1] = 8.0 * (roll - obs[:, 6]) / 5.0
+    a[:, 2] = 8.0 * (pitch - obs[:, 7]) / 5.0
+    a[:, 3] = -2.0 * np.arctan2(s_psi, c_psi) / 2.0
+    return np.clip(a, -1.0, 1.0).astype(np.float32)
+
+
+@pytest.mark.parametrize("name", sorted(quadtrack.gym.IDS))
+def test_the_single_environment_passes_the_checker_without_a_warning(name: str) -> None:
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        env = gym.make(name)
+        check_env(env.unwrapped)
+        env.reset(seed=1)
+        env.step(env.action_space.sample())
+    env.close()
+
+
+def test_make_vec_gives_the_native_vector_environment() -> None:
+    env = gym.make_vec("quadtrack/Hover-v0", num_envs=40, vectorization_mode="vector_entry_point")
+    assert isinstance(env, QuadrotorVectorEnv) and env.num_envs == 40
+    assert env.metadata["autoreset_mode"] == gym.vector.AutoresetMode.NEXT_STEP
+    obs, _ = env.reset(seed=0)
+    assert obs.shape == (40, 13) and obs.dtype == np.float32
+    assert env.single_action_space.dtype == np.float32
+    assert env.observation_space.contains(obs)
+    env.close()
+
+
+def _first_observations(n_envs: int, k: int, actions: np.ndarray) -> np.ndarray:
+    """Environment ``k``'s first observations, of a vector of ``n_envs`` seeded 11, each
+    environment ``j`` sent ``actions[j]``."""
+    env = QuadrotorVectorEnv(n_envs)
+    obs, _ = env.reset(seed=11)
+    seen = [obs[k]]
+    for t in range(actions.shape[1] - 1):
+        obs, *_ = env.step(actions[:n_envs, t])
+        seen.append(obs[k])
+    env.close()
+    return np.array(seen)
+
+
+def test_an_environments_stream_does_not_depend_on_the_number_of_environments() -> None:
+    # Random actions crash many episodes: the autoreset starts come from the streams too.
+    actions = np.random.default_rng(5).uniform(-1, 1, (64, 100, 4)).astype(np.float32)
+    for k, n in ((0, 1), (5, 8), (37, 40)):
+        alone = _first_observations(n, k, actions)
+        among = _first_observations(64, k, actions)
+        assert np.array_equal(alone, among), (k, n)
+    single = gym.make("quadtrack/Hover-v0").unwrapped
+    obs, _ = single.reset(seed=11)
+    first = [obs]
+    for t in range(99):
+        first.append(single.step(actions[0, t])[0])
+    assert np.array_equal(np.array(first), _first_observations(1, 0, actions))
+
+
+@pytest.mark.parametrize("name", ["quadtrack/Hover-v0", "quadtrack/Recover-v0"])
+def test_a_hover_policy_keeps_every_environment_alive_for_the_episode(name: str) -> None:
+    env = gym.make_vec(name, num_envs=64, vectorization_mode="vector_entry_point")
+    obs, _ = env.reset(seed=2)
+    for t in range(env.max_steps):
+        obs, reward, terminated, truncated, _ = env.step(hover_policy(obs))
+        assert not terminated.any(), t
+        assert truncated.all() == (t == env.max_steps - 1)
+    assert np.all(np.linalg.norm(obs[:, 0:3], axis=1) < 0.01)  # at the target, in 5 s
+    assert np.all(reward > 0.99)
+    env.close()
+
+
+def test_actions_are_clipped_and_a_nan_ends_only_its_environment() -> None:
+    env = QuadrotorVectorEnv(3)
+    other = QuadrotorVectorEnv(3)
+    env.reset(seed=4)
+    other.reset(seed=4)
+    wild = np.array([[5.0, -3.0, 2.0, -9.0], [0.1, 0.0, 0.0, 0.0], [np.nan, 0.0, 0.0, 0.0]])
+    obs, _, terminated, _, info = env.step(wild.astype(np.float32))
+    clipped, *_ = other.step(np.clip(np.nan_to_num(wild), -1, 1).astype(np.float32))
+    assert np.array_equal(obs[:2], clipped[:2])
+    assert list(terminated) == [False, False, True]
+    assert info["_message"].tolist() == [False, False, True]
+    assert info["message"][2] == "NaN action: the episode ended"
+    obs, reward, terminated, truncated, _ = env.step(np.zeros((3, 4), np.float32))
+    assert reward[2] == 0.0 and not terminated[2] and not truncated[2]  # its next episode
+    assert np.all(np.isfinite(obs))
+
+
+def test_leaving_the_envelope_terminates_with_the_stepper_status() -> None:
+    env = QuadrotorVectorEnv(2)
+    env.reset(seed=0)
+    spin = np.array([[0.0, 1.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0]], np.float32)
+    for _ in range(60):
+        _, _, terminated, _, info = env.step(spin)
+        if terminated[0]:
+            break
+    assert terminated.tolist() == [True, False]
+    assert info["status"][0] == codes.LEFT_ENVELOPE
+
+
+def _tracking_error(feedforward: bool) -> float:
+    """Largest position error from 5 s on of the policy along the figure-8 path."""
+    env = gym.make_vec("quadtrack/Track-v0", num_envs=16, vectorization_mode="vector_entry_point")
+    obs, _ = env.reset(seed=6)
+    assert obs.shape == (16, 16)
+    worst = 0.0
+    for t in range(env.max_steps):
+        obs, _, terminated, truncated, _ = env.step(hover_policy(obs, feedforward=feedforward))
+        assert not terminated.any(), t
+        if t >= 500:
+            worst = max(worst, float(np.abs(obs[:, 0:3]).max()))
+    assert truncated.all()
+    env.close()
+    return worst
+
+
+def test_track_observes_the_path_and_its_feed_forward() -> None:
+    # The path's acceleration in the observation is what the policy needs to keep up: with it
+    # the error is that of the attitude loop's lag, without it the PD's steady lag behind
+    # a moving target.
+    with_ff, without = _tracking_error(True), _tracking_error(False)
+    assert with_ff < 0.03
+    assert without > 2.0 * with_ff
+
+
+def test_the_training_example_runs(
+    monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
+    curve = tmp_path / "curve.csv"
+    argv = ["train_hover.py", "--generations", "2", "--population", "4", "--episodes", "2",
+            "--held-out", "8", "--curve", str(curve)]  # fmt: skip
+    monkeypatch.setattr(sys, "argv", argv)
+    runpy.run_path(str(ROOT / "examples" / "train_hover.py"), run_name="__main__")
+    assert "held-out starts:" in capsys.readouterr().out
+    assert len(curve.read_text().splitlines()) == 3
