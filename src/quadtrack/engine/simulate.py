@@ -145,7 +145,7 @@ def simulate(
 def _vectorized(controller: VectorizedController, arguments: dict[str, Any]) -> SimResult:
     """:func:`simulate` with a vectorised Python controller (:mod:`.vectorized`)."""
     job, out = vectorized.run(controller, arguments)
-    result = _wrap(job, _Layout(job.n_runs, (), out, False, False))
+    result = _wrap(job, _Layout(job.n_runs, (), out, False, False, False))
     result.metadata.update(vectorized.metadata(controller))
     return result if job.batch else result.run(0)
 

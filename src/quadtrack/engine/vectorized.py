@@ -40,7 +40,7 @@ def _period(controller: VectorizedController, control_period: object) -> float:
 
 def _refuse_unsupported(kw: dict[str, Any]) -> None:
     """What a vectorised controller cannot have: it gets the measured state as it is."""
-    for name, unset in (("noise", None), ("disturbance", None), ("gains", None)):
+    for name, unset in (("noise", None), ("disturbance", None), ("wind", None), ("gains", None)):
         if kw[name] is not unset:
             raise ConfigurationError(
                 f"{name}= is not available with a vectorised Python controller"
@@ -132,8 +132,8 @@ def _fly(controller: VectorizedController, job: Job, stepper: Stepper) -> tuple[
     run_first = (a.transpose(1, 0, 2) for a in (rec_x, rec_u, rec_w, rec_p))
     rec_x, rec_u, rec_w, rec_p = run_first
     return (
-        rec_x, rec_u, rec_w, np.zeros((n, n_rec, 12)), rec_p, status, t_end, stepper.state,
-        stepper.events, stepper.event_time, stepper.event_state,
+        rec_x, rec_u, rec_w, np.zeros((n, n_rec, 12)), rec_p, np.zeros((n, n_rec, 0)), status,
+        t_end, stepper.state, stepper.events, stepper.event_time, stepper.event_state,
     )  # fmt: skip
 
 
