@@ -68,7 +68,9 @@ class Gust:
         """The gust's velocity at times ``t`` [s], shape ``(n, 3)``."""
         times = np.atleast_1d(np.asarray(t, dtype=float))
         rise = np.clip((times - self.start) * (1.0 / self.rise), 0.0, 1.0)
-        return 0.5 * (1.0 - np.cos(math.pi * rise))[:, None] * np.asarray(self.peak)
+        shape = 0.5 * (1.0 - np.cos(math.pi * rise))
+        velocity: np.ndarray = np.outer(shape, self.peak)
+        return velocity
 
 
 @dataclass(frozen=True)

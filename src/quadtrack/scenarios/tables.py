@@ -258,7 +258,8 @@ def parse_wind(r: _Reader, table: dict[str, Any], duration: float) -> Wind | Non
             r.number(entry, "rise", where, positive=True) if "rise" in entry
             else r.number(entry, "length", where, positive=True) / speed
         )  # fmt: skip
-        gusts.append(Gust(start, rise, tuple(r.numbers(entry, "peak", where, length=3))))
+        px, py, pz = r.numbers(entry, "peak", where, length=3)
+        gusts.append(Gust(start, rise, (px, py, pz)))
     dryden = _parse_dryden(r, r.table(table, "dryden", "wind."), speed)
     return Wind(steady=steady, gusts=tuple(gusts), dryden=dryden)  # type: ignore[arg-type]
 
