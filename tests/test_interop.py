@@ -21,7 +21,7 @@ import pytest
 import quadtrack as qt
 from quadtrack import _extras, dynamics, interop, plants
 from quadtrack.controllers import LQR
-from quadtrack.controllers.lqr import LQRGains
+from quadtrack.controllers.lqr import LQRGains, input_scales
 from quadtrack.errors import ConfigurationError, MissingExtraError
 from test_docs import ROOT, python_blocks
 from test_dynamics import reference_derivative
@@ -146,7 +146,10 @@ def test_control_lqr_on_the_export_gives_the_controllers_gains(
     params: qt.QuadrotorParams, variant: str
 ) -> None:
     gains = LQRGains(q=(50.0, 2.0, 80.0, 1.0, 30.0, 0.5, 120.0, 3.0, 60.0, 5.0, 90.0, 2.0))
-    r = gains.r + (gains.r_literal if variant == "paper-literal" else ())
+    # The controller weighs each input by the acceleration it buys on this vehicle.
+    r = tuple(np.multiply(gains.r, input_scales(params))) + (
+        gains.r_literal if variant == "paper-literal" else ()
+    )
     k, _, e = control.lqr(interop.linearize(params, variant=variant), np.diag(gains.q),
                           np.diag(r))  # fmt: skip
     # What the compiled law multiplies the state error by: K row-major after m g.
@@ -160,7 +163,7 @@ def test_closed_loop_in_python_control_flies_as_quadtracks_lqr() -> None:
     # plant, against the LQR controller (hover input, no feed-forward) on quadtrack's engine.
     params = OS4
     k, _, _ = control.lqr(interop.linearize(params), np.diag(LQRGains().q),
-                          np.diag(LQRGains().r))  # fmt: skip
+                          np.diag(np.multiply(LQRGains().r, input_scales(params))))  # fmt: skip
     _, closed = control.create_statefbk_iosystem(interop.to_nlsys(params), k)
     x0 = np.zeros(12)
     x0[[0, 2, 4, 6]] = (0.3, -0.2, 0.4, -0.5)
@@ -185,7 +188,7 @@ def test_rigid_body_closed_loop_in_python_control_is_the_engines_continuous_syst
     # of that order).
     params = LAGGED
     k, _, _ = control.lqr(interop.linearize(params), np.diag(LQRGains().q),
-                          np.diag(LQRGains().r))  # fmt: skip
+                          np.diag(np.multiply(LQRGains().r, input_scales(params))))  # fmt: skip
     u0 = dynamics.hover_inputs(params)
     law = control.nlsys(None, lambda t, x, u, _: u0 - k @ u, inputs=EQ5,
                         outputs=["U1", "U2", "U3", "U4"], name="lqr")  # fmt: skip

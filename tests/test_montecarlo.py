@@ -373,6 +373,7 @@ plant = "rigid-body"
 controllers = ["pid"]
 seed = 3
 [vehicle]
+preset = "paper"
 tau_m = 0.02
 [initial]
 z = 0.5
