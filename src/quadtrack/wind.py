@@ -64,14 +64,6 @@ class Gust:
         object.__setattr__(self, "rise", positive("Gust", "rise", self.rise))
         object.__setattr__(self, "peak", _vector("Gust", "peak", self.peak))
 
-    def evaluate(self, t: object) -> np.ndarray:
-        """The gust's velocity at times ``t`` [s], shape ``(n, 3)``."""
-        times = np.atleast_1d(np.asarray(t, dtype=float))
-        rise = np.clip((times - self.start) * (1.0 / self.rise), 0.0, 1.0)
-        shape = 0.5 * (1.0 - np.cos(math.pi * rise))
-        velocity: np.ndarray = np.outer(shape, self.peak)
-        return velocity
-
 
 @dataclass(frozen=True)
 class Dryden:
@@ -134,8 +126,15 @@ class Dryden:
         )
 
     def speed(self, mean_wind: Sequence[float]) -> float:
-        """``V`` [m/s]: the mean wind's speed, or ``airspeed`` where that is larger."""
-        return max(float(np.linalg.norm(mean_wind)), self.airspeed)
+        """``V`` [m/s]: the mean wind's speed, or ``airspeed`` where that is larger; refused
+        where it is 0 and the turbulence is not (its time scales ``L / V`` need it)."""
+        speed = max(float(np.linalg.norm(mean_wind)), self.airspeed)
+        if speed == 0.0 and any(self.sigma):
+            raise ParameterError(
+                "wind.dryden: turbulence needs a mean wind or an airspeed: its time scales are "
+                "L / V; give wind.steady or wind.dryden.airspeed (> 0)"
+            )
+        return speed
 
     def samples(
         self, duration: float, mean_wind: Sequence[float], seed: int, runs: Sequence[int]
@@ -147,11 +146,6 @@ class Dryden:
         is evaluated elementwise over runs, so a run's samples do not depend on the others.
         """
         speed = self.speed(mean_wind)
-        if speed == 0.0 and any(self.sigma):
-            raise ParameterError(
-                "wind.dryden: turbulence needs a mean wind or an airspeed: its time scales are "
-                "L / V; give wind.steady or wind.dryden.airspeed (> 0)"
-            )
         n = math.ceil(duration / self.sample_period) + 2
         draws = [
             np.random.default_rng(
@@ -243,14 +237,6 @@ class Wind:
         """Whether the air is still: no steady wind, no gust, no turbulence."""
         calm = self.dryden is None or not any(self.dryden.sigma)
         return not any(self.steady) and not any(any(g.peak) for g in self.gusts) and calm
-
-    def deterministic(self, t: object) -> np.ndarray:
-        """Steady wind plus gusts at times ``t`` [s], shape ``(n, 3)`` (no turbulence)."""
-        times = np.atleast_1d(np.asarray(t, dtype=float))
-        out = np.tile(np.asarray(self.steady), (times.size, 1))
-        for gust in self.gusts:
-            out += gust.evaluate(times)
-        return out
 
 
 def lane_rows(winds: Sequence[Wind]) -> tuple[np.ndarray, int]:

@@ -260,11 +260,11 @@ def parse_wind(r: _Reader, table: dict[str, Any], duration: float) -> Wind | Non
         )  # fmt: skip
         px, py, pz = r.numbers(entry, "peak", where, length=3)
         gusts.append(Gust(start, rise, (px, py, pz)))
-    dryden = _parse_dryden(r, r.table(table, "dryden", "wind."), speed)
+    dryden = _parse_dryden(r, r.table(table, "dryden", "wind."), steady)
     return Wind(steady=steady, gusts=tuple(gusts), dryden=dryden)  # type: ignore[arg-type]
 
 
-def _parse_dryden(r: _Reader, table: dict[str, Any], speed: float) -> Dryden | None:
+def _parse_dryden(r: _Reader, table: dict[str, Any], steady: tuple[float, ...]) -> Dryden | None:
     """``[wind.dryden]``: MIL-F-8785C's low-altitude turbulence at ``height`` for the wind
     speed ``w20`` at 6 m (or an ``intensity``), ``sigma`` and ``scale`` overriding it."""
     if not table:
@@ -278,7 +278,7 @@ def _parse_dryden(r: _Reader, table: dict[str, Any], speed: float) -> Dryden | N
     if "intensity" in table:
         w20 = INTENSITIES[r.text(table, "intensity", where, choices=tuple(INTENSITIES))]
     else:
-        w20 = r.number(table, "w20", where, default=speed, minimum=0.0)
+        w20 = r.number(table, "w20", where, default=float(np.linalg.norm(steady)), minimum=0.0)
     height = r.number(table, "height", where, default=10.0, positive=True)
     airspeed = r.number(table, "airspeed", where, default=0.0, minimum=0.0)
     period = r.number(table, "sample_period", where, default=0.05, positive=True)
@@ -289,12 +289,10 @@ def _parse_dryden(r: _Reader, table: dict[str, Any], speed: float) -> Dryden | N
     sigma = _per_axis(r, table, "sigma", base.sigma, minimum=0.0)
     scale = _per_axis(r, table, "scale", base.scale, minimum=None)
     dryden = Dryden(sigma, scale, airspeed=airspeed, sample_period=period)
-    if any(dryden.sigma) and dryden.speed((speed, 0.0, 0.0)) == 0.0:
-        raise r.fail(
-            "wind.dryden",
-            "turbulence needs a mean wind or an airspeed: its time scales are L / V; give "
-            "wind.steady or wind.dryden.airspeed (> 0)",
-        )
+    try:
+        dryden.speed(steady)  # turbulence needs a speed to carry it
+    except ParameterError as error:
+        raise r.fail("wind.dryden", str(error).removeprefix("wind.dryden: ")) from None
     return dryden
 
 
