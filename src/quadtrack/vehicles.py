@@ -50,6 +50,10 @@ class Provenance:
         return f"{text} ({', '.join(self.from_table)} from the file; the rest from the preset)"
 
 
+# Where a scenario without a [vehicle] table takes its vehicle from.
+PAPER = Provenance("paper", FIELDS, ())
+
+
 def preset_names() -> tuple[str, ...]:
     """The presets a table may name."""
     return QuadrotorParams.preset_names()

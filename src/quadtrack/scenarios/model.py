@@ -16,6 +16,7 @@ from quadtrack.errors import ParameterError
 from quadtrack.params import QuadrotorParams
 from quadtrack.randomize import DEFAULT_SPREAD, Spread, check_reach
 from quadtrack.references import Reference, Trajectory
+from quadtrack.vehicles import PAPER
 from quadtrack.wind import Wind
 
 
@@ -67,7 +68,7 @@ class Scenario:
     mc_chunk: int = 500  # runs per chunk (one task, one file)
     bounds: dict[str, dict[str, tuple[float, float]]] = field(default_factory=dict)
     # Where the vehicle's fields came from (quadtrack.vehicles.Provenance.describe).
-    vehicle_origin: str = "vehicle: preset 'paper' (every field from the preset)"
+    vehicle_origin: str = PAPER.describe()
     source: str = field(repr=False, default="")
     text: str = field(repr=False, default="")  # the file's text (identifies a campaign)
 

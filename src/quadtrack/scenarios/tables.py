@@ -43,7 +43,7 @@ from quadtrack.references import (
 )
 from quadtrack.scenarios.model import Case, Tracking
 from quadtrack.scenarios.reader import _Reader
-from quadtrack.vehicles import FIELDS, Provenance, preset_names, vehicle_from_table
+from quadtrack.vehicles import PAPER, preset_names, vehicle_from_table
 from quadtrack.wind import INTENSITIES, Dryden, Gust, Wind
 
 PARAM_FIELDS = tuple(QuadrotorParams.__dataclass_fields__)
@@ -54,7 +54,7 @@ def parse_vehicle(r: _Reader, table: dict[str, Any]) -> tuple[QuadrotorParams, s
     (:func:`quadtrack.vehicles.vehicle_from_table`); with the line saying where each field
     came from. No table: the paper's vehicle."""
     if not table:
-        return QuadrotorParams.preset("paper"), Provenance("paper", FIELDS, ()).describe()
+        return QuadrotorParams.preset("paper"), PAPER.describe()
     r.keys(table, ("preset", *PARAM_FIELDS), "vehicle.")
     values: dict[str, object] = {}
     if "preset" in table:
