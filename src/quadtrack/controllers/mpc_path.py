@@ -21,10 +21,10 @@ from quadtrack import dynamics
 from quadtrack.controllers.mpc import (
     STATE_OF_REFERENCE,
     LinearMPC,
-    MPCOptions,
     discrete_lqr,
     discretize,
 )
+from quadtrack.controllers.mpc_options import MPCOptions
 
 # Codes written where A_d, B_d and P enter the QP's matrices, far above every constant entry
 # (-1, the tilt rows' 1, the scaled mixer rows' O(1), Q and R): building the matrices once with

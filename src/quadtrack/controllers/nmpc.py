@@ -20,24 +20,21 @@ Derivation: ``docs/derivations/mpc.md`` (section "Nonlinear MPC").
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
 from quadtrack._extras import require
-from quadtrack._validate import positive
 from quadtrack.controllers.mpc import (
     NON_FINITE,
     ROTOR_SIGNS,
     SOLVED,
     STATE_OF_REFERENCE,
     LinearMPC,
-    MPCOptions,
     _shift,
     mixer_matrix,
 )
-from quadtrack.errors import ParameterError
+from quadtrack.controllers.mpc_options import NMPCOptions
 from quadtrack.layout import (
     C_A1,
     C_A2,
@@ -60,24 +57,6 @@ from quadtrack.layout import (
 from quadtrack.params import QuadrotorParams
 
 NLP_FAILED = -2  # IPOPT did not report success (its return status is in the event)
-
-
-@dataclass(frozen=True)
-class NMPCOptions(MPCOptions):
-    """:class:`MPCOptions` (``eps_*``, ``polishing`` and ``unconstrained_first`` unused) and
-    the NLP's own."""
-
-    rk4_steps: int = 1  # RK4 steps per sample period in the prediction [-]
-    ipopt_tol: float = 1e-8  # IPOPT's convergence tolerance [-]
-    ipopt_max_iter: int = 100  # IPOPT iterations per solve before it gives up [-]
-
-    def __post_init__(self) -> None:
-        super().__post_init__()
-        for name in ("rk4_steps", "ipopt_max_iter"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-                raise ParameterError(f"NMPCOptions.{name} must be an integer >= 1, got {value!r}")
-        object.__setattr__(self, "ipopt_tol", positive("NMPCOptions", "ipopt_tol", self.ipopt_tol))
 
 
 def model(x: Any, u: Any, params: QuadrotorParams, ca: Any) -> Any:
