@@ -61,7 +61,7 @@ for value in ('"1"', "-1", "1.5", "false"):
     _top("seed", value, "seed")
 for value in ("0.0", "-0.01", "nan", '"fast"', "0.0015"):
     _top("control_period", value, "control_period")
-for value in ('"lqr"', "[]", '["mpc"]', "[1]", '["pd", "smcbs"]'):
+for value in ('"lqr"', "[]", '["mpd"]', "[1]", '["pd", "smcbs"]'):
     _top("controllers", value, "controllers")
 for value in ('"yes"', "1"):
     _top("position_control", value, "position_control")
@@ -311,10 +311,10 @@ ARG_CASES: list[tuple[str, list[str], str]] = [
     ("mc-n-text", ["montecarlo", "I", "-n", "many"], "-n"),
     ("mc-chunk-zero", ["montecarlo", "I", "--chunk", "0"], "chunk"),
     ("mc-seed-negative", ["montecarlo", "I", "--seed", "-1"], "seed"),
-    ("mc-controller", ["montecarlo", "I", "--controllers", "mpc"], "mpc"),
+    ("mc-controller", ["montecarlo", "I", "--controllers", "mpd"], "mpd"),
     ("mc-huge", ["montecarlo", "I", "-n", "1000000000"], "runs"),
     ("mc-huge-chunk", ["montecarlo", "I", "-n", "100000", "--chunk", "100000"], "chunk"),
-    ("tune-controller", ["tune", "I", "--controller", "mpc"], "mpc"),
+    ("tune-controller", ["tune", "I", "--controller", "mpd"], "mpd"),
     ("tune-no-controller", ["tune", "I"], "--controller"),
     ("tune-trials", ["tune", "I", "--controller", "pd", "--trials", "0"], "trials"),
     ("tune-objective", ["tune", "I", "--controller", "pd", "--objective", "fast"], "objective"),
@@ -353,7 +353,7 @@ ARG_CASES: list[tuple[str, list[str], str]] = [
     ("compare-file", ["compare", "--scenarios", "missing.toml"], "missing.toml: no such"),
     ("compare-no-scenario", ["compare", "--scenarios", ","], "--scenarios"),
     ("compare-twice", ["compare", "--scenarios", "I,I"], "two scenarios are named 'I'"),
-    ("compare-controller", ["compare", "--controllers", "smc-bs,mpc"], "unknown controller 'mpc'"),
+    ("compare-controller", ["compare", "--controllers", "smc-bs,mpd"], "unknown controller 'mpd'"),
     ("compare-no-controller", ["compare", "--controllers", ","], "--controllers"),
     ("compare-mc-zero", ["compare", "--montecarlo", "0"], "montecarlo must be an integer >= 1"),
     ("compare-mc-negative", ["compare", "--montecarlo", "-3"], "montecarlo"),

@@ -315,9 +315,10 @@ def test_tune_help_lists_every_controllers_gains(capsys: pytest.CaptureFixture[s
 
 def test_every_gain_field_is_searched_or_a_named_guard() -> None:
     fields_anywhere = set()
-    for name, (_, gains_cls) in controllers.REGISTRY.items():
+    for name, entry in controllers.REGISTRY.items():
+        assert entry.gains is not None, name  # every built-in controller has gains
         searched = {key.split("[")[0] for key in tuning.gain_space(name)}
-        for f in dataclasses.fields(gains_cls):
+        for f in dataclasses.fields(entry.gains):
             fields_anywhere.add(f.name)
             named = (
                 f.name in tuning.GUARDS
@@ -347,7 +348,7 @@ def test_gain_space_follows_the_dataclass_field_metadata(monkeypatch: pytest.Mon
         mode_gain: float = dataclasses.field(default=3.0, metadata={"tune": False})
         order: int = 3
 
-    monkeypatch.setitem(controllers.REGISTRY, "fake", (object, Gains))
+    monkeypatch.setitem(controllers.REGISTRY, "fake", controllers.Entry("fake", object, Gains))
     assert tuning.gain_space("fake") == {"k": (0.5, 8.0), "exponent": (1.05, 1.95)}
     assert "fake: k (each default /4 .. x4); exponent in [1.05, 1.95]" in tuning.describe_spaces()
 

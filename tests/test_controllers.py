@@ -278,7 +278,7 @@ def test_gains_are_validated() -> None:
         SMCBS(law="printed")
     with pytest.raises(ConfigurationError, match=r"LQRGains\.q must have 12 entries"):
         LQRGains(q=(1.0,) * 11)
-    with pytest.raises(ConfigurationError, match="unknown controller 'mpc'; allowed: smc-bs"):
-        make("mpc")
+    with pytest.raises(ConfigurationError, match="unknown controller 'mpd'; allowed: smc-bs"):
+        make("mpd")
     with pytest.raises(ConfigurationError, match="unknown smc-bs gain 'k13'"):
         make("smc-bs", {"k13": 1.0})

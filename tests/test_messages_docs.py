@@ -20,7 +20,7 @@ import numpy as np
 import pytest
 
 import quadtrack as qt
-from quadtrack import _extras, cli, flatness, interop, sweep, vehicles
+from quadtrack import _extras, cli, controllers, flatness, interop, sweep, vehicles
 from quadtrack.controllers import PD
 from quadtrack.controllers.mpc import LinearMPC, MPCOptions
 from quadtrack.controllers.vectorized import NumpyPD
@@ -35,6 +35,7 @@ DOC = Path(__file__).resolve().parents[1] / "docs" / "errors.md"
 PLACEHOLDERS = ("FILE", "KEY", "X", "N", "TYPE", "VALUE", "DIR", "NAME", "GAIN", "FIELD",
                 "MODULE", "URL", "CMD", "ADDRESS")  # fmt: skip
 SECTIONS = ("Scenario files", "Command-line arguments", "Python API")
+FORMS = "path/to/file.py:ATTRIBUTE or package.module:ATTRIBUTE"  # a controller reference's
 
 # Scenario files: a mutation of test_bad_inputs.BASE (see its ``mutate``).
 REFERENCE = BASE[BASE.index("[[reference]]") :].rstrip("\n")  # its reference entry, to replace
@@ -65,8 +66,24 @@ FILE_TRIGGERS = {
     "controllers: expected a non-empty array of controller names, got TYPE VALUE":
         "@controllers = []",
     "controllers: unknown controller 'X'; allowed: smc-bs, lqr, backstepping, pid, pd, sta-smc, "
-    "ntsmc, geometric":
-        '@controllers = ["mpc"]',
+    f"ntsmc, geometric, mpc, mpc-path, nmpc, or your own as {FORMS}": '@controllers = ["pd2"]',
+    f"controllers: controller 'X': not a built-in name, and not a reference of the form {FORMS}":
+        '@controllers = ["laws.py:"]',
+    "controllers: controller 'X': no file …": '@controllers = ["missing.py:law"]',
+    "controllers: controller 'X': no module 'X' (a file needs its .py)":
+        '@controllers = ["no_such_module_here:law"]',
+    "controllers: controller 'X': MODULE has no attribute 'X'; it defines: …":
+        '@controllers = ["quadtrack.wind:nothing"]',
+    "controllers: controller 'X': X (TYPE) is not a control law, a controller class or a "
+    "function returning a controller (docs/controllers.md)":
+        '@controllers = ["quadtrack.codes:BLOCK"]',
+    "controllers: controller 'X': X is not a controller; it needs bind(params, variant) (a "
+    "compiled law's) or sample_rate, start(params, n_runs) and __call__(t, x, ref) (a Python "
+    "controller): docs/controllers.md": '@controllers = ["quadtrack.wind:Wind"]',
+    "controllers: controller 'X': calling it without arguments raised …":
+        '@controllers = ["quadtrack.params:QuadrotorParams"]',
+    "controllers: controller 'X' is named 'X', as a built-in one is; give it a name of its own":
+        '@controllers = ["quadtrack.controllers:PD"]',
     "KEY: got 'X'; allowed: …": '@integrator = "rk5"',
     "reference[N].channel: 'X' is given twice": '+[[reference]]\nchannel = "z"\ninitial = 1.0',
     "reference: Reference.segments['X'][N] starts at … s, before the previous transition ends "
@@ -185,8 +202,8 @@ ARG_TRIGGERS = {
     "NAME must be an integer >= N, got VALUE": ["montecarlo", "I", "-n", "0"],
     "runs must be <= 1e+08, got N": ["montecarlo", "I", "-n", "1000000000"],
     "unknown controller 'X'; allowed: smc-bs, lqr, backstepping, pid, pd, sta-smc, ntsmc,"
-    " geometric":
-        ["montecarlo", "I", "--controllers", "mpc"],
+    f" geometric, mpc, mpc-path, nmpc, or your own as {FORMS}":
+        ["montecarlo", "I", "--controllers", "pd2"],
     "--controllers: give at least one controller name":
         ["compare", "--scenarios", "I", "--controllers", ","],
     "--scenarios: give at least one scenario": ["compare", "--scenarios", ","],
@@ -328,6 +345,39 @@ def _mpc_wrong_batch() -> object:
     return mpc(0.0, np.zeros((3, 12)), np.zeros(18))
 
 
+def _user_file(source: str) -> Path:
+    """A user's controller file (in a folder of its own) with ``source``."""
+    path = Path(tempfile.mkdtemp()) / "laws.py"
+    path.write_text(source, encoding="utf-8")
+    return path
+
+
+def _import_raises() -> object:
+    path = _user_file('raise RuntimeError("broken")')
+    return controllers.resolve(f"{path}:law")
+
+
+def _nameless() -> object:
+    source = (
+        "class Nameless:\n    sample_rate = 50.0\n    def start(self, p, n): pass\n"
+        "    def __call__(self, t, x, r): pass\n"
+    )
+    return controllers.resolve(f"{_user_file(source)}:Nameless")
+
+
+def _named_twice() -> object:
+    source = (
+        "from quadtrack.controllers.vectorized import NumpyPD\nclass Mine(NumpyPD):\n    pass\n"
+    )
+    mine = f"{_user_file(source)}:Mine"
+    return qt.scenarios.load("I").adopting(["quadtrack.controllers.vectorized:NumpyPD", mine])
+
+
+def _gains_for_a_law() -> object:
+    law = "def law(t, x, ref, gains, memory):\n    return (0.0,) * 6, (0.0,) * 12\n"
+    return controllers.make(f"{_user_file(law)}:law", {"kp": 1.0})
+
+
 PYTHON_TRIGGERS: dict[str, Callable[[], object]] = {
     "simulate.dt must be > 0, got VALUE": lambda: qt.simulate(PD(), dt=0.0),
     "duration must be a whole multiple of dt=… s, got … s":
@@ -449,6 +499,10 @@ PYTHON_TRIGGERS.update({
     "ActionScale.FIELD must be > 0, got VALUE": lambda: _gym().ActionScale(max_rate_yaw=-1.0),
     "actions must have shape (N, 4), got …":
         lambda: _gym().QuadrotorVectorEnv(2).step(np.zeros((2, 3))),
+    "controller 'X': importing FILE raised …": _import_raises,
+    "controller 'X': TYPE has no name; give it name: str": _nameless,
+    "controllers 'X' and 'X' are both named 'X'; give each a name of its own": _named_twice,
+    "controller 'NAME' has no gains dataclass; it takes no gains": _gains_for_a_law,
     "controller 'NAME': sample_rate must be a number > 0 [Hz], got VALUE":
         lambda: qt.simulate(NumpyPD(sample_rate=-1.0)),
     "control_period=… s contradicts the controller's sample_rate … Hz; leave control_period out":

@@ -18,7 +18,7 @@ import pytest
 
 from quadtrack import controllers, scenarios, tuning
 from quadtrack.cli import main
-from quadtrack.scenarios import schema, tables
+from quadtrack.scenarios import controller_tables, schema, tables
 from quadtrack.scenarios.builtins import template_text
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -125,7 +125,7 @@ def test_a_changed_default_would_be_caught() -> None:
 def schema_keys(monkeypatch: pytest.MonkeyPatch) -> dict[str, set[str]]:
     """Every key set the schema checks tables against (``_Reader.keys``), by key path, as
     reached by loading the template with its examples; every call of ``_Reader.keys`` in
-    schema.py and tables.py must have been reached."""
+    schema.py, tables.py and controller_tables.py must have been reached."""
     seen: dict[str, set[str]] = {}
     sites: set[tuple[str, int]] = set()
     original = schema._Reader.keys
@@ -146,7 +146,7 @@ def schema_keys(monkeypatch: pytest.MonkeyPatch) -> dict[str, set[str]]:
     scenarios.parse({"name": "t", "duration": 1.0, "options": {"pd": {}}}, "t")
     calls = {
         (Path(module.__file__ or "").name, node.lineno)
-        for module in (schema, tables)
+        for module in (schema, tables, controller_tables)
         for node in ast.walk(ast.parse(inspect.getsource(module)))
         if isinstance(node, ast.Call)
         and isinstance(node.func, ast.Attribute)
@@ -154,11 +154,10 @@ def schema_keys(monkeypatch: pytest.MonkeyPatch) -> dict[str, set[str]]:
         and isinstance(node.func.value, ast.Name)
         and node.func.value.id == "r"
     }
-    assert {name for name, _ in calls} == {"schema.py", "tables.py"}
+    assert {name for name, _ in calls} == {"schema.py", "tables.py", "controller_tables.py"}
     assert calls <= sites, f"key checks not reached: {sorted(calls - sites)}"
-    for name, (cls, _) in controllers.REGISTRY.items():  # options of every controller
-        fields = {f.name for f in dataclasses.fields(cls)} - {"gains", "name"}
-        assert fields <= seen.get(f"options.{name}.", set()), name
+    for name, entry in controllers.REGISTRY.items():  # options of every controller
+        assert set(entry.options) <= seen.get(f"options.{name}.", set()), name
     return seen
 
 
@@ -193,10 +192,11 @@ PARTLY_SHOWN = re.compile(
     r"^(?:.*\.(?:bias|variance)\.|montecarlo\.(?:vehicle|initial)\.\w+\.|montecarlo\.initial\."
     r"|cases\[\]\.(?:disturbance|noise)\..*|tune\..+)$"
 )
-# pd takes no options; the LQR's weights have no range a file can give; a gust's length and
-# the turbulence's w20 are the one-of alternatives of rise and intensity (named in a comment:
-# an example with both would be refused).
-NOT_SHOWN = {"options.pd", "tune.lqr", "wind.gust[].length", "wind.dryden.w20"}
+# pd takes no options; the weights of the LQR and the MPCs have no range a file can give; a
+# gust's length and the turbulence's w20 are the one-of alternatives of rise and intensity
+# (named in a comment: an example with both would be refused).
+NOT_SHOWN = {"options.pd", "tune.lqr", "tune.mpc", "tune.mpc-path", "tune.nmpc",
+             "wind.gust[].length", "wind.dryden.w20"}  # fmt: skip
 
 
 def test_every_table_of_the_template_shows_all_its_keys(monkeypatch: pytest.MonkeyPatch) -> None:

@@ -43,7 +43,7 @@ BAD = [
     ("dt = 0.0", "dt: must be > 0"),
     ('integrator = "rk45"', "allowed: euler, rk2, rk4"),
     ('variant = "exact"', "allowed: coupled, paper-literal"),
-    ('controllers = ["mpc"]', "unknown controller 'mpc'"),
+    ('controllers = ["mpd"]', "unknown controller 'mpd'"),
     ("[vehicle]\nmass = 1.0", "vehicle.mass: unknown key; allowed: Ix, Iy"),
     ("[vehicle]\npreset = \"paper\"\nm = -1.0", "bad.toml: vehicle.m: must be > 0, got -1.0"),
     ('[vehicle]\npreset = "crazyflie"', "allowed: crazyflie-2.1, hummingbird, os4, paper"),

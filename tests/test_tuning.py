@@ -72,8 +72,8 @@ def test_bad_tuning_arguments_are_refused(tmp_path: Path) -> None:
     scenario = scenarios.load("I")
     with pytest.raises(ConfigurationError, match="unknown objective 'fast'"):
         tuning.tune(scenario, "smc-bs", tmp_path, objective="fast")
-    with pytest.raises(ConfigurationError, match="unknown controller 'mpc'"):
-        tuning.tune(scenario, "mpc", tmp_path)
+    with pytest.raises(ConfigurationError, match="unknown controller 'mpd'"):
+        tuning.tune(scenario, "mpd", tmp_path)
 
 
 SHORT = """

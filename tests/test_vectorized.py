@@ -46,6 +46,23 @@ def test_numpy_pd_at_100_hz_equals_the_compiled_pd_sampled_at_100_hz(
     assert python.metadata["controller"] == "numpy-pd" and python.metadata["sample_rate"] == 100
 
 
+def test_noise_and_delay_are_measured_as_the_compiled_law_measures_them() -> None:
+    """The run's own noise stream at each sample, through the same ring of delayed samples
+    (per run delays 0 to 3 periods, the last step's measurement included)."""
+    noise = qt.MeasurementNoise({"phi": 1e-3, "z": 1e-2, "dz": 1e-2}, sample_period=0.005)
+    delays = [k % 4 for k in range(N)]
+    common = {"initial_state": _starts(N), "n_runs": N, "duration": 1.005, "noise": noise,
+              "seed": 7, "measurement_delay": delays,
+              "reference": qt.Reference.constant(z=1.0)}  # fmt: skip
+    compiled = qt.simulate(PD(), control_period=0.01, **common)
+    python = qt.simulate(NumpyPD(sample_rate=100.0), **common)
+    _close(compiled, python)
+    # Noise and delay changed the runs: without them the runs are others.
+    clean = qt.simulate(NumpyPD(sample_rate=100.0), **{**common, "noise": None,
+                                                        "measurement_delay": 0})  # fmt: skip
+    assert np.max(np.abs(clean.state - python.state)) > 1e-3
+
+
 def test_runs_that_end_early_end_as_the_compiled_ones_do() -> None:
     x0 = _starts(N)
     x0[::3, 0] = 0.5  # these start beyond the envelope's reach and tip over
@@ -102,8 +119,7 @@ class _Broken:
         (_Broken(), {}, r"returned commands of shape \(2, 3\) at t = 0 s; expected \(2, 4\)"),
         (_Broken(sample_rate=0.0), {}, "sample_rate must be a number > 0"),
         (NumpyPD(), {"control_period": 0.02}, "contradicts the controller's sample_rate"),
-        (NumpyPD(), {"noise": qt.MeasurementNoise({"phi": 1e-6}, 0.01)}, "noise= is not available"),
-        (NumpyPD(), {"measurement_delay": 1}, "measurement_delay= is not available"),
+        (NumpyPD(), {"disturbance": qt.Disturbance(bias={"z": 0.1})}, "disturbance= is not"),
         (NumpyPD(), {"variant": "paper-literal"}, "needs a compiled law"),
     ],
 )

@@ -1,6 +1,6 @@
 """Every controller on every scenario: the cells of a leaderboard, computed once and kept.
 
-A comparison runs each controller of :data:`quadtrack.controllers.REGISTRY` (or a chosen few)
+A comparison runs each compiled law (:data:`quadtrack.controllers.LAWS`, or chosen controllers)
 that can do a scenario's task (:func:`applicability`: the others are listed, not run) on each
 case of each chosen scenario (by default every built-in scenario ``quadtrack list`` shows), at
 its default gains and, with ``tuned``, again with its gains tuned by one search shared by all:
@@ -50,6 +50,7 @@ from quadtrack.compare_metrics import (
     Metric,
     applicability,
     cell_metrics,
+    compute_values,
     task_outcome,
 )
 from quadtrack.compare_store import (
@@ -71,6 +72,7 @@ if TYPE_CHECKING:
 FORMAT = "quadtrack-compare-1"
 KINDS = ("default", "tuned")
 NOT_APPLICABLE = "not_applicable"  # the status of a cell that is listed, never run
+CONTROLLER_FALLBACK = "controller_fallback"  # the event of a Python controller's own events
 
 
 @dataclass
@@ -90,19 +92,24 @@ class Comparison:
     seconds: float = 0.0
 
 
-def _gains(controller: str, overrides: dict[str, Any] | None) -> dict[str, Any]:
-    """Every gain of ``controller`` with ``overrides`` applied (JSON-ready)."""
-    resolved = dataclasses.asdict(controllers.REGISTRY[controller][1](**(overrides or {})))
+def _gains(entry: controllers.Entry, overrides: dict[str, Any] | None) -> dict[str, Any]:
+    """Every gain of ``entry``'s controller with ``overrides`` applied (JSON-ready); none for
+    a controller without a gains dataclass."""
+    if entry.gains is None:
+        return {}
+    resolved = dataclasses.asdict(entry.gains(**(overrides or {})))
     return {k: list(v) if isinstance(v, tuple) else v for k, v in resolved.items()}
 
 
-def _check(chosen: tuple[str, ...], montecarlo: int | None, budget: Budget | None) -> None:
+def _check(
+    chosen: tuple[str, ...], scenarios: list[Scenario], montecarlo: int | None,
+    budget: Budget | None,
+) -> None:  # fmt: skip
     if not chosen:
         raise ConfigurationError("--controllers: give at least one controller name")
-    allowed = tuple(controllers.REGISTRY)
     for name in chosen:
-        if name not in allowed:
-            raise ConfigurationError(f"unknown controller {name!r}; allowed: {', '.join(allowed)}")
+        for scenario in scenarios:
+            scenario.entry(name)  # a name neither built in nor the scenario's: refused
     if montecarlo is not None and (
         isinstance(montecarlo, bool) or not isinstance(montecarlo, int) or montecarlo < 1
     ):
@@ -180,10 +187,16 @@ def _cell(scenario: Scenario, case: int, controller: str, gains: dict[str, Any])
         "events": [e.label for e, _ in result.run_events()],
         "event_times_s": {e.label: t for e, t in result.run_events()},
     }
+    fallbacks = result.metadata.get("controller_events", {})
+    if fallbacks.get("count"):  # a Python controller's own (an MPC's failed solves)
+        cell["events"].append(CONTROLLER_FALLBACK)
+        first = fallbacks["first"][0] if fallbacks["first"] else {}
+        cell["event_times_s"][CONTROLLER_FALLBACK] = first.get("t")
     if status is Status.COMPLETED:
         cell.update(cell_metrics(result, scenario, controller))
     else:
-        cell.update({"signals": None, "tracking": None, "values": dict.fromkeys(METRIC_KEYS),
+        values = {**dict.fromkeys(METRIC_KEYS), **compute_values(result)}
+        cell.update({"signals": None, "tracking": None, "values": values,
                      "success": False, "failure": cell["message"]})  # fmt: skip
     cell["seconds"] = time.perf_counter() - started
     return cell
@@ -225,7 +238,7 @@ class _Cells:
             overrides = self.tuner.gains(scenario, self.hashes[scenario.name], controller)
         else:
             overrides = dict(scenario.gains.get(controller, {}))
-        gains = _gains(controller, overrides)
+        gains = _gains(scenario.entry(controller), overrides)
         case_name = scenario.cases[case].name
         identity = {
             "format": FORMAT,
@@ -301,7 +314,9 @@ def compare(
     directory : path
         The comparison's folder; the same folder resumes.
     controllers_ : tuple of str, optional
-        Controller names; default every name of :data:`quadtrack.controllers.REGISTRY`.
+        Controller names, each built in (:data:`quadtrack.controllers.REGISTRY`) or known to
+        every scenario (:meth:`Scenario.adopting`); default the compiled laws
+        (:data:`quadtrack.controllers.LAWS`).
     tuned : bool
         Also run each controller with gains tuned by ``budget`` (the same for every one).
     budget : Budget, optional
@@ -317,11 +332,9 @@ def compare(
     Comparison
     """
     started = time.perf_counter()
-    chosen = (
-        tuple(controllers.REGISTRY) if controllers_ is None else tuple(dict.fromkeys(controllers_))
-    )
+    chosen = controllers.LAWS if controllers_ is None else tuple(dict.fromkeys(controllers_))
     budget = (budget or Budget()) if tuned else None
-    _check(chosen, montecarlo, budget)
+    _check(chosen, chosen_scenarios, montecarlo, budget)
     if tuned:  # refused before any cell is computed, not after the default ones
         require("optuna", "tune")
     if montecarlo is not None:

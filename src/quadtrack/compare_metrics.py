@@ -31,6 +31,7 @@ class Metric:
     definition: str
     higher_is_better: bool = False
     resolution: float = 1e-6  # [unit]: smaller values count as 0, closer ones as equal
+    ranked: bool = True  # False: shown beside the ranked ones (a machine's wall time)
 
 
 # The per-cell numbers and how they are reduced from a run's per-signal metrics. Reductions are
@@ -80,6 +81,16 @@ METRICS: tuple[Metric, ...] = (
            "Monte Carlo: 95th percentile over the runs of the RMS position error after the "
            "transient (tracking scenarios only; a run that fails counts as infinite)",
            resolution=1e-5),
+    Metric("compute_median_ms", "compute median", "ms",
+           "a Python controller's wall time per sample, median over the run's samples "
+           "(compiled laws run inside the engine's loop: none); not ranked, it is the "
+           "machine's", resolution=1e-4, ranked=False),
+    Metric("compute_p99_ms", "compute p99", "ms",
+           "99th percentile of the wall time per sample (an observed sample)",
+           resolution=1e-4, ranked=False),
+    Metric("compute_max_pct", "compute worst", "% of period",
+           "the slowest sample's wall time in % of the sample period: over 100, this "
+           "controller could not have run in real time here", resolution=1e-2, ranked=False),
 )  # fmt: skip
 METRIC_KEYS = tuple(m.key for m in METRICS)
 
@@ -114,10 +125,23 @@ def cell_metrics(result: SimResult, scenario: Scenario, controller: str) -> dict
     # Chattering of U1 is that of U1 - m g: the offset has no variation.
     for k, v in enumerate(metrics.chattering_index(result.t, u)):
         values[f"chattering_u{k + 1}"] = v
+    values.update(compute_values(result))
     out["values"] = values
     out["failure"] = task_outcome(signals, out["tracking"])
     out["success"] = out["failure"] is None
     return out
+
+
+def compute_values(result: SimResult) -> dict[str, float]:
+    """The compute-time metrics of a Python controller's run (none for a compiled law)."""
+    compute = result.metadata.get("compute")
+    if compute is None:
+        return {}
+    return {
+        "compute_median_ms": 1e3 * compute["median_s"],
+        "compute_p99_ms": 1e3 * compute["p99_s"],
+        "compute_max_pct": 100.0 * compute["max_s"] / compute["period_s"],
+    }
 
 
 def task_outcome(
@@ -141,7 +165,18 @@ def task_outcome(
 def applicability(scenario: Scenario, controller: str) -> str | None:
     """Why ``controller`` cannot do ``scenario``'s task, or None if it can: the signals the
     scenario commands (:func:`quadtrack.metrics.commanded_signals`) that the controller does
-    not drive (:func:`quadtrack.controllers.controlled_signals`)."""
+    not drive (:func:`quadtrack.controllers.controlled_signals`), or, for a Python controller,
+    forces its path cannot integrate (:mod:`quadtrack.engine.vectorized`)."""
+    if scenario.entry(controller).python:
+        forces = [name for name, given in (
+            ("disturbances", any(c.disturbance is not None for c in scenario.cases)),
+            ("wind", scenario.wind is not None),
+        ) if given]  # fmt: skip
+        if forces:
+            return (
+                f"{controller} runs in Python, once per sample, where {' and '.join(forces)} "
+                "cannot act yet (they need the compiled loop)"
+            )
     commanded = metrics.commanded_signals(scenario.reference, scenario.initial_state)
     driven = controllers.controlled_signals(scenario.controller(controller))
     missing = [s for s in metrics.SIGNAL_INDEX if s in commanded - driven]

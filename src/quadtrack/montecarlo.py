@@ -233,10 +233,8 @@ def _check_arguments(
     if n > MAX_RUNS:
         raise ParameterError(f"runs must be <= {MAX_RUNS:g}, got {n}")
     check_spread(scenario)  # the file's spreads were checked at load; the default ones here
-    allowed = tuple(quadtrack.controllers.REGISTRY)
     for name in controllers:
-        if name not in allowed:
-            raise ConfigurationError(f"unknown controller {name!r}; allowed: {', '.join(allowed)}")
+        scenario.entry(name)  # a name neither built in nor the scenario's: refused
     n_rec = round(scenario.duration / scenario.dt) // scenario.record_every + 1
     chunk_bytes = min(chunk, n) * n_rec * 34 * 8
     if chunk_bytes > 4 * 2**30:

@@ -85,14 +85,16 @@ def _number(value: object) -> bool:
 
 
 def gain_space(
-    controller: str, gains: dict[str, Any] | None = None, variant: str = "coupled"
+    controller: str | controllers.Entry,
+    gains: dict[str, Any] | None = None,
+    variant: str = "coupled",
 ) -> dict[str, tuple[float, float]]:
     """Default bounds of every tuned gain of ``controller``, before a scenario's ``[tune]``.
 
     Parameters
     ----------
-    controller : str
-        A name of :data:`quadtrack.controllers.REGISTRY`.
+    controller : str or Entry
+        A name of :data:`quadtrack.controllers.REGISTRY`, or a controller's entry.
     gains : dict, optional
         Gain overrides (a scenario's ``[gains.<controller>]``); the bounds are centred on them.
     variant : str
@@ -104,11 +106,10 @@ def gain_space(
         ``gain`` or ``weight[i]`` -> ``(low, high)``, searched log-uniform; empty if the
         controller has nothing to tune.
     """
-    if controller not in controllers.REGISTRY:
-        raise ConfigurationError(
-            f"unknown controller {controller!r}; allowed: {', '.join(controllers.REGISTRY)}"
-        )
-    gains_cls = controllers.REGISTRY[controller][1]
+    entry = controllers.resolve(controller) if isinstance(controller, str) else controller
+    gains_cls = entry.gains
+    if gains_cls is None:
+        return {}
     defaults = gains_cls(**(gains or {}))
     space: dict[str, tuple[float, float]] = {}
     for f in dataclasses.fields(gains_cls):
@@ -131,10 +132,18 @@ def gain_space(
     return space
 
 
+def _gains_of(scenario: Scenario, controller: str) -> Any:
+    """The gains ``scenario`` flies ``controller`` with (its defaults with the file's)."""
+    gains_cls = scenario.entry(controller).gains
+    assert gains_cls is not None  # search_space refused a controller without gains
+    return gains_cls(**scenario.gains.get(controller, {}))
+
+
 def search_space(scenario: Scenario, controller: str) -> dict[str, tuple[float, float]]:
     """Bounds of every tuned gain of ``controller`` [gain or ``weight[i]`` -> (low, high)]:
     :func:`gain_space` about the scenario's gains, with its ``[tune.<controller>]`` bounds."""
-    space = gain_space(controller, scenario.gains.get(controller), scenario.variant)
+    entry = scenario.entry(controller)
+    space = gain_space(entry, scenario.gains.get(controller), scenario.variant)
     space.update(scenario.bounds.get(controller, {}))
     if not space:
         raise ConfigurationError(f"{controller} has no scalar gains to tune")
@@ -160,8 +169,10 @@ def describe_spaces(variant: str = "coupled", width: int = 88) -> str:
         bounds of its own.
     """
     paragraphs = []
-    for name, (_, gains_cls) in controllers.REGISTRY.items():
-        defaults = gains_cls()
+    for name, entry in controllers.REGISTRY.items():
+        if entry.gains is None:
+            continue
+        defaults = entry.gains()
         scalars: list[str] = []
         vectors: dict[str, int] = {}  # weight vector -> entries
         bounded: list[str] = []
@@ -198,7 +209,7 @@ def gains_from_trial(
     Entries of a tuple gain that the trial does not set keep the scenario's (or the default)
     value.
     """
-    defaults = controllers.REGISTRY[controller][1](**scenario.gains.get(controller, {}))
+    defaults = _gains_of(scenario, controller)
     out: dict[str, Any] = {}
     vectors: dict[str, list[float]] = {}
     for key, value in values.items():
@@ -386,7 +397,7 @@ def tune(
     study = _open_study(optuna, name, url, sampler, seed)
     complete = optuna.trial.TrialState.COMPLETE
     if not study.get_trials(deepcopy=False):
-        defaults = controllers.REGISTRY[controller][1](**scenario.gains.get(controller, {}))
+        defaults = _gains_of(scenario, controller)
         study.enqueue_trial(trial_values(defaults, space))
     # Log-uniform, except an option that is off at 0 (bounds from 0): uniform, 0 included.
     distributions = {

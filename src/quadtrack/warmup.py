@@ -61,7 +61,7 @@ def jobs(everything: bool = False) -> list[Job]:
         for controller in MISMATCH_CONTROLLERS:
             found.append(Job(False, name, controller, mismatch=True))
     if everything:
-        for controller in controllers.REGISTRY:
+        for controller in controllers.LAWS:
             for integrator in SCHEMES:
                 for sampled in (False, True):
                     for batch in (False, True):

@@ -6,10 +6,13 @@ import argparse
 import sys
 from collections.abc import Callable
 from pathlib import Path
-from typing import Any, NoReturn
+from typing import TYPE_CHECKING, Any, NoReturn
 
 from quadtrack.errors import ConfigurationError
 from quadtrack.io import check_writable
+
+if TYPE_CHECKING:
+    from quadtrack.scenarios import Scenario
 
 
 class Parser(argparse.ArgumentParser):
@@ -61,19 +64,15 @@ def split_names(text: str | None) -> list[str] | None:
     return None if text is None else [n.strip() for n in text.split(",") if n.strip()]
 
 
-def controller_names(text: str | None, default: tuple[str, ...]) -> tuple[str, ...]:
-    """The controllers of ``--controllers`` (``default`` if not given), each a known name."""
-    from quadtrack.controllers import REGISTRY
-
+def controller_names(text: str | None, scenario: Scenario) -> tuple[Scenario, tuple[str, ...]]:
+    """The controllers of ``--controllers`` (the scenario's own if not given), each built in,
+    the scenario's or a reference to the user's own, and the scenario knowing them."""
     names = split_names(text)
     if names is None:
-        return default
+        return scenario, scenario.controllers
     if not names:
         raise ConfigurationError("--controllers: give at least one controller name")
-    for name in names:
-        if name not in REGISTRY:
-            raise ConfigurationError(f"unknown controller {name!r}; allowed: {', '.join(REGISTRY)}")
-    return tuple(dict.fromkeys(names))
+    return scenario.adopting(names)
 
 
 def interrupted(what: str, where: Path) -> int:

@@ -87,6 +87,9 @@ def handle(args: argparse.Namespace) -> int:
         seed=args.seed,
     )
     controllers = split_names(args.controllers)
+    if controllers:  # built-in names, or references to the user's own: known to every scenario
+        adopted = [s.adopting(controllers) for s in chosen]
+        chosen, controllers = [s for s, _ in adopted], list(adopted[0][1])
     try:
         progress = progress_bar("cell", args.json, "mc" if args.montecarlo else "tune")
     except MissingExtraError:  # tqdm comes with either extra; plain compare needs neither

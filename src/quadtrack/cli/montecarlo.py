@@ -4,10 +4,12 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
+import time
 from pathlib import Path
 from typing import Any
 
-from quadtrack.cli.common import interrupted, progress_bar
+from quadtrack.cli.common import controller_names, interrupted, progress_bar
 from quadtrack.io import check_writable
 
 
@@ -27,6 +29,28 @@ def register(commands: Any) -> None:
     mc.set_defaults(handler=handle)
 
 
+# Runs of a campaign from which a Python controller's cost is estimated before it starts.
+LARGE_CAMPAIGN = 200
+
+
+def _estimate_python_cost(scenario: Any, chosen: tuple[str, ...], n: int) -> None:
+    """Say on stderr what a large campaign of a Python controller (an MPC: a solve per run
+    and sample) may cost, from one run of its first case timed here."""
+    if not isinstance(n, int) or n < LARGE_CAMPAIGN:
+        return
+    for name in chosen:
+        if not scenario.entry(name).python:
+            continue
+        started = time.perf_counter()
+        scenario.run(name)
+        seconds = time.perf_counter() - started
+        total = seconds * n * len(scenario.cases)
+        print(f"montecarlo: {name} is a Python controller, called once per sample for the "
+              f"batch; one run took {seconds:.2g} s here, so {n} runs per case may take up to "
+              f"about {total / 60:.0f} min (interrupt to stop: finished chunks are kept)",
+              file=sys.stderr)  # fmt: skip
+
+
 def handle(args: argparse.Namespace) -> int:
     """Carry out the command; its exit code."""
     from quadtrack import montecarlo, scenarios
@@ -34,7 +58,8 @@ def handle(args: argparse.Namespace) -> int:
     scenario = scenarios.load(args.scenario)
     out = Path(args.out or f"quadtrack-mc-{scenario.name}")
     check_writable(out, f"--out {out}")
-    chosen = tuple(args.controllers.split(",")) if args.controllers else None
+    scenario, chosen = controller_names(args.controllers, scenario)
+    _estimate_python_cost(scenario, chosen, scenario.mc_runs if args.n is None else args.n)
     try:
         campaign = montecarlo.run_campaign(
             scenario, out, n=args.n, controllers=chosen, seed=args.seed, chunk=args.chunk,

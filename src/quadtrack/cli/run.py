@@ -44,7 +44,7 @@ def handle(args: argparse.Namespace) -> int:
 
     if args.save:
         writable_file(args.save, "--save")
-    names = controller_names(args.controllers, scenario.controllers)  # refused before any work
+    scenario, names = controller_names(args.controllers, scenario)  # refused before any work
     if args.mc_run is not None:
         return _replay(args, scenario, names)
     report: dict[str, dict[str, object]] = {}
@@ -55,6 +55,9 @@ def handle(args: argparse.Namespace) -> int:
             key = scenarios.run_label(name, case.name)
             results[key] = result
             entry: dict[str, object] = {"status": result.message()}
+            for kept in ("compute", "controller_events"):  # a Python controller's
+                if kept in result.metadata:
+                    entry[kept] = result.metadata[kept]
             # A path has tracking metrics; step metrics of a moving reference would mislead.
             if result.statuses()[0].name != "COMPLETED":
                 pass
@@ -76,6 +79,10 @@ def handle(args: argparse.Namespace) -> int:
     print(scenario.vehicle_origin)
     for key, entry in report.items():
         print(f"{key}: {entry['status']}")
+        if "compute" in entry:
+            print(f"  {_compute_line(dict(entry['compute']))}")  # type: ignore[call-overload]
+        if entry.get("controller_events", {}).get("count"):  # type: ignore[attr-defined]
+            print(f"  {_events_line(dict(entry['controller_events']))}")  # type: ignore[call-overload]
         if "tracking" in entry:
             m = dict(entry["tracking"])  # type: ignore[call-overload]
             rms, worst = 1e3 * m["rms_position_error_m"], 1e3 * m["max_position_error_m"]
@@ -93,6 +100,24 @@ def handle(args: argparse.Namespace) -> int:
                 print(f"  {name:<6} step at {step['from_s']:<5g} s to {step['target']:<8.4g} "
                       f"settling {shown:<12} overshoot {step['overshoot_pct']:.3g} %")  # fmt: skip
     return 0
+
+
+def _compute_line(compute: dict[str, Any]) -> str:
+    """A Python controller's wall time per sample, against its sample period."""
+    ms = {k: 1e3 * compute[k] for k in ("median_s", "p99_s", "max_s", "period_s")}
+    verdict = "within" if compute["real_time"] else "over"
+    return (
+        f"compute per sample: median {ms['median_s']:.3g} ms, p99 {ms['p99_s']:.3g} ms, worst "
+        f"{ms['max_s']:.3g} ms ({verdict} the {ms['period_s']:.3g} ms period)"
+    )
+
+
+def _events_line(events: dict[str, Any]) -> str:
+    """How often a Python controller fell back (an MPC's failed solves), and the first time."""
+    first = events["first"][0] if events["first"] else {}
+    detail = ", ".join(f"{k} {v}" for k, v in first.items() if k not in ("t", "run"))
+    when = f"; the first at t = {first['t']:g} s ({detail})" if "t" in first else ""
+    return f"controller events: {events['count']}{when}"
 
 
 def _replay(args: argparse.Namespace, scenario: Any, names: tuple[str, ...]) -> int:

@@ -6,7 +6,7 @@ import argparse
 from pathlib import Path
 from typing import Any
 
-from quadtrack.cli.common import interrupted, progress_bar
+from quadtrack.cli.common import controller_names, interrupted, progress_bar
 from quadtrack.io import check_writable
 
 
@@ -51,13 +51,13 @@ def handle(args: argparse.Namespace) -> int:
     """Carry out the command; its exit code."""
     from quadtrack import scenarios, tuning
 
-    scenario = scenarios.load(args.scenario)
-    out = Path(args.out or f"quadtrack-tune-{scenario.name}-{args.controller}")
+    scenario, (name,) = controller_names(args.controller, scenario=scenarios.load(args.scenario))
+    out = Path(args.out or f"quadtrack-tune-{scenario.name}-{name}")
     check_writable(out, f"--out {out}")
     constraints = tuple(args.constraint or ())
     try:
         found = tuning.tune(
-            scenario, args.controller, out, trials=args.trials, objective=args.objective,
+            scenario, name, out, trials=args.trials, objective=args.objective,
             constraints=constraints, sampler=args.sampler, storage=args.storage, seed=args.seed,
             progress=progress_bar("trial", args.json, "tune"),
         )  # fmt: skip

@@ -144,9 +144,9 @@ def simulate(
 
 def _vectorized(controller: VectorizedController, arguments: dict[str, Any]) -> SimResult:
     """:func:`simulate` with a vectorised Python controller (:mod:`.vectorized`)."""
-    job, out = vectorized.run(controller, arguments)
+    job, out, seconds = vectorized.run(controller, arguments)
     result = _wrap(job, _Layout(job.n_runs, (), out, False, False, False))
-    result.metadata.update(vectorized.metadata(controller))
+    result.metadata.update(vectorized.metadata(controller, seconds))
     return result if job.batch else result.run(0)
 
 

@@ -4,13 +4,16 @@
 every run at once, and advances the batch to the next sample, or the next recorded step, in one
 compiled call (:class:`~quadtrack.engine.stepper.Stepper`, the passes of ``simulate``'s sampled
 mode). It records what ``simulate``'s loop records, so the result is a :class:`SimResult` like
-any other; what needs the compiled loop (measurement noise and delay, disturbances, the
-paper-literal variant's thrust-direction commands) is refused.
+any other. The controller measures what a compiled law would (the run's noise and measurement
+delay); what needs the compiled loop's forces (disturbances, wind) and the paper-literal
+variant's thrust-direction commands is refused.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
+import time
 from typing import Any
 
 import numpy as np
@@ -39,16 +42,12 @@ def _period(controller: VectorizedController, control_period: object) -> float:
 
 
 def _refuse_unsupported(kw: dict[str, Any]) -> None:
-    """What a vectorised controller cannot have: it gets the measured state as it is."""
-    for name, unset in (("noise", None), ("disturbance", None), ("wind", None), ("gains", None)):
+    """What a vectorised controller cannot have: forces the stepper does not integrate."""
+    for name, unset in (("disturbance", None), ("wind", None), ("gains", None)):
         if kw[name] is not unset:
             raise ConfigurationError(
                 f"{name}= is not available with a vectorised Python controller"
             )
-    if np.any(np.asarray(kw["measurement_delay"]) != 0):
-        raise ConfigurationError(
-            "measurement_delay= is not available with a vectorised Python controller"
-        )
     if kw["variant"] != "coupled":
         raise ConfigurationError(
             f"variant {kw['variant']!r} needs a compiled law (its thrust direction commands); "
@@ -66,7 +65,9 @@ def _commands(controller: VectorizedController, t: float, x: np.ndarray, ref: np
     return u
 
 
-def run(controller: VectorizedController, arguments: dict[str, Any]) -> tuple[Job, tuple[Any, ...]]:
+def run(
+    controller: VectorizedController, arguments: dict[str, Any]
+) -> tuple[Job, tuple[Any, ...], np.ndarray]:
     """Fly ``controller`` on the job ``simulate``'s ``arguments`` describe.
 
     Returns
@@ -75,6 +76,8 @@ def run(controller: VectorizedController, arguments: dict[str, Any]) -> tuple[Jo
         The checked job (its ``control_period`` the controller's sample period).
     tuple of ndarray
         What ``simulate``'s loop fills (:func:`quadtrack.engine.simulate._prepare`'s ``out``).
+    ndarray
+        The wall time of each call of the controller [s], for the whole batch.
     """
     kw = {k: v for k, v in arguments.items() if k != "controller"}
     kw["control_period"] = _period(controller, kw["control_period"])
@@ -88,14 +91,17 @@ def run(controller: VectorizedController, arguments: dict[str, Any]) -> tuple[Jo
         dt=job.dt, initial_state=job.initial_state, envelope_deg=kw["envelope_deg"],
         runaway=job.runaway, threads=threads,
     )  # fmt: skip
+    seconds: list[float] = []
     try:
-        out = _fly(controller, job, stepper)
+        out = _fly(controller, job, stepper, seconds)
     finally:
         stepper.close()
-    return job, out
+    return job, out, np.array(seconds)
 
 
-def _fly(controller: VectorizedController, job: Job, stepper: Stepper) -> tuple[Any, ...]:
+def _fly(
+    controller: VectorizedController, job: Job, stepper: Stepper, seconds: list[float]
+) -> tuple[Any, ...]:
     """Sample, hold, integrate and record to the end of the run."""
     n, n_rec, hold, every, last = job.n_runs, job.n_samples, job.hold, job.record_every, job.n_steps
     # The controller runs at every sample and, as in simulate's loop, at the last step.
@@ -108,6 +114,7 @@ def _fly(controller: VectorizedController, job: Job, stepper: Stepper) -> tuple[
     rec_u = np.zeros((n_rec, n, 6))
     rec_w = np.empty((n_rec, n, 4))
     rec_p = np.empty((n_rec, n, plants.own_state_width(job.plant)))
+    sensor = _Sensor(job, samples)
     controller.start(job.design, n)
     # One compiled call from each sample or recorded step to the next.
     marks = sorted({*samples, *range(0, last + 1, every)})
@@ -115,7 +122,10 @@ def _fly(controller: VectorizedController, job: Job, stepper: Stepper) -> tuple[
     for step, following in zip(marks, [*marks[1:], last], strict=True):
         x = stepper.state
         if step in sample_of:
-            u = _commands(controller, step * job.dt, x, refs[sample_of[step]])
+            measured = sensor.measure(step, sample_of[step], x)
+            started = time.perf_counter()
+            u = _commands(controller, step * job.dt, measured, refs[sample_of[step]])
+            seconds.append(time.perf_counter() - started)
         rec = step // every if step % every == 0 else -1
         if rec >= 0:
             rec_x[rec] = x
@@ -137,7 +147,79 @@ def _fly(controller: VectorizedController, job: Job, stepper: Stepper) -> tuple[
     )  # fmt: skip
 
 
-def metadata(controller: VectorizedController) -> dict[str, Any]:
-    """What a result records of a vectorised controller."""
-    return {"controller": controller.name, "compiled": False,
-            "sample_rate": float(controller.sample_rate)}  # fmt: skip
+# Controller events a result keeps in full; beyond, it keeps their count.
+MAX_CONTROLLER_EVENTS = 100
+
+
+class _Sensor:
+    """What the controller measures at a sample, as the compiled loop's sampled command pass
+    measures it (:func:`quadtrack.engine.steps.sampled_command`): the state plus the run's
+    noise at that step, through a ring of the last ``max delay + 1`` samples from which run
+    ``k`` reads the one ``delays[k]`` samples older (before one exists, the first)."""
+
+    def __init__(self, job: Job, samples: list[int]) -> None:
+        self.hold, self.delays = job.hold, job.delays
+        self.noise = None
+        if job.noise is not None:  # each run's stream, (seed, first_run + k), at its samples
+            at = np.minimum(samples, job.n_steps - 1)
+            self.noise = np.stack([
+                job.noise.samples(job.n_steps, job.dt, job.seed, job.first_run + k)[at]
+                for k in range(job.n_runs)
+            ], axis=1)  # fmt: skip
+        self.ring = np.empty((int(job.delays.max()) + 1, job.n_runs, 12))
+        self.runs = np.arange(job.n_runs)
+
+    def measure(self, step: int, sample: int, x: np.ndarray) -> np.ndarray:
+        """The measured states ``(n_runs, 12)`` at integration step ``step``, the controller's
+        ``sample``-th call, the true states being ``x``."""
+        measured = x if self.noise is None else x + self.noise[sample]
+        if self.ring.shape[0] == 1:
+            return measured
+        index = step // self.hold
+        if index == 0:
+            self.ring[:] = measured
+        else:
+            self.ring[index % self.ring.shape[0]] = measured
+        return self.ring[(index - self.delays) % self.ring.shape[0], self.runs]
+
+
+def metadata(controller: VectorizedController, seconds: np.ndarray) -> dict[str, Any]:
+    """What a result records of a vectorised controller: its name and rate, its compute time
+    (:func:`compute_time`) and, for one that keeps ``events`` (dataclasses, as an MPC's
+    fallbacks), the first :data:`MAX_CONTROLLER_EVENTS` of them and their count."""
+    found = {"controller": controller.name, "compiled": False,
+             "sample_rate": float(controller.sample_rate),
+             "compute": compute_time(seconds, 1.0 / float(controller.sample_rate))}  # fmt: skip
+    events = getattr(controller, "events", None)
+    if isinstance(events, list):
+        kept = [dataclasses.asdict(e) for e in events[:MAX_CONTROLLER_EVENTS]
+                if dataclasses.is_dataclass(e) and not isinstance(e, type)]  # fmt: skip
+        found["controller_events"] = {"count": len(events), "first": kept}
+    return found
+
+
+def compute_time(seconds: np.ndarray, period: float) -> dict[str, Any]:
+    """The wall time of a controller's calls against its sample period.
+
+    Parameters
+    ----------
+    seconds : ndarray
+        Each call's wall time [s], for every run of the batch at once.
+    period : float
+        The sample period [s]: a call that takes longer could not run in real time.
+
+    Returns
+    -------
+    dict
+        ``calls``; ``total_s``, ``median_s``, ``p99_s``, ``max_s`` [s]; ``period_s``;
+        ``real_time``: whether every call took at most the period.
+    """
+    return {
+        "calls": int(seconds.size),
+        "total_s": float(seconds.sum()),
+        "median_s": float(np.median(seconds)),
+        "p99_s": float(np.percentile(seconds, 99, method="inverted_cdf")),  # an observed call
+        "max_s": float(seconds.max()),
+        "period_s": period,
+        "real_time": bool(seconds.max() <= period),
+    }

@@ -81,7 +81,9 @@ def untracked_signals(
     from quadtrack.controllers import REGISTRY
 
     names = {style.controller_of(label, r) for label, r in results.items()}
-    if scenario is None or scenario.is_tracking or not names or not names <= set(REGISTRY):
+    if scenario is None or scenario.is_tracking or not names:
+        return ()
+    if not names <= {*REGISTRY, *scenario.custom}:
         return ()
     return (0, 2) if all(scenario.flies_position(n) for n in names) else ()
 

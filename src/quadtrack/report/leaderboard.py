@@ -142,8 +142,9 @@ def markdown(comparison: Comparison, all_rows: list[dict[str, Any]]) -> list[tup
     blocks.append(("list", _definitions(used_anywhere)))
     for kind in comparison.kinds:
         counts = first_places(all_rows, kind)
-        head = ["controller", *(m.label for m in used_anywhere)]
-        body = [[c, *(str(counts.get(c, {}).get(m.key, 0)) for m in used_anywhere)]
+        ranked = [m for m in used_anywhere if m.ranked]
+        head = ["controller", *(m.label for m in ranked)]
+        body = [[c, *(str(counts.get(c, {}).get(m.key, 0)) for m in ranked)]
                 for c in comparison.controllers]  # fmt: skip
         blocks.append(("h2", f"First places per metric ({kind} gains)"))
         n_tables = len(tables([r for r in all_rows if r["kind"] == kind]))

@@ -117,7 +117,7 @@ def rows(comparison: Comparison) -> list[dict[str, Any]]:
         for r in table:
             r["ties"] = []
             r["ranks"] = {m.key: None for m in METRICS}
-        for metric in METRICS:
+        for metric in (m for m in METRICS if m.ranked):
             got = rank({r["controller"]: r["values"][metric.key] for r in ranked},
                        metric.higher_is_better, metric.resolution,
                        {r["controller"]: r["success"] for r in ranked})  # fmt: skip

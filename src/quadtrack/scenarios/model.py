@@ -3,16 +3,17 @@
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
 from quadtrack import controllers
-from quadtrack.controllers import Controller
+from quadtrack.controllers import Controller, Entry
 from quadtrack.disturbances import Disturbance, MeasurementNoise
 from quadtrack.engine.result import SimResult
-from quadtrack.errors import ParameterError
+from quadtrack.errors import ConfigurationError, ParameterError
 from quadtrack.params import QuadrotorParams
 from quadtrack.randomize import DEFAULT_SPREAD, Spread, check_reach
 from quadtrack.references import Reference, Trajectory
@@ -69,16 +70,35 @@ class Scenario:
     bounds: dict[str, dict[str, tuple[float, float]]] = field(default_factory=dict)
     # Where the vehicle's fields came from (quadtrack.vehicles.Provenance.describe).
     vehicle_origin: str = PAPER.describe()
+    # The file's own controllers, named by references (quadtrack.controllers.resolve).
+    custom: dict[str, Entry] = field(default_factory=dict)
     source: str = field(repr=False, default="")
     text: str = field(repr=False, default="")  # the file's text (identifies a campaign)
 
+    def entry(self, name: str) -> Entry:
+        """How controller ``name`` (a built-in one or the file's own) is built."""
+        return controllers.resolve(name, self.custom)
+
     def controller(self, name: str) -> Controller:
         """The named controller with this scenario's gains and options."""
+        entry = self.entry(name)
         defaults = {"position_control": self.position_control, "feedforward": self.feedforward}
-        accepted = controllers.REGISTRY[name][0].__dataclass_fields__
-        opts = {k: v for k, v in defaults.items() if k in accepted}
+        opts = {k: v for k, v in defaults.items() if k in entry.options}
         opts.update(self.options.get(name, {}))
-        return controllers.make(name, self.gains.get(name), **opts)
+        made: Controller = entry.make(self.gains.get(name), **opts)
+        return made
+
+    def adopting(self, chosen: Sequence[str]) -> tuple[Scenario, tuple[str, ...]]:
+        """This scenario knowing the controllers ``chosen`` names (built-in names, the file's
+        own or references from the working directory: ``--controllers``), and their names."""
+        custom = dict(self.custom)
+        names = []
+        for text in dict.fromkeys(chosen):
+            entry = controllers.resolve(text, custom)
+            if entry.reference is not None:
+                custom[own_name(entry, text, custom)] = entry
+            names.append(entry.name)
+        return dataclasses.replace(self, custom=custom), tuple(names)
 
     @property
     def is_tracking(self) -> bool:
@@ -181,6 +201,23 @@ def check_spread(scenario: Scenario) -> None:
         raise ParameterError(
             f"{error} (the default spreads: the scenario gives no [montecarlo] spreads)"
         ) from None
+
+
+def own_name(entry: Entry, text: str, known: dict[str, Entry]) -> str:
+    """The name a user's controller ``text`` is known by: its own, if no built-in controller
+    and no other of ``known`` has it."""
+    if entry.name in controllers.REGISTRY:
+        raise ConfigurationError(
+            f"controller {text!r} is named {entry.name!r}, as a built-in one is; give it a "
+            "name of its own"
+        )
+    other = known.get(entry.name)
+    if other is not None and other.reference != entry.reference:
+        raise ConfigurationError(
+            f"controllers {other.reference!r} and {text!r} are both named {entry.name!r}; "
+            "give each a name of its own"
+        )
+    return entry.name
 
 
 def run_label(controller: str, case: str) -> str:

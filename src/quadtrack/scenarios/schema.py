@@ -2,7 +2,8 @@
 every key checked.
 
 :func:`parse` reads the top-level keys (the run's time grid, its recording, the controllers)
-and hands each table to its parser (:mod:`quadtrack.scenarios.tables`); the checks that span
+and hands each table to its parser (:mod:`quadtrack.scenarios.tables`, and
+:mod:`quadtrack.scenarios.controller_tables` for the controllers'); the checks that span
 tables (a path's thrust for the vehicle, the plant's variant and motors, the Monte Carlo
 spread's reach) come last, on the scenario built.
 """
@@ -21,9 +22,9 @@ from quadtrack.engine.tableau import SCHEMES
 from quadtrack.errors import QuadtrackError, ScenarioError
 from quadtrack.randomize import DEFAULT_SPREAD
 from quadtrack.references import Reference, Trajectory
-from quadtrack.scenarios import tables
+from quadtrack.scenarios import controller_tables, tables
 from quadtrack.scenarios.builtins import BUILTIN, builtin_text
-from quadtrack.scenarios.model import Scenario, check_spread
+from quadtrack.scenarios.model import Scenario, check_spread, own_name
 from quadtrack.scenarios.reader import _Reader
 
 TOP_KEYS = (
@@ -65,13 +66,14 @@ def parse(data: dict[str, Any], source: str) -> Scenario:
     duration, dt, control_period, delay = _time_grid(r, data)
     plant = r.text(data, "plant", "", default="euler", choices=plants.PLANTS)
     record_every = _record_every(r, data, duration, dt)
-    chosen = _controllers(r, data)
+    chosen, custom = _controllers(r, data, source)
+    known = {**controllers.REGISTRY, **custom}
     position = r.flag(data, "position_control", "", default=True)
     feedforward = r.flag(data, "feedforward", "", default=True)
     reference = _path_or_reference(r, data)
     x0 = tables.parse_initial(r, r.table(data, "initial", ""))
-    gains = tables.parse_gains(r, r.table(data, "gains", ""))
-    options = tables.parse_options(r, r.table(data, "options", ""))
+    gains = controller_tables.parse_gains(r, r.table(data, "gains", ""), known)
+    options = controller_tables.parse_options(r, r.table(data, "options", ""), known)
     cases = tables.parse_cases(r, data, dt)
     spread, mc_runs, mc_chunk = tables.parse_montecarlo(r, r.table(data, "montecarlo", ""))
     tracking = tables.parse_tracking(r, r.table(data, "tracking", ""), duration)
@@ -110,7 +112,8 @@ def parse(data: dict[str, Any], source: str) -> Scenario:
         spread=spread,
         mc_runs=mc_runs,
         mc_chunk=mc_chunk,
-        bounds=tables.parse_bounds(r, r.table(data, "tune", "")),
+        bounds=controller_tables.parse_bounds(r, r.table(data, "tune", ""), known),
+        custom=custom,
         source=source,
     )
     _check_across_tables(r, scenario)
@@ -163,8 +166,12 @@ def _record_every(r: _Reader, data: dict[str, Any], duration: float, dt: float) 
     return record_every
 
 
-def _controllers(r: _Reader, data: dict[str, Any]) -> tuple[str, ...]:
-    """``controllers``: the names of the controllers flown, each a registered one."""
+def _controllers(
+    r: _Reader, data: dict[str, Any], source: str
+) -> tuple[tuple[str, ...], dict[str, controllers.Entry]]:
+    """``controllers``: the names of the controllers flown, each a built-in one or a reference
+    to the user's own (a file path relative to the scenario file's folder), and the entries of
+    those the file names by reference."""
     chosen = data.get("controllers", ["smc-bs"])
     if not isinstance(chosen, list) or not chosen or not all(isinstance(c, str) for c in chosen):
         raise r.fail(
@@ -172,13 +179,18 @@ def _controllers(r: _Reader, data: dict[str, Any]) -> tuple[str, ...]:
             f"expected a non-empty array of controller names, got {type(chosen).__name__} "
             f"{chosen!r}",
         )
-    for name in chosen:
-        if name not in controllers.REGISTRY:
-            raise r.fail(
-                "controllers",
-                f"unknown controller {name!r}; allowed: {', '.join(controllers.REGISTRY)}",
-            )
-    return tuple(chosen)
+    base = None if source.startswith("builtin:") else Path(source).parent
+    custom: dict[str, controllers.Entry] = {}
+    names = []
+    for text in dict.fromkeys(chosen):
+        try:
+            entry = controllers.resolve(text, custom, base)
+            if entry.reference is not None:
+                custom[own_name(entry, text, custom)] = entry
+        except QuadtrackError as error:
+            raise r.fail("controllers", str(error)) from None
+        names.append(entry.name)
+    return tuple(names), custom
 
 
 def _path_or_reference(r: _Reader, data: dict[str, Any]) -> Reference | Trajectory:

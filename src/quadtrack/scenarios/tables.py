@@ -10,12 +10,11 @@ that span tables are :func:`quadtrack.scenarios.schema.parse`'s.
 
 from __future__ import annotations
 
-import dataclasses
 from typing import Any
 
 import numpy as np
 
-from quadtrack import controllers, dynamics
+from quadtrack import dynamics
 from quadtrack._validate import whole_multiple
 from quadtrack.disturbances import Disturbance, MeasurementNoise, Sinusoid
 from quadtrack.errors import ConfigurationError, ParameterError, QuadtrackError, ScenarioError
@@ -358,55 +357,6 @@ def parse_cases(r: _Reader, data: dict[str, Any], dt: float) -> tuple[Case, ...]
     return tuple(cases) or (Case(disturbance=base_disturbance, noise=base_noise),)
 
 
-def parse_gains(r: _Reader, table: dict[str, Any]) -> dict[str, dict[str, Any]]:
-    """``[gains.NAME]``: the gains the file gives each controller (the others keep their
-    defaults), checked by the controller's gains dataclass."""
-    r.keys(table, tuple(controllers.REGISTRY), "gains.")
-    gains: dict[str, dict[str, Any]] = {}
-    for name in table:
-        values = r.table(table, name, "gains.", what="a table of gain = value")
-        gains_cls = controllers.REGISTRY[name][1]
-        r.keys(values, tuple(gains_cls.__dataclass_fields__), f"gains.{name}.")
-        try:
-            gains_cls(**values)
-        except QuadtrackError as error:
-            raise r.rekeyed(f"gains.{name}", gains_cls, error) from None
-        gains[name] = dict(values)
-    return gains
-
-
-def parse_options(r: _Reader, table: dict[str, Any]) -> dict[str, dict[str, Any]]:
-    """``[options]``: per controller, its own settings (not its gains)."""
-    r.keys(table, tuple(controllers.REGISTRY), "options.")
-    return {name: _controller_options(r, name, values) for name, values in table.items()}
-
-
-def _controller_options(r: _Reader, name: str, table: object) -> dict[str, Any]:
-    """``[options.NAME]``: one controller's own settings, checked by type and value."""
-    where = f"options.{name}"
-    if not isinstance(table, dict):
-        raise r.fail(
-            where, f"expected a table of option = value, got {type(table).__name__} {table!r}"
-        )
-    cls = controllers.REGISTRY[name][0]
-    defaults = {
-        f.name: f.default for f in dataclasses.fields(cls) if f.name not in ("gains", "name")
-    }
-    if not defaults and table:
-        raise r.fail(f"{where}.{next(iter(table))}", f"unknown key; {name} takes no options")
-    r.keys(table, tuple(defaults), f"{where}.")
-    for key in table:
-        if isinstance(defaults[key], bool):
-            r.flag(table, key, f"{where}.", default=bool(defaults[key]))
-        else:
-            r.text(table, key, f"{where}.")
-        try:
-            cls(**{key: table[key]})
-        except QuadtrackError as error:
-            raise r.rekeyed(where, cls, error) from None
-    return dict(table)
-
-
 def _spread_value(r: _Reader, table: dict[str, Any], key: str, where: str) -> FieldSpread:
     value = table[key]
     if isinstance(value, dict):
@@ -461,28 +411,3 @@ def parse_montecarlo(r: _Reader, table: dict[str, Any]) -> tuple[Spread, int, in
         delay=r.integer(table, "delay", where, default=0, minimum=0),
     )
     return spread, runs, chunk
-
-
-def parse_bounds(r: _Reader, table: dict[str, Any]) -> dict[str, dict[str, tuple[float, float]]]:
-    """``[tune.NAME]``: each controller's search range ``[low, high]`` per gain."""
-    r.keys(table, tuple(controllers.REGISTRY), "tune.")
-    out: dict[str, dict[str, tuple[float, float]]] = {}
-    for name, gains in table.items():
-        if not isinstance(gains, dict):
-            raise r.fail(
-                f"tune.{name}",
-                f"expected a table of gain = [low, high], got {type(gains).__name__} {gains!r}",
-            )
-        fields = controllers.REGISTRY[name][1].__dataclass_fields__
-        r.keys(gains, tuple(fields), f"tune.{name}.")
-        out[name] = {}
-        for gain, pair in gains.items():
-            key = f"tune.{name}.{gain}"
-            if not (isinstance(pair, list) and len(pair) == 2):
-                raise r.fail(key, f"expected [low, high], got {pair!r}")
-            low = r.number({"low": pair[0]}, "low", f"{key}.", positive=True)
-            high = r.number({"high": pair[1]}, "high", f"{key}.", positive=True)
-            if not low < high:
-                raise r.fail(key, f"low must be < high, got [{low:g}, {high:g}]")
-            out[name][gain] = (low, high)
-    return out

@@ -113,6 +113,7 @@ def _point_scenario(
     set_lines = "".join(f"# {k} = {literal(v)}\n" for k, v in values)
     return dataclasses.replace(
         parsed,
+        custom={**parsed.custom, **base.custom},  # the references of --controllers too
         name=f"{base.name}[{label}]",
         title=f"{parsed.title} ({label})",
         text=f"{base.text.rstrip()}\n\n# quadtrack sweep sets:\n{set_lines}",
@@ -183,10 +184,11 @@ def run(
             f"--against peak-speed: scenario {base.name!r} flies no [path], so it has no peak "
             "speed; plot against the swept value"
         )
+    base, names = base.adopting(controllers_ or base.controllers)
     chosen = points(base, axes)
     comparison = compare.compare(
         [p.scenario for p in chosen], directory,
-        controllers_=controllers_ or base.controllers, tuned=tuned, budget=budget,
+        controllers_=names, tuned=tuned, budget=budget,
         montecarlo=montecarlo, cells_progress=cells_progress,
     )  # fmt: skip
     speeds = {p.scenario.name: peak_speed(p.scenario) for p in chosen}
