@@ -133,6 +133,9 @@ FILE_TRIGGERS.update({
     "vehicle.FIELD: must leave a drag time constant X/(FIELD l) longer than the attitude time "
     "scale sqrt(min(Ix, Iy) / (l m g)) = N s, got FIELD = N …: X/(FIELD l) = N s":
         "[vehicle]K1 = 1.0",
+    "vehicle.FIELD: must leave a drag time constant m/(4 FIELD Omega_hover) longer than the "
+    "attitude time scale sqrt(min(Ix, Iy) / (l m g)) = N s at the hover rotor speed Omega_hover "
+    "= N rad/s, got FIELD = N N s^2/m: m/(4 FIELD Omega_hover) = N s": "[vehicle]k_d = 0.01",
     "montecarlo.vehicle.tau_m: the spread reaches tau_m = N s (-N % of N s), too short for dt = "
     "N s: X is stable on the motor lag only for dt < N tau_m; narrow the spread or lower dt":
         RIGID + "[montecarlo.vehicle]\ntau_m = 60\n\n[vehicle]\npreset = 'paper'\ntau_m = 4e-4",
@@ -417,6 +420,10 @@ PYTHON_TRIGGERS.update({
     "QuadrotorParams.FIELD must leave a drag time constant X/(FIELD l) longer than the attitude "
     "time scale sqrt(min(Ix, Iy) / (l m g)) = N s, got FIELD = N …: X/(FIELD l) = N s":
         lambda: qt.QuadrotorParams.preset("crazyflie-2.1", K5=20.0),
+    "QuadrotorParams.FIELD must leave a drag time constant m/(4 FIELD Omega_hover) longer than "
+    "the attitude time scale sqrt(min(Ix, Iy) / (l m g)) = N s at the hover rotor speed "
+    "Omega_hover = N rad/s, got FIELD = N N s^2/m: m/(4 FIELD Omega_hover) = N s":
+        lambda: qt.QuadrotorParams.preset("crazyflie-2.1", k_z=1e-3),
     "vehicle: a table without a preset gives every field; missing … (or name a preset: …)":
         lambda: vehicles.vehicle_from_table({"m": 0.027}),
     "unknown vehicle field 'X'; allowed: preset, …":

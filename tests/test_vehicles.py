@@ -156,10 +156,12 @@ def test_a_table_without_a_preset_gives_every_field() -> None:
     assert vehicle == QuadrotorParams.preset("px4-sih-1kg")
     assert origin.preset is None and origin.from_preset == ()
     assert origin.describe() == "vehicle: every field from the file"
-    # The optional fields (rotor limits, motor lag) may be left out.
+    # The optional fields (rotor limits, motor lag, rotor drag) may be left out.
     required = {f: full[f] for f in vehicles.REQUIRED}
-    assert set(vehicles.FIELDS) - set(vehicles.REQUIRED) == {"omega_min", "omega_max", "tau_m"}
-    assert vehicles.vehicle_from_table(required)[0].tau_m == 0.0
+    optional = {"omega_min", "omega_max", "tau_m", "k_d", "k_z"}
+    assert set(vehicles.FIELDS) - set(vehicles.REQUIRED) == optional
+    left_out = vehicles.vehicle_from_table(required)[0]
+    assert (left_out.tau_m, left_out.k_d, left_out.k_z) == (0.0, 0.0, 0.0)
 
 
 def test_a_partial_table_without_a_preset_is_refused_naming_what_is_missing() -> None:

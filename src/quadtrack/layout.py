@@ -38,8 +38,10 @@ from quadtrack.params import QuadrotorParams
     C_INV_TAU,
     C_LAG,
     C_LIMITED,
-) = range(25)
-N_COEFFICIENTS = 25
+    C_KD,
+    C_KZ,
+) = range(27)
+N_COEFFICIENTS = 27
 
 
 def coefficients(params: QuadrotorParams) -> np.ndarray:
@@ -59,7 +61,8 @@ def coefficients(params: QuadrotorParams) -> np.ndarray:
         (``[0, inf)`` without limits), the motors' ``1/tau_m`` [1/s] and lag flag (1 with a
         lag, else 0; both 0 for instant rotors), and the rotor-limit flag (1 when the rotors are
         limited, else 0: a run-time choice, so limited and unlimited vehicles share one compiled
-        loop).
+        loop), and the rotor drag per unit mass ``k_d/m``, ``k_z/m`` [m/s² per (rad/s · m/s),
+        per radian: no unit].
     """
     p = params
     w_min = 0.0 if p.omega_min is None else p.omega_min**2
@@ -90,6 +93,8 @@ def coefficients(params: QuadrotorParams) -> np.ndarray:
     c[C_INV_TAU] = 1.0 / p.tau_m if p.tau_m > 0.0 else 0.0
     c[C_LAG] = 1.0 if p.tau_m > 0.0 else 0.0
     c[C_LIMITED] = 1.0 if p.has_rotor_limits else 0.0
+    c[C_KD] = p.k_d / p.m
+    c[C_KZ] = p.k_z / p.m
     return c
 
 

@@ -39,28 +39,30 @@ _TABLE1: dict[str, float] = {
 # the source's model has none (it leaves the gyroscopic torque or that drag out).
 _PRESETS: dict[str, dict[str, float]] = {
     # Table 1 as printed: m = 0.23 kg (equal to the arm length; likely a typo, see errata).
-    "paper": {"m": 0.23, **_TABLE1},
+    "paper": {"m": 0.23, **_TABLE1, "k_d": 0.0, "k_z": 0.0},
     # Bouabdallah's OS4, the vehicle Table 1 was taken from: the same values with m = 0.65 kg.
-    "os4": {"m": 0.65, **_TABLE1},
+    "os4": {"m": 0.65, **_TABLE1, "k_d": 0.0, "k_z": 0.0},
     # Foerster's system identification of the Crazyflie 2.0 (ETH Zurich, 2015), whose airframe,
-    # motors and propellers the 2.1 keeps; the motor lag is RotorPy's.
+    # motors and propellers the 2.1 keeps; the motor lag and rotor drag are RotorPy's.
     "crazyflie-2.1": {
         "m": 0.027, "Ix": 1.4e-5, "Iy": 1.4e-5, "Iz": 2.17e-5, "b": 2.8816e-8, "d": 7.2404e-10,
         "Jr": 0.0, "l": 0.0397, "g": 9.81, "K1": 0.0, "K2": 0.0, "K3": 0.0, "K4": 0.0,
         "K5": 0.0, "K6": 0.0, "omega_min": 0.0, "omega_max": 2274.0, "tau_m": 0.072,
+        "k_d": 1.02506e-6, "k_z": 7.553e-7,
     },
     # The AscTec Hummingbird as RotorPy's hummingbird_params gives it.
     "hummingbird": {
         "m": 0.5, "Ix": 3.65e-3, "Iy": 3.68e-3, "Iz": 7.03e-3, "b": 5.57e-6, "d": 1.36e-7,
         "Jr": 0.0, "l": 0.17, "g": 9.81, "K1": 0.0, "K2": 0.0, "K3": 0.0, "K4": 0.0,
         "K5": 0.0, "K6": 0.0, "omega_min": 0.0, "omega_max": 1500.0, "tau_m": 0.005,
+        "k_d": 1.19e-4, "k_z": 2.32e-4,
     },
     # PX4's simulation-in-hardware quadrotor X with its default SIH_* parameters.
     "px4-sih-1kg": {
         "m": 1.0, "Ix": 0.025, "Iy": 0.025, "Iz": 0.03, "b": 5e-6, "d": 1e-7,
         "Jr": 0.0, "l": 0.28284, "g": 9.80665, "K1": 0.08839, "K2": 0.08839, "K3": 0.08839,
         "K4": 3.5356, "K5": 3.5356, "K6": 3.5356, "omega_min": 0.0, "omega_max": 1000.0,
-        "tau_m": 0.05,
+        "tau_m": 0.05, "k_d": 0.0, "k_z": 0.0,
     },
 }  # fmt: skip
 
@@ -71,9 +73,10 @@ _PRESETS: dict[str, dict[str, float]] = {
 # thrust on one arm takes to turn the body by half a radian) is a drag from another vehicle:
 # the air would stop the body before its own rotors could turn it.
 ROTOR_INERTIA_SHARE = 0.1
-_MAY_BE_ZERO = frozenset({"Jr", "K1", "K2", "K3", "K4", "K5", "K6", "tau_m"})
+_MAY_BE_ZERO = frozenset({"Jr", "K1", "K2", "K3", "K4", "K5", "K6", "tau_m", "k_d", "k_z"})
 _ROTATIONAL_DRAG = (("K1", "Ix"), ("K2", "Iy"), ("K3", "Iz"))
 _TRANSLATIONAL_DRAG = ("K4", "K5", "K6")
+_ROTOR_DRAG = ("k_d", "k_z")
 
 
 @dataclass(frozen=True)
@@ -84,14 +87,16 @@ class QuadrotorParams:
     and the drag constants ``K1..K6``, which may be 0 (a gyro-free or drag-free idealisation).
     What would make no physical sense for the vehicle is refused with the numbers: ``Jr`` above
     :data:`ROTOR_INERTIA_SHARE` of ``min(Ix, Iy)``, and a drag time constant ``I/(K l)`` or
-    ``m/(K l)`` shorter than the attitude time scale :attr:`attitude_time_scale`. Rotor-speed
-    limits are optional:
+    ``m/(K l)`` shorter than the attitude time scale :attr:`attitude_time_scale` (and for the
+    rotor drag ``k_d``, ``k_z``, ``m/(4 k Omega_hover)``). Rotor-speed limits are optional:
     ``None`` means unlimited; when either is set, the commanded inputs are realised through
     rotor speeds clipped to ``[omega_min, omega_max]``, and the hover rotor speed
     ``sqrt(m g / (4 b))`` (thrust ``b Omega^2`` per rotor) must lie strictly inside them: a
     vehicle that cannot hover is refused. The motor time constant ``tau_m``
     (finite, >= 0) lags each rotor behind its commanded speed on the rigid-body plant
     (:mod:`quadtrack.kernels.rigid_body`); the Euler plant is the paper's, with instant rotors.
+    The rotor drag ``k_d``, ``k_z`` (finite, >= 0; RotorPy's H-force) acts on the rigid-body
+    plant only: the Euler plant's drag is the paper's ``K4..K6``.
     """
 
     m: float  # mass [kg]
@@ -113,6 +118,11 @@ class QuadrotorParams:
     omega_min: float | None = None  # lowest rotor speed [rad/s]; None: no lower limit beyond 0
     omega_max: float | None = None  # highest rotor speed [rad/s]; None: unlimited
     tau_m: float = 0.0  # motor time constant [s] (rigid-body plant); 0: rotors follow instantly
+    # Rotor drag (the H-force, rigid-body plant), >= 0 (0: none): each rotor at speed Omega
+    # pulls on the air-relative velocity with k |Omega| [N per m/s], k_d in the rotor plane,
+    # k_z along the body z axis.
+    k_d: float = 0.0  # rotor drag coefficient in the rotor plane [N s^2/m] (N/(m/s) per rad/s)
+    k_z: float = 0.0  # rotor drag coefficient along body z [N s^2/m] (N/(m/s) per rad/s)
 
     def __post_init__(self) -> None:
         for field in dataclasses.fields(self):
@@ -170,6 +180,18 @@ class QuadrotorParams:
                     f"longer than the attitude time scale sqrt(min(Ix, Iy) / (l m g)) = "
                     f"{scale:.3g} s, got {name} = {getattr(self, name):.4g} {unit}: "
                     f"{over}/({name} l) = {inertia_or_mass / damping:.3g} s"
+                )
+        # The rotor drag damps a velocity by 4 k Omega_hover [N s/m] at hover.
+        hover = self.hover_rotor_speed
+        for name in _ROTOR_DRAG:
+            damping = 4.0 * getattr(self, name) * hover
+            if damping > 0.0 and self.m / damping < scale:
+                raise ParameterError(
+                    f"QuadrotorParams.{name} must leave a drag time constant "
+                    f"m/(4 {name} Omega_hover) longer than the attitude time scale "
+                    f"sqrt(min(Ix, Iy) / (l m g)) = {scale:.3g} s at the hover rotor speed "
+                    f"Omega_hover = {hover:.4g} rad/s, got {name} = {getattr(self, name):.4g} "
+                    f"N s^2/m: m/(4 {name} Omega_hover) = {self.m / damping:.3g} s"
                 )
 
     @classmethod

@@ -18,7 +18,8 @@ from quadtrack.errors import ConfigurationError
 from quadtrack.params import QuadrotorParams
 
 # Every field of a vehicle, and those a table without a preset must give: the fields with a
-# default (rotor limits None: unlimited, tau_m 0: instant rotors) may be left out.
+# default (rotor limits None: unlimited, tau_m 0: instant rotors, k_d and k_z 0: no rotor
+# drag) may be left out: what they leave out is no other vehicle's value but none at all.
 FIELDS = tuple(f.name for f in dataclasses.fields(QuadrotorParams))
 REQUIRED = tuple(
     f.name

@@ -35,7 +35,7 @@ from quadtrack.engine.kernel import _advance, _end_failed_lanes, off, on
 from quadtrack.engine.rows import C_ROW, EV_ROW, HA_ROW, NA, NP, NX, X_ROW, YM_ROW
 from quadtrack.engine.steps import held_step, sampled_command
 from quadtrack.kernels import entry, internal, passing
-from quadtrack.kernels.lanes import at, lane25
+from quadtrack.kernels.lanes import at, lane27
 from quadtrack.kernels.model import vehicle_tuple
 from quadtrack.kernels.plants import NAMES
 from quadtrack.kernels.trig import sincos
@@ -112,7 +112,7 @@ LEVELS = {
 @passing
 def _write_commands(convert, own_vehicles, w, B, base, commands, shared):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
     for j in range(B):
-        c = lane25(w, C_ROW, j, B) if own_vehicles() else shared
+        c = lane27(w, C_ROW, j, B) if own_vehicles() else shared
         v = commands[base + j]
         u = convert((v[0], v[1], v[2], v[3]), c)
         for i in range(4):

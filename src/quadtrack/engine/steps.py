@@ -36,7 +36,7 @@ from quadtrack.engine.rows import (
     ZERO_RATE,
 )
 from quadtrack.kernels import internal, passing
-from quadtrack.kernels.lanes import at, axpy, lane6, lane12, lane25, probe, store
+from quadtrack.kernels.lanes import at, axpy, lane6, lane12, lane27, probe, store
 from quadtrack.kernels.model import rotor_limit_exceeded
 from quadtrack.kernels.trig import sincos
 
@@ -168,7 +168,7 @@ def sampled_command(law, plant, noisy, own_vehicles, w, B, t, ref, gains, shared
                 store(ring, NX * ((sample + s) % depth), j, B, ym)
             back = (sample + depth - delays[base + j]) % depth
             ym = lane12(ring, NX * back, j, B)
-        c = lane25(w, C_ROW, j, B) if own_vehicles() else shared
+        c = lane27(w, C_ROW, j, B) if own_vehicles() else shared
         u, mr = law(t, ym, ref, gains, lane12(w, X_ROW + NP, j, B))
         _, a = plant.derivative(y, u, c, ZERO_AIR)  # what the rotors realise: air plays no part
         store(w, HU_ROW, j, B, u)
@@ -229,7 +229,7 @@ def continuous_step(  # type: ignore[no-untyped-def]  # pragma: no cover - compi
         y = plant.state(w, X_ROW, j, B)
         ym = plant.recall(w, X_ROW, YM_ROW, j, B)
         m = lane12(w, X_ROW + NP, j, B)
-        c = lane25(w, C_ROW, j, B) if own_vehicles() else shared
+        c = lane27(w, C_ROW, j, B) if own_vehicles() else shared
         nz = lane12(w, NZ_ROW, j, B) if noisy() else ZERO_NOISE
         held = (gains, c, nz, ZERO_COMMAND, ZERO_RATE)
         y_next, m_next, u, a = integrator(
@@ -271,7 +271,7 @@ def held_step(  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
     for j in range(B):
         y = plant.state(w, X_ROW, j, B)
         m = lane12(w, X_ROW + NP, j, B)
-        c = lane25(w, C_ROW, j, B) if own_vehicles() else shared
+        c = lane27(w, C_ROW, j, B) if own_vehicles() else shared
         held = (gains, c, ZERO_NOISE, lane6(w, HU_ROW, j, B), lane12(w, HM_ROW, j, B))
         y_next, m_next, _, a = integrator(
             law, plant, noisy, memory, False, ts, dt, y, ZERO_NOISE, m, refs,

@@ -50,9 +50,12 @@ def lane18(w, row, j, B):  # type: ignore[no-untyped-def]  # pragma: no cover - 
 
 
 @internal
-def lane25(w, row, j, B):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
-    """Rows ``[row, row + 25)`` of lane ``j`` (a vehicle's coefficients)."""
-    return (*lane12(w, row, j, B), *lane12(w, row + 12, j, B), w[at(row + 24, j, B)])
+def lane27(w, row, j, B):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+    """Rows ``[row, row + 27)`` of lane ``j`` (a vehicle's coefficients)."""
+    o = at(row + 24, j, B)
+    s = np.uint64(B)
+    tail = (w[o], w[o + s], w[o + 2 * s])
+    return (*lane12(w, row, j, B), *lane12(w, row + 12, j, B), *tail)
 
 
 def store(w: Any, row: int, j: int, B: int, v: tuple[float, ...]) -> None:

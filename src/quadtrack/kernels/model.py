@@ -179,11 +179,11 @@ DERIVATIVES = {"coupled": coupled, "paper-literal": literal}
 
 @inline
 def vehicle_tuple(a):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
-    """The first 25 entries of ``a`` (one vehicle's coefficients) as a tuple."""
+    """The first 27 entries of ``a`` (one vehicle's coefficients) as a tuple."""
     return (
         a[0], a[1], a[2], a[3], a[4], a[5], a[6], a[7], a[8], a[9], a[10], a[11],
         a[12], a[13], a[14], a[15], a[16], a[17], a[18], a[19], a[20], a[21], a[22], a[23],
-        a[24],
+        a[24], a[25], a[26],
     )  # fmt: skip
 
 

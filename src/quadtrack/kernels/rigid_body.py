@@ -13,7 +13,8 @@ the yaw turns by far less than pi).
 
 Equations, with the vehicle coefficients of :func:`quadtrack.layout.coefficients`::
 
-    m dv/dt = R (0, 0, U1) - m g e3 - diag(K5, K6, K4) l v       (earth frame)
+    m dv/dt = R (0, 0, U1) - m g e3 - diag(K5, K6, K4) l v - H   (earth frame)
+    H       = S (k_d (v - (b3 . v) b3) + k_z (b3 . v) b3),   S = sum |Omega_i|
     dq/dt   = q (0, omega) / 2
     I domega/dt = tau - omega x (I omega) - omega x (0, 0, Jr Omega_r) - diag(K1, K2, K3) l omega
     dOmega_i/dt = (Omega_cmd,i - Omega_i) / tau_m
@@ -22,9 +23,20 @@ The torques come from the rotors in the paper's "+" layout: ``tau = (l U2, l U3,
 ``U1 = b sum(Omega_i^2)``, ``U2 = b (Omega4^2 - Omega2^2)``, ``U3 = b (Omega3^2 - Omega1^2)``,
 ``U4 = d (Omega1^2 - Omega2^2 + Omega3^2 - Omega4^2)``, and ``Omega_r = -Omega1 + Omega2 -
 Omega3 + Omega4``. The drag on ``v = (vx, vy, vz)`` is the Euler model's: ``K5`` along x, ``K6``
-along y, ``K4`` along z (:class:`quadtrack.params.QuadrotorParams`). The rotational equations
-are the Euler model's with body rates in place of Euler-angle rates: the two plants differ
-exactly by the kinematics the paper's model omits.
+along y, ``K4`` along z (:class:`quadtrack.params.QuadrotorParams`); ``v`` is the velocity
+relative to the air (the wind). The rotational equations are the Euler model's with body rates
+in place of Euler-angle rates: the two plants differ exactly by the kinematics the paper's
+model omits, and by the rotor drag.
+
+``H`` is the rotors' drag (the H-force, RotorPy's model; the Euler plant has none): each rotor
+at speed ``Omega_i`` drags the air-relative velocity by ``k_d |Omega_i|`` in the rotor plane
+(``b3`` is the body z axis, ``R e3``) and by ``k_z |Omega_i|`` along ``b3``, summed at the centre
+of mass. The speeds are the realised ones: the rotor states with a lag, the (clipped) speeds
+the command asks for without. RotorPy drags each hub's own airspeed ``v + omega x r_i`` and
+applies the force at the hub; what that adds is left out here: a force ``omega x sum(Omega_i
+r_i)`` and a moment ``-sum(Omega_i r_i) x ...``, both 0 while the rotors turn equally fast, and a
+damping of the body rates, ``2 k_z Omega l^2`` on roll and pitch and ``4 k_d Omega l^2`` on yaw
+[N m s/rad] (``docs/vehicles.md``).
 
 With ``tau_m = 0`` the rotors follow the command instantly: the inputs are realised as on the
 Euler plant (:func:`quadtrack.kernels.model.actuate`) and the rotor states are unused. With a
@@ -70,6 +82,8 @@ from quadtrack.layout import (
     C_G,
     C_INV_M,
     C_INV_TAU,
+    C_KD,
+    C_KZ,
     C_LAG,
     C_LIMITED,
 )
@@ -93,6 +107,25 @@ def _signed_root(x):  # type: ignore[no-untyped-def]  # pragma: no cover - compi
     """``sign(x) sqrt(|x|)``: the rotor speed of a signed square."""
     r = math.sqrt(abs(x))
     return -r if x < 0.0 else r
+
+
+@inline
+def rotor_drag(v, b3, spin, c):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+    """The rotors' drag (the H-force) per unit mass [m/s²], earth frame.
+
+    ``-(k_d/m) S (v - (b3 . v) b3) - (k_z/m) S (b3 . v) b3`` with ``S`` the rotors' summed
+    speed ``spin`` [rad/s], ``v`` the velocity relative to the air [m/s] and ``b3`` the body z
+    axis in the earth frame: ``k_d`` drags the velocity's part in the rotor plane, ``k_z`` the
+    part along the rotor axis (module docstring).
+    """
+    along = b3[0] * v[0] + b3[1] * v[1] + b3[2] * v[2]
+    kd = c[C_KD] * spin
+    kz = c[C_KZ] * spin
+    return (
+        kd * (v[0] - along * b3[0]) + kz * along * b3[0],
+        kd * (v[1] - along * b3[1]) + kz * along * b3[1],
+        kd * (v[2] - along * b3[2]) + kz * along * b3[2],
+    )
 
 
 @inline
@@ -149,6 +182,9 @@ def derivative(y, u, c, air):  # type: ignore[no-untyped-def]  # pragma: no cove
     r13 = 2.0 * (qx * qz + qw * qy)
     r23 = 2.0 * (qy * qz - qw * qx)
     r33 = 1.0 - 2.0 * (qx * qx + qy * qy)
+    v_air = (y[3] - air[0], y[4] - air[1], y[5] - air[2])
+    spin = abs(o1) + abs(o2) + abs(o3) + abs(o4)  # a backwards rotor drags as a forward one
+    h = rotor_drag(v_air, (r13, r23, r33), spin, c)
     # The Euler model's rotational equations with body rates; gyroscopic torque
     # -omega x (0, 0, Jr Omega_r) = (-Jr q Omega_r, Jr p Omega_r, 0).
     dp = c[C_A1] * q * r - c[C_A2] * q * omega_r + c[C_BX] * u2 - c[C_F1] * p
@@ -156,9 +192,9 @@ def derivative(y, u, c, air):  # type: ignore[no-untyped-def]  # pragma: no cove
     dr = c[C_A5] * p * q + c[C_BZ] * u4 - c[C_F3] * r
     f = (
         y[3], y[4], y[5],
-        r13 * thrust - c[C_F5] * (y[3] - air[0]),
-        r23 * thrust - c[C_F6] * (y[4] - air[1]),
-        r33 * thrust - c[C_G] - c[C_F4] * (y[5] - air[2]),
+        r13 * thrust - c[C_F5] * v_air[0] - h[0],
+        r23 * thrust - c[C_F6] * v_air[1] - h[1],
+        r33 * thrust - c[C_G] - c[C_F4] * v_air[2] - h[2],
         -0.5 * (qx * p + qy * q + qz * r),
         0.5 * (qw * p + qy * r - qz * q),
         0.5 * (qw * q + qz * p - qx * r),
