@@ -141,16 +141,18 @@ def test_steady_wind_tilts_a_drag_free_body_by_its_rotor_drag() -> None:
                       duration=20.0, record_every=1000)  # fmt: skip
     assert run.statuses()[0].name == "COMPLETED"
     final, speeds = run.state[-1], run.rotor_speeds[-1]
-    np.testing.assert_allclose(final[[1, 3, 5, 7, 9, 11]], 0.0, atol=1e-12)  # at rest
+    # After 20 s the transient is down to rounding (after 10 s it was 7e-9 of phi); measured
+    # here: rates 1.3e-14, relative errors 1.4e-15 (phi), 4.1e-15 (theta), 2.2e-16 (speeds),
+    # 3.1e-15 (the balance), and no more than 1.2e-14 after 30 s.
+    np.testing.assert_allclose(final[[1, 3, 5, 7, 9, 11]], 0.0, atol=1e-13)  # at rest
     phi, theta, omega = _balance(HUMMINGBIRD, w)
-    # Measured on this engine: 1.4e-15 and 4.1e-15 (angles), 3.3e-16 (speeds).
-    np.testing.assert_allclose([final[0], final[2]], [phi, theta], rtol=1e-12)
-    np.testing.assert_allclose(speeds, omega, rtol=1e-12)
+    np.testing.assert_allclose([final[0], final[2]], [phi, theta], rtol=1e-13)
+    np.testing.assert_allclose(speeds, omega, rtol=1e-13)
     # The balance in the brief's form, from the run's own numbers: m g tan(tilt) = k_d S |w|.
     b3 = _rotation(final[0], final[2], final[4])[:, 2]
     tilt = math.acos(b3[2])
     p, wind_speed = HUMMINGBIRD, np.linalg.norm(w)
-    assert p.m * p.g * math.tan(tilt) == pytest.approx(p.k_d * speeds.sum() * wind_speed, rel=1e-12)
+    assert p.m * p.g * math.tan(tilt) == pytest.approx(p.k_d * speeds.sum() * wind_speed, rel=1e-13)
     assert tilt > 0.2  # a real lean: 13.3 deg
 
 
