@@ -10,7 +10,6 @@ summed, ``F = -S (k_d (v_a - (b3 . v_a) b3) + k_z (b3 . v_a) b3)`` with ``S = su
 from __future__ import annotations
 
 import dataclasses
-import hashlib
 import math
 
 import numpy as np
@@ -186,19 +185,28 @@ def _record(name: str, wind: Wind | None, **fields: float) -> np.ndarray:
     return np.ascontiguousarray(run.state, dtype="<f8")
 
 
-# SHA-256 of the recorded states of these runs (Geometric, 1 s), made with the plant as it was
-# before it had rotor drag: px4-sih-1kg in wind (its K4..K6 drag), the hummingbird in still air.
+# The final states of these runs (Geometric, 1 s), made with the plant as it was before it had
+# rotor drag: px4-sih-1kg in wind (its K4..K6 drag), the hummingbird in still air.
 BEFORE = {
-    "px4-sih-1kg": "e60f29e477868962ecc02ba05bc1af5099bd6726a959b561484a1c6df853bbd0",
-    "hummingbird": "0f560b387e89cbce1bab6c365fafe0abf0518b78b259ece58c6345953fe08bb9",
-}
+    "px4-sih-1kg": [0.061217659808726434, -0.2275991218045898, -0.1151744658705577,
+                    -0.38044552166470436, 0.180972147922139, -0.913417152601054,
+                    0.050719857606252465, -0.22859880895048412, 0.25541687419716996,
+                    0.6192868203273687, 0.0756303080277423, 0.33191887697211886],
+    "hummingbird": [0.07108542946462812, -0.2732196813558105, 0.039725530707459426,
+                    -0.12344265927101572, 0.0018997739654435042, 0.011548400341388878,
+                    0.1520298715145714, -0.4090375166457197, -0.02437201917010168,
+                    -0.05627717586287847, 0.11883754886168603, -0.001881084156427711],
+}  # fmt: skip
 
 
 @pytest.mark.parametrize("name", sorted(BEFORE))
-def test_without_rotor_drag_the_plant_is_the_one_before_it_bit_for_bit(name: str) -> None:
+def test_without_rotor_drag_the_plant_is_the_one_before_it(name: str) -> None:
     wind = WIND if name == "px4-sih-1kg" else None
     states = _record(name, wind, k_d=0.0, k_z=0.0)
-    assert hashlib.sha256(states.tobytes()).hexdigest() == BEFORE[name]
+    # Bit for bit on the machine that recorded them; the tolerance is another CPU's rounding
+    # (numba compiles for the host: fused multiply-adds where it has them), far below what any
+    # force left in the plant would move them (1 s of flight).
+    np.testing.assert_allclose(states[-1], BEFORE[name], rtol=1e-12, atol=1e-14)
 
 
 def test_wind_reaches_a_body_without_drag_through_its_rotors_only() -> None:
