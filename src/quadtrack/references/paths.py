@@ -16,7 +16,6 @@ from dataclasses import dataclass, field
 from typing import Protocol
 
 import numpy as np
-from scipy import linalg
 
 from quadtrack._validate import finite, non_negative, positive
 from quadtrack.errors import ConfigurationError, ParameterError
@@ -365,6 +364,8 @@ class Waypoints:
         a, b = a * row_scale, b * row_scale
         m = a.shape[0]
         kkt = np.block([[2.0 * cost / np.abs(cost).max(), a.T], [a, np.zeros((m, m))]])
+        from scipy import linalg  # here: a scenario file is checked without SciPy
+
         with warnings.catch_warnings():
             # scipy warns below rcond = eps; the leg-time ratio bound keeps the solution accurate
             # to about 1e-9 of the path's extent there (LEG_RATIO), which the tests check.
