@@ -280,7 +280,9 @@ def test_a_diverged_run_does_not_spoil_the_batch(params: qt.QuadrotorParams) -> 
     codes = r.statuses()
     assert codes[77] is qt.Status.DIVERGED
     assert all(c is qt.Status.COMPLETED for k, c in enumerate(codes) if k != 77)
-    assert r.status_counts() == {"completed": 129, "diverged": 1, "left_envelope": 0, "unstable": 0}
+    assert r.status_counts() == {
+        "completed": 129, "diverged": 1, "left_envelope": 0, "unstable": 0, "crashed": 0,
+    }  # fmt: skip
     assert np.isnan(r.state[77, 1:]).all() and np.isfinite(np.delete(r.state, 77, axis=0)).all()
     alone = qt.simulate(PD(), params=params, initial_state=x0[76], duration=0.5, record_every=50)
     np.testing.assert_allclose(r.state[76], alone.state, atol=1e-12)

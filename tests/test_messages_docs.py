@@ -371,6 +371,10 @@ PYTHON_TRIGGERS.update({
     "wind.gust[N].start must be before the run's end (N s), got N s":
         lambda: qt.simulate(PD(), duration=0.1, wind=Wind(gusts=(Gust(0.2, 0.1, (1, 0, 0)),))),
     "NAME.FIELD must be 3 numbers [x, y, z], got VALUE": lambda: Wind(steady=(1.0, 2.0)),  # type: ignore[arg-type]
+    "ground must be a Ground or None (no ground), got TYPE":
+        lambda: qt.simulate(PD(), duration=0.1, ground=0.0),  # type: ignore[arg-type]
+    "Ground.height must be finite, got VALUE": lambda: qt.Ground(height=float("inf")),
+    "Ground.safe_speed must be >= 0, got VALUE": lambda: qt.Ground(safe_speed=-0.5),
     "wind.dryden: turbulence needs a mean wind or an airspeed: its time scales are L / V; give "
     "wind.steady or wind.dryden.airspeed (> 0)":
         lambda: qt.simulate(PD(), duration=0.1, wind=Wind(dryden=Dryden.low_altitude(5.0, 6.0))),

@@ -15,6 +15,7 @@ from quadtrack._version import __version__
 _EXPORTS = {
     "Disturbance": ("quadtrack.disturbances", "Disturbance"),
     "Event": ("quadtrack.engine.result", "Event"),
+    "Ground": ("quadtrack.ground", "Ground"),
     "MeasurementNoise": ("quadtrack.disturbances", "MeasurementNoise"),
     "QuadrotorParams": ("quadtrack.params", "QuadrotorParams"),
     "Reference": ("quadtrack.references", "Reference"),
@@ -37,6 +38,7 @@ if TYPE_CHECKING:
     from quadtrack.engine.result import Event, SimResult, Status
     from quadtrack.engine.simulate import simulate
     from quadtrack.engine.stepper import Stepper
+    from quadtrack.ground import Ground
     from quadtrack.metrics import step_info, tracking_metrics
     from quadtrack.params import QuadrotorParams
     from quadtrack.references import Reference, Segment, Trajectory
@@ -63,6 +65,7 @@ def __dir__() -> list[str]:
 __all__ = [
     "Disturbance",
     "Event",
+    "Ground",
     "MeasurementNoise",
     "QuadrotorParams",
     "Reference",

@@ -20,6 +20,7 @@ from quadtrack.controllers.base import BoundController, Controller, FunctionCont
 from quadtrack.disturbances import Disturbance, MeasurementNoise
 from quadtrack.engine.tableau import ButcherTableau, scheme
 from quadtrack.errors import ConfigurationError, ParameterError
+from quadtrack.ground import Ground
 from quadtrack.layout import MEMORY_SIZE
 from quadtrack.params import QuadrotorParams
 from quadtrack.references import Reference, Trajectory
@@ -54,6 +55,7 @@ class Job:
     record_every: int
     envelope: float  # [rad]
     runaway: float
+    ground: Ground | None  # None: no ground
     seed: int
     first_run: int
     threads: int
@@ -91,6 +93,7 @@ def check_job(controller: Controller | Callable[..., Any], **kw: Any) -> Job:
     hold = 0 if period is None else _whole_multiple("control_period", period, dt)
     record_every = _count("record_every", kw["record_every"], 1)
     envelope, runaway = _run_limits(kw["envelope_deg"], kw["runaway"])
+    ground = _ground(kw["ground"])
     variant, plant = kw["variant"], kw["plant"]
     dynamics.check_variant(variant)
     plants.check_plant(plant, variant)
@@ -122,7 +125,7 @@ def check_job(controller: Controller | Callable[..., Any], **kw: Any) -> Job:
         noise=kw["noise"],
         plant=plant, variant=variant, tableau=tableau, dt=dt, duration=duration,
         n_steps=n_steps, control_period=period, hold=hold, delays=delays,
-        record_every=record_every, envelope=envelope, runaway=runaway, seed=seed,
+        record_every=record_every, envelope=envelope, runaway=runaway, ground=ground, seed=seed,
         first_run=first_run, threads=threads, block=block, batch=batch,
     )  # fmt: skip
 
@@ -159,6 +162,15 @@ def _run_limits(envelope_deg: object, runaway: object) -> tuple[float, float]:
     if degrees > 90.0:
         raise ParameterError(f"envelope_deg must be <= 90, got {degrees:g}")
     return math.radians(degrees), positive("simulate", "runaway", runaway)
+
+
+def _ground(ground: object) -> Ground | None:
+    """The ground (:mod:`quadtrack.ground`), or None for none."""
+    if ground is not None and not isinstance(ground, Ground):
+        raise ConfigurationError(
+            f"ground must be a Ground or None (no ground), got {type(ground).__name__}"
+        )
+    return ground
 
 
 def _threads_and_streams(threads: object, first_run: object, seed: object) -> tuple[int, int, int]:

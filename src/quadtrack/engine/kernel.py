@@ -40,10 +40,11 @@ Per integration step ``n`` (time ``t_n = n dt``):
    occurrence;
 4. recorded samples are written (the measured state, the plant's own state where it differs,
    command realised by the rotors, rotor speeds, and the memory of a law that has one);
-5. every lane is checked: a non-finite state ends it as diverged, ``|phi|`` or ``|theta|`` at
-   or beyond the envelope bound as left-envelope, any plant state beyond ``runaway`` in
-   magnitude as unstable. A finished lane keeps its last good state and never touches the
-   others.
+5. every lane is checked: a non-finite state ends it as diverged, a state below the ground
+   moving faster than its safe speed as crashed (:mod:`quadtrack.ground`; one below it at a
+   safe speed is put back on it), ``|phi|`` or ``|theta|`` at or beyond the envelope bound
+   as left-envelope, any plant state beyond ``runaway`` in magnitude as unstable. A finished
+   lane keeps its last good state and never touches the others.
 """
 
 from __future__ import annotations
@@ -55,7 +56,15 @@ from typing import Any
 
 import numpy as np
 
-from quadtrack.codes import COMPLETED, DIVERGED, LEFT_ENVELOPE, N_EVENTS, RUNNING, UNSTABLE
+from quadtrack.codes import (
+    COMPLETED,
+    CRASHED,
+    DIVERGED,
+    LEFT_ENVELOPE,
+    N_EVENTS,
+    RUNNING,
+    UNSTABLE,
+)
 from quadtrack.engine.integrators import INTEGRATORS
 from quadtrack.engine.rows import (
     AIR_ROW,
@@ -173,12 +182,15 @@ def _record(plant, memory, w, B, base, rec, recorded):  # type: ignore[no-untype
 @passing
 def _end_failed_lanes(plant, w, B, base, t, stat, t_end, x_end):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
     """End each running lane whose next state is unhealthy (``FLAG_ROW``): diverged (not
-    finite), unstable (ran away) or out of the envelope, at its last good state."""
+    finite), crashed (below the ground too fast), unstable (ran away) or out of the envelope,
+    the first that applies, at its last good state."""
     for j in range(B):
         flag = w[at(FLAG_ROW, j, B)]
         if stat[j] == RUNNING and flag != 0.0:
             if flag != flag:  # NaN: not finite
                 stat[j] = DIVERGED
+            elif flag >= 4.0:
+                stat[j] = CRASHED
             else:
                 stat[j] = UNSTABLE if flag >= 2.0 else LEFT_ENVELOPE
             g = base + j
@@ -201,10 +213,12 @@ def _advance(plant, memory, w, B, stat, width):  # type: ignore[no-untyped-def] 
             for j in range(B):
                 o = at(X_ROW + NP + r, j, B)
                 w[o] = w[at(XN_ROW + NP + r, j, B)] if stat[j] == RUNNING else w[o]
-    # A finished lane's measurement is then ahead of its state, but nothing reads it (its end
-    # state was taken, its later samples are blanked).
+    # A finished lane keeps the measurement of its last good state too: the stepper publishes
+    # it (on the Euler plant, which keeps none, the state is the measurement).
     for j in range(B):
-        plant.keep(w, YM_ROW, j, B, plant.recall(w, XN_ROW, YMN_ROW, j, B))
+        ahead = plant.recall(w, XN_ROW, YMN_ROW, j, B)
+        kept = plant.recall(w, X_ROW, YM_ROW, j, B)
+        plant.keep(w, YM_ROW, j, B, ahead if stat[j] == RUNNING else kept)
 
 
 @passing
@@ -244,7 +258,7 @@ def _simulate(  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
     """Simulate blocks ``[first_block, last_block)`` of ``B`` lanes (module docstring)."""
     (
         x0, m0, coef, gains, ref_stages, dist_terms, dist_trig, dist_lanes, noise,
-        n_steps, dt, hold, stage_times, bound, runaway, every, delays, depth,
+        n_steps, dt, hold, stage_times, bound, runaway, ground, every, delays, depth,
         wind, gusts, turbulence, inv_turbulence_step,
     ) = data  # fmt: skip
     rec_x, rec_u, rec_w, rec_m, rec_p, rec_a = out[:6]
@@ -287,7 +301,7 @@ def _simulate(  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
             # the end; the state it integrates to is never used.
             step_pass(
                 law, plant, integrator, memory, noisy, own_vehicles, disturbed, windy, w, B, ts,
-                refs, gains, shared, dt, bound, runaway,
+                refs, gains, shared, dt, bound, runaway, ground,
             )  # fmt: skip
             if hold == 0 or commanded or last:
                 _note_events(plant, w, B, base, t, stat, seen, event_t, event_x)

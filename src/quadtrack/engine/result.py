@@ -12,6 +12,7 @@ import numpy as np
 
 from quadtrack import codes
 from quadtrack.dynamics import STATE_NAMES
+from quadtrack.ground import Ground, from_metadata
 from quadtrack.params import QuadrotorParams
 
 
@@ -26,11 +27,28 @@ class Status(enum.IntEnum):
     DIVERGED = codes.DIVERGED
     LEFT_ENVELOPE = codes.LEFT_ENVELOPE
     UNSTABLE = codes.UNSTABLE
+    CRASHED = codes.CRASHED
 
-    def describe(self, t_end: float, state: np.ndarray, bound: float, runaway: float) -> str:
-        """One line saying what happened at ``t_end`` and what to try."""
+    def describe(
+        self,
+        t_end: float,
+        state: np.ndarray,
+        bound: float,
+        runaway: float,
+        ground: Ground | None = None,
+    ) -> str:
+        """One line saying what happened at ``t_end`` and what to try (``ground``: the run's,
+        where it had one)."""
         if self is Status.COMPLETED:
             return f"completed at t = {t_end:g} s"
+        if self is Status.CRASHED:
+            speed = math.hypot(state[7], state[9], state[11])
+            limit = "" if ground is None else f" (safe: {ground.safe_speed:g} m/s)"
+            return (
+                f"crashed into the ground after t = {t_end:g} s at {speed:.3g} m/s{limit}; "
+                f"its last state above the ground: {_state_text(state)}; fly higher or "
+                "touch down slower"
+            )
         if self is Status.DIVERGED:
             return (
                 f"diverged after t = {t_end:g} s (the next step was not finite; last finite "
@@ -104,8 +122,9 @@ class SimResult:
 
     Arrays are time-first for a single run, ``(n_samples, ...)``, and run-first for a batch,
     ``(n_runs, n_samples, ...)``. Samples are taken every ``record_every`` integration steps.
-    In a batch, samples after a run ended early (diverged, left the envelope, unstable) are
-    NaN and ``status`` says why; a single run's arrays stop at its last good sample.
+    In a batch, samples after a run ended early (diverged, left the envelope, unstable,
+    crashed) are NaN and ``status`` says why; a single run's arrays stop at its last good
+    sample.
     ``state`` is always the 12 states of eq. (5), as a controller sees them without noise: on
     the rigid-body plant, measured from its quaternion and body rates (``plant_state``).
     ``events`` holds the :class:`Event` bits each run met, ``event_time`` and ``event_state``
@@ -181,7 +200,8 @@ class SimResult:
         status = self.statuses()[run]
         t_end = float(np.atleast_1d(self.t_end)[run])
         state = np.atleast_2d(self.final_state)[run]
-        text = status.describe(t_end, state, self.envelope, self.runaway)
+        ground = from_metadata(self.metadata.get("ground"))
+        text = status.describe(t_end, state, self.envelope, self.runaway, ground)
         met = self.run_events(run)
         if met:
             text += "; events: " + ", ".join(f"{e.label} from t = {t:g} s" for e, t in met)

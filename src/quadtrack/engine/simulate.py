@@ -33,6 +33,9 @@ What the arguments of :func:`simulate` set, at length:
 - **Ends.** A run ends as left-envelope when ``|phi|`` or ``|theta|`` reaches
   ``envelope_deg``, and as unstable when any plant state passes ``runaway`` in magnitude (in
   its SI unit): an unstable loop is reported when it runs away, not when it overflows.
+- **Ground.** None by default (the paper's model has none). With a :class:`Ground`, a run that
+  goes below it faster than its ``safe_speed`` ends as crashed, and one that touches it at a
+  safe speed rests on it (:mod:`quadtrack.ground`).
 """
 
 from __future__ import annotations
@@ -54,6 +57,7 @@ from quadtrack.disturbances import Disturbance, MeasurementNoise, lane_table
 from quadtrack.engine import vectorized
 from quadtrack.engine.job import Job, check_job
 from quadtrack.engine.result import SimResult
+from quadtrack.ground import Ground, limits
 from quadtrack.layout import MEMORY_SIZE
 from quadtrack.params import QuadrotorParams
 from quadtrack.references import Reference, Trajectory
@@ -82,6 +86,7 @@ def simulate(
     record_every: int = 1,
     envelope_deg: float = 90.0,
     runaway: float = 1e4,
+    ground: Ground | None = None,
     gains: object = None,
     threads: int | None = None,
     nominal: QuadrotorParams | None = None,
@@ -114,12 +119,11 @@ def simulate(
         The measurement's delay [control periods] (sampled control only), or one per run.
     disturbance, wind : Disturbance, Wind, or sequences of them (one per run), optional
         Additive accelerations; the air's velocity the drag acts on. Default: none, still air.
-    noise : MeasurementNoise, optional
-        Noise on the measured state.
-    seed, first_run : int
-        Run ``k`` draws its noise and turbulence from ``(seed, first_run + k)``.
-    record_every : int
-        Record one sample every this many steps.
+    noise, ground : MeasurementNoise, Ground, optional
+        Noise on the measured state; the ground to rest on or crash into. Default: none.
+    seed, first_run, record_every : int
+        Run ``k`` draws its noise and turbulence from ``(seed, first_run + k)``; one sample is
+        recorded every ``record_every`` steps.
     envelope_deg, runaway : float
         Where a run ends: ``|phi|`` or ``|theta|`` [deg], in (0, 90]; any plant state [SI].
     gains : array_like, optional
@@ -239,8 +243,8 @@ def _prepare(job: Job) -> _Layout:
         _padded(start.T, 1, pad), _padded(m0, 1, pad), coef,
         tuple(float(g) for g in ctrl.gains), ref_stages, dist_terms, dist_trig,
         _padded(dist_lanes, 1, pad), noise, job.n_steps, job.dt, job.hold, stage_times,
-        job.envelope, job.runaway, job.record_every, _padded(job.delays, 0, pad),
-        int(job.delays.max()) + 1, _padded(wind_rows, 1, pad), n_gusts,
+        job.envelope, job.runaway, limits(job.ground), job.record_every,
+        _padded(job.delays, 0, pad), int(job.delays.max()) + 1, _padded(wind_rows, 1, pad), n_gusts,
         np.ascontiguousarray(_padded(turbulence, 0, pad).transpose(1, 2, 0)), 1.0 / period,
     )  # fmt: skip
     # The loop writes every sample of every lane, so the outputs need no fill: their pages are
@@ -344,6 +348,7 @@ def _wrap(job: Job, layout: _Layout) -> SimResult:
             int(job.delays[0]) if np.all(job.delays == job.delays[0]) else job.delays.tolist()
         ),
         "record_every": job.record_every,
+        "ground": None if job.ground is None else job.ground.as_dict(),
         "seed": job.seed,
         "first_run": job.first_run,
         "compiled": ctrl.compiled,

@@ -17,8 +17,9 @@ Command levels (``command=``), each ``(n_vehicles, 4)`` per call:
   and the Crazyflie firmware expose.
 
 A vehicle ends (its :attr:`~Stepper.status` leaves ``RUNNING``) as a ``simulate`` run does:
-diverged, left the envelope or ran away; it then keeps its last good state and time until
-:meth:`~Stepper.reset`.
+diverged, crashed into the ground (where there is one: ``ground=``), left the envelope or ran
+away; it then keeps its last good state and time until :meth:`~Stepper.reset`. A vehicle that
+touches the ground slowly rests on it (:mod:`quadtrack.ground`).
 """
 
 from __future__ import annotations
@@ -34,9 +35,10 @@ import numpy as np
 from quadtrack import codes, layout, plants
 from quadtrack._validate import positive
 from quadtrack.engine import rows
-from quadtrack.engine.job import _run_limits, _vehicles  # the checks simulate makes
+from quadtrack.engine.job import _ground, _run_limits, _vehicles  # the checks simulate makes
 from quadtrack.engine.tableau import scheme
 from quadtrack.errors import ConfigurationError, ParameterError
+from quadtrack.ground import Ground, limits
 from quadtrack.params import QuadrotorParams
 
 COMMAND_LEVELS = ("inputs", "rotor-speeds", "ctbr")
@@ -95,6 +97,8 @@ class Stepper:
         Eq. (5) states to start from [rad, rad/s, m, m/s]; default at rest at the origin.
     envelope_deg, runaway : float
         Where a vehicle ends: ``|phi|`` or ``|theta|`` [deg], in (0, 90]; any plant state [SI].
+    ground : Ground, optional
+        The ground the vehicles rest on or crash into (:mod:`quadtrack.ground`); default none.
     threads : int, optional
         Threads per call (default ``numba.get_num_threads()``).
     """
@@ -113,6 +117,7 @@ class Stepper:
         initial_state: object = None,
         envelope_deg: float = 90.0,
         runaway: float = 1e4,
+        ground: Ground | None = None,
         threads: int | None = None,
     ) -> None:
         self.n_vehicles = _count("n_vehicles", n_vehicles, 1)
@@ -127,6 +132,7 @@ class Stepper:
         plants.check_motors(plant, vehicles, self.dt, self.integrator)
         self.vehicles = vehicles
         self.envelope, self.runaway = _run_limits(envelope_deg, runaway)
+        self.ground = _ground(ground)
         self.rate_loop = RateLoop() if rate_loop is None else rate_loop
         self.nominal = vehicles[0] if nominal is None else nominal
         from quadtrack.kernels import default_threads
@@ -177,7 +183,9 @@ class Stepper:
             "reset", self.command, plant, integrator, own_vehicles=own, lanes=B
         )
         gains = self.rate_loop.packed(self.nominal)
-        self._control = (0, self.dt, self.envelope, self.runaway, self._width, gains)
+        self._control = (
+            0, self.dt, self.envelope, self.runaway, limits(self.ground), self._width, gains,
+        )  # fmt: skip
         self._pool = ThreadPoolExecutor(self.threads - 1) if self.threads > 1 else None
 
     def _rows(self) -> np.ndarray:

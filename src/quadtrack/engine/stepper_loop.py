@@ -164,7 +164,7 @@ def _step_blocks(  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
     buffers, first_block, last_block, B,
 ):  # fmt: skip
     """Advance blocks ``[first_block, last_block)`` by ``substeps`` steps, commands held."""
-    substeps, dt, bound, runaway, width, gains = control
+    substeps, dt, bound, runaway, ground, width, gains = control
     work, status, seen, steps, event_t, event_x, t_end, x_end, published = buffers
     shared = vehicle_tuple(vehicles[:, 0])
     sensors = (np.zeros(NX * B), 0, np.zeros(B, dtype=np.int64), 0)  # no delay: one slot
@@ -181,7 +181,7 @@ def _step_blocks(  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
                 _command(law, plant, own_vehicles, w, B, base, gains, shared, sensors, dt, books)
             held_step(
                 law, plant, integrator, off, off, own_vehicles, off, off, w, B, ZERO_TIMES,
-                ZERO_REFS, gains, shared, dt, bound, runaway,
+                ZERO_REFS, gains, shared, dt, bound, runaway, ground,
             )  # fmt: skip
             _end_failed_lanes(plant, w, B, base, 0.0, stat, t_end, x_end)
             _advance(plant, off, w, B, stat, width)

@@ -56,15 +56,23 @@ def _command_events(ym, u, c):  # type: ignore[no-untyped-def]  # pragma: no cov
 
 
 @internal
-def _health(y, ym, bound, runaway):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+def _health(y, ym, bound, runaway, ground):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
     """0 for a healthy plant state ``y`` measuring ``ym``; NaN when a value of ``y`` is not
     finite (:func:`~quadtrack.kernels.lanes.probe`), else 1 when the tilt left the envelope
-    plus 2 when a measured state ran away beyond ``runaway``."""
+    plus 2 when a measured state ran away beyond ``runaway`` plus 4 when it is below the
+    ground faster than the safe speed (``ground`` is ``(height, safe_speed)``; the speed is
+    the velocity's length, compared squared)."""
     largest = 0.0
     for i in range(NX):
         largest = max(largest, abs(ym[i]))
     tilt = max(abs(ym[0]), abs(ym[2]))
-    return (1.0 if tilt >= bound else 0.0) + (2.0 if largest > runaway else 0.0) + probe(y)
+    height, safe = ground
+    speed_sq = ym[7] * ym[7] + ym[9] * ym[9] + ym[11] * ym[11]
+    crashed = (ym[6] < height) & (speed_sq > safe * safe)
+    return (
+        (1.0 if tilt >= bound else 0.0) + (2.0 if largest > runaway else 0.0)
+        + (4.0 if crashed else 0.0) + probe(y)
+    )  # fmt: skip
 
 
 @internal
@@ -204,6 +212,19 @@ def _air(w, row, j, B):  # type: ignore[no-untyped-def]  # pragma: no cover - co
 
 
 @passing
+def _settle_on_ground(plant, y, bound, runaway, ground):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+    """A step's end state ``y`` settled onto its manifold, judged (:func:`_health`) and then
+    put back on the ground where it is below it (:mod:`quadtrack.ground`): ``(state, what it
+    measures, health)``. A crash is judged on the state below the ground, before it is put
+    back; with no ground (``height = -inf``) nothing is below it and the state is kept as it
+    is, bit for bit."""
+    y, ym = plant.settle(y)
+    flag = _health(y, ym, bound, runaway, ground)
+    y, ym = plant.rest(y, ym, ground[0])
+    return y, ym, flag
+
+
+@passing
 def continuous_step(  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
     law,
     plant,
@@ -222,9 +243,10 @@ def continuous_step(  # type: ignore[no-untyped-def]  # pragma: no cover - compi
     dt,
     bound,
     runaway,
+    ground,
 ):
     """One step of every lane with the law at every stage; its stage-0 command and events are
-    those at ``t_n``."""
+    those at ``t_n``. A lane below the ground is put back on it (:func:`_settle_on_ground`)."""
     for j in range(B):
         y = plant.state(w, X_ROW, j, B)
         ym = plant.recall(w, X_ROW, YM_ROW, j, B)
@@ -236,7 +258,7 @@ def continuous_step(  # type: ignore[no-untyped-def]  # pragma: no cover - compi
             law, plant, noisy, memory, True, ts, dt, y, ym, m, refs,
             _stage_forces(disturbed, windy, w, j, B), held,
         )  # fmt: skip
-        y_next, ym_next = plant.settle(y_next)
+        y_next, ym_next, flag = _settle_on_ground(plant, y_next, bound, runaway, ground)
         store(w, XN_ROW, j, B, y_next)
         store(w, XN_ROW + NP, j, B, m_next)
         plant.keep(w, YMN_ROW, j, B, ym_next)
@@ -244,7 +266,7 @@ def continuous_step(  # type: ignore[no-untyped-def]  # pragma: no cover - compi
         store(w, HA_ROW, j, B, a)
         ym = axpy(ym, 1.0, nz) if noisy() else ym
         w[at(EV_ROW, j, B)] = _command_events(ym, u, c) | plant.events(y)
-        w[at(FLAG_ROW, j, B)] = _health(y_next, ym_next, bound, runaway)
+        w[at(FLAG_ROW, j, B)] = flag
 
 
 @passing
@@ -266,8 +288,10 @@ def held_step(  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
     dt,
     bound,
     runaway,
+    ground,
 ):
-    """One step of every lane with the held command and memory rate (sampled control)."""
+    """One step of every lane with the held command and memory rate (sampled control); a lane
+    below the ground is put back on it (:func:`_settle_on_ground`)."""
     for j in range(B):
         y = plant.state(w, X_ROW, j, B)
         m = lane12(w, X_ROW + NP, j, B)
@@ -277,12 +301,12 @@ def held_step(  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
             law, plant, noisy, memory, False, ts, dt, y, ZERO_NOISE, m, refs,
             _stage_forces(disturbed, windy, w, j, B), held,
         )  # fmt: skip
-        y_next, ym_next = plant.settle(y_next)
+        y_next, ym_next, flag = _settle_on_ground(plant, y_next, bound, runaway, ground)
         store(w, XN_ROW, j, B, y_next)
         store(w, XN_ROW + NP, j, B, m_next)
         plant.keep(w, YMN_ROW, j, B, ym_next)
         store(w, HA_ROW, j, B, a)  # lagged rotors realise the held command differently each step
-        w[at(FLAG_ROW, j, B)] = _health(y_next, ym_next, bound, runaway)
+        w[at(FLAG_ROW, j, B)] = flag
 
 
 # The two control modes: (command pass at a sample time, step pass).

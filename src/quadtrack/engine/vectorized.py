@@ -86,7 +86,7 @@ def run(controller: VectorizedController, arguments: dict[str, Any]) -> tuple[Jo
     stepper = Stepper(
         job.n_runs, params=job.vehicles, plant=job.plant, integrator=job.tableau.name,
         dt=job.dt, initial_state=job.initial_state, envelope_deg=kw["envelope_deg"],
-        runaway=job.runaway, threads=threads,
+        runaway=job.runaway, ground=job.ground, threads=threads,
     )  # fmt: skip
     try:
         out = _fly(controller, job, stepper)

@@ -2,8 +2,8 @@
 
 A :class:`Plant` tells the loop everything that depends on what is simulated: the state's
 derivative, where a disturbance acts, what a controller measures, how a step's state is kept on
-its manifold, which plant events a state raises, and how a lane's state is loaded from the work
-buffer (which fixes its width). The loop receives one of these tuples and is compiled for it,
+its manifold and put back on the ground, which plant events a state raises, and how a lane's
+state is loaded from the work buffer (which fixes its width). The loop receives one of these tuples and is compiled for it,
 so the Euler plant pays nothing for the rigid body's extra work.
 """
 
@@ -33,6 +33,9 @@ class Plant(NamedTuple):
     # is its measurement.
     keep: object
     recall: object
+    # (state, what it measures, ground height) -> both put back on the ground where they are
+    # below it: z = height, dz = max(dz, 0) (quadtrack.ground); the same values elsewhere.
+    rest: object
 
 
 @internal
@@ -73,6 +76,17 @@ def recall_measured(w, state_row, measured_row, j, B):  # type: ignore[no-untype
     return lane12(w, measured_row, j, B)
 
 
+@internal
+def euler_rest(y, ym, height):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+    """The Euler state ``y`` (eq. 5 order: ``z`` at 6, ``dz`` at 7) on the ground at
+    ``height`` where it is below it; it is also what it measures."""
+    below = y[6] < height
+    z = height if below else y[6]
+    dz = max(y[7], 0.0) if below else y[7]
+    x = (y[0], y[1], y[2], y[3], y[4], y[5], z, dz, y[8], y[9], y[10], y[11])
+    return x, x
+
+
 @inline
 def euler_disturb(f, d):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
     """Disturbance accelerations on the acceleration rows of eq. (5)."""
@@ -85,7 +99,7 @@ def euler_disturb(f, d):  # type: ignore[no-untyped-def]  # pragma: no cover - c
 def _euler(derivative: object) -> Plant:
     return Plant(
         derivative, euler_disturb, same, settled, no_events, lane12, keep_nothing,
-        recall_state,
+        recall_state, euler_rest,
     )  # fmt: skip
 
 
@@ -93,7 +107,7 @@ def _rigid(derivative: object) -> Plant:
     rb = rigid_body
     return Plant(
         derivative, rb.disturb, rb.measure, rb.settle, rb.events, lane18, keep_measured,
-        recall_measured,
+        recall_measured, rb.rest,
     )  # fmt: skip
 
 

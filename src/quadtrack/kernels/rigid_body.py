@@ -232,6 +232,21 @@ def settle(y):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
 
 
 @inline
+def rest(y, ym, height):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+    """The state ``y`` (``z`` at 2, ``vz`` at 5) and its measurement ``ym`` (eq. 5 order:
+    ``z`` at 6, ``dz`` at 7) on the ground at ``height`` where they are below it."""
+    below = y[2] < height
+    z = height if below else y[2]
+    vz = max(y[5], 0.0) if below else y[5]
+    x = (
+        y[0], y[1], z, y[3], y[4], vz, y[6], y[7], y[8],
+        y[9], y[10], y[11], y[12], y[13], y[14], y[15], y[16], y[17],
+    )  # fmt: skip
+    m = (ym[0], ym[1], ym[2], ym[3], ym[4], ym[5], z, vz, ym[8], ym[9], ym[10], ym[11])
+    return x, m
+
+
+@inline
 def events(y):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
     """:data:`~quadtrack.codes.EULER_SINGULAR` where the Euler-angle rates are singular
     (``cos theta`` below the floor), else 0."""
