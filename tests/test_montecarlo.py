@@ -44,6 +44,8 @@ dt = 0.001
 record_every = 10
 controllers = ["lqr"]
 seed = 7
+[ground]
+enabled = false  # it regulates to z = 0 and passes below, as Scenario I does
 [initial]
 phi = -0.3
 x = 0.5
@@ -372,6 +374,8 @@ measurement_delay = 1
 plant = "rigid-body"
 controllers = ["pid"]
 seed = 3
+[ground]
+enabled = false  # it regulates to z = 0: a draw may pass below
 [vehicle]
 preset = "paper"
 tau_m = 0.02

@@ -37,6 +37,7 @@ def test_the_report_opens_with_the_scenarios_and_ends_with_a_glossary_and_captio
     for name in ("I", "II", "III", "IV"):
         assert f"**Scenario {name}**: " in text and f"for {sc[name].duration:g} s." in text
     assert "starts at roll, pitch, yaw = -1, -1, -1 rad and x, y, z = 1, 1, 1 m" in text
+    assert "The ground is off in all four scenarios, as in the paper, whose model has none" in text
     assert all(f"**{c}**" in text for c in ("smc-bs", "lqr", "backstepping", "pid"))
     assert "controllers.md" in text
     terms = {term.lower() for term in reproduce.GLOSSARY}

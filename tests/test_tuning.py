@@ -82,6 +82,8 @@ duration = 1.0
 record_every = 10
 controllers = ["pd"]
 position_control = false
+[ground]
+enabled = false  # it starts below z = 0
 [initial]
 phi = 0.3
 z = -0.5

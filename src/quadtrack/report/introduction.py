@@ -61,6 +61,7 @@ def introduction(
             f"{sc.duration:g} s."
         )
     controllers = [f"**{c}**: {line}." for c, line in CONTROLLER_LINES.items()]
+    ground = ground_sentence(scenarios_)
     return [
         ("h", "What this report is"),
         (
@@ -90,14 +91,36 @@ def introduction(
         ("list", "\n".join(rows)),
         (
             "p",
-            "Each signal's reference is its target (a step at the times given); under "
-            "position control roll and pitch have no reference of their own: the position "
-            "loop sets them. The controllers, each described in "
+            f"{ground} Each signal's reference is its target (a step at the times given); "
+            "under position control roll and pitch have no reference of their own: the "
+            "position loop sets them. The controllers, each described in "
             + _controllers_doc(directory)
             + ":",
         ),
         ("list", "\n".join(controllers)),
     ]
+
+
+def ground_sentence(scenarios_: Mapping[str, Scenario]) -> str:
+    """What the paper's scenarios fly over, from their files' ``[ground]``: none (the paper's
+    model has no ground) or a ground plane (quadtrack.ground)."""
+    names = ("I", "II", "III", "IV")
+    off = [n for n in names if scenarios_[n].ground is None]
+    parts = []
+    if off:
+        which = "all four scenarios" if len(off) == len(names) else "Scenario " + ", ".join(off)
+        parts.append(
+            f"The ground is off in {which}, as in the paper, whose model has none: a run "
+            "may pass below z = 0 and fly on."
+        )
+    for n in names:
+        g = scenarios_[n].ground
+        if g is not None:
+            parts.append(
+                f"Scenario {n} flies over the ground at z = {_fmt(g.height)} m: touching it "
+                f"faster than {_fmt(g.safe_speed)} m/s ends a run as crashed."
+            )
+    return " ".join(parts)
 
 
 GLOSSARY = {

@@ -13,6 +13,7 @@ from quadtrack.controllers import Controller
 from quadtrack.disturbances import Disturbance, MeasurementNoise
 from quadtrack.engine.result import SimResult
 from quadtrack.errors import ParameterError
+from quadtrack.ground import Ground
 from quadtrack.params import QuadrotorParams
 from quadtrack.randomize import DEFAULT_SPREAD, Spread, check_reach
 from quadtrack.references import Reference, Trajectory
@@ -63,6 +64,9 @@ class Scenario:
     measurement_delay: int = 0  # control periods between a measurement and the law using it
     tracking: Tracking = Tracking()
     wind: Wind | None = None  # the air the runs fly in (quadtrack.wind); None: still air
+    # The ground the runs rest on or crash into (quadtrack.ground); None: none. A scenario
+    # file has one unless its [ground] table says enabled = false.
+    ground: Ground | None = None
     spread: Spread = DEFAULT_SPREAD  # what a Monte Carlo campaign randomises
     mc_runs: int = 1000  # default campaign size
     mc_chunk: int = 500  # runs per chunk (one task, one file)
@@ -129,9 +133,10 @@ class Scenario:
 
     def timing(self) -> dict[str, Any]:
         """The ``simulate`` arguments every run of this scenario shares: how it is integrated
-        and recorded, on which plant, in which air."""
+        and recorded, on which plant, in which air, over which ground."""
         return {
             "wind": self.wind,
+            "ground": self.ground,
             "duration": self.duration,
             "dt": self.dt,
             "integrator": self.integrator,

@@ -19,6 +19,7 @@ from quadtrack._validate import whole_multiple
 from quadtrack.codes import MAX_OUTPUT_BYTES
 from quadtrack.engine.tableau import SCHEMES
 from quadtrack.errors import QuadtrackError, ScenarioError
+from quadtrack.ground import Ground
 from quadtrack.randomize import DEFAULT_SPREAD
 from quadtrack.references import Reference, Trajectory
 from quadtrack.scenarios import tables
@@ -48,6 +49,7 @@ TOP_KEYS = (
     "tracking",
     "disturbance",
     "wind",
+    "ground",
     "noise",
     "cases",
     "gains",
@@ -83,12 +85,14 @@ def parse(data: dict[str, Any], source: str) -> Scenario:
         )
     params, vehicle_origin = tables.parse_vehicle(r, r.table(data, "vehicle", ""))
     wind = tables.parse_wind(r, r.table(data, "wind", ""), duration)
+    ground = _ground(r, r.table(data, "ground", ""))
     scenario = Scenario(
         name=names,
         title=r.text(data, "title", "", default=names),
         params=params,
         vehicle_origin=vehicle_origin,
         wind=wind,
+        ground=ground,
         initial_state=x0,
         reference=reference,
         duration=duration,
@@ -146,6 +150,16 @@ def _time_grid(r: _Reader, data: dict[str, Any]) -> tuple[float, float, float | 
                 f"must be at most {samples} (the control periods of the run), got {delay}",
             )
     return duration, dt, control_period, delay
+
+
+def _ground(r: _Reader, table: dict[str, Any]) -> Ground | None:
+    """``[ground]``: the ground plane (:mod:`quadtrack.ground`), on unless ``enabled = false``;
+    no table: the ground at ``z = 0`` with the default safe speed."""
+    r.keys(table, ("enabled", "height", "safe_speed"), "ground.")
+    enabled = r.flag(table, "enabled", "ground.", default=True)
+    height = r.number(table, "height", "ground.", default=Ground.height)
+    safe_speed = r.number(table, "safe_speed", "ground.", default=Ground.safe_speed, minimum=0.0)
+    return Ground(height, safe_speed) if enabled else None
 
 
 def _record_every(r: _Reader, data: dict[str, Any], duration: float, dt: float) -> int:
