@@ -106,7 +106,7 @@ class QuadrotorVectorEnv(VectorEnv):  # type: ignore[misc]
         self.stepper = Stepper(
             num_envs, params=self.params, plant=plant, integrator=integrator, dt=dt,
             command="ctbr", rate_loop=rate_loop, envelope_deg=self.task.envelope_deg,
-            runaway=RUNAWAY, threads=threads,
+            runaway=RUNAWAY, ground=self.task.ground, threads=threads,
         )  # fmt: skip
         self.num_envs = self.stepper.n_vehicles
         self.scale = ActionScale() if action_scale is None else action_scale
@@ -193,7 +193,7 @@ class QuadrotorVectorEnv(VectorEnv):  # type: ignore[misc]
         self._episode_steps += 1
         status = self.stepper.status
         far = distance > self.task.max_distance
-        terminated = (status != codes.RUNNING) | (x[:, 6] <= 0.0) | far | nan
+        terminated = (status != codes.RUNNING) | far | nan  # crashed into the ground as well
         truncated = (self._episode_steps >= self.max_steps) & ~terminated
         info: dict[str, Any] = {"status": status, "_status": np.ones(self.num_envs, bool),
                                 "events": self.stepper.events,

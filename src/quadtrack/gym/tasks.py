@@ -8,9 +8,11 @@ in radians. The reward of a step (100 Hz by default) is, term by term (:class:`R
 with ``p`` the position [m], ``v`` the velocity [m/s], ``omega`` the body rates [rad/s] and
 ``a`` the normalised action, ``a_hover = (0, 0, 0, 0)`` the action that holds the vehicle up
 (zero thrust offset, zero rates). An episode ends *terminated* when the vehicle hits the
-ground (``z <= 0``), flies further than ``max_distance`` from the target, tilts to the
-envelope or diverges (the stepper's statuses), or is sent a NaN action; *truncated* at
-``duration``.
+ground, tilts to the envelope or diverges (the stepper's statuses: crashed, left the
+envelope, diverged or unstable), flies further than ``max_distance`` from the target, or is
+sent a NaN action; *truncated* at ``duration``. A task's ground (:mod:`quadtrack.ground`) is
+at ``z = 0`` with a safe speed of 0 by default: every touch is a crash, since the tasks fly
+in the air and a policy that could sit on the ground would earn the alive reward there.
 """
 
 from __future__ import annotations
@@ -23,6 +25,7 @@ import numpy as np
 
 from quadtrack._validate import positive
 from quadtrack.errors import ConfigurationError
+from quadtrack.ground import Ground
 
 
 @dataclass(frozen=True)
@@ -55,6 +58,10 @@ class ActionScale:
             object.__setattr__(self, name, positive("ActionScale", name, getattr(self, name)))
 
 
+# The tasks' ground: the plane z = 0, where any touch ends the episode (module docstring).
+ANY_TOUCH_CRASHES = Ground(height=0.0, safe_speed=0.0)
+
+
 @dataclass(frozen=True)
 class Task:
     """Starts, target and limits of an environment.
@@ -73,6 +80,7 @@ class Task:
     duration: float = 5.0  # episode length [s]
     max_distance: float = 3.0  # from the target [m]
     envelope_deg: float = 80.0  # |roll| or |pitch| that ends an episode [deg]
+    ground: Ground = ANY_TOUCH_CRASHES  # the ground the vehicle crashes into
     reward: Reward = field(default_factory=Reward)
     # A path to follow (quadtrack.Trajectory), else None: the target is held. With a path the
     # target moves along it, the observation is relative to it and carries its acceleration.
