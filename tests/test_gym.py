@@ -131,6 +131,20 @@ def test_leaving_the_envelope_terminates_with_the_stepper_status() -> None:
     assert info["status"][0] == codes.LEFT_ENVELOPE
 
 
+def test_hitting_the_ground_terminates_as_a_crash() -> None:
+    # No thrust (action -1) from about 1 m: a fall of about 0.45 s; hovering (action 0) at
+    # about 1 m, the other environment flies on.
+    env = QuadrotorVectorEnv(2)
+    env.reset(seed=0)
+    drop = np.array([[-1.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0]], np.float32)
+    for step in range(100):
+        _, _, terminated, _, info = env.step(drop)
+        if terminated[0]:
+            break
+    assert terminated.tolist() == [True, False] and 30 <= step <= 80
+    assert info["status"].tolist() == [codes.CRASHED, codes.RUNNING]
+
+
 def _tracking_error(feedforward: bool) -> float:
     """Largest position error from 5 s on of the policy along the figure-8 path."""
     env = gym.make_vec("quadtrack/Track-v0", num_envs=16, vectorization_mode="vector_entry_point")
