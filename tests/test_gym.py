@@ -137,11 +137,13 @@ def test_hitting_the_ground_terminates_as_a_crash() -> None:
     env = QuadrotorVectorEnv(2)
     env.reset(seed=0)
     drop = np.array([[-1.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0]], np.float32)
-    for step in range(100):
+    steps = 0
+    while steps < 100:
         _, _, terminated, _, info = env.step(drop)
+        steps += 1
         if terminated[0]:
             break
-    assert terminated.tolist() == [True, False] and 30 <= step <= 80
+    assert terminated.tolist() == [True, False] and 30 <= steps <= 80
     assert info["status"].tolist() == [codes.CRASHED, codes.RUNNING]
 
 
