@@ -12,11 +12,13 @@ import pyarrow as pa
 import pytest
 
 import quadtrack as qt
+from conftest import zero_law
 from quadtrack import codes, montecarlo, scenarios
 from quadtrack.errors import ParameterError, ScenarioError
 from quadtrack.ground import Ground
 from quadtrack.montecarlo_summary import summarize
 from quadtrack.report.introduction import ground_sentence
+from quadtrack.report.mismatch import STATUS_WORDS
 
 DT = 1e-3
 # No drag: the fall is g alone, so its time and speed have closed forms.
@@ -52,6 +54,22 @@ def test_a_free_fall_crashes_at_its_analytic_time_and_speed(plant: str) -> None:
     assert s.state[0, 6] > 0.0
     assert v_touch - g * DT <= -s.state[0, 7] <= v_touch
     np.testing.assert_allclose(-s.state[0, 7], g * s.time[0], rtol=1e-12)  # no drag: v = g t
+
+
+@pytest.mark.parametrize("control_period", [None, 0.01])
+def test_simulate_ends_a_free_fall_as_a_crash_at_its_analytic_time(
+    control_period: float | None,
+) -> None:
+    # The same drop through simulate's own loop, with the zero-input law, continuous and
+    # sampled: its end at the last state above the ground, within one step of sqrt(2 h / g).
+    h, g = 2.0, FRICTIONLESS.g
+    r = qt.simulate(zero_law, params=FRICTIONLESS, initial_state=_at(h), duration=1.0,
+                    control_period=control_period, ground=Ground())  # fmt: skip
+    assert r.statuses() == [qt.Status.CRASHED]
+    assert math.sqrt(2.0 * h / g) - DT <= r.t_end <= math.sqrt(2.0 * h / g)
+    assert r.t[-1] == r.t_end and r.state[-1, 6] == r.final_state[6] > 0.0
+    speed = math.sqrt(2.0 * g * h)
+    assert f"at {-r.final_state[7]:.3g} m/s" in r.message() and speed - g * DT < -r.final_state[7]
 
 
 @pytest.mark.parametrize("plant", ["euler", "rigid-body"])
@@ -99,6 +117,7 @@ def test_scenario_i_lqr_crashes_with_a_ground_and_says_when_and_how_fast() -> No
     )
     assert 0.5 < speed < 1.0 and 0.0 < r.final_state[6] < 2.0 * speed * DT
     assert r.metadata["ground"] == {"height": 0.0, "safe_speed": 0.5}
+    assert set(STATUS_WORDS) == set(qt.Status)  # every status has its words in the report
 
 
 # Scenario I's LQR run at its deepest recorded point (t = 1.68 s), 1.6 mm below z = 0, as the
@@ -198,4 +217,14 @@ def test_the_report_says_what_the_papers_scenarios_fly_over() -> None:
         "The ground is off in Scenario I, III, IV, as in the paper, whose model has none: a run "
         "may pass below z = 0 and fly on. Scenario II flies over the ground at z = 0.5 m: "
         "touching it faster than 0.25 m/s ends a run as crashed."
+    )
+
+
+def test_quadtrack_run_says_what_the_runs_fly_over(capsys: pytest.CaptureFixture[str]) -> None:
+    from quadtrack.cli import main
+
+    assert main(["run", "I", "--controllers", "smc-bs"]) == 0
+    assert "no ground (the file turns it off)" in capsys.readouterr().out.splitlines()
+    assert Ground(-1.0, 0.25).describe() == (
+        "ground at z = -1 m; a touch faster than 0.25 m/s is a crash"
     )

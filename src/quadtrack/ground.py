@@ -47,7 +47,10 @@ class Ground:
 
     def describe(self) -> str:
         """One line: where the ground is and how fast it may be touched."""
-        return f"ground at z = {self.height:g} m, touched safely at up to {self.safe_speed:g} m/s"
+        return (
+            f"ground at z = {self.height:g} m; a touch faster than {self.safe_speed:g} m/s is a "
+            "crash"
+        )
 
     def as_dict(self) -> dict[str, float]:
         """The ground as a result's metadata records it."""

@@ -74,6 +74,7 @@ def handle(args: argparse.Namespace) -> int:
         print(json.dumps(report, indent=2, allow_nan=False))
         return 0
     print(scenario.vehicle_origin)
+    print(scenario.ground.describe() if scenario.ground else "no ground (the file turns it off)")
     for key, entry in report.items():
         print(f"{key}: {entry['status']}")
         if "tracking" in entry:
