@@ -89,7 +89,7 @@ def run(
     stepper = Stepper(
         job.n_runs, params=job.vehicles, plant=job.plant, integrator=job.tableau.name,
         dt=job.dt, initial_state=job.initial_state, envelope_deg=kw["envelope_deg"],
-        runaway=job.runaway, threads=threads,
+        runaway=job.runaway, ground=job.ground, threads=threads,
     )  # fmt: skip
     seconds: list[float] = []
     try:
@@ -180,7 +180,8 @@ class _Sensor:
             self.ring[:] = measured
         else:
             self.ring[index % self.ring.shape[0]] = measured
-        return self.ring[(index - self.delays) % self.ring.shape[0], self.runs]
+        delayed: np.ndarray = self.ring[(index - self.delays) % self.ring.shape[0], self.runs]
+        return delayed
 
 
 def metadata(controller: VectorizedController, seconds: np.ndarray) -> dict[str, Any]:
