@@ -28,8 +28,11 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
+import numpy.typing as npt
+from numpy.random.bit_generator import ISeedSequence
 
 from quadtrack._validate import finite, non_negative, positive
 from quadtrack.errors import ParameterError
@@ -142,28 +145,129 @@ class Dryden:
         """Turbulence of each run in ``runs`` at ``0, sample_period, ...`` past ``duration``,
         earth frame: shape ``(len(runs), n, 3)`` [m/s].
 
-        Every sample of run ``k`` comes from the stream ``(seed, k)`` alone, and the recursion
-        is evaluated elementwise over runs, so a run's samples do not depend on the others.
+        Every sample of run ``k`` comes from the stream ``(seed, k)`` alone
+        (:func:`standard_normals`), and each run's recursion reads its own draws only, so a
+        run's samples do not depend on the others.
         """
+        from quadtrack.kernels.turbulence import dryden_rows
+
         speed = self.speed(mean_wind)
         n = math.ceil(duration / self.sample_period) + 2
-        draws = [
-            np.random.default_rng(
-                np.random.SeedSequence(seed, spawn_key=(run, TURBULENCE_STREAM))
-            ).standard_normal((n, 5))
-            for run in runs
-        ]
-        # Time-major, (5, n, runs): each step of the recursions reads one contiguous row.
-        normals = np.ascontiguousarray(np.stack(draws).transpose(2, 1, 0))
+        draws = standard_normals(seed, runs, TURBULENCE_STREAM, (n, 5))
         h = self.sample_period
-        along = _first_order(self.sigma[0], self.scale[0] / speed, h, normals[0])
-        cross = _second_order(self.sigma[1], self.scale[1] / speed, h, normals[1:3])
-        up = _second_order(self.sigma[2], self.scale[2] / speed, h, normals[3:5])
         e_u, e_v = _wind_axes(mean_wind)
-        out = np.empty((len(draws), n, 3))
-        for k in range(3):
-            out[:, :, k] = (along.T * e_u[k] + cross.T * e_v[k]) if k < 2 else up.T
+        out = np.empty((len(runs), n, 3))
+        dryden_rows(
+            draws,
+            _first_order(self.sigma[0], self.scale[0] / speed, h),
+            _second_order(self.sigma[1], self.scale[1] / speed, h),
+            _second_order(self.sigma[2], self.scale[2] / speed, h),
+            np.array([e_u[0], e_u[1], e_v[0], e_v[1]]),
+            out,
+        )
         return out
+
+
+# O'Neill's seed_seq hash as numpy.random.SeedSequence applies it to 32-bit words (its pool of 4
+# words, then the state it gives a bit generator): multipliers and starting constants.
+_INIT_A, _MULT_A, _INIT_B, _MULT_B = 0x43B0D7E5, 0x931E8875, 0x8B51F9DD, 0x58F38DED
+_MIX_L, _MIX_R = 0xCA01F9DD, 0x4973F715
+_POOL = 4
+_WORD = 0xFFFFFFFF
+
+
+def _words(value: int) -> list[int]:
+    """A non-negative integer's 32-bit words, least significant first (0 is one word)."""
+    words = [value & _WORD]
+    while value > _WORD:
+        value >>= 32
+        words.append(value & _WORD)
+    return words
+
+
+class _Hash:
+    """The seed_seq hash over a column of pools, one per key; its constant advances with
+    every word hashed, whatever the words, so one scalar serves all columns."""
+
+    def __init__(self, start: int, multiplier: int) -> None:
+        self.const, self.multiplier = start, multiplier
+
+    def __call__(self, value: npt.NDArray[np.uint32]) -> npt.NDArray[np.uint32]:
+        value = value ^ np.uint32(self.const)
+        self.const = self.const * self.multiplier & _WORD
+        value = value * np.uint32(self.const)
+        return value ^ (value >> np.uint32(16))
+
+
+def _mix(x: npt.NDArray[np.uint32], y: npt.NDArray[np.uint32]) -> npt.NDArray[np.uint32]:
+    """seed_seq's mix of a pool word ``x`` with a hashed word ``y``."""
+    out: npt.NDArray[np.uint32] = x * np.uint32(_MIX_L) - y * np.uint32(_MIX_R)
+    return out ^ (out >> np.uint32(16))
+
+
+def _pcg64_words(seed: int, keys: np.ndarray) -> np.ndarray:
+    """``SeedSequence(seed, spawn_key=key).generate_state(4, uint64)`` for each row of
+    ``keys`` (32-bit words of one length), ``(n_keys, 4)``."""
+    entropy = _words(seed)
+    entropy += [0] * (_POOL - len(entropy))  # a spawn key's words start past the pool
+    columns = [np.full(keys.shape[0], w, dtype=np.uint32) for w in entropy]
+    columns += list(keys.T.astype(np.uint32))
+    hashed = _Hash(_INIT_A, _MULT_A)
+    pool = [hashed(columns[i]) for i in range(_POOL)]
+    for src in range(_POOL):
+        for dst in range(_POOL):
+            if src != dst:
+                pool[dst] = _mix(pool[dst], hashed(pool[src]))
+    for word in columns[_POOL:]:
+        for dst in range(_POOL):
+            pool[dst] = _mix(pool[dst], hashed(word))
+    out = _Hash(_INIT_B, _MULT_B)
+    state = np.stack([out(pool[i % _POOL]) for i in range(8)], axis=1)
+    return state.astype("<u4").view("<u8").astype(np.uint64)
+
+
+class _Stated(ISeedSequence):
+    """A seed sequence whose PCG64 state was computed beforehand (:func:`_pcg64_words`).
+
+    A bit generator takes any :class:`~numpy.random.bit_generator.ISeedSequence` as its seed
+    and asks it for its state words only; NumPy's stubs name SeedSequence alone.
+    """
+
+    def __init__(self, words: np.ndarray) -> None:
+        self._words = words
+
+    def generate_state(self, n_words: int, dtype: Any = np.uint32) -> np.ndarray:
+        if n_words != 4 or dtype is not np.uint64:
+            raise NotImplementedError("only PCG64's state (4 uint64 words) was computed")
+        return self._words
+
+
+def standard_normals(
+    seed: int, runs: Sequence[int], suffix: int, shape: tuple[int, ...]
+) -> np.ndarray:
+    """``np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(run, suffix)))
+    .standard_normal(shape)`` for each run, stacked: ``(len(runs), *shape)``.
+
+    The same numbers, for less: a SeedSequence and a PCG64 seeded from it cost some 30 µs
+    per run in the interpreter (0.13 s for 4096 runs), where the seeds' hash over a column of
+    runs is some 200 array operations. Each run's generator is dropped once it has drawn, so
+    that a batch leaves no objects for the garbage collector to walk.
+    """
+    by_length: dict[int, list[int]] = {}  # runs of as many 32-bit words hash together
+    for k, run in enumerate(runs):
+        by_length.setdefault(len(_words(run)), []).append(k)
+    tail = _words(suffix)
+    states = np.empty((len(runs), 4), dtype=np.uint64)
+    for length, members in by_length.items():
+        values = np.array([runs[k] for k in members], dtype=object)
+        words = [values >> 32 * i & _WORD for i in range(length)]
+        words += [np.full(len(members), w) for w in tail]
+        states[members] = _pcg64_words(seed, np.stack(words, axis=1).astype(np.uint32))
+    out = np.empty((len(runs), *shape))
+    for k, state in enumerate(states):
+        bits = np.random.PCG64(_Stated(state))  # type: ignore[arg-type]
+        np.random.Generator(bits).standard_normal(out=out[k])  # as standard_normal(shape)
+    return out
 
 
 def _wind_axes(mean_wind: Sequence[float]) -> tuple[np.ndarray, np.ndarray]:
@@ -174,28 +278,30 @@ def _wind_axes(mean_wind: Sequence[float]) -> tuple[np.ndarray, np.ndarray]:
     return e_u, np.array([-e_u[1], e_u[0], 0.0])
 
 
-def _first_order(sigma: float, tau: float, h: float, normals: np.ndarray) -> np.ndarray:
+def _first_order(sigma: float, tau: float, h: float) -> np.ndarray:
     """A stationary first-order Gauss-Markov process ``R(t) = sigma^2 exp(-t / tau)`` at steps
-    ``h``, one column per run (``normals`` is ``(steps, runs)``):
-    ``x' = a x + sigma sqrt(1 - a^2) n``, ``a = exp(-h / tau)``."""
+    ``h``: ``x' = a x + sigma sqrt(1 - a^2) n``, ``a = exp(-h / tau)``, started at
+    ``sigma n``. Returns ``(sigma, a, sigma sqrt(1 - a^2))`` for
+    :func:`quadtrack.kernels.turbulence.dryden_rows`."""
     a = math.exp(-h / tau)
-    gain = sigma * math.sqrt(1.0 - a * a)
-    out = np.empty(normals.shape)
-    out[0] = sigma * normals[0]
-    for k in range(1, normals.shape[0]):
-        out[k] = a * out[k - 1] + gain * normals[k]
-    return out
+    return np.array([sigma, a, sigma * math.sqrt(1.0 - a * a)])
 
 
-def _second_order(sigma: float, tau: float, h: float, normals: np.ndarray) -> np.ndarray:
+def _second_order(sigma: float, tau: float, h: float) -> np.ndarray:
     """A stationary process with ``R(t) = sigma^2 (1 - t / (2 tau)) exp(-t / tau)`` at steps
-    ``h``, one column per run (``normals`` is ``(2, steps, runs)``).
+    ``h``, as :func:`quadtrack.kernels.turbulence.dryden_rows` steps it.
 
     The Dryden filter ``(1 + sqrt(3) tau s) / (1 + tau s)^2`` on white noise: states ``x1``,
     ``x2 = x1'`` with ``x2' = -x1 / tau^2 - 2 x2 / tau + w``, output
     ``c (x1 + sqrt(3) tau x2)``. Exact steps: ``x' = Phi x + L n`` with
-    ``Phi = expm(A h)``, ``L L^T = P - Phi P Phi^T`` and ``P`` the stationary covariance;
-    ``c`` makes the output's variance ``sigma^2``.
+    ``Phi = expm(A h)``, ``L L^T = P - Phi P Phi^T`` and ``P`` the stationary covariance,
+    from which the first state is drawn (``x = S n``, ``S S^T = P``); ``c`` makes the
+    output's variance ``sigma^2``.
+
+    Returns
+    -------
+    ndarray, shape (12,)
+        ``S`` (lower: ``S00, S10, S11``), ``Phi`` row by row, ``L`` (lower), ``c``.
     """
     from scipy.linalg import cholesky, expm, solve_continuous_lyapunov
 
@@ -206,18 +312,8 @@ def _second_order(sigma: float, tau: float, h: float, normals: np.ndarray) -> np
     phi = expm(a * h)
     start = cholesky(p, lower=True)
     step = cholesky(p - phi @ p @ phi.T, lower=True)
-    x1 = start[0, 0] * normals[0, 0]
-    x2 = start[1, 0] * normals[0, 0] + start[1, 1] * normals[1, 0]
-    out = np.empty(normals.shape[1:])
-    out[0] = c[0] * x1 + c[1] * x2
-    for k in range(1, normals.shape[1]):
-        n1, n2 = normals[0, k], normals[1, k]
-        x1, x2 = (
-            phi[0, 0] * x1 + phi[0, 1] * x2 + step[0, 0] * n1,
-            phi[1, 0] * x1 + phi[1, 1] * x2 + step[1, 0] * n1 + step[1, 1] * n2,
-        )
-        out[k] = c[0] * x1 + c[1] * x2
-    return out
+    lower = ([0, 1, 1], [0, 0, 1])
+    return np.concatenate([start[lower], phi.ravel(), step[lower], c])
 
 
 @dataclass(frozen=True)
@@ -264,10 +360,20 @@ def turbulence_table(
 ) -> tuple[np.ndarray, float]:
     """Each run's turbulence samples ``(n_runs, n, 3)`` and their period [s]; ``n = 0`` where
     no run has turbulence. Run ``k`` draws from ``(seed, first_run + k)``."""
-    turbulent = [w.dryden for w in winds if w.dryden is not None and any(w.dryden.sigma)]
-    if not turbulent:
+    # Runs with the same turbulence and mean wind are drawn together (one set of filter
+    # coefficients; each run's samples are its own either way). A batch often repeats one Wind:
+    # runs are sorted by object first, so that each is hashed once.
+    by_object: dict[int, list[int]] = {}
+    for k, wind in enumerate(winds):
+        by_object.setdefault(id(wind), []).append(k)
+    groups: dict[tuple[Dryden, tuple[float, float, float]], list[int]] = {}
+    for members in by_object.values():
+        wind = winds[members[0]]
+        if wind.dryden is not None and any(wind.dryden.sigma):
+            groups.setdefault((wind.dryden, wind.steady), []).extend(members)
+    if not groups:
         return np.zeros((len(winds), 0, 3)), 1.0
-    periods = {d.sample_period for d in turbulent}
+    periods = {dryden.sample_period for dryden, _ in groups}
     if len(periods) > 1:
         raise ParameterError(
             "wind.dryden.sample_period must be the same for every run of a batch, got "
@@ -276,12 +382,6 @@ def turbulence_table(
     period = periods.pop()
     n = math.ceil(duration / period) + 2
     table = np.zeros((len(winds), n, 3))
-    # Runs with the same turbulence and mean wind are drawn together (the recursion runs over
-    # them elementwise, so each run's samples are its own either way).
-    groups: dict[tuple[Dryden, tuple[float, float, float]], list[int]] = {}
-    for k, wind in enumerate(winds):
-        if wind.dryden is not None and any(wind.dryden.sigma):
-            groups.setdefault((wind.dryden, wind.steady), []).append(k)
     for (dryden, steady), members in groups.items():
         runs = [first_run + k for k in members]
         table[members] = dryden.samples(duration, steady, seed, runs)[:, :n]

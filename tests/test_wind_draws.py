@@ -1,0 +1,73 @@
+"""Turbulence's draws: NumPy's per-run streams, hashed for a batch at once, and the compiled
+recursion against the Dryden filters stepped in NumPy."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from scipy.linalg import cholesky, expm, solve_continuous_lyapunov
+
+from quadtrack.wind import TURBULENCE_STREAM, Dryden, standard_normals
+
+# Seeds and runs on each side of the 32-bit words' boundaries: a value's word count changes
+# what is hashed.
+WORDS = (0, 1, 7, 2**32 - 1, 2**32, 2**40 + 9, 2**64 + 5, 2**130 + 3)
+
+
+@pytest.mark.parametrize("seed", WORDS)
+def test_the_draws_are_numpys_seed_sequence_streams(seed: int) -> None:
+    runs = [*WORDS, 4, 1000]
+    for suffix in (0, TURBULENCE_STREAM, 2**33 + 1):
+        for run, got in zip(runs, standard_normals(seed, runs, suffix, (9, 5)), strict=True):
+            rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(run, suffix)))
+            np.testing.assert_array_equal(got, rng.standard_normal((9, 5)))
+
+
+def _first_order(sigma: float, tau: float, h: float, normals: np.ndarray) -> np.ndarray:
+    # x' = a x + sigma sqrt(1 - a^2) n, a = exp(-h / tau), from x = sigma n: over all runs
+    # (columns) at once.
+    a = math.exp(-h / tau)
+    out = np.empty(normals.shape)
+    out[0] = sigma * normals[0]
+    for k in range(1, normals.shape[0]):
+        out[k] = a * out[k - 1] + sigma * math.sqrt(1.0 - a * a) * normals[k]
+    return out
+
+
+def _second_order(sigma: float, tau: float, h: float, normals: np.ndarray) -> np.ndarray:
+    # The filter (1 + sqrt(3) tau s) / (1 + tau s)^2 in states (x1, x1'), stepped exactly:
+    # x' = Phi x + L n, Phi = expm(A h), L L^T = P - Phi P Phi^T, from x = chol(P) n.
+    a = np.array([[0.0, 1.0], [-1.0 / tau**2, -2.0 / tau]])
+    p = solve_continuous_lyapunov(a, -np.array([[0.0, 0.0], [0.0, 1.0]]))
+    row = np.array([1.0, math.sqrt(3.0) * tau])
+    c = sigma / math.sqrt(float(row @ p @ row)) * row
+    phi = expm(a * h)
+    step = cholesky(p - phi @ p @ phi.T, lower=True)
+    x = cholesky(p, lower=True) @ normals[:, 0]
+    out = np.empty(normals.shape[1:])
+    out[0] = c @ x
+    for k in range(1, normals.shape[1]):
+        x = phi @ x + step @ normals[:, k]
+        out[k] = c @ x
+    return out
+
+
+def test_the_compiled_recursion_is_the_dryden_filters_stepped_in_numpy() -> None:
+    dryden = Dryden(sigma=(1.3, 0.9, 0.6), scale=(40.0, 25.0, 8.0), sample_period=0.05)
+    steady, seed, runs = (3.0, -4.0, 0.0), 11, [0, 5, 2**32 + 1]
+    speed, h, n = 5.0, 0.05, math.ceil(3.0 / 0.05) + 2
+    samples = dryden.samples(3.0, steady, seed, runs)
+    e_u = np.array([0.6, -0.8])
+    e_v = np.array([0.8, 0.6])  # left of the wind, horizontal
+    for run, got in zip(runs, samples, strict=True):
+        draws = np.random.default_rng(
+            np.random.SeedSequence(seed, spawn_key=(run, TURBULENCE_STREAM))
+        ).standard_normal((n, 5))
+        u = _first_order(1.3, 40.0 / speed, h, draws[:, 0])
+        v = _second_order(0.9, 25.0 / speed, h, draws[:, 1:3].T)
+        w = _second_order(0.6, 8.0 / speed, h, draws[:, 3:5].T)
+        expected = np.column_stack([np.outer(u, e_u) + np.outer(v, e_v), w])
+        np.testing.assert_allclose(got, expected, rtol=0, atol=1e-12)
+        assert np.abs(expected).max() > 0.5  # the comparison sees real turbulence
