@@ -25,6 +25,7 @@ from its stationary distribution.
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -159,9 +160,9 @@ class Dryden:
         out = np.empty((len(runs), n, 3))
         dryden_rows(
             draws,
-            _first_order(self.sigma[0], self.scale[0] / speed, h),
-            _second_order(self.sigma[1], self.scale[1] / speed, h),
-            _second_order(self.sigma[2], self.scale[2] / speed, h),
+            np.array(_first_order(self.sigma[0], self.scale[0] / speed, h)),
+            np.array(_second_order(self.sigma[1], self.scale[1] / speed, h)),
+            np.array(_second_order(self.sigma[2], self.scale[2] / speed, h)),
             np.array([e_u[0], e_u[1], e_v[0], e_v[1]]),
             out,
         )
@@ -278,16 +279,19 @@ def _wind_axes(mean_wind: Sequence[float]) -> tuple[np.ndarray, np.ndarray]:
     return e_u, np.array([-e_u[1], e_u[0], 0.0])
 
 
-def _first_order(sigma: float, tau: float, h: float) -> np.ndarray:
+def _first_order(sigma: float, tau: float, h: float) -> tuple[float, float, float]:
     """A stationary first-order Gauss-Markov process ``R(t) = sigma^2 exp(-t / tau)`` at steps
     ``h``: ``x' = a x + sigma sqrt(1 - a^2) n``, ``a = exp(-h / tau)``, started at
     ``sigma n``. Returns ``(sigma, a, sigma sqrt(1 - a^2))`` for
     :func:`quadtrack.kernels.turbulence.dryden_rows`."""
     a = math.exp(-h / tau)
-    return np.array([sigma, a, sigma * math.sqrt(1.0 - a * a)])
+    return sigma, a, sigma * math.sqrt(1.0 - a * a)
 
 
-def _second_order(sigma: float, tau: float, h: float) -> np.ndarray:
+# Kept per (sigma, tau, h): a campaign's batches reuse them, and each takes 0.2 ms of LAPACK on
+# one idle core, 10 ms or more where LAPACK's threads wait for busy cores.
+@functools.lru_cache(maxsize=64)
+def _second_order(sigma: float, tau: float, h: float) -> tuple[float, ...]:
     """A stationary process with ``R(t) = sigma^2 (1 - t / (2 tau)) exp(-t / tau)`` at steps
     ``h``, as :func:`quadtrack.kernels.turbulence.dryden_rows` steps it.
 
@@ -300,7 +304,7 @@ def _second_order(sigma: float, tau: float, h: float) -> np.ndarray:
 
     Returns
     -------
-    ndarray, shape (12,)
+    tuple of 12 float
         ``S`` (lower: ``S00, S10, S11``), ``Phi`` row by row, ``L`` (lower), ``c``.
     """
     from scipy.linalg import cholesky, expm, solve_continuous_lyapunov
@@ -313,7 +317,7 @@ def _second_order(sigma: float, tau: float, h: float) -> np.ndarray:
     start = cholesky(p, lower=True)
     step = cholesky(p - phi @ p @ phi.T, lower=True)
     lower = ([0, 1, 1], [0, 0, 1])
-    return np.concatenate([start[lower], phi.ravel(), step[lower], c])
+    return tuple(np.concatenate([start[lower], phi.ravel(), step[lower], c]).tolist())
 
 
 @dataclass(frozen=True)
