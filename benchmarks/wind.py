@@ -3,11 +3,12 @@
 N runs of 2 s (the yardstick's initial attitudes, hover), RK4 at 1 ms, continuous control,
 recording every 100th step, for PD and SMC-BS: in still air, in a steady 5 m/s wind with a
 gust, and with moderate Dryden turbulence (MIL-F-8785C at 10 m) on top. A figure is the whole
-``simulate`` call, so the turbulence's per-run draw (NumPy, before the loop) counts against
-it. The three are timed in turn, ``--repeat`` times, and the best of each kept (compilation
-excluded: one warm-up call each); the turbulence's draw alone is timed too
-(``turbulence_table_s``), so the loop's own ratio can be told from the whole call's. Prints one
-JSON line.
+``simulate`` call, so the turbulence's per-run draw (before the loop) counts against it. The
+three are timed in turn, ``--repeat`` times, so that a busy machine slows all three alike; the
+best of each is the figure and ratio, and every repeat's wall time is printed too
+(``walls_s``; compilation excluded: one warm-up call each). The turbulence's draw alone is timed
+as well (``turbulence_table_s``), so the loop's own ratio can be told from the whole call's.
+Prints one JSON line.
 
 Run: ``python benchmarks/wind.py [--runs 4096] [--repeat 3]``.
 """
@@ -41,6 +42,7 @@ def main() -> None:
     args = parser.parse_args()
     x0s = yardstick_states(args.runs)
     figures: dict[str, float] = {}
+    walls: dict[str, list[float]] = {}
     for name in ("pd", "smc-bs"):
         controller = make(name)
 
@@ -50,14 +52,15 @@ def main() -> None:
 
         for wind in AIRS.values():
             batch(wind)  # compile, or load from the cache
-        best = dict.fromkeys(AIRS, float("inf"))
+        for air in AIRS:
+            walls[f"{name}_{air}"] = []
         for _ in range(args.repeat):  # in turn, so that drift hits all three alike
             for air, wind in AIRS.items():
                 start = time.perf_counter()
                 batch(wind)
-                best[air] = min(best[air], time.perf_counter() - start)
-        for air, seconds in best.items():
-            figures[f"{name}_{air}"] = args.runs * 2000 / seconds
+                walls[f"{name}_{air}"].append(round(time.perf_counter() - start, 3))
+        for air in AIRS:
+            figures[f"{name}_{air}"] = args.runs * 2000 / min(walls[f"{name}_{air}"])
         for air in ("steady_and_gust", "turbulent"):
             figures[f"{name}_{air}_ratio"] = figures[f"{name}_{air}"] / figures[f"{name}_still"]
     table = float("inf")
@@ -66,7 +69,7 @@ def main() -> None:
         turbulence_table([AIRS["turbulent"]] * args.runs, 2.0, seed=0, first_run=0)
         table = min(table, time.perf_counter() - start)
     out = {k: round(v, 3) if k.endswith("ratio") else round(v) for k, v in figures.items()}
-    print(json.dumps({**out, "turbulence_table_s": round(table, 4)}))
+    print(json.dumps({**out, "turbulence_table_s": round(table, 4), "walls_s": walls}))
 
 
 if __name__ == "__main__":
