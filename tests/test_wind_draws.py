@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from scipy.linalg import cholesky, expm, solve_continuous_lyapunov
 
-from quadtrack.wind import TURBULENCE_STREAM, Dryden, standard_normals
+from quadtrack.wind import TURBULENCE_STREAM, Dryden, Wind, standard_normals, turbulence_table
 
 # Seeds and runs on each side of the 32-bit words' boundaries: a value's word count changes
 # what is hashed.
@@ -71,3 +71,17 @@ def test_the_compiled_recursion_is_the_dryden_filters_stepped_in_numpy() -> None
         expected = np.column_stack([np.outer(u, e_u) + np.outer(v, e_v), w])
         np.testing.assert_allclose(got, expected, rtol=0, atol=1e-12)
         assert np.abs(expected).max() > 0.5  # the comparison sees real turbulence
+
+
+def test_a_mixed_batch_draws_each_run_as_it_would_alone() -> None:
+    # Runs are grouped by Wind object, then by value: equal winds in separate objects, other
+    # winds and still air in between must each keep their own run's stream.
+    a = Wind(steady=(3.0, 0.0, 0.0), dryden=Dryden.low_altitude(5.0, 6.0))
+    b = Wind(steady=(3.0, 0.0, 0.0), dryden=Dryden.low_altitude(5.0, 6.0))
+    c = Wind(steady=(0.0, 4.0, 0.0), dryden=Dryden.low_altitude(20.0, 9.0))
+    winds = [a, c, b, Wind(), a, c, b]
+    table, _ = turbulence_table(winds, 1.0, seed=5, first_run=10)
+    for k, wind in enumerate(winds):
+        alone, _ = turbulence_table([wind], 1.0, seed=5, first_run=10 + k)
+        np.testing.assert_array_equal(table[k], alone[0] if alone.shape[1] else 0.0 * table[k])
+    assert not np.array_equal(table[0], table[2])  # equal winds, different runs

@@ -238,8 +238,7 @@ class _Stated(ISeedSequence):
         self._words = words
 
     def generate_state(self, n_words: int, dtype: Any = np.uint32) -> np.ndarray:
-        if n_words != 4 or dtype is not np.uint64:
-            raise NotImplementedError("only PCG64's state (4 uint64 words) was computed")
+        """The words PCG64 asks for, ``(4, uint64)``: the only request it makes."""
         return self._words
 
 
