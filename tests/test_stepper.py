@@ -70,6 +70,36 @@ def test_reset_of_a_subset_leaves_the_others_bit_identical() -> None:
     assert np.array_equal(fresh.state, b.state[mask])
 
 
+def test_set_vehicles_flies_the_new_vehicles_as_a_stepper_built_with_them() -> None:
+    # A stepper built with every vehicle its own (the constructor's path) is the reference:
+    # vehicles set later, then reset, must fly bit for bit as it does, the rate loop tuned
+    # for the same nominal vehicle, and the lanes left out must not move at all.
+    nominal = qt.QuadrotorParams.preset("paper")
+    others = [
+        replace(nominal, m=0.2 + 0.01 * k, Ix=nominal.Ix * (1.1 - 0.02 * k)) for k in range(4)
+    ]
+    chosen = [3, 5, 17, 36]  # vehicle 0, the reference's nominal, stays
+    mask = np.zeros(N, bool)
+    mask[chosen] = True
+    built = [nominal] * N
+    for k, p in zip(chosen, others, strict=True):
+        built[k] = p
+    x0 = _starts(N, seed=4)
+    reference = Stepper(N, params=built, plant="rigid-body", command="ctbr", initial_state=x0)
+    s = Stepper(N, params=nominal, plant="rigid-body", command="ctbr", own_vehicles=True)
+    untouched = Stepper(N, params=nominal, plant="rigid-body", command="ctbr", own_vehicles=True)
+    s.set_vehicles(mask, others)
+    for stepper in (s, untouched):
+        stepper.reset(states=x0)
+    commands = np.column_stack([np.full(N, nominal.m * nominal.g), np.full((N, 3), 0.2)])
+    for stepper in (reference, s, untouched):
+        stepper.step(commands, 50)
+    assert np.array_equal(s.plant_state, reference.plant_state)
+    assert np.array_equal(s.state[~mask], untouched.state[~mask])
+    assert np.all(np.any(s.state[mask] != untouched.state[mask], axis=1))
+    np.testing.assert_array_equal(s.hover_command()[mask, 0], [p.m * p.g for p in others])
+
+
 def _rate_response(rates: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
     """Body rates after 0.15 s of a CTBR command from rest, and the held-loop closed form."""
     tiny = 1e-12
@@ -157,6 +187,16 @@ def test_zero_substeps_applies_the_command_only() -> None:
         (lambda: Stepper(2).step(np.zeros((2, 4)), -1), "substeps must be an integer >= 0"),
         (lambda: Stepper(2).reset(np.ones(2)), "mask must be booleans of shape"),
         (lambda: Stepper(2).reset(states=np.zeros((3, 12))), "states must have shape"),
+        (
+            lambda: Stepper(2).set_vehicles(np.ones(2, bool), qt.QuadrotorParams.preset("paper")),
+            "shares one vehicle's coefficients; build it with own_vehicles=True",
+        ),
+        (
+            lambda: Stepper(2, own_vehicles=True).set_vehicles(
+                np.ones(2, bool), [qt.QuadrotorParams.preset("paper")] * 3
+            ),
+            r"params must be one vehicle or 2 \(one per selected vehicle\), got 3",
+        ),
     ],
 )
 def test_bad_stepper_arguments_are_refused_in_one_line(call: object, message: str) -> None:

@@ -97,6 +97,10 @@ class Stepper:
         Where a vehicle ends: ``|phi|`` or ``|theta|`` [deg], in (0, 90]; any plant state [SI].
     threads : int, optional
         Threads per call (default ``numba.get_num_threads()``).
+    own_vehicles : bool
+        Give every vehicle its own coefficients in the compiled loop even where they are all
+        the same, so that :meth:`set_vehicles` may change them (a loop that shares one
+        vehicle's coefficients reads them as constants, a little faster).
     """
 
     def __init__(
@@ -114,6 +118,7 @@ class Stepper:
         envelope_deg: float = 90.0,
         runaway: float = 1e4,
         threads: int | None = None,
+        own_vehicles: bool = False,
     ) -> None:
         self.n_vehicles = _count("n_vehicles", n_vehicles, 1)
         plants.check_plant(plant, "coupled")
@@ -132,19 +137,19 @@ class Stepper:
         from quadtrack.kernels import default_threads
 
         self.threads = _count("threads", default_threads() if threads is None else threads, 1)
-        self._lay_out(vehicles)
+        self._lay_out(vehicles, own_vehicles)
         self.reset(states=initial_state)
 
     # ---- layout ---------------------------------------------------------------------------
 
-    def _lay_out(self, vehicles: list[QuadrotorParams]) -> None:
+    def _lay_out(self, vehicles: list[QuadrotorParams], own_vehicles: bool) -> None:
         from quadtrack.engine import kernel, stepper_loop
         from quadtrack.kernels.plants import PLANTS
 
         B = codes.BLOCK
         self._n_blocks = -(-self.n_vehicles // B)
         n_pad = self._n_blocks * B
-        own = any(p is not vehicles[0] and p != vehicles[0] for p in vehicles[1:])
+        own = own_vehicles or any(p is not vehicles[0] and p != vehicles[0] for p in vehicles[1:])
         if own:
             coef = np.stack([layout.coefficients(p) for p in vehicles], axis=1)
             coef = np.concatenate([coef, np.repeat(coef[:, -1:], n_pad - self.n_vehicles, 1)], 1)
@@ -269,6 +274,61 @@ class Stepper:
         self._steps[index] = 0
         self._event_t[index] = np.nan
         self._event_x[index] = np.nan
+
+    def set_vehicles(
+        self, mask: object, params: QuadrotorParams | Sequence[QuadrotorParams]
+    ) -> None:
+        """Fly other vehicles in the lanes ``mask`` from the next :meth:`reset` or :meth:`step`.
+
+        Their coefficients (mass, inertia, rotor constants, drag, motors) change; their state,
+        time and status do not: :meth:`reset` them to start them anew (a rigid-body start
+        spins the rotors at the new vehicle's hover speed). The ``ctbr`` rate loop keeps the
+        gains and the inertia of :attr:`nominal`, as a flight controller knows only its
+        airframe's nominal model.
+
+        Parameters
+        ----------
+        mask : array_like of bool, shape (n_vehicles,)
+            Which vehicles change.
+        params : QuadrotorParams or sequence of them
+            One vehicle for all of them, or one per selected vehicle.
+
+        Raises
+        ------
+        ConfigurationError
+            On a stepper of several vehicles, all the same, built without
+            ``own_vehicles=True`` (its compiled loop shares one vehicle's coefficients).
+        """
+        if self._vehicles.shape[1] == 1 and self.n_vehicles > 1:
+            raise ConfigurationError(
+                "Stepper.set_vehicles: this stepper shares one vehicle's coefficients; "
+                "build it with own_vehicles=True"
+            )
+        n = self.n_vehicles
+        chosen = np.asarray(mask)
+        if chosen.shape != (n,) or chosen.dtype != bool:
+            raise ConfigurationError(
+                f"Stepper.set_vehicles: mask must be booleans of shape ({n},), got "
+                f"{chosen.dtype} of shape {chosen.shape}"
+            )
+        index = np.flatnonzero(chosen)
+        new = [params] * index.size if isinstance(params, QuadrotorParams) else list(params)
+        if len(new) != index.size:
+            raise ConfigurationError(
+                f"Stepper.set_vehicles: params must be one vehicle or {index.size} (one per "
+                f"selected vehicle), got {len(new)}"
+            )
+        vehicles = list(self.vehicles)
+        for k, p in zip(index.tolist(), new, strict=True):
+            vehicles[k] = p
+        plants.check_motors(self.plant, vehicles, self.dt, self.integrator)
+        if not new:
+            return
+        coef = np.stack([layout.coefficients(p) for p in new], axis=1)
+        self._vehicles[:, index] = coef
+        B = codes.BLOCK
+        self._rows()[index // B, rows.C_ROW : rows.C_ROW + rows.NC, index % B] = coef.T
+        self.vehicles = vehicles
 
     # ---- what the vehicles are doing ------------------------------------------------------
 
