@@ -9,7 +9,10 @@ policy (hover thrust, no rates), which falls over from most starts.
 
 At the end the best mean is flown from 1,000 held-out starts (another seed): success is an
 episode that lasts its 5 s and ends within 0.1 m of the target. Prints one line per generation
-(the learning curve) and the success rate; ``--curve FILE`` also writes the curve as CSV.
+(the learning curve) and the success rate, and draws the curve in ``--figure`` (PNG; default
+``gym-hover-learning.png`` here); ``--curve FILE`` also writes it as CSV. ``--randomize
+montecarlo`` (or a scenario's name or file) trains and tests on vehicles drawn from the Monte
+Carlo spreads (``docs/gym.md``, domain randomisation).
 
 Run: ``python examples/train_hover.py [--generations 80] [--population 64] [--episodes 16]``.
 """
@@ -24,6 +27,7 @@ import gymnasium as gym
 import numpy as np
 
 import quadtrack.gym  # noqa: F401  (registers the environments)
+from quadtrack.report import style
 
 N_OBS, N_ACT = 13, 4
 N_PARAMS = N_ACT * N_OBS + N_ACT
@@ -52,6 +56,30 @@ def fly(env: gym.vector.VectorEnv, params: np.ndarray, seed: int) -> tuple[np.nd
     return total, alive, distance
 
 
+def draw(curve: list[tuple[int, float, float, float]], path: Path, title: str) -> None:
+    """The learning curve: the population's mean return per generation (the learner's colour,
+    :mod:`quadtrack.report.style`) and its best candidate's (lighter, thinner) above, the
+    fraction of episodes lasting their 5 s below; written as the PNG ``path``."""
+    import matplotlib.pyplot as plt
+
+    generation, mean, best, lasted = (np.array(column) for column in zip(*curve, strict=True))
+    colour = style.colour("cross-entropy")
+    main_line = {"color": colour, "lw": 1.6, "zorder": 3}
+    fig, (top, bottom) = plt.subplots(2, 1, figsize=(7.0, 4.8), sharex=True,
+                                      gridspec_kw={"height_ratios": (2, 1)})  # fmt: skip
+    top.plot(generation, mean, label="population mean", **main_line)
+    top.plot(generation, best, label="best candidate", color=style.shade(colour, 1.45), lw=1.0)
+    top.set_ylabel("mean return per candidate")
+    bottom.plot(generation, 100.0 * lasted, **main_line)
+    bottom.set_ylabel("lasting 5 s [%]")
+    bottom.set_ylim(-5.0, 105.0)
+    bottom.set_xlabel("generation")
+    for ax in (top, bottom):
+        ax.grid(True, alpha=0.3)
+    style.finish(fig, title=title)
+    style.save(fig, path, (".png",))
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--generations", type=int, default=80)
@@ -61,12 +89,15 @@ def main() -> None:
     parser.add_argument("--held-out", type=int, default=1000)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--curve", type=Path, help="write the learning curve here (CSV)")
+    parser.add_argument("--figure", type=Path, default=Path("gym-hover-learning.png"),
+                        help="draw the learning curve here (PNG)")  # fmt: skip
+    parser.add_argument("--randomize", help="vehicle spread: montecarlo or a scenario")
     args = parser.parse_args()
     rng = np.random.default_rng(args.seed)
     mean, std = np.zeros(N_PARAMS), np.full(N_PARAMS, 0.5)
     n_elite = max(2, round(args.elite * args.population))
-    env = gym.make_vec("quadtrack/Hover-v0", num_envs=args.population * args.episodes,
-                       vectorization_mode="vector_entry_point")  # fmt: skip
+    options = {"vectorization_mode": "vector_entry_point", "randomize": args.randomize}
+    env = gym.make_vec("quadtrack/Hover-v0", num_envs=args.population * args.episodes, **options)
     curve = []
     start = time.perf_counter()
     for generation in range(args.generations):
@@ -81,12 +112,15 @@ def main() -> None:
               f"{score.max():8.1f}, episodes lasting {lasted.mean():6.1%} "
               f"({time.perf_counter() - start:5.1f} s)", flush=True)  # fmt: skip
     env.close()
-    held_out = gym.make_vec("quadtrack/Hover-v0", num_envs=args.held_out,
-                            vectorization_mode="vector_entry_point")  # fmt: skip
+    held_out = gym.make_vec("quadtrack/Hover-v0", num_envs=args.held_out, **options)
     _, lasted, distance = fly(held_out, np.repeat(mean[None], args.held_out, 0), 10_000 + args.seed)
     success = lasted & (distance < 0.1)
     print(f"held-out starts: {success.mean():.1%} success ({lasted.mean():.1%} lasted 5 s; "
           f"median final distance {np.median(distance):.3f} m)")  # fmt: skip
+    vehicles = f"\nvehicles drawn from the spread {args.randomize!r}" if args.randomize else ""
+    draw(curve, args.figure, f"Hover-v0, cross-entropy, linear policy: {success.mean():.1%} "
+         f"success on {args.held_out} held-out starts{vehicles}")  # fmt: skip
+    print(f"learning curve: {args.figure}")
     if args.curve:
         rows = ["generation,mean_return,best_return,lasted"]
         rows += [f"{g},{m:.3f},{b:.3f},{a:.4f}" for g, m, b, a in curve]

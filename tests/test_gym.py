@@ -1,4 +1,5 @@
-"""The Gymnasium environments: the checker, seeding, a hover policy, clipping and NaN actions."""
+"""The Gymnasium environments: the checker, seeding, a hover policy, clipping and NaN actions,
+domain randomisation."""
 
 from __future__ import annotations
 
@@ -16,7 +17,11 @@ from gymnasium.utils.env_checker import check_env  # noqa: E402
 
 import quadtrack.gym  # noqa: E402
 from quadtrack import codes  # noqa: E402
-from quadtrack.gym import QuadrotorVectorEnv  # noqa: E402
+from quadtrack import errors as qt_errors  # noqa: E402
+from quadtrack.errors import ConfigurationError  # noqa: E402
+from quadtrack.gym import QuadrotorVectorEnv, Task  # noqa: E402
+from quadtrack.randomize import FieldSpread, Spread  # noqa: E402
+from quadtrack.scenarios import builtin_text  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -64,14 +69,23 @@ def test_make_vec_gives_the_native_vector_environment() -> None:
 def _first_observations(n_envs: int, k: int, actions: np.ndarray) -> np.ndarray:
     """Environment ``k``'s first observations, of a vector of ``n_envs`` seeded 11, each
     environment ``j`` sent ``actions[j]``."""
-    env = QuadrotorVectorEnv(n_envs)
-    obs, _ = env.reset(seed=11)
-    seen = [obs[k]]
+    return _first_flights(n_envs, k, actions)[0]
+
+
+def _first_flights(
+    n_envs: int, k: int, actions: np.ndarray, randomize: object = None
+) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`_first_observations` and, with ``randomize``, the mass of environment ``k``'s
+    vehicle at each [kg] (NaN without)."""
+    env = QuadrotorVectorEnv(n_envs, randomize=randomize)  # type: ignore[arg-type]
+    obs, info = env.reset(seed=11)
+    seen, masses = [obs[k]], [info["mass"][k] if info else np.nan]
     for t in range(actions.shape[1] - 1):
-        obs, *_ = env.step(actions[:n_envs, t])
+        obs, *_, info = env.step(actions[:n_envs, t])
         seen.append(obs[k])
+        masses.append(info["mass"][k] if "mass" in info else np.nan)
     env.close()
-    return np.array(seen)
+    return np.array(seen), np.array(masses)
 
 
 def test_an_environments_stream_does_not_depend_on_the_number_of_environments() -> None:
@@ -87,6 +101,100 @@ def test_an_environments_stream_does_not_depend_on_the_number_of_environments() 
     for t in range(99):
         first.append(single.step(actions[0, t])[0])
     assert np.array_equal(np.array(first), _first_observations(1, 0, actions))
+
+
+def test_an_environments_drawn_vehicles_do_not_depend_on_the_number_of_environments() -> None:
+    # Full roll rate tips every vehicle over within 0.3 s: each autoreset draws a vehicle.
+    actions = np.random.default_rng(5).uniform(-1, 1, (64, 100, 4)).astype(np.float32)
+    actions[:, :, 1] = 1.0
+    nominal = QuadrotorVectorEnv(1).params.m
+    for k, n in ((0, 1), (5, 8)):
+        alone, alone_masses = _first_flights(n, k, actions, "montecarlo")
+        among, among_masses = _first_flights(64, k, actions, "montecarlo")
+        assert np.array_equal(alone, among), (k, n)
+        assert np.array_equal(alone_masses, among_masses), (k, n)
+        masses = np.unique(alone_masses)
+        assert masses.size >= 3, masses  # a vehicle of its own each episode
+        assert np.all(np.abs(masses / nominal - 1.0) <= 0.1)  # the +-10 % of DEFAULT_SPREAD
+        # The starts are those drawn without randomisation: the vehicle has a stream apart.
+        plain = _first_observations(n, k, actions)
+        assert np.array_equal(alone[0], plain[0])
+        assert not np.array_equal(alone, plain)  # other vehicles fly
+
+
+def test_a_spread_of_nothing_flies_the_environments_bit_for_bit_as_none() -> None:
+    # Every lane its own coefficients (the stepper's own_vehicles loop), the nominal ones.
+    actions = np.random.default_rng(7).uniform(-1, 1, (16, 100, 4)).astype(np.float32)
+    for k in (0, 9):
+        got, masses = _first_flights(16, k, actions, Spread())
+        assert np.array_equal(got, _first_observations(16, k, actions))
+        assert np.all(masses == QuadrotorVectorEnv(1).params.m)
+
+
+STILL = Task("still", position_spread=0.0, velocity_spread=0.0, tilt_spread=0.0,
+             yaw_spread=0.0, rate_spread=0.0)  # fmt: skip
+
+
+def test_each_environment_flies_the_vehicle_it_drew() -> None:
+    # From rest, level at the target, the hover action holds the nominal weight m0 g: a
+    # vehicle of mass m with vertical drag K4 l accelerates at a = g (m0 / m - 1) less its
+    # drag k = K4 l / m, so z - z0 = (a / k) (t - (1 - exp(-k t)) / k) exactly.
+    env = QuadrotorVectorEnv(8, task=STILL, plant="euler", randomize="montecarlo")
+    _, info = env.reset(seed=0)
+    steps = 30
+    for _ in range(steps):
+        obs, *_, step_info = env.step(np.zeros((8, 4), np.float32))
+    vehicles = env.stepper.vehicles
+    m0, g, t = env.params.m, env.params.g, steps / 100.0
+    m = np.array([p.m for p in vehicles])
+    assert np.array_equal(info["mass"], m) and np.array_equal(step_info["mass"], m)
+    k = np.array([p.K4 * p.l for p in vehicles]) / m
+    a = g * (m0 / m - 1.0)
+    np.testing.assert_allclose(obs[:, 2], a / k * (t - (1.0 - np.exp(-k * t)) / k), rtol=1e-6)
+    assert np.any(m > m0) and np.any(m < m0)
+    assert np.all(np.sign(obs[:, 2]) == np.sign(m0 - m))  # the heavier sink, the lighter rise
+    plain = QuadrotorVectorEnv(2, task=STILL, plant="euler")
+    plain.reset(seed=0)
+    for _ in range(steps):
+        held, *_ = plain.step(np.zeros((2, 4), np.float32))
+    assert np.all(held[:, 2] == 0.0)  # the nominal vehicle hovers
+
+
+def test_a_scenario_files_montecarlo_spread_draws_the_vehicles(tmp_path: Path) -> None:
+    path = tmp_path / "narrow.toml"
+    path.write_text(builtin_text("I") + "\n[montecarlo]\nvehicle = { m = 2.0 }\n")
+    env = QuadrotorVectorEnv(64, randomize=str(path))
+    _, info = env.reset(seed=3)
+    spread = np.abs(info["mass"] / env.params.m - 1.0)
+    assert 0.015 < spread.max() <= 0.02  # +-2 %, most of it reached by 64 draws
+    assert all(p.Ix == env.params.Ix for p in env.stepper.vehicles)  # m alone moves
+    env.close()
+
+
+@pytest.mark.parametrize("value", [3, ["montecarlo"], Spread])
+def test_a_bad_randomize_is_refused_in_one_line(value: object) -> None:
+    with pytest.raises(ConfigurationError, match=r"^randomize: expected a") as error:
+        QuadrotorVectorEnv(2, randomize=value)  # type: ignore[arg-type]
+    assert "\n" not in str(error.value)
+
+
+def test_a_spread_whose_extreme_vehicle_cannot_hover_is_refused() -> None:
+    with pytest.raises(qt_errors.ParameterError, match=r"^montecarlo\.vehicle: .* cannot hover"):
+        # px4-sih-1kg's rotors lift twice its weight: 1.5 times the mass on rotors of half
+        # the thrust constant cannot hover.
+        spread = Spread(vehicle={"m": FieldSpread(50.0), "b": FieldSpread(50.0)})
+        QuadrotorVectorEnv(2, vehicle="px4-sih-1kg", randomize=spread)
+
+
+def test_the_single_environment_with_randomize_passes_the_checker() -> None:
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        env = gym.make("quadtrack/Hover-v0", randomize="montecarlo")
+        check_env(env.unwrapped)
+        _, info = env.reset(seed=1)
+        assert isinstance(info["mass"], float)
+        env.step(env.action_space.sample())
+    env.close()
 
 
 @pytest.mark.parametrize("name", ["quadtrack/Hover-v0", "quadtrack/Recover-v0"])
@@ -160,9 +268,11 @@ def test_the_training_example_runs(
     monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str], tmp_path: Path
 ) -> None:
     curve = tmp_path / "curve.csv"
+    figure = tmp_path / "curve.png"
     argv = ["train_hover.py", "--generations", "2", "--population", "4", "--episodes", "2",
-            "--held-out", "8", "--curve", str(curve)]  # fmt: skip
+            "--held-out", "8", "--curve", str(curve), "--figure", str(figure)]  # fmt: skip
     monkeypatch.setattr(sys, "argv", argv)
     runpy.run_path(str(ROOT / "examples" / "train_hover.py"), run_name="__main__")
     assert "held-out starts:" in capsys.readouterr().out
     assert len(curve.read_text().splitlines()) == 3
+    assert figure.read_bytes().startswith(b"\x89PNG")

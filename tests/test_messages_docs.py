@@ -423,6 +423,7 @@ PYTHON_TRIGGERS.update({
         lambda: vehicles.vehicle_from_table({"mass": 0.027}),
     "unknown vehicle preset 'X'; allowed: …": lambda: qt.QuadrotorParams.preset("crazyflie"),
 })  # fmt: skip
+_PAPER = qt.QuadrotorParams.preset("paper")
 PYTHON_TRIGGERS.update({
     "--set: give at least one KEY=VALUES to sweep":
         lambda: sweep.points(qt.scenarios.load("figure8"), []),
@@ -439,6 +440,12 @@ PYTHON_TRIGGERS.update({
         lambda: qt.Stepper(2).reset(states=np.zeros(6)),
     "Stepper.reset: states must be finite":
         lambda: qt.Stepper(2).reset(states=np.full(12, np.nan)),
+    "Stepper.set_vehicles: this stepper shares one vehicle's coefficients; build it with "
+    "own_vehicles=True": lambda: qt.Stepper(2).set_vehicles(np.ones(2, bool), _PAPER),
+    "Stepper.set_vehicles: mask must be booleans of shape (N,), got …":
+        lambda: qt.Stepper(2, own_vehicles=True).set_vehicles(np.ones(2), _PAPER),
+    "Stepper.set_vehicles: params must be one vehicle or N (one per selected vehicle), got N":
+        lambda: qt.Stepper(2, own_vehicles=True).set_vehicles(np.ones(2, bool), [_PAPER]),
     "RateLoop.FIELD must be > 0, got VALUE": lambda: RateLoop(k_yaw=0.0),
     "unknown task 'X'; allowed: hover, recover, track":
         lambda: _gym().QuadrotorVectorEnv(task="land"),
@@ -449,6 +456,8 @@ PYTHON_TRIGGERS.update({
     "ActionScale.FIELD must be > 0, got VALUE": lambda: _gym().ActionScale(max_rate_yaw=-1.0),
     "actions must have shape (N, 4), got …":
         lambda: _gym().QuadrotorVectorEnv(2).step(np.zeros((2, 3))),
+    "randomize: expected a quadtrack.randomize.Spread, 'montecarlo' or a scenario's name or "
+    "file, got TYPE VALUE": lambda: _gym().QuadrotorVectorEnv(randomize=0.1),
     "controller 'NAME': sample_rate must be a number > 0 [Hz], got VALUE":
         lambda: qt.simulate(NumpyPD(sample_rate=-1.0)),
     "control_period=… s contradicts the controller's sample_rate … Hz; leave control_period out":

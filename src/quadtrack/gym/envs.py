@@ -12,10 +12,21 @@ same vehicle and streams as environment 0 of a vector.
 Seeding: ``reset(seed=s)`` gives environment ``k`` the stream
 ``SeedSequence(s).spawn(...)[k]``, which does not depend on ``num_envs``; each episode's start
 is drawn from its environment's own stream.
+
+Domain randomisation (``randomize=``): environment ``k`` flies, in its episode ``e``, the
+vehicle of run ``e`` of a Monte Carlo campaign (:func:`quadtrack.randomize.perturb`) whose seed
+comes from the first child of its stream, ``SeedSequence(s).spawn(...)[k].spawn(1)[0]``: the
+vehicle does not depend on ``num_envs`` either, and the starts are those an environment without
+randomisation draws. Only the spread's vehicle fields are used: the task draws the starts
+(``Spread.initial`` is not added to them), and the environments have no disturbance and no
+measurement delay to spread. The actions stay scaled to the nominal vehicle (``vehicle=``:
+hover thrust is its ``m g``) and the rate loop keeps its inertia, as a flight controller knows
+only its airframe's nominal model.
 """
 
 from __future__ import annotations
 
+from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
@@ -31,6 +42,7 @@ from quadtrack.errors import ConfigurationError, ParameterError
 from quadtrack.gym.tasks import TASKS, ActionScale, Task, tracking
 from quadtrack.kernels.observations import ctbr_commands, hover_observations
 from quadtrack.params import QuadrotorParams
+from quadtrack.randomize import DEFAULT_SPREAD, Spread, check_reach, perturb
 
 RUNAWAY = 100.0  # any state beyond this [SI] ends the episode: the observation stays bounded
 OBSERVATION_BOUND = 10.0 * RUNAWAY
@@ -44,6 +56,26 @@ def _observation_space(width: int) -> spaces.Box:
     high[6:8] = np.pi
     high[8:10] = 1.0
     return spaces.Box(-high, high, dtype=np.float32)
+
+
+def vehicle_spread(randomize: object) -> Spread | None:
+    """The vehicle spread ``randomize=`` names: a :class:`~quadtrack.randomize.Spread`,
+    ``"montecarlo"`` (:data:`~quadtrack.randomize.DEFAULT_SPREAD`), a scenario's name or file
+    (its ``[montecarlo]`` spread), or None; only its vehicle fields (module docstring)."""
+    if randomize is None:
+        return None
+    if isinstance(randomize, Spread):
+        spread = randomize
+    elif isinstance(randomize, str | Path):
+        from quadtrack.scenarios import load
+
+        spread = DEFAULT_SPREAD if randomize == "montecarlo" else load(randomize).spread
+    else:
+        raise ConfigurationError(
+            "randomize: expected a quadtrack.randomize.Spread, 'montecarlo' or a scenario's "
+            f"name or file, got {type(randomize).__name__} {randomize!r}"
+        )
+    return Spread(vehicle=spread.vehicle)
 
 
 class QuadrotorVectorEnv(VectorEnv):  # type: ignore[misc]
@@ -66,6 +98,10 @@ class QuadrotorVectorEnv(VectorEnv):  # type: ignore[misc]
     rate_loop : RateLoop, optional
         The inner body-rate loop's gains.
     threads : int, optional
+    randomize : Spread or str, optional
+        Domain randomisation: each episode flies a vehicle drawn from this spread about
+        ``vehicle`` (:func:`vehicle_spread`; module docstring). Default: none, ``vehicle``
+        always.
     """
 
     # Gymnasium declares metadata an instance attribute with a class-level default.
@@ -88,6 +124,7 @@ class QuadrotorVectorEnv(VectorEnv):  # type: ignore[misc]
         action_scale: ActionScale | None = None,
         rate_loop: RateLoop | None = None,
         threads: int | None = None,
+        randomize: Spread | str | Path | None = None,
     ) -> None:
         if isinstance(task, str) and task not in (*TASKS, "track"):
             allowed = ", ".join((*TASKS, "track"))
@@ -106,9 +143,14 @@ class QuadrotorVectorEnv(VectorEnv):  # type: ignore[misc]
         self.stepper = Stepper(
             num_envs, params=self.params, plant=plant, integrator=integrator, dt=dt,
             command="ctbr", rate_loop=rate_loop, envelope_deg=self.task.envelope_deg,
-            runaway=RUNAWAY, threads=threads,
+            runaway=RUNAWAY, threads=threads, own_vehicles=randomize is not None,
         )  # fmt: skip
         self.num_envs = self.stepper.n_vehicles
+        self.spread = vehicle_spread(randomize)
+        if self.spread is not None:  # its extreme vehicles must hover and be integrable
+            check_reach(self.spread, self.params, plant=plant, dt=dt,
+                        integrator=self.stepper.integrator, initial_state=np.zeros(12),
+                        measurement_delay=0, control_samples=0)  # fmt: skip
         self.scale = ActionScale() if action_scale is None else action_scale
         self.max_steps = max(1, round(self.task.duration * control_rate))
         tracks = self.task.reference is not None
@@ -131,6 +173,9 @@ class QuadrotorVectorEnv(VectorEnv):  # type: ignore[misc]
         weight = self.params.m * self.params.g
         self._scale = (weight, k.thrust_to_weight, k.max_rate_roll_pitch, k.max_rate_yaw)
         self._generators: list[np.random.Generator] = []
+        self._campaigns: list[int] = []  # each environment's campaign seed (randomize)
+        self._episodes = np.zeros(self.num_envs, dtype=np.int64)  # since the seed
+        self._mass = np.full(self.num_envs, self.params.m)  # of the vehicle flown [kg]
         self._episode_steps = np.zeros(self.num_envs, dtype=np.int64)
         self._ended = np.zeros(self.num_envs, dtype=bool)  # to start again at the next step
 
@@ -141,6 +186,12 @@ class QuadrotorVectorEnv(VectorEnv):  # type: ignore[misc]
         starts = np.stack([self.task.starts(self._generators[k]) for k in index])
         mask = np.zeros(self.num_envs, dtype=bool)
         mask[index] = True
+        if self.spread is not None:
+            drawn = [perturb(self.spread, self._campaigns[k], int(self._episodes[k]),
+                             self.params, np.zeros(12), None)[0] for k in index]  # fmt: skip
+            self.stepper.set_vehicles(mask, drawn)
+            self._mass[index] = [p.m for p in drawn]
+        self._episodes[index] += 1
         self.stepper.reset(mask, starts)
         self._episode_steps[index] = 0
         self._ended[index] = False
@@ -152,8 +203,17 @@ class QuadrotorVectorEnv(VectorEnv):  # type: ignore[misc]
         if seed is not None or not self._generators:
             streams = np.random.SeedSequence(seed).spawn(self.num_envs)
             self._generators = [np.random.default_rng(s) for s in streams]
+            # A child of each stream, so that the starts are those drawn without randomize.
+            self._campaigns = [int(s.spawn(1)[0].generate_state(1, np.uint64)[0]) for s in streams]
+            self._episodes[:] = 0
         self._start(np.arange(self.num_envs))
-        return self._observe(self.stepper.state, np.zeros((self.num_envs, 4)))[0], {}
+        return self._observe(self.stepper.state, np.zeros((self.num_envs, 4)))[0], self._info()
+
+    def _info(self) -> dict[str, Any]:
+        """``info["mass"]``: the mass of each environment's vehicle [kg], with randomize."""
+        if self.spread is None:
+            return {}
+        return {"mass": self._mass.copy(), "_mass": np.ones(self.num_envs, bool)}
 
     # ---- steps ----------------------------------------------------------------------------
 
@@ -208,6 +268,7 @@ class QuadrotorVectorEnv(VectorEnv):  # type: ignore[misc]
             obs[again] = self._observe(start, np.zeros((again.size, 4)), again)[0]
             reward[again] = 0.0
             terminated[again] = truncated[again] = False
+        info.update(self._info())
         self._ended = terminated | truncated
         return obs, reward, terminated, truncated, info
 
@@ -232,9 +293,9 @@ class QuadrotorEnv(gym.Env):  # type: ignore[misc]
     ) -> tuple[np.ndarray, dict[str, Any]]:
         """Start an episode (``seed``: the stream of environment 0 of a vector so seeded)."""
         super().reset(seed=seed)
-        obs, _ = self._vector.reset(seed=seed)
+        obs, info = self._vector.reset(seed=seed)
         self._np_random = self._vector._generators[0]
-        return obs[0], {}
+        return obs[0], {k: v[0] for k, v in info.items() if not k.startswith("_")}
 
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         """One control period with ``action`` held (see :meth:`QuadrotorVectorEnv.step`)."""
