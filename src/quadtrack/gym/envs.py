@@ -140,13 +140,13 @@ class QuadrotorVectorEnv(VectorEnv):  # type: ignore[misc]
                 f"control_rate: 1 / {control_rate:g} Hz must be a whole multiple of dt={dt:g} s"
             )
         self.substeps = substeps
+        self.spread = vehicle_spread(randomize)
         self.stepper = Stepper(
             num_envs, params=self.params, plant=plant, integrator=integrator, dt=dt,
             command="ctbr", rate_loop=rate_loop, envelope_deg=self.task.envelope_deg,
-            runaway=RUNAWAY, threads=threads, own_vehicles=randomize is not None,
+            runaway=RUNAWAY, threads=threads, own_vehicles=self.spread is not None,
         )  # fmt: skip
         self.num_envs = self.stepper.n_vehicles
-        self.spread = vehicle_spread(randomize)
         if self.spread is not None:  # its extreme vehicles must hover and be integrable
             check_reach(self.spread, self.params, plant=plant, dt=dt,
                         integrator=self.stepper.integrator, initial_state=np.zeros(12),
