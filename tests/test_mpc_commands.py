@@ -8,6 +8,8 @@ what decides: the plant's clipping must never engage.
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -16,12 +18,31 @@ from quadtrack import codes, scenarios
 pytest.importorskip("osqp")
 
 
-def _limited(name: str, plant: str) -> tuple[object, float]:
+def _limited(plant: str, offset: bool = False) -> scenarios.Scenario:
+    """figure8-fast on ``plant``; with ``offset``, from half a metre below and beside the
+    path's start, which the hover LQR's weights answer with more than the rotors give."""
     scenario = scenarios.load("figure8-fast")
     if plant != scenario.plant:
         scenario = scenarios.on_plant(scenario, plant)
     assert scenario.params.omega_max == 200.0  # the scenario's point: rotors limited
-    return scenario.run(name), scenario.params.omega_max
+    if offset:
+        start = scenario.initial_state.copy()
+        start[6] -= 0.5
+        start[8] += 0.5
+        scenario = dataclasses.replace(scenario, initial_state=start)
+    return scenario
+
+
+def _within_limits(scenario: scenarios.Scenario, name: str) -> float:
+    """The run's largest recorded rotor speed [rad/s], after checking it never engaged the
+    plant's clipping."""
+    result = scenario.run(name)
+    assert result.statuses()[0].name == "COMPLETED", result.message()
+    labels = [e.label for e, _ in result.run_events()]
+    assert "rotor_limit" not in labels, labels
+    assert not np.any(result.events & codes.ROTOR_LIMIT)
+    assert result.rotor_speeds.max() <= 200.0 * (1.0 + 1e-9)
+    return float(result.rotor_speeds.max())
 
 
 @pytest.mark.parametrize("plant", ["euler", "rigid-body"])
@@ -29,14 +50,15 @@ def _limited(name: str, plant: str) -> tuple[object, float]:
 def test_figure8_fast_is_flown_without_the_rotor_limit_engaging(name: str, plant: str) -> None:
     if name == "nmpc":
         pytest.importorskip("casadi")
-    result, limit = _limited(name, plant)
-    assert result.statuses()[0].name == "COMPLETED", result.message()  # type: ignore[attr-defined]
-    labels = [e.label for e, _ in result.run_events()]  # type: ignore[attr-defined]
-    assert "rotor_limit" not in labels, labels
-    assert not np.any(result.events & codes.ROTOR_LIMIT)  # type: ignore[attr-defined]
-    speeds = result.rotor_speeds  # type: ignore[attr-defined]
-    assert speeds.max() <= limit * (1.0 + 1e-9)
-    assert speeds.max() > 0.9 * limit  # the path asks for the limit: the constraint is active
+    _within_limits(_limited(plant), name)
+
+
+@pytest.mark.parametrize("plant", ["euler", "rigid-body"])
+def test_where_the_lqr_is_clipped_the_mpc_stays_within_the_limit(plant: str) -> None:
+    scenario = _limited(plant, offset=True)
+    lqr = scenario.run("lqr")
+    assert "rotor_limit" in [e.label for e, _ in lqr.run_events()]  # the plant clipped it
+    assert _within_limits(scenario, "mpc") > 0.99 * 200.0  # at the limit: the constraint acts
 
 
 def test_a_start_beyond_the_tilt_bound_falls_back_and_is_reported() -> None:
