@@ -103,8 +103,11 @@ for name in QuadrotorParams.__dataclass_fields__:
     if name in ("omega_min", "omega_max"):
         continue
     for value in ("-1.0", "0.0", '"heavy"', "nan"):
-        if name in ("tau_m", "Jr", "K1", "K2", "K3", "K4", "K5", "K6") and value == "0.0":
-            continue  # instant rotors, no gyroscopic torque, no drag: idealisations
+        if (
+            name in ("tau_m", "Jr", "K1", "K2", "K3", "K4", "K5", "K6", "k_d", "k_z")
+            and value == "0.0"
+        ):
+            continue  # instant rotors, no gyroscopic torque, no drag, no rotor drag: idealisations
         FILE_CASES.append(
             (f"vehicle-{name}={value}", f"[vehicle]{name} = {value}", f"vehicle.{name}")
         )

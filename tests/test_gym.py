@@ -227,6 +227,47 @@ def test_actions_are_clipped_and_a_nan_ends_only_its_environment() -> None:
     assert np.all(np.isfinite(obs))
 
 
+def test_rotor_speed_actions_scale_each_rotors_thrust_about_hover() -> None:
+    """a = 0: the hover speed; a = 1: thrust_to_weight times the hover thrust (Omega^2);
+    a = -1: stopped; clipped beyond; a NaN ends only its environment. The paper's vehicle has
+    neither rotor limits nor motor lag: the rotors turn at the commanded speed."""
+    env = QuadrotorVectorEnv(3, action="rotor-speeds")
+    env.reset(seed=5)
+    hover = env.params.hover_rotor_speed
+    t2w = env.scale.thrust_to_weight
+    actions = np.array([[0.0, 1.0, -1.0, 0.5], [7.0, -0.25, 0.0, 0.0], [np.nan, 0, 0, 0]])
+    _, _, terminated, _, info = env.step(actions.astype(np.float32))
+    expected = np.array([
+        [hover, hover * np.sqrt(t2w), 0.0, hover * np.sqrt(1.0 + 0.5 * (t2w - 1.0))],
+        [hover * np.sqrt(t2w), hover * np.sqrt(0.75), hover, hover],
+        [hover, hover, hover, hover],
+    ])  # fmt: skip
+    np.testing.assert_allclose(env.stepper.rotor_speeds, expected, rtol=1e-15)
+    assert list(terminated) == [False, False, True] and info["_message"][2]
+    env.close()
+
+
+def test_hover_actions_hold_a_level_vehicle_at_its_point() -> None:
+    """Zero rotor-speed actions are the hover speeds: a level vehicle at rest stays there."""
+    env = QuadrotorVectorEnv(2, action="rotor-speeds")
+    env.reset(seed=6)
+    start = np.zeros((2, 12))
+    start[:, 6] = 1.0
+    env.stepper.reset(np.ones(2, bool), start)
+    for _ in range(100):
+        env.step(np.zeros((2, 4), np.float32))
+    np.testing.assert_allclose(env.stepper.state, start, atol=1e-9)
+    env.close()
+
+
+def test_the_single_environment_with_rotor_speed_actions_passes_the_checker() -> None:
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        env = gym.make("quadtrack/Hover-v0", action="rotor-speeds")
+        check_env(env.unwrapped)
+    env.close()
+
+
 def test_leaving_the_envelope_terminates_with_the_stepper_status() -> None:
     env = QuadrotorVectorEnv(2)
     env.reset(seed=0)

@@ -508,6 +508,8 @@ PYTHON_TRIGGERS.update({
     "Stepper.set_vehicles: params must be one vehicle or N (one per selected vehicle), got N":
         lambda: qt.Stepper(2, own_vehicles=True).set_vehicles(np.ones(2, bool), [_PAPER]),
     "RateLoop.FIELD must be > 0, got VALUE": lambda: RateLoop(k_yaw=0.0),
+    "unknown action 'X'; allowed: ctbr, rotor-speeds":
+        lambda: _gym().QuadrotorVectorEnv(action="inputs"),
     "unknown task 'X'; allowed: hover, recover, track":
         lambda: _gym().QuadrotorVectorEnv(task="land"),
     "path: scenario 'X' has per-channel segments, not a path; Track-v0 follows a path (…)":

@@ -47,6 +47,8 @@ from quadtrack.randomize import DEFAULT_SPREAD, Spread, check_reach, perturb
 RUNAWAY = 100.0  # any state beyond this [SI] ends the episode: the observation stays bounded
 OBSERVATION_BOUND = 10.0 * RUNAWAY
 N_OBS = 13
+# What an action commands: collective thrust and body rates, or each rotor's speed.
+ACTIONS = ("ctbr", "rotor-speeds")
 
 
 def _observation_space(width: int) -> spaces.Box:
@@ -102,6 +104,9 @@ class QuadrotorVectorEnv(VectorEnv):  # type: ignore[misc]
         Domain randomisation: each episode flies a vehicle drawn from this spread about
         ``vehicle`` (:func:`vehicle_spread`; module docstring). Default: none, ``vehicle``
         always.
+    action : {"ctbr", "rotor-speeds"}
+        What an action commands: collective thrust and body rates through the rate loop, or
+        each rotor's speed (:data:`ACTIONS`; ``docs/gym.md``).
     """
 
     # Gymnasium declares metadata an instance attribute with a class-level default.
@@ -125,7 +130,11 @@ class QuadrotorVectorEnv(VectorEnv):  # type: ignore[misc]
         rate_loop: RateLoop | None = None,
         threads: int | None = None,
         randomize: Spread | str | Path | None = None,
+        action: str = "ctbr",
     ) -> None:
+        if action not in ACTIONS:
+            raise ConfigurationError(f"unknown action {action!r}; allowed: {', '.join(ACTIONS)}")
+        self.action = action
         if isinstance(task, str) and task not in (*TASKS, "track"):
             allowed = ", ".join((*TASKS, "track"))
             raise ConfigurationError(f"unknown task {task!r}; allowed: {allowed}")
@@ -143,7 +152,7 @@ class QuadrotorVectorEnv(VectorEnv):  # type: ignore[misc]
         self.spread = vehicle_spread(randomize)
         self.stepper = Stepper(
             num_envs, params=self.params, plant=plant, integrator=integrator, dt=dt,
-            command="ctbr", rate_loop=rate_loop, envelope_deg=self.task.envelope_deg,
+            command=action, rate_loop=rate_loop, envelope_deg=self.task.envelope_deg,
             runaway=RUNAWAY, ground=self.task.ground, threads=threads,
             own_vehicles=self.spread is not None,
         )  # fmt: skip
@@ -237,6 +246,15 @@ class QuadrotorVectorEnv(VectorEnv):  # type: ignore[misc]
         hover_observations(x, target, velocity, actions, self._weights, obs, reward, distance)
         return obs, reward, distance
 
+    def _rotor_commands(self, a: np.ndarray, commands: np.ndarray, nan: np.ndarray) -> None:
+        """Rotor speeds [rad/s] of the normalised actions ``a`` (clipped in place; a NaN entry
+        counts as 0 and sets ``nan``): each rotor's thrust, ``Omega^2``, scaled about the
+        nominal hover as the collective thrust of a CTBR action is."""
+        nan[:] = np.isnan(a).any(axis=1)
+        np.clip(np.nan_to_num(a, nan=0.0), -1.0, 1.0, out=a)
+        gain = np.where(a > 0.0, self.scale.thrust_to_weight - 1.0, 1.0)
+        np.sqrt(self.params.hover_rotor_speed**2 * (1.0 + a * gain), out=commands)
+
     def step(
         self, actions: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
@@ -246,7 +264,10 @@ class QuadrotorVectorEnv(VectorEnv):  # type: ignore[misc]
         if a.shape != (self.num_envs, 4):
             raise ConfigurationError(f"actions must have shape ({self.num_envs}, 4), got {a.shape}")
         commands, nan = np.empty((self.num_envs, 4)), np.empty(self.num_envs, dtype=bool)
-        ctbr_commands(a, self._scale, commands, nan)  # clips a in place
+        if self.action == "ctbr":
+            ctbr_commands(a, self._scale, commands, nan)  # clips a in place
+        else:
+            self._rotor_commands(a, commands, nan)
         nan &= ~self._ended
         self.stepper.step(commands, self.substeps)
         x = self.stepper.state
