@@ -252,14 +252,22 @@ def test_every_status_is_reachable(params: qt.QuadrotorParams) -> None:
     assert ok.statuses() == [qt.Status.COMPLETED] and ok.t_end == pytest.approx(0.1)
     assert "completed" in ok.message()
 
-    div = qt.simulate(
+    nan = qt.simulate(
         _nan_from_half_a_second, gains=(params.m * params.g,), params=params, duration=2.0
     )
-    assert div.statuses() == [qt.Status.DIVERGED]
+    assert nan.statuses() == [qt.Status.CONTROLLER_NAN]
     # The step from 0.499 s has its last RK4 stage at 0.5 s: 0.499 s is the last good state.
-    assert div.t_end == pytest.approx(0.499) and np.all(np.isfinite(div.final_state))
-    assert np.all(np.isfinite(div.state)) and div.t[-1] == pytest.approx(float(div.t_end))
-    assert "diverged after" in div.message()
+    assert nan.t_end == pytest.approx(0.499) and np.all(np.isfinite(nan.final_state))
+    assert np.all(np.isfinite(nan.state)) and nan.t[-1] == pytest.approx(float(nan.t_end))
+    assert "returned a non-finite command (NaN or infinity) in the step from t = 0.499 s" in (
+        nan.message()
+    )
+
+    x0 = np.zeros(12)
+    x0[1] = 1e200  # the plant overflows in its first step, under a finite law
+    div = qt.simulate(zero_law, params=params, initial_state=x0, duration=0.1)
+    assert div.statuses() == [qt.Status.DIVERGED] and div.t_end == 0.0
+    assert "diverged after t = 0 s" in div.message()
 
     env = qt.simulate(_flip, gains=(params.m * params.g,), params=params, duration=3.0)
     assert env.statuses() == [qt.Status.LEFT_ENVELOPE]
@@ -280,7 +288,9 @@ def test_a_diverged_run_does_not_spoil_the_batch(params: qt.QuadrotorParams) -> 
     codes = r.statuses()
     assert codes[77] is qt.Status.DIVERGED
     assert all(c is qt.Status.COMPLETED for k, c in enumerate(codes) if k != 77)
-    assert r.status_counts() == {"completed": 129, "diverged": 1, "left_envelope": 0, "unstable": 0}
+    assert r.status_counts() == {
+        "completed": 129, "diverged": 1, "left_envelope": 0, "unstable": 0, "controller_nan": 0
+    }  # fmt: skip
     assert np.isnan(r.state[77, 1:]).all() and np.isfinite(np.delete(r.state, 77, axis=0)).all()
     alone = qt.simulate(PD(), params=params, initial_state=x0[76], duration=0.5, record_every=50)
     np.testing.assert_allclose(r.state[76], alone.state, atol=1e-12)

@@ -1,7 +1,9 @@
 """Numeric codes shared by the compiled loop and the results: statuses, events, block size."""
 
 # Termination codes (a run ends on the first one) and event bits (recorded, the run goes on).
-RUNNING, COMPLETED, DIVERGED, LEFT_ENVELOPE, UNSTABLE = 0, 1, 2, 3, 4
+# CONTROLLER_NAN: the next state is not finite because the law's command was not (from a state
+# inside the runaway bound); DIVERGED: it is not finite otherwise.
+RUNNING, COMPLETED, DIVERGED, LEFT_ENVELOPE, UNSTABLE, CONTROLLER_NAN = 0, 1, 2, 3, 4, 5
 THRUST_SINGULAR, TILT_DOMAIN, ROTOR_LIMIT, EULER_SINGULAR = 1, 2, 4, 8
 N_EVENTS = 4
 # cos(phi) cos(theta) below this makes U1 = m (g + ...) / (cos phi cos theta) ten times the

@@ -40,10 +40,11 @@ Per integration step ``n`` (time ``t_n = n dt``):
    occurrence;
 4. recorded samples are written (the measured state, the plant's own state where it differs,
    command realised by the rotors, rotor speeds, and the memory of a law that has one);
-5. every lane is checked: a non-finite state ends it as diverged, ``|phi|`` or ``|theta|`` at
-   or beyond the envelope bound as left-envelope, any plant state beyond ``runaway`` in
-   magnitude as unstable. A finished lane keeps its last good state and never touches the
-   others.
+5. every lane is checked: a non-finite state ends it as controller-NaN where a command the
+   law returned for the step was not finite (checked at every stage the law runs at), else as
+   diverged; ``|phi|`` or ``|theta|`` at or beyond the envelope bound as left-envelope, any
+   plant state beyond ``runaway`` in magnitude as unstable. A finished lane keeps its last
+   good state and never touches the others.
 """
 
 from __future__ import annotations
@@ -55,11 +56,20 @@ from typing import Any
 
 import numpy as np
 
-from quadtrack.codes import COMPLETED, DIVERGED, LEFT_ENVELOPE, N_EVENTS, RUNNING, UNSTABLE
+from quadtrack.codes import (
+    COMPLETED,
+    CONTROLLER_NAN,
+    DIVERGED,
+    LEFT_ENVELOPE,
+    N_EVENTS,
+    RUNNING,
+    UNSTABLE,
+)
 from quadtrack.engine.integrators import INTEGRATORS
 from quadtrack.engine.rows import (
     AIR_ROW,
     C_ROW,
+    CF_ROW,
     D_ROW,
     DL_ROW,
     EV_ROW,
@@ -171,21 +181,31 @@ def _record(plant, memory, w, B, base, rec, recorded):  # type: ignore[no-untype
 
 
 @passing
-def _end_failed_lanes(plant, w, B, base, t, stat, t_end, x_end):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
-    """End each running lane whose next state is unhealthy (``FLAG_ROW``): diverged (not
-    finite), unstable (ran away) or out of the envelope, at its last good state."""
+def _end_failed_lanes(plant, w, B, base, t, stat, t_end, x_end, runaway):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+    """End each running lane whose next state is unhealthy (``FLAG_ROW``): not finite, unstable
+    (ran away) or out of the envelope, at its last good state.
+
+    A next state that is not finite is the law's doing (``CONTROLLER_NAN``) where a command
+    the law returned for the step was not finite (``CF_ROW``) and the state it started from
+    was inside ``runaway``; else the plant diverged. (From beyond ``runaway``, as a first
+    state may be, the plant itself can overflow and the law then sees no finite state.)
+    """
     for j in range(B):
         flag = w[at(FLAG_ROW, j, B)]
         if stat[j] == RUNNING and flag != 0.0:
-            if flag != flag:  # NaN: not finite
-                stat[j] = DIVERGED
-            else:
-                stat[j] = UNSTABLE if flag >= 2.0 else LEFT_ENVELOPE
             g = base + j
             t_end[g] = t
             ym = plant.recall(w, X_ROW, YM_ROW, j, B)
+            largest = 0.0
             for i in range(NX):
                 x_end[g, i] = ym[i]
+                largest = max(largest, abs(ym[i]))
+            if flag != flag:  # NaN: not finite
+                unfit = w[at(CF_ROW, j, B)]
+                law_nan = unfit != unfit and largest <= runaway
+                stat[j] = CONTROLLER_NAN if law_nan else DIVERGED
+            else:
+                stat[j] = UNSTABLE if flag >= 2.0 else LEFT_ENVELOPE
 
 
 @passing
@@ -296,7 +316,7 @@ def _simulate(  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
                 next_rec += every
             if last:
                 break
-            _end_failed_lanes(plant, w, B, base, t, stat, t_end, x_end)
+            _end_failed_lanes(plant, w, B, base, t, stat, t_end, x_end, runaway)
             _advance(plant, memory, w, B, stat, x0.shape[0])
         _finish_block(plant, w, B, base, n_steps * dt, stat, seen, (status, t_end, x_end, events))
 

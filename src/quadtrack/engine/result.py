@@ -26,6 +26,7 @@ class Status(enum.IntEnum):
     DIVERGED = codes.DIVERGED
     LEFT_ENVELOPE = codes.LEFT_ENVELOPE
     UNSTABLE = codes.UNSTABLE
+    CONTROLLER_NAN = codes.CONTROLLER_NAN
 
     def describe(self, t_end: float, state: np.ndarray, bound: float, runaway: float) -> str:
         """One line saying what happened at ``t_end`` and what to try."""
@@ -36,6 +37,12 @@ class Status(enum.IntEnum):
                 f"diverged after t = {t_end:g} s (the next step was not finite; last finite "
                 f"state: {_state_text(state)}); try a smaller dt, gentler gains or a feasible "
                 "reference"
+            )
+        if self is Status.CONTROLLER_NAN:
+            return (
+                "the controller returned a non-finite command (NaN or infinity) in the step from "
+                f"t = {t_end:g} s (state then: {_state_text(state)}); look in the law for a "
+                "division by zero or a root or logarithm of a negative number at that state"
             )
         if self is Status.UNSTABLE:
             return (

@@ -302,7 +302,10 @@ def _run(job: Job, layout: _Layout) -> _Layout:
     entry = _entry(job, layout)
     n_blocks = layout.n_pad // job.block
     if job.threads <= 1 or n_blocks == 1:
-        entry(layout.data, layout.out, 0, n_blocks)
+        # A plain-Python law runs here, on NumPy scalars: where it returns NaN, that is the
+        # run's status (CONTROLLER_NAN), not a warning per step, as in compiled code.
+        with np.errstate(all="ignore"):
+            entry(layout.data, layout.out, 0, n_blocks)
         return layout
     # Several chunks per thread even out blocks that finish early (diverged runs).
     n_chunks = min(n_blocks, 4 * job.threads)

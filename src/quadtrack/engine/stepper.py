@@ -17,7 +17,8 @@ Command levels (``command=``), each ``(n_vehicles, 4)`` per call:
   and the Crazyflie firmware expose.
 
 A vehicle ends (its :attr:`~Stepper.status` leaves ``RUNNING``) as a ``simulate`` run does:
-diverged, left the envelope or ran away; it then keeps its last good state and time until
+diverged, left the envelope, ran away, or driven to a non-finite state by a command that was
+not finite (``CONTROLLER_NAN``); it then keeps its last good state and time until
 :meth:`~Stepper.reset`.
 """
 

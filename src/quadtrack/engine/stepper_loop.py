@@ -183,7 +183,7 @@ def _step_blocks(  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
                 law, plant, integrator, off, off, own_vehicles, off, off, w, B, ZERO_TIMES,
                 ZERO_REFS, gains, shared, dt, bound, runaway,
             )  # fmt: skip
-            _end_failed_lanes(plant, w, B, base, 0.0, stat, t_end, x_end)
+            _end_failed_lanes(plant, w, B, base, 0.0, stat, t_end, x_end, runaway)
             _advance(plant, off, w, B, stat, width)
             for j in range(B):
                 steps[base + j] += 1 if stat[j] == RUNNING else 0

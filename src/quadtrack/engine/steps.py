@@ -3,8 +3,9 @@
 A control mode is a pair of passes over the block (:data:`CONTROL_MODES`): a command pass at
 each sample time (the law at ``(t_n, x_n)``, held over the period) and a step pass (one
 integration step of every lane). Continuous control has no command pass: the law runs at every
-stage of the step. Both passes note the command's events and the next state's health in the
-work buffer (:mod:`quadtrack.engine.rows`), where the loop reads them.
+stage of the step. Both passes note the command's events, whether the law's commands were
+finite (``CF_ROW``) and the next state's health in the work buffer
+(:mod:`quadtrack.engine.rows`), where the loop reads them.
 """
 
 from __future__ import annotations
@@ -15,6 +16,7 @@ from quadtrack.codes import ROTOR_LIMIT, THRUST_COS_FLOOR, THRUST_SINGULAR, TILT
 from quadtrack.engine.rows import (
     AIR_ROW,
     C_ROW,
+    CF_ROW,
     D_ROW,
     DL_ROW,
     EV_ROW,
@@ -175,6 +177,7 @@ def sampled_command(law, plant, noisy, own_vehicles, w, B, t, ref, gains, shared
         store(w, HM_ROW, j, B, mr)
         store(w, HA_ROW, j, B, a)
         w[at(EV_ROW, j, B)] = _command_events(ym, u, c) | plant.events(y)
+        w[at(CF_ROW, j, B)] = probe(u)  # held over the period
 
 
 @passing
@@ -232,7 +235,7 @@ def continuous_step(  # type: ignore[no-untyped-def]  # pragma: no cover - compi
         c = lane25(w, C_ROW, j, B) if own_vehicles() else shared
         nz = lane12(w, NZ_ROW, j, B) if noisy() else ZERO_NOISE
         held = (gains, c, nz, ZERO_COMMAND, ZERO_RATE)
-        y_next, m_next, u, a = integrator(
+        y_next, m_next, u, a, unfit = integrator(
             law, plant, noisy, memory, True, ts, dt, y, ym, m, refs,
             _stage_forces(disturbed, windy, w, j, B), held,
         )  # fmt: skip
@@ -245,6 +248,7 @@ def continuous_step(  # type: ignore[no-untyped-def]  # pragma: no cover - compi
         ym = axpy(ym, 1.0, nz) if noisy() else ym
         w[at(EV_ROW, j, B)] = _command_events(ym, u, c) | plant.events(y)
         w[at(FLAG_ROW, j, B)] = _health(y_next, ym_next, bound, runaway)
+        w[at(CF_ROW, j, B)] = unfit
 
 
 @passing
@@ -273,7 +277,7 @@ def held_step(  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
         m = lane12(w, X_ROW + NP, j, B)
         c = lane25(w, C_ROW, j, B) if own_vehicles() else shared
         held = (gains, c, ZERO_NOISE, lane6(w, HU_ROW, j, B), lane12(w, HM_ROW, j, B))
-        y_next, m_next, _, a = integrator(
+        y_next, m_next, _, a, _ = integrator(
             law, plant, noisy, memory, False, ts, dt, y, ZERO_NOISE, m, refs,
             _stage_forces(disturbed, windy, w, j, B), held,
         )  # fmt: skip

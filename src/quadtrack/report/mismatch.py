@@ -73,6 +73,7 @@ STATUS_WORDS = {
     Status.DIVERGED: "diverged",
     Status.LEFT_ENVELOPE: "left the envelope",
     Status.UNSTABLE: "unstable",
+    Status.CONTROLLER_NAN: "controller returned NaN",
 }
 
 
