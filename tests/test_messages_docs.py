@@ -18,10 +18,11 @@ from typing import Any
 
 import numpy as np
 import pytest
+from numba import njit
 
 import quadtrack as qt
 from quadtrack import _extras, cli, flatness, interop, sweep, vehicles
-from quadtrack.controllers import PD
+from quadtrack.controllers import PD, ZERO_MEMORY
 from quadtrack.controllers.mpc import LinearMPC, MPCOptions
 from quadtrack.controllers.vectorized import NumpyPD
 from quadtrack.disturbances import Disturbance, Sinusoid
@@ -328,6 +329,21 @@ def _mpc_wrong_batch() -> object:
     return mpc(0.0, np.zeros((3, 12)), np.zeros(18))
 
 
+@njit
+def _three_inputs(t, x, ref, gains, memory):  # type: ignore[no-untyped-def]
+    return (gains[0], 0.0, 0.0), ZERO_MEMORY
+
+
+def _needs_two_gains(t, x, ref, gains, memory):  # type: ignore[no-untyped-def]
+    return gains[0], gains[1], 0.0, 0.0
+
+
+@njit
+def _late_short_rate(t, x, ref, gains, memory):  # type: ignore[no-untyped-def]
+    rate = ZERO_MEMORY if t < 1.0 else (0.0,) * 11  # right where the check calls it, at t = 0
+    return (gains[0], 0.0, 0.0, 0.0, 0.0, 0.0), rate
+
+
 PYTHON_TRIGGERS: dict[str, Callable[[], object]] = {
     "simulate.dt must be > 0, got VALUE": lambda: qt.simulate(PD(), dt=0.0),
     "duration must be a whole multiple of dt=… s, got … s":
@@ -459,6 +475,13 @@ PYTHON_TRIGGERS.update({
     "controller flies variant 'coupled'": lambda: qt.simulate(NumpyPD(), variant="paper-literal"),
     "controller 'NAME' returned commands of shape … at t = … s; expected (N, 4) (U1..U4 per run)":
         lambda: qt.simulate(_ThreeCommands()),
+    "law 'NAME' returned … as its …; the law contract (docs/controllers.md#writing-your-own) is …":
+        lambda: qt.simulate(_three_inputs, gains=(1.0,)),
+    "law 'NAME' raised … when called with gains of length N at t = 0 s on the first run's "
+    "initial state (the law contract: docs/controllers.md#writing-your-own)":
+        lambda: qt.simulate(_needs_two_gains, gains=(1.0,)),
+    "law 'NAME' does not compile with numba: …":
+        lambda: qt.simulate(_late_short_rate, gains=(1.0,), duration=0.01),
 })  # fmt: skip
 
 

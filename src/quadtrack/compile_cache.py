@@ -202,6 +202,7 @@ def _compile(dispatcher: Any, signature: tuple[Any, ...], what: str, compiling: 
         dispatcher.compile(signature)
     except Exception:
         if compiling:
+            print(" failed", file=sys.stderr, flush=True)  # the line it started ends
             raise
         dispatcher._cache.flush()
         compiling = True

@@ -24,7 +24,9 @@ Returning the memory *rate* rather than new memory keeps laws stateless: the eng
 memory with the same Runge-Kutta stages as the plant in continuous mode, and holds the rate
 over the period in sampled mode, so a law never sees the same instant twice with different
 memory. A law compiled with ``numba.njit`` runs on the fast path; any plain Python callable
-with the same signature runs on the slower pure-Python path (see :func:`python_law`).
+with the same signature runs on the slower pure-Python path (see :func:`python_law`). A
+user's law is held to this contract (:func:`law_output`) before its loop is compiled, by one
+call in Python (:mod:`quadtrack.engine.contract`).
 
 Controllers never import the engine. A controller object only has to offer :meth:`bind`,
 which returns a :class:`BoundController` for a given vehicle and model variant.
@@ -33,8 +35,10 @@ which returns a :class:`BoundController` for a given vehicle and model variant.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
-from collections.abc import Callable, Mapping
+import numbers
+from collections.abc import Callable, Container, Mapping
 from dataclasses import dataclass, field
 from typing import Any, Protocol
 
@@ -218,35 +222,110 @@ def is_compiled(law: object) -> bool:
     return hasattr(law, "py_func") and hasattr(law, "signatures")
 
 
+# What a law returns, as the refusals of a law that breaks it say (docs/controllers.md).
+LAW_CONTRACT = (
+    "the law contract (docs/controllers.md#writing-your-own) is (command: 6 floats U1..U4, "
+    f"u_x, u_y, memory_rate: {MEMORY_SIZE} floats)"
+)
+PLAIN_LAW_CONTRACT = (
+    "the law contract (docs/controllers.md#writing-your-own) of a plain Python function is "
+    f"(command: 4 or 6 floats, memory_rate: at most {MEMORY_SIZE} floats), or the command alone"
+)
+
+
+def law_name(law: object) -> str:
+    """The name of a user's law function (of the function a numba dispatcher compiles)."""
+    source = getattr(law, "py_func", law)
+    return str(getattr(source, "__name__", type(source).__name__))
+
+
+def _kind(value: object) -> str:
+    """What ``value`` is, in a few words (``"float"``, ``"complex"``, ``"array of shape (3,)"``)."""
+    if isinstance(value, bool | np.bool_):
+        return "bool"
+    if isinstance(value, numbers.Integral):
+        return "int"
+    if isinstance(value, numbers.Real):
+        return "float"
+    if isinstance(value, numbers.Complex):
+        return "complex"
+    if isinstance(value, np.ndarray):
+        dtype = "" if value.dtype == np.float64 else f"{value.dtype} "
+        return f"{dtype}array of shape {value.shape}"
+    return "None" if value is None else type(value).__name__
+
+
+def _described(value: object) -> str:
+    """What a law returned, in words: ``"a tuple of 3 floats"``, ``"a tuple of 6 values (float,
+    complex, …)"``, ``"an array of shape (6, 1)"``."""
+    if isinstance(value, tuple | list):
+        sort = type(value).__name__
+        kinds = [_kind(v) for v in value]
+        if kinds and set(kinds) <= {"float", "int"}:
+            return f"a {sort} of {len(kinds)} {'floats' if set(kinds) == {'float'} else 'numbers'}"
+        shown = ", ".join(kinds[:6]) + (", …" if len(kinds) > 6 else "")
+        return f"a {sort} of {len(kinds)} values ({shown})" if kinds else f"an empty {sort}"
+    kind = _kind(value)
+    return kind if kind == "None" else ("an " if kind[0] in "aeiou" else "a ") + kind
+
+
+def _reals(value: object, sizes: Container[int], arrays: bool) -> tuple[float, ...] | None:
+    """``value`` as floats where it is a flat tuple (a list or 1-D array where ``arrays``) of
+    real numbers whose length is in ``sizes``; else None."""
+    if arrays and isinstance(value, np.ndarray) and value.ndim == 1:
+        items = value.tolist()
+    elif isinstance(value, tuple) or (arrays and isinstance(value, list)):
+        items = list(value)
+    else:
+        return None
+    real = all(isinstance(v, numbers.Real) and not isinstance(v, bool | np.bool_) for v in items)
+    return tuple(float(v) for v in items) if real and len(items) in sizes else None
+
+
+def law_output(name: str, out: Any, plain: bool = False) -> tuple[tuple[float, ...], ...]:
+    """Check what law ``name`` returned against the law contract (module docstring).
+
+    ``plain``: the looser contract of a user's plain Python function (:func:`python_law`):
+    4 or 6 inputs, at most :data:`MEMORY_SIZE` memory rates, lists or arrays, or the inputs
+    alone. Returns the command (6 floats) and memory rate (:data:`MEMORY_SIZE` floats); raises
+    :class:`ConfigurationError` naming what the law returned where it breaks the contract.
+    """
+    contract = PLAIN_LAW_CONTRACT if plain else LAW_CONTRACT
+    if plain and not (isinstance(out, tuple) and len(out) == 2 and np.ndim(out[0]) == 1):
+        out = (out, ZERO_MEMORY)  # the inputs alone
+    if not (isinstance(out, tuple) and len(out) == 2):
+        raise ConfigurationError(
+            f"law {name!r} returned {_described(out)} as its result; {contract}"
+        )
+    command = _reals(out[0], (4, 6) if plain else (6,), arrays=plain)
+    if command is None:
+        raise ConfigurationError(
+            f"law {name!r} returned {_described(out[0])} as its command; {contract}"
+        )
+    rate = _reals(out[1], range(MEMORY_SIZE + 1) if plain else (MEMORY_SIZE,), arrays=plain)
+    if rate is None:
+        raise ConfigurationError(
+            f"law {name!r} returned {_described(out[1])} as its memory rate; {contract}"
+        )
+    return command + (0.0,) * (6 - len(command)), rate + (0.0,) * (MEMORY_SIZE - len(rate))
+
+
 def python_law(user: Callable[..., Any]) -> Callable[..., Any]:
     """Adapt a user's plain-Python control function to the engine's law signature.
 
     The user's function receives ``(t, state, reference, gains, memory)`` with numpy arrays and
-    may return just the inputs (length 4 or 6) or ``(inputs, memory_rate)``.
+    may return just the inputs (length 4 or 6) or ``(inputs, memory_rate)``, each a tuple, list
+    or array (:func:`law_output` checks every return). The adapter carries the function's name
+    and module (``functools.wraps``).
     """
+    name = law_name(user)
 
+    @functools.wraps(user)
     def law(t: float, x: Any, ref: Any, gains: Any, memory: Any) -> Any:
         out = user(
             float(t), np.array(x, dtype=float), np.array(ref), np.array(gains), np.array(memory)
         )
-        if isinstance(out, tuple) and len(out) == 2 and np.ndim(out[0]) == 1:
-            command, rate = out
-        else:
-            command, rate = out, ZERO_MEMORY
-        u = np.asarray(command, dtype=float).ravel()
-        if u.size not in (4, 6):
-            raise ConfigurationError(
-                f"controller {getattr(user, '__name__', user)!r} returned {u.size} inputs; "
-                "expected 4 (U1..U4) or 6 (U1..U4, u_x, u_y)"
-            )
-        r = np.asarray(rate, dtype=float).ravel()
-        if r.size > MEMORY_SIZE:
-            raise ConfigurationError(
-                f"controller memory rate has {r.size} entries; at most {MEMORY_SIZE}"
-            )
-        u6 = tuple(float(v) for v in u) + (0.0,) * (6 - u.size)
-        r12 = tuple(float(v) for v in r) + (0.0,) * (MEMORY_SIZE - r.size)
-        return u6, r12
+        return law_output(name, out, plain=True)
 
     return law
 

@@ -37,6 +37,7 @@ What the arguments of :func:`simulate` set, at length:
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import itertools
 from collections.abc import Callable, Sequence
@@ -51,7 +52,7 @@ from quadtrack import codes, dynamics, layout, plants
 from quadtrack.controllers.base import Controller
 from quadtrack.controllers.vectorized import VectorizedController, is_vectorized
 from quadtrack.disturbances import Disturbance, MeasurementNoise, lane_table
-from quadtrack.engine import vectorized
+from quadtrack.engine import contract, vectorized
 from quadtrack.engine.job import Job, check_job
 from quadtrack.engine.result import SimResult
 from quadtrack.layout import MEMORY_SIZE
@@ -279,6 +280,9 @@ def _entry(job: Job, layout: _Layout) -> Callable[..., Any]:
     from quadtrack.kernels.plants import PLANTS
 
     ctrl = job.controller
+    user = contract.is_user_law(ctrl.law)
+    if user:  # a clear refusal of a law that breaks the contract, before numba's
+        contract.check_law(ctrl.law, job.initial_state[0], layout.data)
     entry = kernel.loop(
         ctrl.law,
         PLANTS[job.plant, job.variant],
@@ -292,7 +296,8 @@ def _entry(job: Job, layout: _Layout) -> Callable[..., Any]:
         lanes=job.block,
     )
     if ctrl.compiled:
-        compile_cache.ensure(entry, (layout.data, layout.out, 0, 0), ctrl.name)
+        with contract.compiling(ctrl.law) if user else contextlib.nullcontext():
+            compile_cache.ensure(entry, (layout.data, layout.out, 0, 0), ctrl.name)
     return entry  # type: ignore[no-any-return]
 
 
