@@ -28,6 +28,8 @@ from quadtrack.controllers import PD
 from quadtrack.kernels.laws.pd import pd_law
 from quadtrack.kernels.model import coupled
 
+STILL_AIR = (0.0, 0.0, 0.0)  # the model's air velocity [m/s]: no wind
+
 
 def _initial_states(n: int) -> np.ndarray:
     rng = np.random.default_rng(0)
@@ -59,12 +61,12 @@ def solve_ivp_rate(params: qt.QuadrotorParams, duration: float, dt: float) -> fl
     n_steps = round(duration / dt)
     # Compiled (or loaded) before the clock starts: the baseline pays for solve_ivp only.
     u, _ = pd_law(0.0, tuple(x), ref, gains, qt.controllers.ZERO_MEMORY)
-    coupled(tuple(x), u, coef)
+    coupled(tuple(x), u, coef, STILL_AIR)
     start = time.perf_counter()
     for n in range(n_steps):
         u, _ = pd_law(n * dt, tuple(x), ref, gains, qt.controllers.ZERO_MEMORY)
         sol = solve_ivp(
-            lambda t, y, u=u: np.array(coupled(tuple(y), u, coef)[0]),
+            lambda t, y, u=u: np.array(coupled(tuple(y), u, coef, STILL_AIR)[0]),
             (n * dt, (n + 1) * dt),
             x,
             rtol=1e-9,
