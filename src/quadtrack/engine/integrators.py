@@ -12,7 +12,7 @@ stages was not finite, else 0 (always 0 with a held command, probed where it was
 from __future__ import annotations
 
 from quadtrack.kernels import internal, passing
-from quadtrack.kernels.lanes import axpy, probe, rk4_sum
+from quadtrack.kernels.lanes import axpy, rk4_sum
 
 
 @passing
@@ -36,9 +36,17 @@ def _stage(law, plant, noisy, continuous, t, y, ym, m, ref, d, held):  # type: i
 
 @internal
 def _unfit(continuous, u):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
-    """NaN when the law's command ``u`` at a stage is not finite, else 0; 0 with a held
-    command (the compile-time ``continuous`` off): one multiply-add per value and stage."""
-    return probe(u) if continuous else 0.0
+    """NaN when the law's command ``u`` at a stage is not finite (``x * 0`` is NaN exactly
+    then), else 0; 0 with a held command (the compile-time ``continuous`` off).
+
+    Summed as a tree of independent products, not in a chain as
+    :func:`~quadtrack.kernels.lanes.probe` sums, and checked stage by stage as the commands
+    come, so that no stage's command is kept alive to the end of the step.
+    """
+    if not continuous:
+        return 0.0
+    z = 0.0
+    return ((u[0] * z + u[1] * z) + (u[2] * z + u[3] * z)) + (u[4] * z + u[5] * z)
 
 
 @passing
@@ -60,13 +68,14 @@ def rk2(law, plant, noisy, memory, continuous, ts, h, y, ym, m, refs, ds, held):
     """One explicit midpoint step (:data:`quadtrack.engine.tableau.RK2`)."""
     h2 = 0.5 * h
     k1, q1, u, a = _stage(law, plant, noisy, continuous, ts[0], y, ym, m, refs[0], ds[0], held)
+    unfit = _unfit(continuous, u)  # each stage's command checked as it comes: none kept
     m2 = axpy(m, h2, q1) if memory() else m
     y2 = axpy(y, h2, k1)
     k2, q2, u2, _ = _stage(
         law, plant, noisy, continuous, ts[1], y2, _measured(plant, continuous, y2, ym), m2,
         refs[1], ds[1], held,
     )  # fmt: skip
-    unfit = _unfit(continuous, u) + _unfit(continuous, u2)
+    unfit += _unfit(continuous, u2)
     return axpy(y, h, k2), (axpy(m, h, q2) if memory() else m), u, a, unfit
 
 
@@ -75,29 +84,30 @@ def rk4(law, plant, noisy, memory, continuous, ts, h, y, ym, m, refs, ds, held):
     """One classical Runge-Kutta step (:data:`quadtrack.engine.tableau.RK4`)."""
     h2 = 0.5 * h
     k1, q1, u, a = _stage(law, plant, noisy, continuous, ts[0], y, ym, m, refs[0], ds[0], held)
+    unfit = _unfit(continuous, u)  # each stage's command checked as it comes: none kept
     m2 = axpy(m, h2, q1) if memory() else m
     y2 = axpy(y, h2, k1)
     k2, q2, u2, _ = _stage(
         law, plant, noisy, continuous, ts[1], y2, _measured(plant, continuous, y2, ym), m2,
         refs[1], ds[1], held,
     )  # fmt: skip
+    unfit += _unfit(continuous, u2)
     m3 = axpy(m, h2, q2) if memory() else m
     y3 = axpy(y, h2, k2)
     k3, q3, u3, _ = _stage(
         law, plant, noisy, continuous, ts[2], y3, _measured(plant, continuous, y3, ym), m3,
         refs[2], ds[2], held,
     )  # fmt: skip
+    unfit += _unfit(continuous, u3)
     m4 = axpy(m, h, q3) if memory() else m
     y4 = axpy(y, h, k3)
     k4, q4, u4, _ = _stage(
         law, plant, noisy, continuous, ts[3], y4, _measured(plant, continuous, y4, ym), m4,
         refs[3], ds[3], held,
     )  # fmt: skip
+    unfit += _unfit(continuous, u4)
     y_next = rk4_sum(y, h / 6.0, k1, k2, k3, k4)
     m_next = rk4_sum(m, h / 6.0, q1, q2, q3, q4) if memory() else m
-    unfit = (_unfit(continuous, u) + _unfit(continuous, u2)) + (
-        _unfit(continuous, u3) + _unfit(continuous, u4)
-    )
     return y_next, m_next, u, a, unfit
 
 
