@@ -4,15 +4,12 @@ Each scheme is hand-written with its stage values as tuples, so that they live i
 (:mod:`quadtrack.engine.tableau` names the schemes and gives their stage times). A step
 integrates the plant and the law's memory together; ``continuous`` (a compile-time constant)
 says whether the law runs at every stage on what the stage's state measures, or the command
-held over the step is applied. A step returns ``(y_next, m_next, stage-0 command, stage-0
-actuation, unfit)``: ``unfit`` is NaN when a command the law returned at one of the step's
-stages was not finite, else 0 (always 0 with a held command, probed where it was computed;
-:func:`_total`).
+held over the step is applied.
 """
 
 from __future__ import annotations
 
-from quadtrack.kernels import internal, passing
+from quadtrack.kernels import passing
 from quadtrack.kernels.lanes import axpy, rk4_sum
 
 
@@ -35,20 +32,6 @@ def _stage(law, plant, noisy, continuous, t, y, ym, m, ref, d, held):  # type: i
     return plant.disturb(f, disturbance), mr, u, a
 
 
-@internal
-def _total(continuous, u):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
-    """The sum of the law's command ``u`` at a stage, summed as a tree (not finite where a
-    value is not); 0 with a held command (the compile-time ``continuous`` off).
-
-    A step adds its stages' sums and returns the total times 0: NaN exactly when a command
-    value was not finite, or (finite commands near 1e308) the sum overflowed, which a state
-    that stays finite never asks about. Five additions per stage.
-    """
-    if not continuous:
-        return 0.0
-    return ((u[0] + u[1]) + (u[2] + u[3])) + (u[4] + u[5])
-
-
 @passing
 def _measured(plant, continuous, y, ym):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
     """What a stage's state measures, where the law runs on it (else ``ym``, unused)."""
@@ -58,10 +41,9 @@ def _measured(plant, continuous, y, ym):  # type: ignore[no-untyped-def]  # prag
 @passing
 def euler(law, plant, noisy, memory, continuous, ts, h, y, ym, m, refs, ds, held):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
     """One explicit Euler step from ``y`` (measuring ``ym``): ``(y_next, m_next, stage-0
-    command, stage-0 actuation, unfit)`` (module docstring)."""
+    command, stage-0 actuation)``."""
     k1, q1, u, a = _stage(law, plant, noisy, continuous, ts[0], y, ym, m, refs[0], ds[0], held)
-    unfit = _total(continuous, u) * 0.0
-    return axpy(y, h, k1), (axpy(m, h, q1) if memory() else m), u, a, unfit
+    return axpy(y, h, k1), (axpy(m, h, q1) if memory() else m), u, a
 
 
 @passing
@@ -69,15 +51,13 @@ def rk2(law, plant, noisy, memory, continuous, ts, h, y, ym, m, refs, ds, held):
     """One explicit midpoint step (:data:`quadtrack.engine.tableau.RK2`)."""
     h2 = 0.5 * h
     k1, q1, u, a = _stage(law, plant, noisy, continuous, ts[0], y, ym, m, refs[0], ds[0], held)
-    total = _total(continuous, u)  # each stage's command summed as it comes: none kept
     m2 = axpy(m, h2, q1) if memory() else m
     y2 = axpy(y, h2, k1)
-    k2, q2, u2, _ = _stage(
+    k2, q2, _, _ = _stage(
         law, plant, noisy, continuous, ts[1], y2, _measured(plant, continuous, y2, ym), m2,
         refs[1], ds[1], held,
     )  # fmt: skip
-    total += _total(continuous, u2)
-    return axpy(y, h, k2), (axpy(m, h, q2) if memory() else m), u, a, total * 0.0
+    return axpy(y, h, k2), (axpy(m, h, q2) if memory() else m), u, a
 
 
 @passing
@@ -85,31 +65,27 @@ def rk4(law, plant, noisy, memory, continuous, ts, h, y, ym, m, refs, ds, held):
     """One classical Runge-Kutta step (:data:`quadtrack.engine.tableau.RK4`)."""
     h2 = 0.5 * h
     k1, q1, u, a = _stage(law, plant, noisy, continuous, ts[0], y, ym, m, refs[0], ds[0], held)
-    total = _total(continuous, u)  # each stage's command summed as it comes: none kept
     m2 = axpy(m, h2, q1) if memory() else m
     y2 = axpy(y, h2, k1)
-    k2, q2, u2, _ = _stage(
+    k2, q2, _, _ = _stage(
         law, plant, noisy, continuous, ts[1], y2, _measured(plant, continuous, y2, ym), m2,
         refs[1], ds[1], held,
     )  # fmt: skip
-    total += _total(continuous, u2)
     m3 = axpy(m, h2, q2) if memory() else m
     y3 = axpy(y, h2, k2)
-    k3, q3, u3, _ = _stage(
+    k3, q3, _, _ = _stage(
         law, plant, noisy, continuous, ts[2], y3, _measured(plant, continuous, y3, ym), m3,
         refs[2], ds[2], held,
     )  # fmt: skip
-    total += _total(continuous, u3)
     m4 = axpy(m, h, q3) if memory() else m
     y4 = axpy(y, h, k3)
-    k4, q4, u4, _ = _stage(
+    k4, q4, _, _ = _stage(
         law, plant, noisy, continuous, ts[3], y4, _measured(plant, continuous, y4, ym), m4,
         refs[3], ds[3], held,
     )  # fmt: skip
-    total += _total(continuous, u4)
     y_next = rk4_sum(y, h / 6.0, k1, k2, k3, k4)
     m_next = rk4_sum(m, h / 6.0, q1, q2, q3, q4) if memory() else m
-    return y_next, m_next, u, a, total * 0.0
+    return y_next, m_next, u, a
 
 
 INTEGRATORS = {"euler": euler, "rk2": rk2, "rk4": rk4}

@@ -41,8 +41,9 @@ Per integration step ``n`` (time ``t_n = n dt``):
 4. recorded samples are written (the measured state, the plant's own state where it differs,
    command realised by the rotors, rotor speeds, and the memory of a law that has one);
 5. every lane is checked: a non-finite state ends it as controller-NaN where a command the
-   law returned for the step was not finite (checked at every stage the law runs at), else as
-   diverged; ``|phi|`` or ``|theta|`` at or beyond the envelope bound as left-envelope, any
+   law returned for the step was not finite (the held command in sampled mode; in continuous
+   mode the law is called again at the failed step's stage times, :func:`replay_stages`),
+   else as diverged; ``|phi|`` or ``|theta|`` at or beyond the envelope bound as left-envelope, any
    plant state beyond ``runaway`` in magnitude as unstable. A finished lane keeps its last
    good state and never touches the others.
 """
@@ -86,7 +87,13 @@ from quadtrack.engine.rows import (
     YM_ROW,
     YMN_ROW,
 )
-from quadtrack.engine.steps import CONTROL_MODES, air_rows, disturbance_rows
+from quadtrack.engine.steps import (
+    CONTROL_MODES,
+    air_rows,
+    disturbance_rows,
+    replay_stages,
+    tuple18,
+)
 from quadtrack.kernels import entry, internal, passing
 from quadtrack.kernels.lanes import at
 from quadtrack.kernels.model import vehicle_tuple
@@ -105,14 +112,6 @@ def on():  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
 def off():  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
     """A compile-time switch that is off."""
     return False
-
-
-@internal
-def _tuple18(a):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
-    return (
-        a[0], a[1], a[2], a[3], a[4], a[5], a[6], a[7], a[8],
-        a[9], a[10], a[11], a[12], a[13], a[14], a[15], a[16], a[17],
-    )  # fmt: skip
 
 
 # ---- the loop -----------------------------------------------------------------------------
@@ -291,7 +290,7 @@ def _simulate(  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
                         w[at(NZ_ROW + i, j, B)] = noise[base + j, step, i]
             ts = (stage_times[n, 0], stage_times[n, 1], stage_times[n, 2], stage_times[n, 3])
             r = ref_stages[n]
-            refs = (_tuple18(r[0]), _tuple18(r[1]), _tuple18(r[2]), _tuple18(r[3]))
+            refs = (tuple18(r[0]), tuple18(r[1]), tuple18(r[2]), tuple18(r[3]))
             commanded = hold > 0 and n % hold == 0
             if commanded or last:
                 sensors = (ring, n // hold if hold > 0 else 0, delays, base)
@@ -316,6 +315,8 @@ def _simulate(  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
                 next_rec += every
             if last:
                 break
+            if hold == 0:  # continuous control: did the law break a step that failed?
+                replay_stages(law, plant, noisy, w, B, stat, stage_times[n], r, gains)
             _end_failed_lanes(plant, w, B, base, t, stat, t_end, x_end, runaway)
             _advance(plant, memory, w, B, stat, x0.shape[0])
         _finish_block(plant, w, B, base, n_steps * dt, stat, seen, (status, t_end, x_end, events))

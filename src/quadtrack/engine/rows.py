@@ -33,11 +33,12 @@ HA_ROW = HM_ROW + NM  # what the rotors realise of the command at t_n
 C_ROW = HA_ROW + NA  # the lane's vehicle coefficients
 EV_ROW = C_ROW + NC  # event bits of the last command
 FLAG_ROW = EV_ROW + 1  # _health of the next state
-# 0, or NaN when a command the law returned for the step was not finite (any stage's in
-# continuous mode, the held one in sampled mode): tells a law's NaN from a diverged plant.
-CF_ROW = FLAG_ROW + 1
-YM_ROW = CF_ROW + 1  # what the state at t_n measures, where the plant keeps it apart
+YM_ROW = FLAG_ROW + 1  # what the state at t_n measures, where the plant keeps it apart
 YMN_ROW = YM_ROW + NX  # the same of the state at t_n+1
 D_ROW = YMN_ROW + NX  # disturbance accelerations at each stage time
 AIR_ROW = D_ROW + 6 * MAX_STAGES  # the wind at each stage time (steps.air_rows)
-DL_ROW = AIR_ROW + 3 * MAX_STAGES  # per-lane disturbance coefficients (steps.disturbance_rows)
+# 0, or NaN when a command the law returned for the step was not finite (the held one in
+# sampled mode; of a failed step only in continuous mode, steps.replay_stages): tells a law's
+# NaN from a diverged plant. Last of the fixed rows: the rows the step reads keep their places.
+CF_ROW = AIR_ROW + 3 * MAX_STAGES
+DL_ROW = CF_ROW + 1  # per-lane disturbance coefficients (steps.disturbance_rows)

@@ -3,16 +3,17 @@
 A control mode is a pair of passes over the block (:data:`CONTROL_MODES`): a command pass at
 each sample time (the law at ``(t_n, x_n)``, held over the period) and a step pass (one
 integration step of every lane). Continuous control has no command pass: the law runs at every
-stage of the step. Both passes note the command's events, whether the law's commands were
-finite (``CF_ROW``) and the next state's health in the work buffer
-(:mod:`quadtrack.engine.rows`), where the loop reads them.
+stage of the step. Both passes note the command's events and the next state's health in the
+work buffer (:mod:`quadtrack.engine.rows`), where the loop reads them; the command pass also
+notes whether the law's command was finite (``CF_ROW``), and :func:`replay_stages` finds out
+for a step of continuous control that ended in a state that is not finite.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from quadtrack.codes import ROTOR_LIMIT, THRUST_COS_FLOOR, THRUST_SINGULAR, TILT_DOMAIN
+from quadtrack.codes import ROTOR_LIMIT, RUNNING, THRUST_COS_FLOOR, THRUST_SINGULAR, TILT_DOMAIN
 from quadtrack.engine.rows import (
     AIR_ROW,
     C_ROW,
@@ -235,7 +236,7 @@ def continuous_step(  # type: ignore[no-untyped-def]  # pragma: no cover - compi
         c = lane25(w, C_ROW, j, B) if own_vehicles() else shared
         nz = lane12(w, NZ_ROW, j, B) if noisy() else ZERO_NOISE
         held = (gains, c, nz, ZERO_COMMAND, ZERO_RATE)
-        y_next, m_next, u, a, unfit = integrator(
+        y_next, m_next, u, a = integrator(
             law, plant, noisy, memory, True, ts, dt, y, ym, m, refs,
             _stage_forces(disturbed, windy, w, j, B), held,
         )  # fmt: skip
@@ -248,7 +249,6 @@ def continuous_step(  # type: ignore[no-untyped-def]  # pragma: no cover - compi
         ym = axpy(ym, 1.0, nz) if noisy() else ym
         w[at(EV_ROW, j, B)] = _command_events(ym, u, c) | plant.events(y)
         w[at(FLAG_ROW, j, B)] = _health(y_next, ym_next, bound, runaway)
-        w[at(CF_ROW, j, B)] = unfit
 
 
 @passing
@@ -277,7 +277,7 @@ def held_step(  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
         m = lane12(w, X_ROW + NP, j, B)
         c = lane25(w, C_ROW, j, B) if own_vehicles() else shared
         held = (gains, c, ZERO_NOISE, lane6(w, HU_ROW, j, B), lane12(w, HM_ROW, j, B))
-        y_next, m_next, _, a, _ = integrator(
+        y_next, m_next, _, a = integrator(
             law, plant, noisy, memory, False, ts, dt, y, ZERO_NOISE, m, refs,
             _stage_forces(disturbed, windy, w, j, B), held,
         )  # fmt: skip
@@ -287,6 +287,42 @@ def held_step(  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
         plant.keep(w, YMN_ROW, j, B, ym_next)
         store(w, HA_ROW, j, B, a)  # lagged rotors realise the held command differently each step
         w[at(FLAG_ROW, j, B)] = _health(y_next, ym_next, bound, runaway)
+
+
+@internal
+def tuple18(a):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+    """The 18 values of ``a`` (a reference row) as a tuple."""
+    return (
+        a[0], a[1], a[2], a[3], a[4], a[5], a[6], a[7], a[8],
+        a[9], a[10], a[11], a[12], a[13], a[14], a[15], a[16], a[17],
+    )  # fmt: skip
+
+
+@passing
+def replay_stages(law, plant, noisy, w, B, stat, times, refs, gains):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+    """For each running lane whose next state is not finite, NaN in ``CF_ROW`` where the
+    law's command was not finite at the step's start (stored) or at the step's later stage
+    times ``times`` (references ``refs``, rows of the loop's tables) on the step's start state
+    (the law called again): whether the law, not the plant, broke a step of continuous
+    control.
+
+    Only such a lane's step is looked at again, so the step pass checks nothing; its stage
+    states are not kept, so a command that is not finite only at one of them (not at the
+    step's start state) is missed, and that lane ends as diverged. The stage times and
+    references are read from the tables, not from the step's tuples, which an index known
+    only at run time would keep in memory.
+    """
+    for j in range(B):
+        flag = w[at(FLAG_ROW, j, B)]
+        if stat[j] == RUNNING and flag != flag:  # not finite: rarely taken
+            ym = plant.recall(w, X_ROW, YM_ROW, j, B)
+            ym = axpy(ym, 1.0, lane12(w, NZ_ROW, j, B)) if noisy() else ym
+            m = lane12(w, X_ROW + NP, j, B)
+            unfit = probe(lane6(w, HU_ROW, j, B))
+            for k in range(1, times.shape[0]):
+                u, _ = law(times[k], ym, tuple18(refs[k]), gains, m)
+                unfit += probe(u)
+            w[at(CF_ROW, j, B)] = unfit
 
 
 # The two control modes: (command pass at a sample time, step pass).
