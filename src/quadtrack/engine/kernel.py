@@ -40,11 +40,14 @@ Per integration step ``n`` (time ``t_n = n dt``):
    occurrence;
 4. recorded samples are written (the measured state, the plant's own state where it differs,
    command realised by the rotors, rotor speeds, and the memory of a law that has one);
-5. every lane is checked: a non-finite state ends it as diverged, a state below the ground
-   moving faster than its safe speed as crashed (:mod:`quadtrack.ground`; one below it at a
-   safe speed is put back on it), ``|phi|`` or ``|theta|`` at or beyond the envelope bound
-   as left-envelope, any plant state beyond ``runaway`` in magnitude as unstable. A finished
-   lane keeps its last good state and never touches the others.
+5. every lane is checked: a non-finite state ends it as controller-NaN where a command the
+   law returned for the step was not finite (the held command in sampled mode; in continuous
+   mode the law is called again at the failed step's stage times, :func:`replay_stages`),
+   else as diverged; a state below the ground moving faster than its safe speed as crashed
+   (:mod:`quadtrack.ground`; one below it at a safe speed is put back on it), ``|phi|`` or
+   ``|theta|`` at or beyond the envelope bound as left-envelope, any plant state beyond
+   ``runaway`` in magnitude as unstable. A finished lane keeps its last good state and never
+   touches the others.
 """
 
 from __future__ import annotations
@@ -58,6 +61,7 @@ import numpy as np
 
 from quadtrack.codes import (
     COMPLETED,
+    CONTROLLER_NAN,
     CRASHED,
     DIVERGED,
     LEFT_ENVELOPE,
@@ -69,6 +73,7 @@ from quadtrack.engine.integrators import INTEGRATORS
 from quadtrack.engine.rows import (
     AIR_ROW,
     C_ROW,
+    CF_ROW,
     D_ROW,
     DL_ROW,
     EV_ROW,
@@ -85,7 +90,13 @@ from quadtrack.engine.rows import (
     YM_ROW,
     YMN_ROW,
 )
-from quadtrack.engine.steps import CONTROL_MODES, air_rows, disturbance_rows
+from quadtrack.engine.steps import (
+    CONTROL_MODES,
+    air_rows,
+    disturbance_rows,
+    replay_stages,
+    tuple18,
+)
 from quadtrack.kernels import entry, internal, passing
 from quadtrack.kernels.lanes import at
 from quadtrack.kernels.model import vehicle_tuple
@@ -104,14 +115,6 @@ def on():  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
 def off():  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
     """A compile-time switch that is off."""
     return False
-
-
-@internal
-def _tuple18(a):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
-    return (
-        a[0], a[1], a[2], a[3], a[4], a[5], a[6], a[7], a[8],
-        a[9], a[10], a[11], a[12], a[13], a[14], a[15], a[16], a[17],
-    )  # fmt: skip
 
 
 # ---- the loop -----------------------------------------------------------------------------
@@ -180,24 +183,34 @@ def _record(plant, memory, w, B, base, rec, recorded):  # type: ignore[no-untype
 
 
 @passing
-def _end_failed_lanes(plant, w, B, base, t, stat, t_end, x_end):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
-    """End each running lane whose next state is unhealthy (``FLAG_ROW``): diverged (not
-    finite), crashed (below the ground too fast), unstable (ran away) or out of the envelope,
-    the first that applies, at its last good state."""
+def _end_failed_lanes(plant, w, B, base, t, stat, t_end, x_end, runaway):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+    """End each running lane whose next state is unhealthy (``FLAG_ROW``): not finite, crashed
+    (below the ground too fast), unstable (ran away) or out of the envelope, the first that
+    applies, at its last good state.
+
+    A next state that is not finite is the law's doing (``CONTROLLER_NAN``) where a command
+    the law returned for the step was not finite (``CF_ROW``) and the state it started from
+    was inside ``runaway``; else the plant diverged. (From beyond ``runaway``, as a first
+    state may be, the plant itself can overflow and the law then sees no finite state.)
+    """
     for j in range(B):
         flag = w[at(FLAG_ROW, j, B)]
         if stat[j] == RUNNING and flag != 0.0:
+            g = base + j
+            t_end[g] = t
+            ym = plant.recall(w, X_ROW, YM_ROW, j, B)
+            largest = 0.0
+            for i in range(NX):
+                x_end[g, i] = ym[i]
+                largest = max(largest, abs(ym[i]))
             if flag != flag:  # NaN: not finite
-                stat[j] = DIVERGED
+                unfit = w[at(CF_ROW, j, B)]
+                law_nan = unfit != unfit and largest <= runaway
+                stat[j] = CONTROLLER_NAN if law_nan else DIVERGED
             elif flag >= 4.0:
                 stat[j] = CRASHED
             else:
                 stat[j] = UNSTABLE if flag >= 2.0 else LEFT_ENVELOPE
-            g = base + j
-            t_end[g] = t
-            ym = plant.recall(w, X_ROW, YM_ROW, j, B)
-            for i in range(NX):
-                x_end[g, i] = ym[i]
 
 
 @passing
@@ -285,7 +298,7 @@ def _simulate(  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
                         w[at(NZ_ROW + i, j, B)] = noise[base + j, step, i]
             ts = (stage_times[n, 0], stage_times[n, 1], stage_times[n, 2], stage_times[n, 3])
             r = ref_stages[n]
-            refs = (_tuple18(r[0]), _tuple18(r[1]), _tuple18(r[2]), _tuple18(r[3]))
+            refs = (tuple18(r[0]), tuple18(r[1]), tuple18(r[2]), tuple18(r[3]))
             commanded = hold > 0 and n % hold == 0
             if commanded or last:
                 sensors = (ring, n // hold if hold > 0 else 0, delays, base)
@@ -310,7 +323,9 @@ def _simulate(  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
                 next_rec += every
             if last:
                 break
-            _end_failed_lanes(plant, w, B, base, t, stat, t_end, x_end)
+            if hold == 0:  # continuous control: did the law break a step that failed?
+                replay_stages(law, plant, noisy, w, B, stat, stage_times[n], r, gains)
+            _end_failed_lanes(plant, w, B, base, t, stat, t_end, x_end, runaway)
             _advance(plant, memory, w, B, stat, x0.shape[0])
         _finish_block(plant, w, B, base, n_steps * dt, stat, seen, (status, t_end, x_end, events))
 

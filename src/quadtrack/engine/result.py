@@ -28,6 +28,7 @@ class Status(enum.IntEnum):
     LEFT_ENVELOPE = codes.LEFT_ENVELOPE
     UNSTABLE = codes.UNSTABLE
     CRASHED = codes.CRASHED
+    CONTROLLER_NAN = codes.CONTROLLER_NAN
 
     def describe(
         self,
@@ -54,6 +55,12 @@ class Status(enum.IntEnum):
                 f"diverged after t = {t_end:g} s (the next step was not finite; last finite "
                 f"state: {_state_text(state)}); try a smaller dt, gentler gains or a feasible "
                 "reference"
+            )
+        if self is Status.CONTROLLER_NAN:
+            return (
+                "the controller returned a non-finite command (NaN or infinity) in the step from "
+                f"t = {t_end:g} s (state then: {_state_text(state)}); look in the law for a "
+                "division by zero or a root or logarithm of a negative number at that state"
             )
         if self is Status.UNSTABLE:
             return (

@@ -37,4 +37,8 @@ YM_ROW = FLAG_ROW + 1  # what the state at t_n measures, where the plant keeps i
 YMN_ROW = YM_ROW + NX  # the same of the state at t_n+1
 D_ROW = YMN_ROW + NX  # disturbance accelerations at each stage time
 AIR_ROW = D_ROW + 6 * MAX_STAGES  # the wind at each stage time (steps.air_rows)
-DL_ROW = AIR_ROW + 3 * MAX_STAGES  # per-lane disturbance coefficients (steps.disturbance_rows)
+# 0, or NaN when a command the law returned for the step was not finite (the held one in
+# sampled mode; of a failed step only in continuous mode, steps.replay_stages): tells a law's
+# NaN from a diverged plant. Last of the fixed rows: the rows the step reads keep their places.
+CF_ROW = AIR_ROW + 3 * MAX_STAGES
+DL_ROW = CF_ROW + 1  # per-lane disturbance coefficients (steps.disturbance_rows)

@@ -40,6 +40,7 @@ What the arguments of :func:`simulate` set, at length:
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import itertools
 from collections.abc import Callable, Sequence
@@ -54,7 +55,7 @@ from quadtrack import codes, dynamics, layout, plants
 from quadtrack.controllers.base import Controller
 from quadtrack.controllers.vectorized import VectorizedController, is_vectorized
 from quadtrack.disturbances import Disturbance, MeasurementNoise, lane_table
-from quadtrack.engine import vectorized
+from quadtrack.engine import contract, vectorized
 from quadtrack.engine.job import Job, check_job
 from quadtrack.engine.result import SimResult
 from quadtrack.ground import Ground, limits
@@ -283,6 +284,9 @@ def _entry(job: Job, layout: _Layout) -> Callable[..., Any]:
     from quadtrack.kernels.plants import PLANTS
 
     ctrl = job.controller
+    user = contract.is_user_law(ctrl.law)
+    if user:  # a clear refusal of a law that breaks the contract, before numba's
+        contract.check_law(ctrl.law, job.initial_state[0], layout.data)
     entry = kernel.loop(
         ctrl.law,
         PLANTS[job.plant, job.variant],
@@ -296,7 +300,8 @@ def _entry(job: Job, layout: _Layout) -> Callable[..., Any]:
         lanes=job.block,
     )
     if ctrl.compiled:
-        compile_cache.ensure(entry, (layout.data, layout.out, 0, 0), ctrl.name)
+        with contract.compiling(ctrl.law) if user else contextlib.nullcontext():
+            compile_cache.ensure(entry, (layout.data, layout.out, 0, 0), ctrl.name)
     return entry  # type: ignore[no-any-return]
 
 
@@ -306,7 +311,10 @@ def _run(job: Job, layout: _Layout) -> _Layout:
     entry = _entry(job, layout)
     n_blocks = layout.n_pad // job.block
     if job.threads <= 1 or n_blocks == 1:
-        entry(layout.data, layout.out, 0, n_blocks)
+        # A plain-Python law runs here, on NumPy scalars: where it returns NaN, that is the
+        # run's status (CONTROLLER_NAN), not a warning per step, as in compiled code.
+        with np.errstate(all="ignore"):
+            entry(layout.data, layout.out, 0, n_blocks)
         return layout
     # Several chunks per thread even out blocks that finish early (diverged runs).
     n_chunks = min(n_blocks, 4 * job.threads)

@@ -17,9 +17,10 @@ Command levels (``command=``), each ``(n_vehicles, 4)`` per call:
   and the Crazyflie firmware expose.
 
 A vehicle ends (its :attr:`~Stepper.status` leaves ``RUNNING``) as a ``simulate`` run does:
-diverged, crashed into the ground (where there is one: ``ground=``), left the envelope or ran
-away; it then keeps its last good state and time until :meth:`~Stepper.reset`. A vehicle that
-touches the ground slowly rests on it (:mod:`quadtrack.ground`).
+diverged, crashed into the ground (where there is one: ``ground=``), left the envelope, ran
+away, or was driven to a non-finite state by a command that was not finite
+(``CONTROLLER_NAN``); it then keeps its last good state and time until :meth:`~Stepper.reset`.
+A vehicle that touches the ground slowly rests on it (:mod:`quadtrack.ground`).
 """
 
 from __future__ import annotations

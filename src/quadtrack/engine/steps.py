@@ -4,17 +4,20 @@ A control mode is a pair of passes over the block (:data:`CONTROL_MODES`): a com
 each sample time (the law at ``(t_n, x_n)``, held over the period) and a step pass (one
 integration step of every lane). Continuous control has no command pass: the law runs at every
 stage of the step. Both passes note the command's events and the next state's health in the
-work buffer (:mod:`quadtrack.engine.rows`), where the loop reads them.
+work buffer (:mod:`quadtrack.engine.rows`), where the loop reads them; the command pass also
+notes whether the law's command was finite (``CF_ROW``), and :func:`replay_stages` finds out
+for a step of continuous control that ended in a state that is not finite.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from quadtrack.codes import ROTOR_LIMIT, THRUST_COS_FLOOR, THRUST_SINGULAR, TILT_DOMAIN
+from quadtrack.codes import ROTOR_LIMIT, RUNNING, THRUST_COS_FLOOR, THRUST_SINGULAR, TILT_DOMAIN
 from quadtrack.engine.rows import (
     AIR_ROW,
     C_ROW,
+    CF_ROW,
     D_ROW,
     DL_ROW,
     EV_ROW,
@@ -183,6 +186,7 @@ def sampled_command(law, plant, noisy, own_vehicles, w, B, t, ref, gains, shared
         store(w, HM_ROW, j, B, mr)
         store(w, HA_ROW, j, B, a)
         w[at(EV_ROW, j, B)] = _command_events(ym, u, c) | plant.events(y)
+        w[at(CF_ROW, j, B)] = probe(u)  # held over the period
 
 
 @passing
@@ -307,6 +311,42 @@ def held_step(  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
         plant.keep(w, YMN_ROW, j, B, ym_next)
         store(w, HA_ROW, j, B, a)  # lagged rotors realise the held command differently each step
         w[at(FLAG_ROW, j, B)] = flag
+
+
+@internal
+def tuple18(a):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+    """The 18 values of ``a`` (a reference row) as a tuple."""
+    return (
+        a[0], a[1], a[2], a[3], a[4], a[5], a[6], a[7], a[8],
+        a[9], a[10], a[11], a[12], a[13], a[14], a[15], a[16], a[17],
+    )  # fmt: skip
+
+
+@passing
+def replay_stages(law, plant, noisy, w, B, stat, times, refs, gains):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+    """For each running lane whose next state is not finite, NaN in ``CF_ROW`` where the
+    law's command was not finite at the step's start (stored) or at the step's later stage
+    times ``times`` (references ``refs``, rows of the loop's tables) on the step's start state
+    (the law called again): whether the law, not the plant, broke a step of continuous
+    control.
+
+    Only such a lane's step is looked at again, so the step pass checks nothing; its stage
+    states are not kept, so a command that is not finite only at one of them (not at the
+    step's start state) is missed, and that lane ends as diverged. The stage times and
+    references are read from the tables, not from the step's tuples, which an index known
+    only at run time would keep in memory.
+    """
+    for j in range(B):
+        flag = w[at(FLAG_ROW, j, B)]
+        if stat[j] == RUNNING and flag != flag:  # not finite: rarely taken
+            ym = plant.recall(w, X_ROW, YM_ROW, j, B)
+            ym = axpy(ym, 1.0, lane12(w, NZ_ROW, j, B)) if noisy() else ym
+            m = lane12(w, X_ROW + NP, j, B)
+            unfit = probe(lane6(w, HU_ROW, j, B))
+            for k in range(1, times.shape[0]):
+                u, _ = law(times[k], ym, tuple18(refs[k]), gains, m)
+                unfit += probe(u)
+            w[at(CF_ROW, j, B)] = unfit
 
 
 # The two control modes: (command pass at a sample time, step pass).

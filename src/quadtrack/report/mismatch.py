@@ -74,6 +74,7 @@ STATUS_WORDS = {
     Status.LEFT_ENVELOPE: "left the envelope",
     Status.UNSTABLE: "unstable",
     Status.CRASHED: "crashed into the ground",
+    Status.CONTROLLER_NAN: "controller returned NaN",
 }
 
 
