@@ -130,10 +130,14 @@ SCENARIO_I_LQR_AT_1_68 = (
 )  # fmt: skip
 
 
-def test_no_ground_is_the_engine_without_one_bit_for_bit() -> None:
+def test_no_ground_is_the_engine_without_one() -> None:
     off = _scenario_i(None).run("lqr")
     assert off.metadata["ground"] is None and off.statuses() == [qt.Status.COMPLETED]
-    assert [float.hex(float(v)) for v in off.state[168]] == list(SCENARIO_I_LQR_AT_1_68)
+    # Bit for bit on the machine that recorded them; the tolerance is another CPU's rounding
+    # over 1,680 steps (numba compiles for the host: fused multiply-adds where it has them),
+    # relative to the state's scale (0.1), far below the 1.6 mm a ground at z = 0 would move.
+    before = [float.fromhex(v) for v in SCENARIO_I_LQR_AT_1_68]
+    np.testing.assert_allclose(off.state[168], before, rtol=1e-12, atol=1e-13)
     # A ground the run never reaches changes no bit either.
     deep = _scenario_i(Ground(height=-10.0)).run("lqr")
     assert np.array_equal(deep.state, off.state) and np.array_equal(deep.inputs, off.inputs)
