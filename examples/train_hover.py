@@ -12,7 +12,10 @@ episode that lasts its 5 s and ends within 0.1 m of the target. Prints one line 
 (the learning curve) and the success rate, and draws the curve in ``--figure`` (PNG; default
 ``gym-hover-learning.png`` here); ``--curve FILE`` also writes it as CSV. ``--randomize
 montecarlo`` (or a scenario's name or file) trains and tests on vehicles drawn from the Monte
-Carlo spreads (``docs/gym.md``, domain randomisation).
+Carlo spreads (``docs/gym.md``, domain randomisation). ``--baseline mpc`` (the default where
+OSQP is installed, the ``mpc`` extra; ``none`` to skip) flies the same held-out starts with a
+Python controller through rotor-speed actions (:class:`quadtrack.gym.ControllerPolicy`) and
+prints its success beside the learned policy's.
 
 Run: ``python examples/train_hover.py [--generations 80] [--population 64] [--episodes 16]``.
 """
@@ -20,13 +23,15 @@ Run: ``python examples/train_hover.py [--generations 80] [--population 64] [--ep
 from __future__ import annotations
 
 import argparse
+import importlib.util
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
 
-import quadtrack.gym  # noqa: F401  (registers the environments)
+import quadtrack.gym  # registers the environments
 from quadtrack.report import style
 
 N_OBS, N_ACT = 13, 4
@@ -41,19 +46,32 @@ def act(params: np.ndarray, obs: np.ndarray) -> np.ndarray:
     return np.clip(actions, -1.0, 1.0).astype(np.float32)
 
 
-def fly(env: gym.vector.VectorEnv, params: np.ndarray, seed: int) -> tuple[np.ndarray, ...]:
-    """One episode of every environment, each with its row of ``params``: the return up to
-    its first end, whether it lasted, and its final distance to the target."""
+def fly(
+    env: gym.vector.VectorEnv, policy: Callable[[np.ndarray], np.ndarray], seed: int
+) -> tuple[np.ndarray, ...]:
+    """One episode of every environment, its actions ``policy(obs)``: the return up to its
+    first end, whether it lasted, and its final distance to the target."""
     obs, _ = env.reset(seed=seed)
     n = env.num_envs
     total, alive = np.zeros(n), np.ones(n, dtype=bool)
     distance = np.zeros(n)
     for _ in range(env.max_steps):
-        obs, reward, terminated, _, _ = env.step(act(params, obs))
+        obs, reward, terminated, _, _ = env.step(policy(obs))
         total += np.where(alive, reward, 0.0)
         distance = np.where(alive, np.linalg.norm(obs[:, 0:3], axis=1), distance)
         alive &= ~terminated
     return total, alive, distance
+
+
+def score_held_out(
+    label: str, returns: np.ndarray, lasted: np.ndarray, distance: np.ndarray
+) -> float:
+    """Print the held-out episodes' success (lasted 5 s, ended within 0.1 m), return and final
+    distance after ``label``; return the success rate."""
+    success = float((lasted & (distance < 0.1)).mean())
+    print(f"{label}: {success:.1%} success ({lasted.mean():.1%} lasted 5 s; mean return "
+          f"{returns.mean():.1f}; median final distance {np.median(distance):.3f} m)")  # fmt: skip
+    return success
 
 
 def draw(curve: list[tuple[int, float, float, float]], path: Path, title: str) -> None:
@@ -92,6 +110,9 @@ def main() -> None:
     parser.add_argument("--figure", type=Path, default=Path("gym-hover-learning.png"),
                         help="draw the learning curve here (PNG)")  # fmt: skip
     parser.add_argument("--randomize", help="vehicle spread: montecarlo or a scenario")
+    has_osqp = importlib.util.find_spec("osqp") is not None
+    parser.add_argument("--baseline", default="mpc" if has_osqp else "none",
+                        help="a Python controller on the held-out starts, or none")  # fmt: skip
     args = parser.parse_args()
     rng = np.random.default_rng(args.seed)
     mean, std = np.zeros(N_PARAMS), np.full(N_PARAMS, 0.5)
@@ -103,7 +124,8 @@ def main() -> None:
     for generation in range(args.generations):
         candidates = mean + std * rng.standard_normal((args.population, N_PARAMS))
         per_env = np.repeat(candidates, args.episodes, axis=0)
-        returns, lasted, _ = fly(env, per_env, seed=args.seed + 1 + generation)
+        policy = lambda obs, p=per_env: act(p, obs)  # noqa: E731
+        returns, lasted, _ = fly(env, policy, seed=args.seed + 1 + generation)
         score = returns.reshape(args.population, args.episodes).mean(axis=1)
         elite = candidates[np.argsort(score)[-n_elite:]]
         mean, std = elite.mean(axis=0), elite.std(axis=0) + 0.01
@@ -112,13 +134,18 @@ def main() -> None:
               f"{score.max():8.1f}, episodes lasting {lasted.mean():6.1%} "
               f"({time.perf_counter() - start:5.1f} s)", flush=True)  # fmt: skip
     env.close()
+    test_seed = 10_000 + args.seed
     held_out = gym.make_vec("quadtrack/Hover-v0", num_envs=args.held_out, **options)
-    _, lasted, distance = fly(held_out, np.repeat(mean[None], args.held_out, 0), 10_000 + args.seed)
-    success = lasted & (distance < 0.1)
-    print(f"held-out starts: {success.mean():.1%} success ({lasted.mean():.1%} lasted 5 s; "
-          f"median final distance {np.median(distance):.3f} m)")  # fmt: skip
+    final = np.repeat(mean[None], args.held_out, 0)
+    success = score_held_out("held-out starts", *fly(held_out, lambda o: act(final, o), test_seed))
+    if args.baseline != "none":
+        options["action"] = "rotor-speeds"
+        flown = gym.make_vec("quadtrack/Hover-v0", num_envs=args.held_out, **options)
+        controller = quadtrack.gym.ControllerPolicy(flown, args.baseline)
+        baseline = fly(flown, lambda o: controller(), test_seed)
+        score_held_out(f"{args.baseline} on the same starts", *baseline)
     vehicles = f"\nvehicles drawn from the spread {args.randomize!r}" if args.randomize else ""
-    draw(curve, args.figure, f"Hover-v0, cross-entropy, linear policy: {success.mean():.1%} "
+    draw(curve, args.figure, f"Hover-v0, cross-entropy, linear policy: {success:.1%} "
          f"success on {args.held_out} held-out starts{vehicles}")  # fmt: skip
     print(f"learning curve: {args.figure}")
     if args.curve:

@@ -3,6 +3,7 @@ domain randomisation."""
 
 from __future__ import annotations
 
+import importlib.util
 import runpy
 import sys
 import warnings
@@ -330,6 +331,9 @@ def test_the_training_example_runs(
             "--held-out", "8", "--curve", str(curve), "--figure", str(figure)]  # fmt: skip
     monkeypatch.setattr(sys, "argv", argv)
     runpy.run_path(str(ROOT / "examples" / "train_hover.py"), run_name="__main__")
-    assert "held-out starts:" in capsys.readouterr().out
+    out = capsys.readouterr().out
+    assert "held-out starts:" in out
+    if importlib.util.find_spec("osqp") is not None:  # the baseline: the MPC holds all 8
+        assert "mpc on the same starts: 100.0% success" in out
     assert len(curve.read_text().splitlines()) == 3
     assert figure.read_bytes().startswith(b"\x89PNG")

@@ -526,6 +526,14 @@ PYTHON_TRIGGERS.update({
     "RateLoop.FIELD must be > 0, got VALUE": lambda: RateLoop(k_yaw=0.0),
     "unknown action 'X'; allowed: ctbr, rotor-speeds":
         lambda: _gym().QuadrotorVectorEnv(action="inputs"),
+    "a controller flies an environment made with action='rotor-speeds', got action='X'":
+        lambda: _gym().ControllerPolicy(_gym().QuadrotorVectorEnv(2)),
+    "a controller flies a task that holds its target (hover, recover): a path's target moves "
+    "per environment": lambda: _gym().ControllerPolicy(
+        _gym().QuadrotorVectorEnv(2, task="track", action="rotor-speeds")
+    ),
+    "the controller must be a Python controller sampled at the environment's N Hz, got VALUE":
+        lambda: _gym().ControllerPolicy(_gym().QuadrotorVectorEnv(2, action="rotor-speeds"), "lqr"),
     "unknown task 'X'; allowed: hover, recover, track":
         lambda: _gym().QuadrotorVectorEnv(task="land"),
     "path: scenario 'X' has per-channel segments, not a path; Track-v0 follows a path (…)":

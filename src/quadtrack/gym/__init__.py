@@ -10,7 +10,9 @@ Importing this package registers, with Gymnasium:
 
 each as a single environment (``gymnasium.make``) and as a native vector environment
 (``gymnasium.make_vec(id, num_envs=N, vectorization_mode="vector_entry_point")``).
-``docs/gym.md`` gives the spaces, the reward, the ends and an example.
+``docs/gym.md`` gives the spaces, the reward, the ends and an example;
+:class:`ControllerPolicy` flies an environment with a Python controller (an MPC): the baseline
+a learned policy is measured against.
 """
 
 from __future__ import annotations
@@ -19,6 +21,7 @@ from quadtrack._extras import require
 
 gymnasium = require("gymnasium", "gym")
 
+from quadtrack.gym.baseline import ControllerPolicy  # noqa: E402
 from quadtrack.gym.envs import QuadrotorEnv, QuadrotorVectorEnv  # noqa: E402
 from quadtrack.gym.tasks import TASKS, ActionScale, Reward, Task, tracking  # noqa: E402
 
@@ -38,6 +41,6 @@ for _id, _task in IDS.items():
         )
 
 __all__ = [
-    "IDS", "TASKS", "ActionScale", "QuadrotorEnv", "QuadrotorVectorEnv", "Reward", "Task",
-    "tracking",
+    "IDS", "TASKS", "ActionScale", "ControllerPolicy", "QuadrotorEnv", "QuadrotorVectorEnv",
+    "Reward", "Task", "tracking",
 ]  # fmt: skip
