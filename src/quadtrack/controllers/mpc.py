@@ -37,6 +37,7 @@ from scipy import sparse
 
 from quadtrack import dynamics
 from quadtrack._extras import require
+from quadtrack.controllers.lqr import input_scales
 from quadtrack.controllers.mpc_options import MPCOptions
 from quadtrack.errors import ConfigurationError, ParameterError
 from quadtrack.layout import (
@@ -237,7 +238,9 @@ class LinearMPC:
         self.hover = dynamics.hover_inputs(params)
         a, b = dynamics.linearize(np.zeros(12), self.hover, params)
         self.a_d, self.b_d = discretize(a, b, 1.0 / opts.sample_rate)
-        q, r = np.diag(opts.weights.q), np.diag(opts.weights.r)
+        # R as the LQR weighs it: rescaled to the vehicle, the same accelerations on each.
+        q = np.diag(opts.weights.q)
+        r = np.diag(np.multiply(opts.weights.r, input_scales(params)))
         self.k_d, self.p_terminal = discrete_lqr(self.a_d, self.b_d, q, r)
         # Squared-speed rows in units of the hover square, so OSQP's tolerances are relative.
         w_hover = params.hover_rotor_speed**2
