@@ -28,7 +28,9 @@ def valid_scenarios(draw: st.DrawFn) -> dict[str, object]:
         "dt": dt,
         "integrator": draw(st.sampled_from(["rk4", "rk2", "euler"])),
         "record_every": draw(st.integers(1, 5)),
-        "controllers": [draw(st.sampled_from(sorted(controllers.REGISTRY)))],
+        # The compiled laws: they take every setting drawn here (a Python controller refuses
+        # disturbances, the literal variant and a control period of its own in one line).
+        "controllers": [draw(st.sampled_from(controllers.LAWS))],
         "variant": draw(st.sampled_from(["coupled", "paper-literal"])),
         "seed": draw(st.integers(0, 2**31)),
         "vehicle": {"preset": draw(st.sampled_from(["paper", "os4"]))},
@@ -90,7 +92,7 @@ def test_random_valid_scenarios_never_crash(data: dict[str, object]) -> None:
     st.lists(st.floats(-3.0, 3.0), min_size=30, max_size=30),
 )
 def test_random_gains_run_or_are_reported_never_nan(name: str, logs: list[float]) -> None:
-    gains_cls = controllers.REGISTRY[name][1]
+    gains_cls = controllers.REGISTRY[name].gains
     skip = {"switching", "max_tilt_deg", "min_tilt_cos", "min_thrust", "filter_hz"}
     fields = [f for f in gains_cls.__dataclass_fields__ if f not in skip]
     defaults = gains_cls()
