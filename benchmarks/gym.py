@@ -4,10 +4,11 @@
 with random actions (uniform in [-1, 1], drawn before the clock starts: the benchmark times the
 environment, not the sampler), CTBR at 100 Hz, RK4 at dt = 1 ms, N environments, on each
 plant; beside it the stepper alone doing the same work (the same CTBR commands held for 10
-steps, N vehicles), in the same process. Reported as environment steps per second and their
-ratio (1.0: the environment costs nothing over the stepper), plus the single environment's
-steps per second (``gymnasium.make``, its checker wrappers included). Best of ``--repeat`` after
-a warm-up, the environment and the stepper timed in turn.
+steps, N vehicles, over the environment's ground and envelope), in the same process.
+Reported as environment steps per second and their ratio (1.0: the environment costs nothing
+over the stepper), plus the single environment's steps per second (``gymnasium.make``, its
+checker wrappers included). Best of ``--repeat`` after a warm-up, the environment and the
+stepper timed in turn.
 
 Run: ``python benchmarks/gym.py [--envs 4096] [--steps 200] [--threads 2]``.
 """
@@ -42,7 +43,10 @@ def _plant(plant: str, args: argparse.Namespace) -> dict[str, float]:
         for a in actions:
             env.step(a)
 
-    stepper = Stepper(args.envs, plant=plant, command="ctbr", threads=args.threads)
+    # The same work: the environment's ground and envelope checked on every step.
+    task = env.task
+    stepper = Stepper(args.envs, plant=plant, command="ctbr", threads=args.threads,
+                      ground=task.ground, envelope_deg=task.envelope_deg)  # fmt: skip
     commands = stepper.hover_command()
 
     def stepped() -> None:
