@@ -25,18 +25,17 @@ def ctbr_commands(actions, scale, commands, nan):  # type: ignore[no-untyped-def
     weight, t2w, rate_pq, rate_r = scale
     for n in range(actions.shape[0]):
         bad = False
-        a = [0.0, 0.0, 0.0, 0.0]
-        for i in range(4):
-            v = float(actions[n, i])
+        for i in range(4):  # in place: no per-vehicle list, which numba would allocate
+            v = actions[n, i]
             bad = bad or v != v
-            a[i] = 0.0 if v != v else min(max(v, -1.0), 1.0)
-            actions[n, i] = a[i]
+            actions[n, i] = 0.0 if v != v else min(max(v, -1.0), 1.0)
         nan[n] = bad
-        gain = t2w - 1.0 if a[0] > 0.0 else 1.0
-        commands[n, 0] = weight * (1.0 + a[0] * gain)
-        commands[n, 1] = a[1] * rate_pq
-        commands[n, 2] = a[2] * rate_pq
-        commands[n, 3] = a[3] * rate_r
+        thrust = actions[n, 0]
+        gain = t2w - 1.0 if thrust > 0.0 else 1.0
+        commands[n, 0] = weight * (1.0 + thrust * gain)
+        commands[n, 1] = actions[n, 1] * rate_pq
+        commands[n, 2] = actions[n, 2] * rate_pq
+        commands[n, 3] = actions[n, 3] * rate_r
 
 
 @entry
