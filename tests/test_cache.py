@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import subprocess
 import sys
 import textwrap
@@ -58,7 +59,9 @@ def test_second_process_loads_what_the_first_compiled_and_a_damaged_cache_recomp
     cache = tmp_path / "cache"
     first, said = _run(cache, tmp_path / "a.npy", "pd")
     assert first == {"hits": 0, "misses": 1}
-    assert "compiling the pd kernel, once per machine" in said
+    # Whole lines, so that loops compiled side by side (reproduce's workers) never share one.
+    assert "compiling the pd kernel, once per machine ...\n" in said
+    assert re.search(r"^compiled the pd kernel in \d+\.\d s$", said, re.MULTILINE)
     second, said = _run(cache, tmp_path / "b.npy", "pd")
     assert second == {"hits": 1, "misses": 0}
     assert "compiling" not in said

@@ -193,21 +193,26 @@ def ensure(dispatcher: Any, args: tuple[Any, ...], what: str) -> None:
         _compile(dispatcher, signature, what, compiling=not _cached(dispatcher, signature))
 
 
+def _say(line: str) -> None:
+    """One whole line on stderr, in one write: the processes and threads of one command
+    (``reproduce``'s workers) compile side by side, and half lines would run into each other."""
+    sys.stderr.write(line + "\n")
+    sys.stderr.flush()
+
+
 def _compile(dispatcher: Any, signature: tuple[Any, ...], what: str, compiling: bool) -> None:
     start = time.perf_counter()
     if compiling:
-        print(f"compiling the {what} kernel, once per machine ...", end="", file=sys.stderr,
-              flush=True)  # fmt: skip
+        _say(f"compiling the {what} kernel, once per machine ...")
     try:
         dispatcher.compile(signature)
     except Exception:
         if compiling:
-            print(" failed", file=sys.stderr, flush=True)  # the line it started ends
+            _say(f"compiling the {what} kernel failed")
             raise
         dispatcher._cache.flush()
         compiling = True
-        print(f"compiling the {what} kernel (its cache was unreadable) ...", end="",
-              file=sys.stderr, flush=True)  # fmt: skip
+        _say(f"compiling the {what} kernel (its cache was unreadable) ...")
         dispatcher.compile(signature)
     if compiling:
-        print(f" {time.perf_counter() - start:.1f} s", file=sys.stderr, flush=True)
+        _say(f"compiled the {what} kernel in {time.perf_counter() - start:.1f} s")
