@@ -309,7 +309,10 @@ def _simulate(  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
                 for k in range(stages):
                     disturbance_rows(w, dist_trig[n, k], dist_terms, D_ROW + 6 * k, B)
             if windy():
-                air_rows(w, ts, stages, wind, gusts, turbulence, inv_turbulence_step, base, B)
+                previous = stage_times[n - 1, stages - 1] if n > 0 else -1.0
+                air_rows(
+                    w, ts, stages, wind, gusts, turbulence, inv_turbulence_step, base, B, previous
+                )
             # Also at the last step: in continuous mode its stage 0 is the command recorded at
             # the end; the state it integrates to is never used.
             step_pass(

@@ -101,7 +101,7 @@ def disturbance_rows(w, trig, terms, d_row, B):  # type: ignore[no-untyped-def] 
 
 
 @internal
-def air_rows(w, ts, stages, wind, gusts, turbulence, inv_step, base, B):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+def air_rows(w, ts, stages, wind, gusts, turbulence, inv_step, base, B, previous):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
     """Rows ``[AIR_ROW + 3 k, AIR_ROW + 3 k + 3)`` = each lane's wind at stage time ``ts[k]``.
 
     ``wind`` holds the lanes' steady wind ``(3, lanes)`` and then per gust ``i`` the rows of
@@ -112,7 +112,9 @@ def air_rows(w, ts, stages, wind, gusts, turbulence, inv_step, base, B):  # type
     no samples). Both are read flat, by unsigned offsets, as the work buffer is
     (:mod:`quadtrack.kernels.lanes`): signed indices would add a wrap-around select per
     address and keep the lane loops from being vectorised. A stage at the time of the one
-    before (RK4's two midpoints) copies it.
+    before (RK4's two midpoints) copies it, and a first stage at ``previous``, the time of the
+    last stage of the step before (RK2's and RK4's), takes that stage's rows, which nothing
+    else writes.
     """
     lanes = np.uint64(wind.shape[1])
     steady = wind.ravel()
@@ -126,6 +128,12 @@ def air_rows(w, ts, stages, wind, gusts, turbulence, inv_step, base, B):  # type
                 for j in range(B):
                     w[at(row + c, j, B)] = w[at(row - 3 + c, j, B)]
             continue
+        if k == 0 and stages > 1 and ts[0] == previous:
+            end = AIR_ROW + 3 * (stages - 1)
+            for c in range(3):
+                for j in range(B):
+                    w[at(row + c, j, B)] = w[at(end + c, j, B)]
+            continue
         t = ts[k]
         for c in range(3):
             o = np.uint64(c) * lanes + first
@@ -133,11 +141,21 @@ def air_rows(w, ts, stages, wind, gusts, turbulence, inv_step, base, B):  # type
                 w[at(row + c, j, B)] = steady[o + np.uint64(j)]
         for q in range(gusts):
             o = np.uint64(3 + 5 * q) * lanes + first
+            # Outside its rise a gust's shape is its clipped rise, 0 or 1: what (1 - cos)/2
+            # gives there, exactly (sincos(0) and sincos(pi) are exact). The cosine is taken
+            # only where a lane of the block is inside its rise.
+            rising = False
+            for j in range(B):
+                g = o + np.uint64(j)
+                r = (t - steady[g]) * steady[g + lanes]
+                rising = rising or (0.0 < r < 1.0)
             for j in range(B):
                 g = o + np.uint64(j)
                 rise = min(max((t - steady[g]) * steady[g + lanes], 0.0), 1.0)
-                _, c_rise = sincos(_PI * rise)
-                shape = 0.5 * (1.0 - c_rise)
+                shape = rise
+                if rising:
+                    _, c_rise = sincos(_PI * rise)
+                    shape = 0.5 * (1.0 - c_rise)
                 w[at(row, j, B)] += shape * steady[g + np.uint64(2) * lanes]
                 w[at(row + 1, j, B)] += shape * steady[g + np.uint64(3) * lanes]
                 w[at(row + 2, j, B)] += shape * steady[g + np.uint64(4) * lanes]
