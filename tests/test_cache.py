@@ -257,3 +257,25 @@ def test_warmup_covers_every_run_of_the_reproduction_sections() -> None:
     assert mismatched == {(s, c) for s in MISMATCH_SCENARIOS for c in MISMATCH_CONTROLLERS}
     label = next(j for j in warmup.jobs() if j.mismatch).label()
     assert "mismatched rigid body" in label
+
+
+def test_a_compile_message_names_what_makes_its_loop_one_of_its_own() -> None:
+    # reproduce's workers compile loops of one law side by side: the message tells them apart.
+    import inspect
+
+    import quadtrack as qt
+    from quadtrack.controllers import make
+    from quadtrack.engine import simulate
+    from quadtrack.engine.job import check_job
+    from quadtrack.wind import Wind
+
+    arguments = inspect.signature(qt.simulate).parameters.items()
+    defaults = {k: p.default for k, p in arguments if k != "controller"}
+
+    def words(**changes: object) -> str:
+        job = check_job(make("smc-bs"), **{**defaults, **changes})
+        return simulate._kernel_words(job, simulate._prepare(job))
+
+    assert words() == "smc-bs kernel"
+    windy = words(plant="rigid-body", control_period=0.01, wind=Wind(steady=(1.0, 0.0, 0.0)))
+    assert windy == "smc-bs kernel (rigid-body, sampled, wind)"

@@ -176,8 +176,9 @@ def _exclusive(dispatcher: Any) -> Iterator[None]:
 def ensure(dispatcher: Any, args: tuple[Any, ...], what: str) -> None:
     """Compile ``dispatcher`` for ``args`` now, or load it from the cache.
 
-    A compile (not a cache load) prints one line on stderr with its seconds; a process that
-    needs a loop another one is compiling waits for it and loads it. A cache file that cannot
+    A compile (not a cache load) prints a line on stderr as it starts and one with its seconds
+    as it ends, ``what`` naming the loop (``"smc-bs kernel (rigid-body, sampled)"``); a process
+    that needs a loop another one is compiling waits for it and loads it. A cache file that cannot
     be loaded (truncated, corrupt) is dropped and the loop compiled again.
     """
     from numba import typeof
@@ -203,16 +204,16 @@ def _say(line: str) -> None:
 def _compile(dispatcher: Any, signature: tuple[Any, ...], what: str, compiling: bool) -> None:
     start = time.perf_counter()
     if compiling:
-        _say(f"compiling the {what} kernel, once per machine ...")
+        _say(f"compiling the {what}, once per machine ...")
     try:
         dispatcher.compile(signature)
     except Exception:
         if compiling:
-            _say(f"compiling the {what} kernel failed")
+            _say(f"compiling the {what} failed")
             raise
         dispatcher._cache.flush()
         compiling = True
-        _say(f"compiling the {what} kernel (its cache was unreadable) ...")
+        _say(f"compiling the {what} again (its cache was unreadable) ...")
         dispatcher.compile(signature)
     if compiling:
-        _say(f"compiled the {what} kernel in {time.perf_counter() - start:.1f} s")
+        _say(f"compiled the {what} in {time.perf_counter() - start:.1f} s")

@@ -301,8 +301,25 @@ def _entry(job: Job, layout: _Layout) -> Callable[..., Any]:
     )
     if ctrl.compiled:
         with contract.compiling(ctrl.law) if user else contextlib.nullcontext():
-            compile_cache.ensure(entry, (layout.data, layout.out, 0, 0), ctrl.name)
+            compile_cache.ensure(entry, (layout.data, layout.out, 0, 0), _kernel_words(job, layout))
     return entry  # type: ignore[no-any-return]
+
+
+def _kernel_words(job: Job, layout: _Layout) -> str:
+    """The loop ``job`` compiles, for its compile message: the law and what makes this loop one
+    of its own (``"smc-bs kernel (rigid-body, sampled)"``), so that loops compiled side by side
+    are told apart."""
+    features = [
+        job.plant if job.plant != "euler" else "",
+        job.variant if job.variant != "coupled" else "",
+        "sampled" if job.hold > 0 else "",
+        "noise" if job.noise is not None else "",
+        "disturbances" if layout.disturbed else "",
+        "wind" if layout.windy else "",
+        "vehicles of their own" if layout.own_vehicles else "",
+    ]
+    named = ", ".join(f for f in features if f)
+    return f"{job.controller.name} kernel" + (f" ({named})" if named else "")
 
 
 def _run(job: Job, layout: _Layout) -> _Layout:
