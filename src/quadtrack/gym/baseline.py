@@ -23,6 +23,7 @@ from quadtrack import controllers, dynamics
 from quadtrack.controllers.vectorized import is_vectorized
 from quadtrack.errors import ConfigurationError
 from quadtrack.gym.envs import QuadrotorVectorEnv
+from quadtrack.references import Reference
 
 
 class ControllerPolicy:
@@ -66,9 +67,9 @@ class ControllerPolicy:
         hover, t2w = env.params.hover_rotor_speed, env.scale.thrust_to_weight
         self.design = dataclasses.replace(env.params, omega_max=hover * math.sqrt(t2w))
         self._hover_square, self._gain_up = hover**2, t2w - 1.0
-        self._reference = np.zeros(18)
         x, y, z = env.task.target
-        self._reference[[9, 12, 15]] = z, x, y  # (phi, theta, psi, z, x, y) x (value, ...)
+        held = Reference.constant(x=x, y=y, z=z)  # the reference a controller is given: 18 numbers
+        self._reference = held.evaluate(0.0).reshape(18)
         controller.start(self.design, env.num_envs)
 
     def __call__(self) -> np.ndarray:
