@@ -294,8 +294,10 @@ def layout(fig: Any, legend: Any = None) -> None:
     """``tight_layout`` in the part of the figure above ``legend`` (all of it without one)."""
     bottom = 0.0
     if legend is not None:
-        fig.canvas.draw()
-        box = legend.get_window_extent().transformed(fig.transFigure.inverted())
+        # The legend's box needs a renderer, not a drawn figure: drawing every line of the
+        # panels first cost a third of a report figure's time.
+        box = legend.get_window_extent(fig.canvas.get_renderer())
+        box = box.transformed(fig.transFigure.inverted())
         bottom = min(0.5, float(box.y1) + 0.01)
     fig.tight_layout(rect=(0.0, bottom, 1.0, 1.0))
 
