@@ -257,6 +257,11 @@ def test_warmup_covers_every_run_of_the_reproduction_sections() -> None:
     assert mismatched == {(s, c) for s in MISMATCH_SCENARIOS for c in MISMATCH_CONTROLLERS}
     label = next(j for j in warmup.jobs() if j.mismatch).label()
     assert "mismatched rigid body" in label
+    from quadtrack.report import mismatch_mpc
+
+    mpc_part = {(j.scenario, j.controller) for j in warmup.jobs() if j.mpc_part}
+    assert mpc_part == {(s, c) for s in MISMATCH_SCENARIOS for c in mismatch_mpc.MPC_CONTROLLERS}
+    assert "at the MPC's rate" in next(j for j in warmup.jobs() if j.mpc_part).label()
 
 
 def test_a_compile_message_names_what_makes_its_loop_one_of_its_own() -> None:

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import json
 import re
+import sys
 import tempfile
 from collections.abc import Callable
 from pathlib import Path
@@ -227,6 +228,7 @@ ARG_TRIGGERS = {
         ["montecarlo", "I", "-n", "16", "--scheduler", "tcp://127.0.0.1:9", "--json"],
     "MODULE is needed for this command: pip install 'quadtrack[NAME]'":
         ["montecarlo", "I", "-n", "16", "--json"],
+    "--nmpc: nmpc needs CasADi: pip install 'quadtrack[nmpc]'": ["reproduce", "--nmpc"],
     "--out DIR: cannot write there (…)": ["demo", "--out", "notes.toml/out"],
     "FILE: no such results file": ["plot", "missing.npz"],
     "FILE: not a quadtrack results file (…)": ["plot", "notes.toml"],
@@ -637,6 +639,8 @@ def test_command_line_messages_are_printed_as_documented(
             return real(name)
 
         monkeypatch.setattr(_extras.importlib, "import_module", without_pyarrow)
+    if "CasADi" in template:  # as if the nmpc extra were not installed
+        monkeypatch.setitem(sys.modules, "casadi", None)
     if "ffmpeg" in template:  # as if ffmpeg were not installed
         from matplotlib import animation
 

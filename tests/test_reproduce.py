@@ -252,6 +252,17 @@ def test_reproduce_writes_the_report_and_follows_its_rules(
         _check_mismatch_verdict(sc)
         assert f"**Verdict, Scenario {name}.** {sc['verdict']}" in md
     _check_overall_mismatch_verdict(mismatch)
+    # Its MPC part: the MPC and the LQR at the MPC's rate, ranked with each other only.
+    mpc = mismatch["mpc"]
+    assert list(mpc["scenarios"]) == list(rp.MISMATCH_SCENARIOS)
+    assert "## Model mismatch — model predictive control" in md
+    for name, sc in mpc["scenarios"].items():
+        assert [r["controller"] for r in sc["rows"]] == ["mpc", "lqr"]
+        assert sc["setting"]["control_period"] == pytest.approx(0.02)
+        _check_mismatch_verdict(sc)
+        assert f"**Verdict, MPC part, Scenario {name}.** {sc['verdict']}" in md
+    _check_overall_mismatch_verdict(mpc)
+    assert f"**Verdict, MPC part.** {mpc['overall']['verdict']}" in md
     reused = results["model_mismatch"]["scenarios"]["I"]["rows"][0]["euler"]
     assert reused["metrics"]["signals"] == sets["default"]["scenarios"]["I"]["smc-bs"]
     html = (tmp_path / "report.html").read_text()
@@ -337,7 +348,8 @@ def _check_mismatch_verdict(sc: dict[str, Any]) -> None:
     """A scenario's stored verdict names whom :func:`_expected_verdict` names, and says why."""
     flown = {r["controller"]: r["rigid_body"]["t_end_s"] for r in sc["rows"]}
     floor = sc["floor"]["value"]
-    worst, least = _expected_verdict(_changes_from_rows(sc), floor, flown)
+    changes = _changes_from_rows(sc)
+    worst, least = _expected_verdict(changes, floor, flown)
     assert (sc["degrades_most"], sc["degrades_least"]) == (worst, least)
     text = sc["verdict"]
     assert f"floor of {rp._fmt(floor)} {sc['floor']['unit']}" in text
@@ -345,6 +357,8 @@ def _check_mismatch_verdict(sc: dict[str, Any]) -> None:
     if worst:
         named = text.split("degrades most): ", 1)[1].split("; degrades least", 1)[0]
         assert all(rp.LABELS[c] in named for c in worst)
+    elif all(change is None for change in changes.values()):
+        assert text.startswith("No controller can be ranked")
     else:
         assert text.startswith("No controller differs")
 

@@ -3,8 +3,9 @@
 Every compiled loop lands in numba's on-disk cache (:mod:`quadtrack.compile_cache`). The
 default set is what the built-in scenarios run: each scenario's controllers in each of its cases
 and both model readings, as single runs (``run``, ``reproduce``, ``tune``) and as Monte Carlo
-batches (``montecarlo``), and the rigid-body runs of the reproduction's model-mismatch
-section. ``everything`` adds every built-in law with every integrator and both control modes.
+batches (``montecarlo``), and the runs of the reproduction's model-mismatch section (its MPC
+part where OSQP is installed). ``everything`` adds every built-in law with every integrator
+and both control modes.
 Single runs and batches compile in two processes: numba keeps one cache index per compiled
 function, so two processes compiling the same function would overwrite each other's index
 entries.
@@ -33,6 +34,7 @@ class Job:
     integrator: str = "rk4"
     sampled: bool = False
     mismatch: bool = False  # the scenario on the reproduction's mismatched rigid body
+    mpc_part: bool = False  # the scenario as the model-mismatch section's MPC part flies it
 
     def label(self) -> str:
         where = f"scenario {self.scenario} case {self.case} {self.variant}" if self.scenario else (
@@ -40,6 +42,8 @@ class Job:
         )  # fmt: skip
         if self.mismatch:
             where = f"scenario {self.scenario} on the mismatched rigid body"
+        if self.mpc_part:
+            where = f"scenario {self.scenario} at the MPC's rate, both plants"
         return f"{self.controller} {'batch' if self.batch else 'single'} ({where})"
 
 
@@ -55,11 +59,14 @@ def jobs(everything: bool = False) -> list[Job]:
                 for variant in dict.fromkeys((scenario.variant, "paper-literal", "coupled")):
                     found.append(Job(False, name, controller, case, variant))
                 found.append(Job(True, name, controller, case, scenario.variant))
+    from quadtrack.report import mismatch_mpc
     from quadtrack.report.reproduce import MISMATCH_CONTROLLERS, MISMATCH_SCENARIOS
 
     for name in MISMATCH_SCENARIOS:
         for controller in MISMATCH_CONTROLLERS:
             found.append(Job(False, name, controller, mismatch=True))
+        if mismatch_mpc.missing() is None:
+            found += [Job(False, name, c, mpc_part=True) for c in mismatch_mpc.MPC_CONTROLLERS]
     if everything:
         for controller in controllers.LAWS:
             for integrator in SCHEMES:
@@ -76,7 +83,11 @@ def _compile(job: Job) -> None:
 
     if job.scenario:
         scenario = scenarios.load(job.scenario)
-        if job.mismatch:
+        if job.mpc_part:
+            from quadtrack.report import mismatch_mpc
+
+            mismatch_mpc.run_both(scenario, job.controller)
+        elif job.mismatch:
             from quadtrack.report import reproduce
 
             reproduce.run_mismatched(

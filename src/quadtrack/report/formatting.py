@@ -9,7 +9,14 @@ from typing import Any
 TINY = 1e-6  # magnitudes below this print as "< 1e-6"
 
 
-LABELS = {"smc-bs": "SMC-BS", "lqr": "LQR", "backstepping": "backstepping", "pid": "PID"}
+LABELS = {
+    "smc-bs": "SMC-BS",
+    "lqr": "LQR",
+    "backstepping": "backstepping",
+    "pid": "PID",
+    "mpc": "MPC",
+    "nmpc": "NMPC",
+}
 
 
 def _fmt(value: Any) -> str:

@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Collection, Mapping
+from collections.abc import Callable, Collection, Mapping
 from concurrent.futures import Executor
 from dataclasses import asdict, dataclass
 from typing import Any
@@ -88,6 +88,8 @@ class MismatchSetting:
     control_period: float = CONTROL_PERIOD_S  # [s], a whole multiple of dt
     delay: int = 2  # measurement delay [control periods]
     adjusted: bool = False  # control period or delay differ from the ones asked for
+    asked_period: float = CONTROL_PERIOD_S  # the control period asked for [s]
+    asked_delay: float = DELAY_S  # the measurement delay asked for [s]
 
     @property
     def delay_s(self) -> float:
@@ -110,15 +112,21 @@ def mismatch_setting(
     period = steps * dt
     delay = max(1, round(delay_s / period))
     adjusted = not (math.isclose(period, control_period) and math.isclose(delay * period, delay_s))
-    return MismatchSetting(dt, MISMATCH_PLANT, tau_m, period, delay, adjusted)
+    return MismatchSetting(
+        dt, MISMATCH_PLANT, tau_m, period, delay, adjusted, control_period, delay_s
+    )
 
 
-def setting_text(scenario: Scenario, setting: MismatchSetting) -> str:
-    """What the rigid-body runs of ``scenario`` change, in words, from the values used."""
+def setting_text(
+    scenario: Scenario, setting: MismatchSetting, euler_period: float | None = None
+) -> str:
+    """What the rigid-body runs of ``scenario`` change, in words, from the values used;
+    ``euler_period``: the Euler runs' control period [s] where it is not the scenario's own."""
+    period = scenario.control_period if euler_period is None else euler_period
     euler = (
         "continuous control (the law at every integrator stage)"
-        if scenario.control_period is None
-        else f"the law sampled every {_ms(scenario.control_period)}"
+        if period is None
+        else f"the law sampled every {_ms(period)} on the current measurement"
     )
     text = (
         f"plant {setting.plant!r} with tau_m = {_ms(setting.tau_m)} instead of the Euler plant "
@@ -128,9 +136,10 @@ def setting_text(scenario: Scenario, setting: MismatchSetting) -> str:
     )
     if setting.adjusted:
         text += (
-            f" (asked for: {_ms(CONTROL_PERIOD_S)} and {_ms(DELAY_S)}; with dt = "
-            f"{_ms(setting.dt)} the control period is the smallest multiple of dt at or above "
-            f"{_ms(CONTROL_PERIOD_S)}, the delay the nearest whole number of periods)"
+            f" (asked for: {_ms(setting.asked_period)} and {_ms(setting.asked_delay)}; with "
+            f"dt = {_ms(setting.dt)} the control period is the smallest multiple of dt at or "
+            f"above {_ms(setting.asked_period)}, the delay the nearest whole number of periods, "
+            "at least one)"
         )
     return text
 
@@ -144,10 +153,10 @@ def short_setting_text(setting: MismatchSetting) -> str:
     )
     if setting.adjusted:
         text += (
-            f" — not the {_ms(CONTROL_PERIOD_S)} and {_ms(DELAY_S)} asked for: the control "
-            f"period is the smallest multiple of dt = {_ms(setting.dt)} at or above "
-            f"{_ms(CONTROL_PERIOD_S)}, the delay the nearest whole number of periods to "
-            f"{_ms(DELAY_S)}"
+            f" — not the {_ms(setting.asked_period)} and {_ms(setting.asked_delay)} asked for: "
+            f"the control period is the smallest multiple of dt = {_ms(setting.dt)} at or above "
+            f"{_ms(setting.asked_period)}, the delay the nearest whole number of periods to "
+            f"{_ms(setting.asked_delay)}, at least one"
         )
     return text
 
@@ -193,11 +202,19 @@ def run_summary(result: SimResult) -> str:
     return text
 
 
-def mismatch_metrics(scenario: Scenario, result: SimResult) -> dict[str, Any]:
+NOT_FLOWN = "not flown: its Euler run did not complete"
+
+
+def mismatch_metrics(scenario: Scenario, result: SimResult | None) -> dict[str, Any]:
     """The section's metrics of one run, its status, and what it ran into.
 
-    A run that did not complete has no metrics (``None``): it is reported by its status.
+    A run that did not complete has no metrics (``None``): it is reported by its status. A run
+    that was not flown (``result`` None) is reported as such.
     """
+    if result is None:
+        return {"status": "not_flown", "completed": False, "t_end_s": 0.0,
+                "summary": NOT_FLOWN, "message": NOT_FLOWN, "events": [],
+                "chattering_per_s": None, "metrics": None}  # fmt: skip
     status = result.statuses()[0]
     completed = status is Status.COMPLETED
     values: dict[str, Any] = {}
@@ -265,6 +282,10 @@ def verdict_floor(scenario: Scenario, setting: MismatchSetting) -> Floor:
     )
 
 
+def _laws_setting(scenario: Scenario) -> MismatchSetting:
+    return mismatch_setting(scenario.dt)
+
+
 def _pct(score: float) -> str:
     return "fails" if math.isinf(score) else f"{_signed(100.0 * score)} %"
 
@@ -273,7 +294,9 @@ def model_mismatch(
     chosen: Mapping[str, Scenario],
     controllers: Mapping[str, tuple[str, ...]],
     euler: Mapping[tuple[str, str], SimResult],
-    mismatched: Mapping[tuple[str, str], SimResult],
+    mismatched: Mapping[tuple[str, str], SimResult | None],
+    setting_for: Callable[[Scenario], MismatchSetting] | None = None,
+    euler_sampled: bool = False,
 ) -> dict[str, Any]:
     """The section's numbers (results.json's ``model_mismatch``) from the runs.
 
@@ -282,14 +305,20 @@ def model_mismatch(
     chosen : mapping of scenario name to Scenario
     controllers : mapping of scenario name to the controllers flown in it
     euler, mismatched : mapping of (scenario, controller) to SimResult
-        The runs on the Euler plant and on the mismatched rigid body.
+        The runs on the Euler plant and on the mismatched rigid body (None: not flown).
+    setting_for : callable, optional
+        The mismatch a scenario's rigid-body runs were flown with (default: the laws',
+        :func:`mismatch_setting` at the scenario's step).
+    euler_sampled : bool, optional
+        Whether the Euler runs were sampled at the rigid-body runs' control period (on the
+        current measurement) instead of controlled as the scenario says.
     """
     out: dict[str, Any] = {"scenarios": {}}
     verdicts: dict[str, tuple[dict[str, float | None], Ranking]] = {}
     for name, scenario in chosen.items():
         kind = "tracking" if scenario.is_tracking else "regulation"
         (key, words, unit), (key2, _, _) = MISMATCH_METRICS[kind]
-        setting = mismatch_setting(scenario.dt)
+        setting = (setting_for or _laws_setting)(scenario)
         rows = []
         for c in controllers[name]:
             e = mismatch_metrics(scenario, euler[name, c])
@@ -316,7 +345,9 @@ def model_mismatch(
             "ranked_by": f"{words} [{unit}]",
             "second_metric": key2,
             "setting": asdict(setting),
-            "changed": setting_text(scenario, setting),
+            "changed": setting_text(
+                scenario, setting, setting.control_period if euler_sampled else None
+            ),
             "short": short_setting_text(setting),
             "duration_s": scenario.duration,
             "rows": rows,
@@ -336,6 +367,8 @@ def model_mismatch(
 
 def _cell(run: Mapping[str, Any], key: str) -> Any:
     """A metric cell: the value, or how the run ended where it did not complete."""
+    if run["status"] == "not_flown":
+        return "not flown"
     if run["metrics"] is None:
         return STATUS_WORDS[Status[run["status"].upper()]]
     value = run["metrics"].get(key)

@@ -17,14 +17,14 @@ from __future__ import annotations
 import multiprocessing
 import os
 from collections.abc import Callable, Mapping
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import Executor, Future, ProcessPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, TypeVar
 
 from quadtrack import scenarios
 from quadtrack.io import write_json, write_text
-from quadtrack.report import figures
+from quadtrack.report import mismatch_mpc
 
 # The sections of the report, one module each; the names the package's callers and tests use
 # from here stay importable from here.
@@ -43,6 +43,7 @@ from quadtrack.report.claims import (
     zero_overshoot,
 )
 from quadtrack.report.claims import _proof as _proof
+from quadtrack.report.drawing import _draw
 from quadtrack.report.events import _EVENTS_NOTE
 from quadtrack.report.events import commanded_attitude as commanded_attitude
 from quadtrack.report.events import commands as commands
@@ -99,6 +100,8 @@ from quadtrack.report.paper_runs import with_gains as with_gains
 from quadtrack.report.table2 import table2_section
 from quadtrack.report.writers import _html, markdown, results_document
 
+_T = TypeVar("_T")
+
 
 @dataclass
 class Reproduction:
@@ -111,26 +114,35 @@ class Reproduction:
 
 
 def _run_all(
-    tuned: Mapping[str, Mapping[str, Any]], progress: Callable[[str], None]
-) -> tuple[dict[str, Any], dict[str, Any], dict[str, Any], set[tuple[str, str]]]:
+    tuned: Mapping[str, Mapping[str, Any]],
+    progress: Callable[[str], None],
+    meanwhile: Callable[[Executor, dict[str, Any], dict[str, Any]], _T],
+    mpcs: tuple[str, ...] = mismatch_mpc.MPC_CONTROLLERS,
+) -> tuple[dict[str, Any], dict[str, Any], dict[str, Any], set[tuple[str, str]], _T]:
     """Every run of the report: the paper's scenarios with the default and the ``tuned``
-    gains, and the model-mismatch section's runs beside them in worker processes.
+    gains, and the model-mismatch section's runs beside them in worker processes; then
+    ``meanwhile(pool, metrics, runs)``, which may give the same workers more to do. ``mpcs``:
+    the controllers of the section's MPC part (:mod:`quadtrack.report.mismatch_mpc`).
 
-    Returns the metrics and the runs per gain set, the model-mismatch section's numbers and
-    the (scenario, controller) Euler runs it took from the other sections.
+    Returns the metrics and the runs per gain set, the model-mismatch section's numbers, the
+    (scenario, controller) Euler runs it took from the other sections, and what ``meanwhile``
+    returned.
     """
     # Scenario I's coupled runs with the default gains are the model-mismatch section's Euler
     # runs of Scenario I: they are reused, not run again.
     reused = {("I", c) for c in scenarios.load("I").controllers if c in MISMATCH_CONTROLLERS}
     workers = min(4, os.cpu_count() or 1)
-    context = multiprocessing.get_context("spawn")  # as figures.draw_all: no fork of numba
+    context = multiprocessing.get_context("spawn")  # as drawing.draw_all: no fork of numba
     with ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
         pending = _start_mismatch(pool, reused)
+        pending_mpc = mismatch_mpc.start(pool, controllers=mpcs)
         met, runs = {}, {}
         for tag, gains in (("default", {}), ("tuned", tuned)):
             met[tag], runs[tag] = _run_set(gains, progress, tag)
+        beside = meanwhile(pool, met, runs)
         progress("model mismatch")
         done = {job: future.result() for job, future in pending.items()}
+        done_mpc = {job: future.result() for job, future in pending_mpc.items()}
     euler = {(n, c): r for (n, c, m), r in done.items() if not m}
     euler.update({(n, c): runs["default"]["I"]["coupled"][c] for n, c in reused})
     mismatch = model_mismatch(
@@ -139,18 +151,60 @@ def _run_all(
         euler,
         {(n, c): r for (n, c, m), r in done.items() if m},
     )
-    return met, runs, mismatch, reused
+    mismatch["mpc"] = mismatch_mpc.section(done_mpc, controllers=mpcs)
+    return met, runs, mismatch, reused, beside
+
+
+@dataclass
+class _Figures:
+    """The figures of the paper's scenarios, drawn: their plan, events and report blocks."""
+
+    plan: FigurePlan
+    events: dict[str, Any]
+    blocks: list[tuple[str, str]]
+    files: list[Future[list[Path]]]
+
+
+def _draw_figures(
+    directory: Path, progress: Callable[[str], None]
+) -> Callable[[Executor, dict[str, Any], dict[str, Any]], _Figures]:
+    """What plans the figures of the paper's scenarios from the metrics and runs and draws
+    them in a pool's processes (the ones that run the model-mismatch section: a second pool
+    would start and import everything again)."""
+
+    def draw(pool: Executor, met: dict[str, Any], runs: dict[str, Any]) -> _Figures:
+        progress("figures and events")
+        plan = FigurePlan(directory)
+        events: dict[str, Any] = {}
+        blocks: list[tuple[str, str]] = []
+        for name, figures_of in (("I", scenario_one_figures), ("II", scenario_two_figures),
+                                 ("III", scenario_three_figures),
+                                 ("IV", scenario_four_figures)):  # fmt: skip
+            events[name], more = figures_of(plan, runs, met)
+            blocks += more
+        return _Figures(plan, events, blocks, [pool.submit(_draw, d) for d in plan.drawings])
+
+    return draw
 
 
 def reproduce(
-    directory: Path, progress: Callable[[str], None] = lambda message: None
+    directory: Path,
+    progress: Callable[[str], None] = lambda message: None,
+    mpcs: tuple[str, ...] = mismatch_mpc.MPC_CONTROLLERS,
 ) -> Reproduction:
-    """Run the four scenarios with both gain sets; write figures, tables and the report."""
+    """Run the four scenarios with both gain sets; write figures, tables and the report.
+
+    ``mpcs``: the controllers of the model-mismatch section's MPC part
+    (:data:`~quadtrack.report.mismatch_mpc.WITH_NMPC` adds the nonlinear MPC).
+    """
     out = Reproduction(Path(directory))
     d = out.directory
     shipped = tuned_gains()
-    met, runs, mismatch, reused = _run_all(
-        {c: shipped["gains"][c] for c in PAPER_CONTROLLERS}, progress
+    met, runs, mismatch, reused, drawn = _run_all(
+        {c: shipped["gains"][c] for c in PAPER_CONTROLLERS},
+        progress,
+        _draw_figures(d, progress),
+        mpcs,
     )
     sc = runs["default"]["scenarios"]
     one = sc["I"]
@@ -158,32 +212,21 @@ def reproduce(
         one.initial_state, _final_reference(runs["default"]["I"]["coupled"]["smc-bs"]), "coupled"
     )
     out.claims = _claims(met, blocked)
-
-    progress("figures and events")
-    plan = FigurePlan(d)
-    events_one, blocks_one = scenario_one_figures(plan, runs, met)
-    events_two, blocks_two = scenario_two_figures(plan, runs, met)
-    events_three, blocks_three = scenario_three_figures(plan, runs, met)
-    events_four, blocks_four = scenario_four_figures(plan, runs, met)
-    out.files += figures.draw_all(plan.drawings)
-
-    events = {"I": events_one, "II": events_two, "III": events_three, "IV": events_four}
-    out.results = results_document(met, mismatch, out.claims, events, sc, shipped)
+    out.files += [path for future in drawn.files for path in future.result()]
+    out.results = results_document(met, mismatch, out.claims, drawn.events, sc, shipped)
     out.files.append(write_json(d / "results.json", out.results))
-    table_files, tables = table2_section(met, plan.shown, d)
+    table_files, tables = table2_section(met, drawn.plan.shown, d)
     out.files += table_files
     blocks: list[tuple[str, str]] = [
         *introduction(sc, d),
         *claims_blocks(out.claims, shipped, blocked, one.initial_state),
         *tables,
-        *scenario_blocks(plan.shown, _iv_cases(sc["IV"])[1]),
+        *scenario_blocks(drawn.plan.shown, _iv_cases(sc["IV"])[1]),
         *_mismatch_blocks(mismatch, sorted(reused)),
+        *mismatch_mpc.blocks(mismatch["mpc"]),
         ("h", "Events: what the runs ran into"),
         ("p", _EVENTS_NOTE),
-        *blocks_one,
-        *blocks_two,
-        *blocks_three,
-        *blocks_four,
+        *drawn.blocks,
         *GLOSSARY_BLOCKS,
     ]
     out.files.append(write_text(d / "report.md", markdown(blocks)))
