@@ -157,6 +157,46 @@ def test_nothing_heavy_is_imported_at_start(code: str) -> None:
     assert not loaded & {*HEAVY, "numba"}
 
 
+@pytest.mark.parametrize("line", ["duration = -1.0", "durration = 1.0", "dt = 0.0"])
+def test_a_file_refused_in_its_header_imports_no_model_and_no_law(
+    line: str, tmp_path: Path
+) -> None:
+    path = tmp_path / "bad.toml"
+    path.write_text(f'name = "x"\n{line}\n', encoding="utf-8")
+    probe = (
+        "import quadtrack.cli as c, sys, json\n"
+        f"code = c.main(['run', {str(path)!r}])\n"
+        "print(json.dumps([code, sorted(sys.modules)]))"
+    )
+    done = subprocess.run(
+        [sys.executable, "-c", probe], capture_output=True, text=True, check=True, timeout=120
+    )
+    code, loaded = json.loads(done.stdout.strip().splitlines()[-1])
+    assert code == 2 and "quadtrack: error:" in done.stderr
+    # What builds a scenario (references, wind, vehicles, controllers) waits for a good header.
+    model = {"quadtrack.references", "quadtrack.wind", "quadtrack.scenarios.build",
+             "quadtrack.scenarios.model", "quadtrack.engine.job"}  # fmt: skip
+    laws = {f"quadtrack.controllers.{m}" for m in ("smc_bs", "lqr", "pd", "pid", "geometric")}
+    assert not set(loaded) & (model | laws | {*HEAVY, "numba"})
+
+
+def test_naming_a_controller_imports_its_module_only() -> None:
+    probe = (
+        "import sys, json\nfrom quadtrack import controllers\n"
+        "before = sorted(sys.modules)\nentry = controllers.REGISTRY['pd']\n"
+        "names = list(controllers.REGISTRY)\n"
+        "print(json.dumps([before, sorted(sys.modules), names, entry.gains.__name__]))"
+    )
+    done = subprocess.run(
+        [sys.executable, "-c", probe], capture_output=True, text=True, check=True, timeout=120
+    )
+    before, after, names, gains = json.loads(done.stdout.strip().splitlines()[-1])
+    assert not [m for m in before if m.startswith("quadtrack.controllers.") and "pd" in m]
+    new = {m for m in set(after) - set(before) if m.startswith("quadtrack.controllers.")}
+    assert new == {"quadtrack.controllers.pd"} and gains == "PDGains"
+    assert names[:3] == ["smc-bs", "lqr", "backstepping"] and "nmpc" in names
+
+
 def test_cache_folder_is_named_after_version_and_compiled_sources(
     monkeypatch: pytest.MonkeyPatch,
 ) -> None:

@@ -18,7 +18,7 @@ import pytest
 
 from quadtrack import controllers, scenarios, tuning
 from quadtrack.cli import main
-from quadtrack.scenarios import controller_tables, schema, tables
+from quadtrack.scenarios import build, controller_tables, schema, tables
 from quadtrack.scenarios.builtins import template_text
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -125,7 +125,7 @@ def test_a_changed_default_would_be_caught() -> None:
 def schema_keys(monkeypatch: pytest.MonkeyPatch) -> dict[str, set[str]]:
     """Every key set the schema checks tables against (``_Reader.keys``), by key path, as
     reached by loading the template with its examples; every call of ``_Reader.keys`` in
-    schema.py, tables.py and controller_tables.py must have been reached."""
+    schema.py, build.py, tables.py and controller_tables.py must have been reached."""
     seen: dict[str, set[str]] = {}
     sites: set[tuple[str, int]] = set()
     original = schema._Reader.keys
@@ -146,7 +146,7 @@ def schema_keys(monkeypatch: pytest.MonkeyPatch) -> dict[str, set[str]]:
     scenarios.parse({"name": "t", "duration": 1.0, "options": {"pd": {}}}, "t")
     calls = {
         (Path(module.__file__ or "").name, node.lineno)
-        for module in (schema, tables, controller_tables)
+        for module in (schema, build, tables, controller_tables)
         for node in ast.walk(ast.parse(inspect.getsource(module)))
         if isinstance(node, ast.Call)
         and isinstance(node.func, ast.Attribute)
@@ -154,7 +154,12 @@ def schema_keys(monkeypatch: pytest.MonkeyPatch) -> dict[str, set[str]]:
         and isinstance(node.func.value, ast.Name)
         and node.func.value.id == "r"
     }
-    assert {name for name, _ in calls} == {"schema.py", "tables.py", "controller_tables.py"}
+    assert {name for name, _ in calls} == {
+        "schema.py",
+        "build.py",
+        "tables.py",
+        "controller_tables.py",
+    }
     assert calls <= sites, f"key checks not reached: {sorted(calls - sites)}"
     for name, entry in controllers.REGISTRY.items():  # options of every controller
         assert set(entry.options) <= seen.get(f"options.{name}.", set()), name

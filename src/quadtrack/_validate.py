@@ -7,6 +7,9 @@ import numbers
 
 from quadtrack.errors import ParameterError
 
+# The compiled loop counts steps, samples and delays in int64: a larger count would overflow.
+INT64_MAX = 2**63 - 1
+
 
 def positive(owner: str, name: str, value: object) -> float:
     """Return ``value`` as a float, refusing anything not finite and strictly positive."""

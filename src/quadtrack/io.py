@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import json
 import os
-import secrets
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
@@ -24,7 +23,7 @@ def _create_temporary(directory: Path, stem: str) -> Path:
     process umask decides its permissions as it does for any file the user creates.
     """
     while True:
-        path = directory / f".{stem}.{secrets.token_hex(4)}.tmp"
+        path = directory / f".{stem}.{os.urandom(4).hex()}.tmp"
         try:
             fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)
         except FileExistsError:

@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import importlib
 import sys
-import traceback
 from collections.abc import Sequence
 
 import quadtrack
@@ -59,6 +58,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         )
         return 130
     except Exception:
+        import traceback  # only here: importing it costs a rejected file's start-up 2 ms
+
         traceback.print_exc()
         print("quadtrack: internal error (a bug in quadtrack): please report it with the "
               "traceback above", file=sys.stderr)  # fmt: skip

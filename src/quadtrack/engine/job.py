@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 
 from quadtrack import codes, dynamics, plants
-from quadtrack._validate import positive, whole_multiple
+from quadtrack._validate import INT64_MAX, positive, whole_multiple
 from quadtrack.controllers.base import BoundController, Controller, FunctionController
 from quadtrack.disturbances import Disturbance, MeasurementNoise
 from quadtrack.engine.tableau import ButcherTableau, scheme
@@ -25,9 +25,6 @@ from quadtrack.layout import MEMORY_SIZE
 from quadtrack.params import QuadrotorParams
 from quadtrack.references import Reference, Trajectory
 from quadtrack.wind import Wind
-
-# The compiled loop counts steps, samples and delays in int64: a larger count would overflow.
-INT64_MAX = int(np.iinfo(np.int64).max)
 
 
 @dataclass(frozen=True)

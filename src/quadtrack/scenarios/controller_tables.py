@@ -7,8 +7,8 @@ from __future__ import annotations
 from collections.abc import Mapping
 from typing import Any
 
+from quadtrack._validate import INT64_MAX
 from quadtrack.controllers import Entry
-from quadtrack.engine.job import INT64_MAX
 from quadtrack.errors import QuadtrackError
 from quadtrack.scenarios.reader import _Reader
 
@@ -18,6 +18,8 @@ def parse_gains(
 ) -> dict[str, dict[str, Any]]:
     """``[gains.NAME]``: the gains the file gives each controller (the others keep their
     defaults), checked by the controller's gains dataclass."""
+    if not table:  # listing the controllers with gains imports every one
+        return {}
     r.keys(table, _with_gains(known), "gains.")
     gains: dict[str, dict[str, Any]] = {}
     for name in table:
@@ -82,6 +84,8 @@ def parse_bounds(
     r: _Reader, table: dict[str, Any], known: Mapping[str, Entry]
 ) -> dict[str, dict[str, tuple[float, float]]]:
     """``[tune.NAME]``: each controller's search range ``[low, high]`` per gain."""
+    if not table:
+        return {}
     r.keys(table, _with_gains(known), "tune.")
     out: dict[str, dict[str, tuple[float, float]]] = {}
     for name, gains in table.items():

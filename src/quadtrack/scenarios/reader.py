@@ -8,7 +8,7 @@ from typing import Any
 
 import numpy as np
 
-from quadtrack.engine.job import INT64_MAX
+from quadtrack._validate import INT64_MAX
 from quadtrack.errors import ScenarioError
 
 
