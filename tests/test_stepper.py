@@ -202,3 +202,24 @@ def test_zero_substeps_applies_the_command_only() -> None:
 def test_bad_stepper_arguments_are_refused_in_one_line(call: object, message: str) -> None:
     with pytest.raises(QuadtrackError, match=message):
         call()  # type: ignore[operator]
+
+
+def test_a_helper_threads_error_reaches_the_caller_and_the_helpers_keep_working() -> None:
+    from quadtrack.engine.stepper import _Helpers
+
+    helpers = _Helpers(2)
+    seen: list[int] = []
+
+    def work(k: int) -> None:
+        if k == 2:
+            raise ValueError("chunk 2 failed")
+        seen.append(k)
+
+    with pytest.raises(ValueError, match="chunk 2 failed"):
+        helpers.run(work, [(0,), (1,), (2,)])
+    assert sorted(seen) == [0, 1]  # the other chunks ran to the end
+    seen.clear()
+    helpers.run(work, [(0,), (1,)])  # fewer chunks than helpers
+    assert sorted(seen) == [0, 1]
+    helpers.close()
+    assert not any(thread.is_alive() for thread in helpers._threads)

@@ -26,8 +26,8 @@ A vehicle that touches the ground slowly rests on it (:mod:`quadtrack.ground`).
 from __future__ import annotations
 
 import itertools
+import threading
 from collections.abc import Callable, Sequence
-from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from typing import Any
 
@@ -192,7 +192,11 @@ class Stepper:
         self._control = (
             0, self.dt, self.envelope, self.runaway, limits(self.ground), self._width, gains,
         )  # fmt: skip
-        self._pool = ThreadPoolExecutor(self.threads - 1) if self.threads > 1 else None
+        # Every block does the same work: one chunk of blocks per thread, the calling thread's
+        # first.
+        edges = np.linspace(0, self._n_blocks, min(self._n_blocks, self.threads) + 1)
+        self._chunks = list(itertools.pairwise(edges.astype(int).tolist()))
+        self._helpers = _Helpers(len(self._chunks) - 1) if len(self._chunks) > 1 else None
 
     def _rows(self) -> np.ndarray:
         """The work buffers as ``(block, row, lane)`` (a view)."""
@@ -204,19 +208,11 @@ class Stepper:
         return block.transpose(0, 2, 1).reshape(-1, width)[: self.n_vehicles].copy()
 
     def _run(self, entry: Callable[..., Any], *args: Any) -> None:
-        """``entry(*args, first_block, last_block)`` over every block, on the threads (one
-        chunk each: every block does the same work)."""
-        n = self._n_blocks
-        if self._pool is None or n == 1:
-            entry(*args, 0, n)
+        """``entry(*args, first_block, last_block)`` over every block, a chunk per thread."""
+        if self._helpers is None:
+            entry(*args, 0, self._n_blocks)
             return
-        edges = np.linspace(0, n, min(n, self.threads) + 1).astype(int)
-        chunks = list(itertools.pairwise(edges.tolist()))
-        # The calling thread takes the first chunk itself: a hand-over less per call.
-        futures = [self._pool.submit(entry, *args, a, b) for a, b in chunks[1:]]
-        entry(*args, *chunks[0])
-        for future in futures:
-            future.result()
+        self._helpers.run(entry, [(*args, a, b) for a, b in self._chunks])
 
     # ---- stepping -------------------------------------------------------------------------
 
@@ -404,11 +400,73 @@ class Stepper:
 
     def close(self) -> None:
         """Stop the stepper's threads."""
-        if self._pool is not None:
-            self._pool.shutdown()
-            self._pool = None
+        if self._helpers is not None:
+            self._helpers.close()
+            self._helpers = None
 
     def __del__(self) -> None:
-        pool = getattr(self, "_pool", None)
-        if pool is not None:
-            pool.shutdown(wait=False)
+        helpers = getattr(self, "_helpers", None)
+        if helpers is not None:
+            helpers.close(wait=False)
+
+
+class _Helpers:
+    """Threads that each run a chunk of a call beside the calling thread.
+
+    Each is handed its chunk and hands it back through a pair of locks of its own: a
+    ``ThreadPoolExecutor``'s future, queue and condition per call cost a NumPy controller's
+    batch at 100 Hz a tenth of its time (``benchmarks/python_controller.py``). The compiled
+    entries release the GIL, so the chunks run side by side.
+    """
+
+    def __init__(self, count: int) -> None:
+        self._work: list[tuple[Callable[..., Any], tuple[Any, ...]] | None] = [None] * count
+        self._errors: list[BaseException | None] = [None] * count
+        self._go = [threading.Lock() for _ in range(count)]
+        self._done = [threading.Lock() for _ in range(count)]
+        for lock in (*self._go, *self._done):
+            lock.acquire()
+        self._threads = [
+            threading.Thread(target=self._serve, args=(k,), daemon=True, name=f"stepper-{k}")
+            for k in range(count)
+        ]
+        for thread in self._threads:
+            thread.start()
+
+    def _serve(self, k: int) -> None:
+        while True:
+            self._go[k].acquire()
+            work = self._work[k]
+            if work is None:  # closed
+                return
+            function, args = work
+            try:
+                function(*args)
+            except BaseException as error:  # re-raised in the calling thread
+                self._errors[k] = error
+            self._done[k].release()
+
+    def run(self, function: Callable[..., Any], chunks: list[tuple[Any, ...]]) -> None:
+        """``function(*chunk)`` for every chunk: the first here, the others one per helper."""
+        others = chunks[1:]
+        for k, args in enumerate(others):
+            self._work[k] = (function, args)
+            self._go[k].release()
+        try:
+            function(*chunks[0])
+        finally:
+            for k in range(len(others)):
+                self._done[k].acquire()
+        for k, error in enumerate(self._errors):
+            if error is not None:
+                self._errors[k] = None
+                raise error
+
+    def close(self, wait: bool = True) -> None:
+        """End the helpers' threads (waiting for them with ``wait``)."""
+        for k in range(len(self._threads)):
+            self._work[k] = None
+            self._go[k].release()
+        if wait:
+            for thread in self._threads:
+                thread.join()
