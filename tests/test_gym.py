@@ -104,6 +104,27 @@ def test_an_environments_stream_does_not_depend_on_the_number_of_environments() 
     assert np.array_equal(np.array(first), _first_observations(1, 0, actions))
 
 
+def test_each_episode_starts_from_its_streams_next_twelve_draws() -> None:
+    # Starts are drawn STARTS_AHEAD at a time: the same numbers as one start per episode.
+    from quadtrack.gym.envs import STARTS_AHEAD
+
+    env = gym.make_vec(  # the Euler plant starts exactly at the start drawn
+        "quadtrack/Hover-v0", num_envs=3, plant="euler", vectorization_mode="vector_entry_point"
+    )
+    vector = env.unwrapped
+    env.reset(seed=7)
+    episodes = STARTS_AHEAD + 3  # past the first refill
+    seen = [vector.stepper.state[1].copy()]
+    for _ in range(episodes - 1):
+        vector._start(np.array([1]))
+        seen.append(vector.stepper.state[1].copy())
+    stream = np.random.default_rng(np.random.SeedSequence(7).spawn(3)[1])
+    centre, half_width = vector.task.box
+    expected = [centre + stream.uniform(-1.0, 1.0, 12) * half_width for _ in range(episodes)]
+    assert np.array_equal(np.array(seen), np.array(expected))
+    env.close()
+
+
 def test_an_environments_drawn_vehicles_do_not_depend_on_the_number_of_environments() -> None:
     # Full roll rate tips every vehicle over within 0.3 s: each autoreset draws a vehicle.
     actions = np.random.default_rng(5).uniform(-1, 1, (64, 100, 4)).astype(np.float32)

@@ -197,6 +197,9 @@ class Stepper:
         edges = np.linspace(0, self._n_blocks, min(self._n_blocks, self.threads) + 1)
         self._chunks = list(itertools.pairwise(edges.astype(int).tolist()))
         self._helpers = _Helpers(len(self._chunks) - 1) if len(self._chunks) > 1 else None
+        # What a reset hands its entry: the lanes' start states and which lanes start.
+        self._reset_states = np.zeros((self._n_blocks * codes.BLOCK, self._width))
+        self._reset_mask = np.zeros(self._n_blocks * codes.BLOCK, bool)
 
     def _rows(self) -> np.ndarray:
         """The work buffers as ``(block, row, lane)`` (a view)."""
@@ -267,13 +270,14 @@ class Stepper:
         if x0.ndim == 2 and x0.shape[0] == n and n != index.size:
             x0 = x0[index]
         x0 = np.broadcast_to(x0, (index.size, rows.NX))
-        start = np.zeros((self._n_blocks * codes.BLOCK, self._width))
+        # The entry reads the lanes reset only: the rows of the others are left as they were.
+        start, padded = self._reset_states, self._reset_mask
         start[index] = plants.initial_state(self.plant, x0, [self.vehicles[k] for k in index])
-        padded = np.zeros(self._n_blocks * codes.BLOCK, bool)
         padded[index] = True
         if index.size:  # one thread, over the blocks that hold the vehicles reset
             blocks = index[[0, -1]] // codes.BLOCK
             self._reset_entry(self._work, padded, start, self._published, blocks[0], blocks[1] + 1)
+        padded[index] = False
         self._status[index] = codes.RUNNING
         self._seen[index] = 0
         self._steps[index] = 0

@@ -47,6 +47,7 @@ from quadtrack.randomize import DEFAULT_SPREAD, Spread, check_reach, perturb
 RUNAWAY = 100.0  # any state beyond this [SI] ends the episode: the observation stays bounded
 OBSERVATION_BOUND = 10.0 * RUNAWAY
 N_OBS = 13
+STARTS_AHEAD = 16  # starts each environment's stream draws at a time
 # What an action commands: collective thrust and body rates, or each rotor's speed.
 ACTIONS = ("ctbr", "rotor-speeds")
 
@@ -188,12 +189,15 @@ class QuadrotorVectorEnv(VectorEnv):  # type: ignore[misc]
         self._mass = np.full(self.num_envs, self.params.m)  # of the vehicle flown [kg]
         self._episode_steps = np.zeros(self.num_envs, dtype=np.int64)
         self._ended = np.zeros(self.num_envs, dtype=bool)  # to start again at the next step
+        # Starts drawn ahead from each environment's stream, and the next one to use.
+        self._start_buffer = np.empty((self.num_envs, STARTS_AHEAD, 12))
+        self._start_next = np.full(self.num_envs, STARTS_AHEAD)
 
     # ---- episodes -------------------------------------------------------------------------
 
     def _start(self, index: np.ndarray) -> None:
         """Start a new episode of the environments ``index``, from their own streams."""
-        starts = np.stack([self.task.starts(self._generators[k]) for k in index])
+        starts = self._draw_starts(index)
         mask = np.zeros(self.num_envs, dtype=bool)
         mask[index] = True
         if self.spread is not None:
@@ -206,6 +210,18 @@ class QuadrotorVectorEnv(VectorEnv):  # type: ignore[misc]
         self._episode_steps[index] = 0
         self._ended[index] = False
 
+    def _draw_starts(self, index: np.ndarray) -> np.ndarray:
+        """The next start of each environment of ``index``, from its own stream; each stream
+        draws :data:`STARTS_AHEAD` at a time (the same numbers, one Generator call where a
+        reset of a few environments per step cost one each)."""
+        empty = index[self._start_next[index] == STARTS_AHEAD]
+        for k in empty.tolist():
+            self._start_buffer[k] = self.task.starts(self._generators[k], STARTS_AHEAD)
+        self._start_next[empty] = 0
+        starts: np.ndarray = self._start_buffer[index, self._start_next[index]]
+        self._start_next[index] += 1
+        return starts
+
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[np.ndarray, dict[str, Any]]:
@@ -216,6 +232,7 @@ class QuadrotorVectorEnv(VectorEnv):  # type: ignore[misc]
             # A child of each stream, so that the starts are those drawn without randomize.
             self._campaigns = [int(s.spawn(1)[0].generate_state(1, np.uint64)[0]) for s in streams]
             self._episodes[:] = 0
+            self._start_next[:] = STARTS_AHEAD  # nothing drawn from the new streams yet
         self._start(np.arange(self.num_envs))
         return self._observe(self.stepper.state, np.zeros((self.num_envs, 4)))[0], self._info()
 

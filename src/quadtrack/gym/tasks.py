@@ -86,10 +86,11 @@ class Task:
     # target moves along it, the observation is relative to it and carries its acceleration.
     reference: Any = None
 
-    def starts(self, rng: np.random.Generator) -> np.ndarray:
-        """One start in eq. (5) order, drawn from ``rng`` (12 uniform draws, always)."""
+    def starts(self, rng: np.random.Generator, count: int = 1) -> np.ndarray:
+        """``count`` starts in eq. (5) order, ``(count, 12)``, drawn from ``rng`` (12 uniform
+        draws each, always: ``count`` at once are the ``count`` drawn one by one)."""
         centre, half_width = self.box
-        start: np.ndarray = centre + rng.uniform(-1.0, 1.0, 12) * half_width
+        start: np.ndarray = centre + rng.uniform(-1.0, 1.0, (count, 12)) * half_width
         return start
 
     @functools.cached_property
