@@ -143,12 +143,17 @@ def air_rows(w, ts, stages, wind, gusts, turbulence, inv_step, base, B, previous
             o = np.uint64(3 + 5 * q) * lanes + first
             # Outside its rise a gust's shape is its clipped rise, 0 or 1: what (1 - cos)/2
             # gives there, exactly (sincos(0) and sincos(pi) are exact). The cosine is taken
-            # only where a lane of the block is inside its rise.
+            # only where a lane of the block is inside its rise, and a gust that has not
+            # begun in any lane of the block adds nothing (0 × its peak).
             rising = False
+            begun = False
             for j in range(B):
                 g = o + np.uint64(j)
                 r = (t - steady[g]) * steady[g + lanes]
                 rising = rising or (0.0 < r < 1.0)
+                begun = begun or r > 0.0
+            if not begun:
+                continue
             for j in range(B):
                 g = o + np.uint64(j)
                 rise = min(max((t - steady[g]) * steady[g + lanes], 0.0), 1.0)
