@@ -357,6 +357,13 @@ class Stepper:
         """``U1 .. U4`` the rotors realised at the last step, ``(n_vehicles, 4)``."""
         return self._published[1][: self.n_vehicles, :4].copy()
 
+    def _inputs_view(self) -> np.ndarray:
+        """``U1 .. U4`` and the rotor speeds at the last step, ``(n_vehicles, 8)``: a view of
+        what the stepper keeps, valid until its next step (:attr:`applied` and
+        :attr:`rotor_speeds` are copies)."""
+        view: np.ndarray = self._published[1][: self.n_vehicles]
+        return view
+
     @property
     def rotor_speeds(self) -> np.ndarray:
         """Rotor speeds at the last step, ``(n_vehicles, 4)`` [rad/s]."""

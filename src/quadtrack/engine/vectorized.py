@@ -133,8 +133,9 @@ def _fly(
                 rec_p[rec] = stepper.plant_state
         stepper.step(u, following - step)  # 0 at the last step: the command applied only
         if rec >= 0:  # what the rotors realised of the command over this step
-            rec_u[rec, :, :4] = stepper.applied
-            rec_w[rec] = stepper.rotor_speeds
+            realised = stepper._inputs_view()  # a view: copied here, before the next step
+            rec_u[rec, :, :4] = realised[:, :4]
+            rec_w[rec] = realised[:, 4:]
     status = stepper.status
     ended = status != codes.RUNNING
     status[~ended] = codes.COMPLETED
