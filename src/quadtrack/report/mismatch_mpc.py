@@ -161,15 +161,17 @@ def blocks(numbers: Mapping[str, Any]) -> list[tuple[str, str]]:
         return [*head, ("p", f"This part was {numbers['skipped']}.")]
     first = next(iter(numbers["scenarios"].values()))
     flown = [row["controller"] for row in first["rows"]]
-    mpcs = _names([c for c in flown if c in SOLVERS])
+    planners = [c for c in flown if c in SOLVERS]
+    one = len(planners) == 1
     out = [
         *head,
         (
             "p",
             f"An MPC plans at its own rate, where the sensor rule's shortest delay is one "
-            f"period, so {mpcs} {'is' if ' and ' not in mpcs else 'are'} not ranked with the "
-            "laws above: this part flies them beside the LQR whose Q and R they share, all in "
-            f"the MPC's setting: {first['changed']}. A controller whose Euler run does not "
+            f"period, so {_names(planners)} {'is' if one else 'are'} not ranked with the laws "
+            f"above: this part flies {'it' if one else 'them'} beside the LQR whose Q and R "
+            f"{'it shares' if one else 'they share'}, all in the MPC's setting: "
+            f"{first['changed']}. A controller whose Euler run does not "
             "complete is not flown on the rigid body. The verdicts rank the controllers of "
             "this part with each other; the tables give each run's compute time per sample "
             "(median / worst) against the period.",
