@@ -221,5 +221,10 @@ def test_a_helper_threads_error_reaches_the_caller_and_the_helpers_keep_working(
     seen.clear()
     helpers.run(work, [(0,), (1,)])  # fewer chunks than helpers
     assert sorted(seen) == [0, 1]
+    with pytest.raises(ValueError, match="chunk 2 failed"):  # this thread's chunk fails too
+        helpers.run(work, [(2,), (2,), (0,)])
+    seen.clear()
+    helpers.run(work, [(0,), (1,), (3,)])  # and no error is left behind for the next call
+    assert sorted(seen) == [0, 1, 3]
     helpers.close()
     assert not any(thread.is_alive() for thread in helpers._threads)

@@ -465,13 +465,13 @@ class _Helpers:
             self._go[k].release()
         try:
             function(*chunks[0])
-        finally:
+        finally:  # the helpers' chunks end before anything is raised, and leave no error behind
             for k in range(len(others)):
                 self._done[k].acquire()
-        for k, error in enumerate(self._errors):
-            if error is not None:
-                self._errors[k] = None
-                raise error
+            errors = [error for error in self._errors if error is not None]
+            self._errors = [None] * len(self._errors)
+        if errors:
+            raise errors[0]
 
     def close(self, wait: bool = True) -> None:
         """End the helpers' threads (waiting for them with ``wait``)."""
