@@ -134,8 +134,10 @@ def _run_all(
     workers = min(4, os.cpu_count() or 1)
     context = multiprocessing.get_context("spawn")  # as drawing.draw_all: no fork of numba
     with ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
-        pending = _start_mismatch(pool, reused)
+        # The MPC part's runs first: the longest jobs of the queue (a diverging MPC's QPs take
+        # seconds), so that the workers do not end on one of them while the other waits.
         pending_mpc = mismatch_mpc.start(pool, controllers=mpcs)
+        pending = _start_mismatch(pool, reused)
         met, runs = {}, {}
         for tag, gains in (("default", {}), ("tuned", tuned)):
             met[tag], runs[tag] = _run_set(gains, progress, tag)

@@ -30,6 +30,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.layout_engine import TightLayoutEngine
 from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
 
@@ -299,7 +300,9 @@ def layout(fig: Any, legend: Any = None) -> None:
         box = legend.get_window_extent(fig.canvas.get_renderer())
         box = box.transformed(fig.transFigure.inverted())
         bottom = min(0.5, float(box.y1) + 0.01)
-    fig.tight_layout(rect=(0.0, bottom, 1.0, 1.0))
+    # The engine's layout applied once, as Figure.tight_layout does, without leaving a layout
+    # engine on the figure: with one, every savefig draws the whole figure once more first.
+    TightLayoutEngine(rect=(0.0, bottom, 1.0, 1.0)).execute(fig)
 
 
 def save(fig: Any, path: Path, suffixes: tuple[str, ...] = (".png", ".svg")) -> list[Path]:
