@@ -22,6 +22,7 @@ from typing import Any, cast
 from quadtrack import scenarios
 from quadtrack.controllers.vectorized import VectorizedController
 from quadtrack.engine.result import SimResult, Status
+from quadtrack.errors import ParameterError
 from quadtrack.report.formatting import _fmt, _markdown_table, _ms
 from quadtrack.report.mismatch import (
     MISMATCH_SCENARIOS,
@@ -72,7 +73,7 @@ def mpc_setting(scenario: Scenario) -> MismatchSetting:
     rate = float(mpc.sample_rate)
     setting = mismatch_setting(scenario.dt, control_period=1.0 / rate)
     if abs(setting.control_period * rate - 1.0) > 1e-9:
-        raise ValueError(
+        raise ParameterError(
             f"scenario {scenario.name!r}: the MPC's period 1/{_fmt(rate)} Hz is not a whole "
             f"multiple of dt = {_ms(scenario.dt)}"
         )
