@@ -465,8 +465,6 @@ def test_a_path_scenario_has_the_tracking_metrics_quadtrack_run_prints(
 
 @pytest.mark.slow
 def test_sigkill_midway_then_rerun_keeps_every_finished_cell(tmp_path: Path) -> None:
-    import os
-    import signal
     import time
 
     paths = []
@@ -474,18 +472,24 @@ def test_sigkill_midway_then_rerun_keeps_every_finished_cell(tmp_path: Path) -> 
         path = tmp_path / f"s{k}.toml"
         path.write_text(CLIMB.replace('"climb"', f'"s{k}"').replace("1.5", "20.0"), "utf-8")
         paths.append(path)
+    # The loops compiled here first, without a deadline (see the tuning's kill test).
+    compare.compare([scenarios.load(paths[0])], tmp_path / "warm", controllers_=("pd", "smc-bs"))
     out = tmp_path / "cmp"
     names = ",".join(map(str, paths))
     argv = [sys.executable, "-m", "quadtrack.cli", "compare", "--scenarios", names,
             "--controllers", TWO, "--out", str(out), "--json"]  # fmt: skip
-    proc = subprocess.Popen(argv, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    log = tmp_path / "stderr.txt"
+    with log.open("w") as stderr:
+        proc = subprocess.Popen(argv, stdout=subprocess.DEVNULL, stderr=stderr)
     deadline = time.monotonic() + 120
-    while time.monotonic() < deadline and len(list(out.glob("cells/*/*/*.json"))) < 3:
+    cells = out.glob("cells/*/*/*.json")
+    while time.monotonic() < deadline and len(list(cells)) < 3 and proc.poll() is None:
         time.sleep(0.05)
-    os.kill(proc.pid, signal.SIGKILL)
+        cells = out.glob("cells/*/*/*.json")
+    proc.kill()  # SIGKILL; nothing if it has already exited
     proc.wait()
     before = {p: p.read_bytes() for p in out.glob("cells/*/*/*.json")}
-    assert 3 <= len(before) < 12, "the kill must land midway"
+    assert 3 <= len(before) < 12, f"the kill must land midway; the child said:\n{log.read_text()}"
     done = subprocess.run(argv, capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stderr
     board = json.loads(done.stdout)

@@ -199,7 +199,12 @@ def test_a_folder_refuses_a_different_campaign(short_file: Path, tmp_path: Path)
 def _start_campaign(
     scenario_file: Path, out: Path, chunks_before: int
 ) -> tuple[list[str], subprocess.Popen[str]]:
-    """Start a 600-run campaign in a subprocess; return once ``chunks_before`` chunks exist."""
+    """Start a 600-run campaign in a subprocess; return once ``chunks_before`` chunks exist.
+
+    The loops are compiled here first, without a deadline: on a cold cache, with other test
+    workers compiling beside it, the child's first chunk could wait minutes for them.
+    """
+    montecarlo.run_campaign(scenarios.load(scenario_file), out.with_name("warm"), n=40, chunk=40)
     args = [sys.executable, "-m", "quadtrack.cli", "montecarlo", str(scenario_file), "-n", "600",
             "--chunk", "40", "--out", str(out), "--json"]  # fmt: skip
 
@@ -211,7 +216,11 @@ def _start_campaign(
     proc = subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
                             preexec_fn=interruptible)  # fmt: skip
     deadline = time.monotonic() + 120
-    while time.monotonic() < deadline and len(list(out.glob("chunks/*.parquet"))) < chunks_before:
+    while (
+        time.monotonic() < deadline
+        and len(list(out.glob("chunks/*.parquet"))) < chunks_before
+        and proc.poll() is None
+    ):
         time.sleep(0.05)
     return args, proc
 

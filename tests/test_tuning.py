@@ -3,8 +3,6 @@
 from __future__ import annotations
 
 import dataclasses
-import os
-import signal
 import subprocess
 import sys
 import time
@@ -94,10 +92,16 @@ z = -0.5
 def test_sigkill_midway_then_rerun_keeps_every_finished_trial(tmp_path: Path) -> None:
     path = tmp_path / "short.toml"
     path.write_text(SHORT, encoding="utf-8")
+    # The study's loops compiled here first, without a deadline: on a cold cache, with other
+    # test workers compiling beside it, the child's first trial can wait minutes for them, and
+    # this test is about the kill, not the compile.
+    tuning.tune(scenarios.load(path), "pd", tmp_path / "warm", trials=2, seed=0)
     out = tmp_path / "study"
     args = [sys.executable, "-m", "quadtrack.cli", "tune", str(path), "--controller", "pd",
             "--trials", "300", "--out", str(out), "--json"]  # fmt: skip
-    proc = subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    log = tmp_path / "stderr.txt"
+    with log.open("w") as stderr:
+        proc = subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=stderr)
     url = f"sqlite:///{out / 'study.db'}"
     complete = optuna.trial.TrialState.COMPLETE
 
@@ -109,12 +113,12 @@ def test_sigkill_midway_then_rerun_keeps_every_finished_trial(tmp_path: Path) ->
         return study.get_trials(states=(complete,))
 
     deadline = time.monotonic() + 120
-    while time.monotonic() < deadline and len(finished()) < 20:
+    while time.monotonic() < deadline and len(finished()) < 20 and proc.poll() is None:
         time.sleep(0.2)
-    os.kill(proc.pid, signal.SIGKILL)
+    proc.kill()  # SIGKILL; nothing if it has already exited
     proc.wait()
     before = {t.number: (t.params, t.value) for t in finished()}
-    assert 20 <= len(before) < 300, "the kill must land midway"
+    assert 20 <= len(before) < 300, f"the kill must land midway; the child said:\n{log.read_text()}"
     done = subprocess.run(args, capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stderr
     after = {t.number: (t.params, t.value) for t in finished()}
