@@ -8,6 +8,7 @@ import runpy
 import sys
 import warnings
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -23,6 +24,7 @@ from quadtrack.errors import ConfigurationError  # noqa: E402
 from quadtrack.gym import QuadrotorVectorEnv, Task  # noqa: E402
 from quadtrack.randomize import FieldSpread, Spread  # noqa: E402
 from quadtrack.scenarios import builtin_text  # noqa: E402
+from quadtrack.wind import Dryden, Wind  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -74,11 +76,11 @@ def _first_observations(n_envs: int, k: int, actions: np.ndarray) -> np.ndarray:
 
 
 def _first_flights(
-    n_envs: int, k: int, actions: np.ndarray, randomize: object = None
+    n_envs: int, k: int, actions: np.ndarray, randomize: object = None, **options: Any
 ) -> tuple[np.ndarray, np.ndarray]:
     """:func:`_first_observations` and, with ``randomize``, the mass of environment ``k``'s
-    vehicle at each [kg] (NaN without)."""
-    env = QuadrotorVectorEnv(n_envs, randomize=randomize)  # type: ignore[arg-type]
+    vehicle at each [kg] (NaN without); ``options`` for the environment."""
+    env = QuadrotorVectorEnv(n_envs, randomize=randomize, **options)  # type: ignore[arg-type]
     obs, info = env.reset(seed=11)
     seen, masses = [obs[k]], [info["mass"][k] if info else np.nan]
     for t in range(actions.shape[1] - 1):
@@ -102,6 +104,33 @@ def test_an_environments_stream_does_not_depend_on_the_number_of_environments() 
     for t in range(99):
         first.append(single.step(actions[0, t])[0])
     assert np.array_equal(np.array(first), _first_observations(1, 0, actions))
+
+
+def test_an_environments_turbulence_does_not_depend_on_the_number_of_environments() -> None:
+    # Random actions crash episodes early: later episodes draw their turbulence anew.
+    wind = Wind(steady=(3.0, 0.0, 0.0), dryden=Dryden.low_altitude(2.0, 6.0))
+    actions = np.random.default_rng(6).uniform(-1, 1, (40, 100, 4)).astype(np.float32)
+    for k, n in ((0, 1), (37, 40)):
+        alone = _first_flights(n, k, actions, wind=wind)[0]
+        among = _first_flights(40, k, actions, wind=wind)[0]
+        assert np.array_equal(alone, among), (k, n)
+    still = _first_flights(1, 0, actions)[0]
+    assert np.abs(still - alone).max() > 1e-3  # the wind moved the vehicle
+
+
+def test_each_episode_flies_turbulence_of_its_own() -> None:
+    wind = Wind(steady=(3.0, 0.0, 0.0), dryden=Dryden.low_altitude(2.0, 6.0))
+    env = QuadrotorVectorEnv(1, wind=wind)
+    env.reset(seed=3)
+    env.step(np.zeros((1, 4), np.float32))
+    first = env.stepper.wind
+    env.reset()  # the next episode of the same stream
+    env.step(np.zeros((1, 4), np.float32))
+    assert not np.array_equal(first, env.stepper.wind)
+    env.reset(seed=3)
+    env.step(np.zeros((1, 4), np.float32))
+    assert np.array_equal(first, env.stepper.wind)
+    env.close()
 
 
 def test_each_episode_starts_from_its_streams_next_twelve_draws() -> None:

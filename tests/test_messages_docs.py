@@ -503,6 +503,7 @@ PYTHON_TRIGGERS.update({
     "unknown vehicle preset 'X'; allowed: …": lambda: qt.QuadrotorParams.preset("crazyflie"),
 })  # fmt: skip
 _PAPER = qt.QuadrotorParams.preset("paper")
+_TURBULENT = Wind((3.0, 0.0, 0.0), dryden=Dryden.low_altitude(2.0, 4.0))
 PYTHON_TRIGGERS.update({
     "--set: give at least one KEY=VALUES to sweep":
         lambda: sweep.points(qt.scenarios.load("figure8"), []),
@@ -525,6 +526,13 @@ PYTHON_TRIGGERS.update({
         lambda: qt.Stepper(2, own_vehicles=True).set_vehicles(np.ones(2), _PAPER),
     "Stepper.set_vehicles: params must be one vehicle or N (one per selected vehicle), got N":
         lambda: qt.Stepper(2, own_vehicles=True).set_vehicles(np.ones(2, bool), [_PAPER]),
+    "Stepper.reset: runs must be N integers >= 0 (one per vehicle reset), got …":
+        lambda: qt.Stepper(2).reset(runs=[-1, 0]),
+    "Stepper: the wind's turbulence and a disturbance's sines are tabulated ahead: give "
+    "horizon= [s], how long a vehicle flies after a reset": lambda: qt.Stepper(2, wind=_TURBULENT),
+    "Stepper.step: vehicle N would fly past horizon=… s after its reset (it is at … s); reset "
+    "it, or build the stepper with a longer horizon":
+        lambda: qt.Stepper(2, wind=_TURBULENT, horizon=0.1).step(np.zeros((2, 4)), 200),
     "RateLoop.FIELD must be > 0, got VALUE": lambda: RateLoop(k_yaw=0.0),
     "unknown action 'X'; allowed: ctbr, rotor-speeds":
         lambda: _gym().QuadrotorVectorEnv(action="inputs"),
@@ -551,12 +559,13 @@ PYTHON_TRIGGERS.update({
     "controller 'NAME' has no gains dataclass; it takes no gains": _gains_for_a_law,
     "randomize: expected a quadtrack.randomize.Spread, 'montecarlo' or a scenario's name or "
     "file, got TYPE VALUE": lambda: _gym().QuadrotorVectorEnv(randomize=0.1),
+    "wind must be a quadtrack.wind.Wind, got VALUE": lambda: _gym().QuadrotorVectorEnv(wind=3.0),
     "controller 'NAME': sample_rate must be a number > 0 [Hz], got VALUE":
         lambda: qt.simulate(NumpyPD(sample_rate=-1.0)),
     "control_period=… s contradicts the controller's sample_rate … Hz; leave control_period out":
         lambda: qt.simulate(NumpyPD(), control_period=0.02),
-    "NAME= is not available with a vectorised Python controller":
-        lambda: qt.simulate(NumpyPD(), disturbance=Disturbance()),
+    "gains= is not available with a vectorised Python controller":
+        lambda: qt.simulate(NumpyPD(), gains=(1.0,)),
     "variant 'X' needs a compiled law (its thrust direction commands); a vectorised Python "
     "controller flies variant 'coupled'": lambda: qt.simulate(NumpyPD(), variant="paper-literal"),
     "controller 'NAME' returned commands of shape … at t = … s; expected (N, 4) (U1..U4 per run)":

@@ -10,8 +10,10 @@ import pytest
 import quadtrack as qt
 from quadtrack import codes
 from quadtrack.controllers import PD
+from quadtrack.disturbances import Sinusoid
 from quadtrack.engine.stepper import RateLoop, Stepper
 from quadtrack.errors import QuadtrackError
+from quadtrack.wind import Dryden, Gust, Wind
 
 N = 37  # more than two blocks, the last one padded
 
@@ -46,6 +48,91 @@ def test_pd_commands_at_100_hz_give_simulate_bit_for_bit(plant: str) -> None:
     assert np.array_equal(s.event_time, r.event_time, equal_nan=True)
     assert np.all(s.status == codes.RUNNING)
     np.testing.assert_array_equal(s.time, np.full(N, 100 * 10 * 1e-3))
+
+
+def _winds(n: int) -> list[Wind]:
+    """Steady wind, gusts (as many as 0 to 2 per vehicle: padded rows) and turbulence."""
+    dryden = Dryden.low_altitude(2.0, 4.0)
+    gusts = (Gust(0.2, 0.3, (1.5, -1.0, 0.4)), Gust(0.5, 0.2, (-0.8, 0.0, 0.0)))
+    return [Wind(steady=(2.0 + 0.05 * k, -1.0, 0.0), gusts=gusts[: k % 3], dryden=dryden)
+            for k in range(n)]  # fmt: skip
+
+
+@pytest.mark.parametrize("plant", ["euler", "rigid-body"])
+def test_pd_commands_in_wind_give_simulate_bit_for_bit(plant: str) -> None:
+    # Each vehicle's own steady wind, gusts and turbulence from (seed, first_run + k): the
+    # stepper's lanes, which keep time apart, must see the wind simulate's blocks see at one
+    # time, at every stage.
+    x0, winds = _starts(N), _winds(N)
+    common = {"initial_state": x0, "plant": plant, "wind": winds, "seed": 3, "first_run": 11}
+    r = qt.simulate(PD(), n_runs=N, duration=0.8, dt=1e-3, control_period=0.01, **common)
+    s = Stepper(N, dt=1e-3, horizon=0.8, **common)  # type: ignore[arg-type]
+    assert r.wind is not None and np.ptp(r.wind[..., 2]) > 0.1  # turbulence in the record
+    for k in range(80):
+        assert np.array_equal(s.wind, r.wind[:, 10 * k]), f"wind at sample {k}"
+        s.step(r.inputs[:, 10 * k, :4], 10)
+        assert np.array_equal(s.state, r.state[:, 10 * (k + 1)]), f"sample {k + 1}"
+    assert np.array_equal(s.wind, r.wind[:, -1])
+    still = Stepper(N, dt=1e-3, initial_state=x0, plant=plant)
+    for k in range(80):
+        still.step(r.inputs[:, 10 * k, :4], 10)
+    assert np.abs(still.state - s.state).max() > 1e-3  # the wind moved the vehicles
+
+
+def test_pd_commands_under_a_disturbance_give_simulate_bit_for_bit() -> None:
+    # Each vehicle's own phases and bias on the same sinusoids: the stepper's lanes read the
+    # sines at their own step, simulate's blocks at one.
+    x0 = _starts(N)
+    disturbances = [
+        qt.Disturbance(bias={"x": 0.02 * k}, sinusoids=[
+            Sinusoid("phi", 0.4, 2.0, 0.2 * k), Sinusoid("z", 0.3, 5.0, -0.1 * k),
+        ]) for k in range(N)
+    ]  # fmt: skip
+    common = {"initial_state": x0, "disturbance": disturbances}
+    r = qt.simulate(PD(), n_runs=N, duration=0.5, control_period=0.01, **common)
+    s = Stepper(N, horizon=0.5, **common)  # type: ignore[arg-type]
+    for k in range(50):
+        s.step(r.inputs[:, 10 * k, :4], 10)
+        assert np.array_equal(s.state, r.state[:, 10 * (k + 1)]), f"sample {k + 1}"
+    with pytest.raises(QuadtrackError, match=r"would fly past horizon=0\.5 s"):
+        s.step(r.inputs[:, -1, :4], 2)  # one step past it is allowed, two are not
+    plain = Stepper(N, initial_state=x0)
+    biased = Stepper(N, initial_state=x0, disturbance=qt.Disturbance(bias={"z": 0.5}))
+    for stepper in (plain, biased):  # a bias alone needs no horizon
+        stepper.step(stepper.hover_command(), 100)
+    # 0.5 m/s^2 more on z for 0.1 s; the drag on the faster climb takes a little of it.
+    np.testing.assert_allclose(biased.state[:, 7] - plain.state[:, 7], 0.05, rtol=1e-2)
+
+
+def test_a_reset_draws_new_turbulence_and_named_streams_replay() -> None:
+    winds = _winds(N)
+    s = Stepper(N, wind=winds, horizon=0.6, seed=2)  # drawn to 0.65 s, a sample past
+    first = []
+    for _ in range(20):
+        s.step(s.hover_command(), 10)
+        first.append(s.wind)
+    with pytest.raises(QuadtrackError, match=r"vehicle \d+ would fly past horizon=0.6 s"):
+        s.step(s.hover_command(), 500)
+    mask = np.zeros(N, bool)
+    mask[[3, 20]] = True
+    s.reset(mask)  # their second episode: streams of their own
+    again = []
+    for _ in range(20):
+        s.step(s.hover_command(), 10)
+        again.append(s.wind)
+    with pytest.raises(QuadtrackError, match="would fly past horizon"):
+        s.step(s.hover_command(), 300)  # the others would, at 0.7 s
+    assert not np.array_equal(first[5][mask], again[5][mask])
+    replay = Stepper(N, wind=winds, horizon=0.6, seed=2)
+    replay.reset(mask, runs=np.array([3, 20]))  # their first streams: first_run + g
+    for k in range(20):
+        replay.step(replay.hover_command(), 10)
+        assert np.array_equal(replay.wind[mask], first[k][mask])
+    episode = Stepper(N, wind=winds, horizon=0.6, seed=2)
+    episode.reset(mask, runs=np.array([3 + N, 20 + N]))  # the default of a second start
+    for k in range(20):
+        episode.step(episode.hover_command(), 10)
+        assert np.array_equal(episode.wind[mask], again[k][mask])
 
 
 def test_reset_of_a_subset_leaves_the_others_bit_identical() -> None:
@@ -187,6 +274,13 @@ def test_zero_substeps_applies_the_command_only() -> None:
         (lambda: Stepper(2).step(np.zeros((2, 4)), -1), "substeps must be an integer >= 0"),
         (lambda: Stepper(2).reset(np.ones(2)), "mask must be booleans of shape"),
         (lambda: Stepper(2).reset(states=np.zeros((3, 12))), "states must have shape"),
+        (lambda: Stepper(2).reset(runs=[0]), r"runs must be 2 integers >= 0"),
+        (
+            lambda: Stepper(2, wind=Wind(steady=(3.0, 0, 0), dryden=Dryden.low_altitude(2, 4))),
+            "tabulated ahead: give horizon=",
+        ),
+        (lambda: Stepper(2, wind=[Wind()] * 3), "wind has 3 entries for n_runs=2"),
+        (lambda: Stepper(2, horizon=-1.0), "horizon must be > 0"),
         (
             lambda: Stepper(2).set_vehicles(np.ones(2, bool), qt.QuadrotorParams.preset("paper")),
             "shares one vehicle's coefficients; build it with own_vehicles=True",

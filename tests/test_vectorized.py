@@ -10,7 +10,9 @@ import pytest
 import quadtrack as qt
 from quadtrack.controllers import PD
 from quadtrack.controllers.vectorized import NumpyPD, VectorizedController
+from quadtrack.disturbances import Sinusoid
 from quadtrack.errors import QuadtrackError
+from quadtrack.wind import Dryden, Gust, Wind
 
 N = 21
 
@@ -44,6 +46,29 @@ def test_numpy_pd_at_100_hz_equals_the_compiled_pd_sampled_at_100_hz(
     python = qt.simulate(NumpyPD(sample_rate=100.0), **common)
     _close(compiled, python)
     assert python.metadata["controller"] == "numpy-pd" and python.metadata["sample_rate"] == 100
+
+
+def test_a_vectorised_controller_flies_in_the_compiled_laws_wind_and_disturbance() -> None:
+    dryden = Dryden.low_altitude(3.0, 5.0)
+    winds = [Wind(steady=(1.0 + 0.1 * k, 0.5, 0.0), gusts=(Gust(0.4, 0.3, (0.0, 2.0, 0.0)),),
+                  dryden=dryden) for k in range(N)]  # fmt: skip
+    # The paper's sin(2t) on every channel, each run its own phase and a bias on z.
+    disturbances = [
+        qt.Disturbance(bias={"z": 0.05 * k}, sinusoids=[
+            Sinusoid(channel, 0.5, 2.0, 0.1 * k) for channel in ("phi", "theta", "psi", "z")
+        ]) for k in range(N)
+    ]  # fmt: skip
+    common = {"initial_state": _starts(N), "n_runs": N, "duration": 1.5, "wind": winds,
+              "disturbance": disturbances, "seed": 5, "record_every": 5,
+              "plant": "rigid-body"}  # fmt: skip
+    compiled = qt.simulate(PD(), control_period=0.01, **common)
+    python = qt.simulate(NumpyPD(sample_rate=100.0), **common)
+    assert python.wind is not None and compiled.wind is not None
+    assert np.array_equal(python.wind, compiled.wind)  # the wind does not depend on the law
+    _close(compiled, python)
+    for name in ("wind", "disturbance"):  # each moved the vehicles
+        without = qt.simulate(NumpyPD(sample_rate=100.0), **{**common, name: None})
+        assert np.abs(without.state[:, -1] - python.state[:, -1]).max() > 1e-3, name
 
 
 def test_noise_and_delay_are_measured_as_the_compiled_law_measures_them() -> None:
@@ -119,7 +144,7 @@ class _Broken:
         (_Broken(), {}, r"returned commands of shape \(2, 3\) at t = 0 s; expected \(2, 4\)"),
         (_Broken(sample_rate=0.0), {}, "sample_rate must be a number > 0"),
         (NumpyPD(), {"control_period": 0.02}, "contradicts the controller's sample_rate"),
-        (NumpyPD(), {"disturbance": qt.Disturbance(bias={"z": 0.1})}, "disturbance= is not"),
+        (NumpyPD(), {"gains": (1.0,)}, "gains= is not available"),
         (NumpyPD(), {"variant": "paper-literal"}, "needs a compiled law"),
     ],
 )

@@ -358,11 +358,30 @@ def lane_rows(winds: Sequence[Wind]) -> tuple[np.ndarray, int]:
     return rows, n_gusts
 
 
+def turbulence_period(turbulence: Sequence[Dryden]) -> float:
+    """The one sample period [s] of a batch's turbulence (``turbulence`` not empty)."""
+    periods = {dryden.sample_period for dryden in turbulence}
+    if len(periods) > 1:
+        raise ParameterError(
+            "wind.dryden.sample_period must be the same for every run of a batch, got "
+            + ", ".join(f"{p:g}" for p in sorted(periods))
+        )
+    return periods.pop()
+
+
 def turbulence_table(
-    winds: Sequence[Wind], duration: float, seed: int, first_run: int
+    winds: Sequence[Wind],
+    duration: float,
+    seed: int,
+    first_run: int = 0,
+    *,
+    runs: Sequence[int] | None = None,
 ) -> tuple[np.ndarray, float]:
     """Each run's turbulence samples ``(n_runs, n, 3)`` and their period [s]; ``n = 0`` where
-    no run has turbulence. Run ``k`` draws from ``(seed, first_run + k)``."""
+    no run has turbulence. Run ``k`` draws from ``(seed, first_run + k)``, or from
+    ``(seed, runs[k])`` where ``runs`` is given (the stepper's vehicles, each episode its own
+    stream)."""
+    streams = range(first_run, first_run + len(winds)) if runs is None else runs
     # Runs with the same turbulence and mean wind are drawn together (one set of filter
     # coefficients; each run's samples are its own either way). A batch often repeats one Wind:
     # runs are sorted by object first, so that each is hashed once.
@@ -376,16 +395,10 @@ def turbulence_table(
             groups.setdefault((wind.dryden, wind.steady), []).extend(members)
     if not groups:
         return np.zeros((len(winds), 0, 3)), 1.0
-    periods = {dryden.sample_period for dryden, _ in groups}
-    if len(periods) > 1:
-        raise ParameterError(
-            "wind.dryden.sample_period must be the same for every run of a batch, got "
-            + ", ".join(f"{p:g}" for p in sorted(periods))
-        )
-    period = periods.pop()
+    period = turbulence_period([dryden for dryden, _ in groups])
     n = math.ceil(duration / period) + 2
     table = np.zeros((len(winds), n, 3))
     for (dryden, steady), members in groups.items():
-        runs = [first_run + k for k in members]
-        table[members] = dryden.samples(duration, steady, seed, runs)[:, :n]
+        chosen = [streams[k] for k in members]
+        table[members] = dryden.samples(duration, steady, seed, chosen)[:, :n]
     return table, period

@@ -21,11 +21,18 @@ diverged, crashed into the ground (where there is one: ``ground=``), left the en
 away, or was driven to a non-finite state by a command that was not finite
 (``CONTROLLER_NAN``); it then keeps its last good state and time until :meth:`~Stepper.reset`.
 A vehicle that touches the ground slowly rests on it (:mod:`quadtrack.ground`).
+
+Wind (``wind=``, :mod:`quadtrack.wind`) acts as in ``simulate``, at each vehicle's own time
+since its reset: steady wind and gusts as given, and Dryden turbulence drawn for ``horizon``
+seconds at every reset, vehicle ``g``'s ``e``-th start from the stream
+``(seed, first_run + g + e n_vehicles)`` unless :meth:`~Stepper.reset` names the streams
+(``runs=``). A first start is therefore run ``first_run + g`` of ``simulate``.
 """
 
 from __future__ import annotations
 
 import itertools
+import math
 import threading
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -35,12 +42,21 @@ import numpy as np
 
 from quadtrack import codes, layout, plants
 from quadtrack._validate import positive
+from quadtrack.disturbances import Disturbance, lane_table
 from quadtrack.engine import rows
-from quadtrack.engine.job import _ground, _run_limits, _vehicles  # the checks simulate makes
+from quadtrack.engine.job import (  # the checks simulate makes
+    _disturbances,
+    _ground,
+    _run_limits,
+    _threads_and_streams,
+    _vehicles,
+    _winds,
+)
 from quadtrack.engine.tableau import scheme
 from quadtrack.errors import ConfigurationError, ParameterError
 from quadtrack.ground import Ground, limits
 from quadtrack.params import QuadrotorParams
+from quadtrack.wind import Wind, lane_rows, turbulence_period, turbulence_table
 
 COMMAND_LEVELS = ("inputs", "rotor-speeds", "ctbr")
 
@@ -100,6 +116,17 @@ class Stepper:
         Where a vehicle ends: ``|phi|`` or ``|theta|`` [deg], in (0, 90]; any plant state [SI].
     ground : Ground, optional
         The ground the vehicles rest on or crash into (:mod:`quadtrack.ground`); default none.
+    wind : Wind or sequence of Wind, optional
+        The air each vehicle flies in (one for all, or one per vehicle); default still air.
+    disturbance : Disturbance or sequence of Disturbance, optional
+        Accelerations added to each vehicle's dynamics at its own time (one for all, or one
+        per vehicle, with sinusoids at the same frequencies); default none.
+    seed, first_run : int
+        Where the vehicles' turbulence streams start (module docstring), as ``simulate``'s.
+    horizon : float, optional
+        How long a vehicle flies after a reset [s], for which its turbulence and the
+        disturbance's sines are tabulated; needed where there are any, and a vehicle may then
+        not step more than one step past it.
     threads : int, optional
         Threads per call (default ``numba.get_num_threads()``).
     own_vehicles : bool
@@ -123,6 +150,11 @@ class Stepper:
         envelope_deg: float = 90.0,
         runaway: float = 1e4,
         ground: Ground | None = None,
+        wind: Wind | Sequence[Wind] | None = None,
+        disturbance: Disturbance | Sequence[Disturbance] | None = None,
+        seed: int = 0,
+        first_run: int = 0,
+        horizon: float | None = None,
         threads: int | None = None,
         own_vehicles: bool = False,
     ) -> None:
@@ -141,15 +173,32 @@ class Stepper:
         self.ground = _ground(ground)
         self.rate_loop = RateLoop() if rate_loop is None else rate_loop
         self.nominal = vehicles[0] if nominal is None else nominal
-        from quadtrack.kernels import default_threads
-
-        self.threads = _count("threads", default_threads() if threads is None else threads, 1)
-        self._lay_out(vehicles, own_vehicles)
+        self.threads, self.first_run, self.seed = _threads_and_streams(threads, first_run, seed)
+        self.horizon = None if horizon is None else positive("Stepper", "horizon", horizon)
+        self.winds = _winds(wind, self.n_vehicles, self.horizon or math.inf)
+        self.disturbances = _disturbances(disturbance, self.n_vehicles)
+        turbulence = [w.dryden for w in self.winds if w.dryden is not None and any(w.dryden.sigma)]
+        self._turbulent = bool(turbulence)
+        self._period = turbulence_period(turbulence) if turbulence else 1.0  # [s]
+        self._dist_terms, dist_lanes = lane_table(self.disturbances)
+        self.disturbed = any(d.sinusoids or d.bias for d in self.disturbances)
+        self._max_steps = None  # how far a vehicle may fly after a reset, where it is bounded
+        if self._turbulent or self._dist_terms.shape[0]:
+            if self.horizon is None:
+                raise ConfigurationError(
+                    "Stepper: the wind's turbulence and a disturbance's sines are tabulated "
+                    "ahead: give horizon= [s], how long a vehicle flies after a reset"
+                )
+            # The horizon's steps and one more (the step after an episode's last, say).
+            self._max_steps = math.floor(self.horizon / self.dt + 1e-9) + 1
+        self._lay_out(vehicles, own_vehicles, dist_lanes if self.disturbed else dist_lanes[:0])
         self.reset(states=initial_state)
 
     # ---- layout ---------------------------------------------------------------------------
 
-    def _lay_out(self, vehicles: list[QuadrotorParams], own_vehicles: bool) -> None:
+    def _lay_out(
+        self, vehicles: list[QuadrotorParams], own_vehicles: bool, dist_lanes: np.ndarray
+    ) -> None:
         from quadtrack.engine import kernel, stepper_loop
         from quadtrack.kernels.plants import PLANTS
 
@@ -162,13 +211,18 @@ class Stepper:
             coef = np.concatenate([coef, np.repeat(coef[:, -1:], n_pad - self.n_vehicles, 1)], 1)
         else:
             coef = np.repeat(layout.coefficients(vehicles[0])[:, None], n_pad, axis=1)
-        self._work = np.zeros((self._n_blocks, rows.DL_ROW * B))
+        self._n_rows = rows.DL_ROW + dist_lanes.shape[0]
+        self._work = np.zeros((self._n_blocks, self._n_rows * B))
         # Every vehicle's coefficients sit in its buffer (the command pass mixes with them),
         # whether or not the loop reads them there (own) or as loop constants (shared).
         view = self._rows()
         view[:, rows.C_ROW : rows.C_ROW + rows.NC, :] = coef.reshape(
             rows.NC, self._n_blocks, B
         ).transpose(1, 0, 2)
+        if dist_lanes.shape[0]:  # each vehicle's disturbance coefficients, as simulate's
+            pad = np.repeat(dist_lanes[:, -1:], n_pad - self.n_vehicles, 1)
+            lanes = np.concatenate([dist_lanes, pad], 1)
+            view[:, rows.DL_ROW :, :] = lanes.reshape(-1, self._n_blocks, B).transpose(1, 0, 2)
         self._vehicles = np.ascontiguousarray(coef if own else coef[:, :1])
         self._width = 12 if self.plant == "euler" else len(plants.RIGID_BODY_STATE_NAMES)
         self._status = np.zeros(n_pad, dtype=np.int64)
@@ -178,15 +232,18 @@ class Stepper:
         self._event_x = np.full((n_pad, codes.N_EVENTS, rows.NX), np.nan)
         self._scratch = (np.zeros(n_pad), np.zeros((n_pad, rows.NX)))  # the loop's end records
         self._commands = np.zeros((n_pad, 4))
-        # Measured states and what the rotors realise, as the compiled passes leave them.
-        self._published = (np.zeros((n_pad, rows.NX)), np.zeros((n_pad, rows.NA)))
+        # Measured states, what the rotors realise and the wind, as the compiled passes leave
+        # them.
+        self._published = (
+            np.zeros((n_pad, rows.NX)), np.zeros((n_pad, rows.NA)), np.zeros((n_pad, 3)),
+        )  # fmt: skip
+        self._lay_out_forces(n_pad)
         plant = PLANTS[self.plant, "coupled"]
         integrator = kernel.INTEGRATORS[self.integrator]
-        self._step_entry = stepper_loop.entry_point(
-            "step", self.command, plant, integrator, own_vehicles=own, lanes=B
-        )
-        self._reset_entry = stepper_loop.entry_point(
-            "reset", self.command, plant, integrator, own_vehicles=own, lanes=B
+        choices = {"own_vehicles": own, "disturbed": self.disturbed, "windy": self.windy}
+        self._step_entry, self._reset_entry = (
+            stepper_loop.entry_point(what, self.command, plant, integrator, lanes=B, **choices)
+            for what in ("step", "reset")
         )
         gains = self.rate_loop.packed(self.nominal)
         self._control = (
@@ -201,9 +258,35 @@ class Stepper:
         self._reset_states = np.zeros((self._n_blocks * codes.BLOCK, self._width))
         self._reset_mask = np.zeros(self._n_blocks * codes.BLOCK, bool)
 
+    def _lay_out_forces(self, n_pad: int) -> None:
+        """The wind tables of every vehicle and the disturbance's sines at every stage time
+        of the horizon, as ``simulate`` lays them out for its runs."""
+        self.windy = any(not w.still for w in self.winds)
+        wind, gusts = lane_rows(self.winds)
+        wind = np.concatenate([wind, np.repeat(wind[:, -1:], n_pad - self.n_vehicles, 1)], 1)
+        tableau = scheme(self.integrator)
+        nodes = np.full(codes.MAX_STAGES, tableau.c[-1])
+        nodes[: tableau.stages] = tableau.c
+        # Drawn past the last step's end: the same samples as simulate's, and more of them.
+        samples = 0
+        if self._turbulent:
+            samples = math.ceil((self._max_steps * self.dt) / self._period) + 2  # type: ignore[operator]
+        self._turbulence = np.zeros((samples, 3, n_pad))
+        terms = self._dist_terms
+        trig = np.zeros((0, codes.MAX_STAGES, 0, 2))
+        if terms.shape[0]:  # the stage times of every step of the horizon, as simulate's
+            times = (np.arange(self._max_steps)[:, None] + nodes[None, :]) * self.dt  # type: ignore[arg-type]
+            angle = times[:, :, None] * terms[None, None, :, 2]
+            trig = np.ascontiguousarray(np.stack([np.sin(angle), np.cos(angle)], axis=-1))
+        self._forces = (
+            np.ascontiguousarray(wind), gusts, self._turbulence, 1.0 / self._period, nodes, trig,
+            np.ascontiguousarray(terms),
+        )  # fmt: skip
+        self._episodes = np.zeros(self.n_vehicles, dtype=np.int64)
+
     def _rows(self) -> np.ndarray:
         """The work buffers as ``(block, row, lane)`` (a view)."""
-        return self._work.reshape(self._n_blocks, rows.DL_ROW, codes.BLOCK)
+        return self._work.reshape(self._n_blocks, self._n_rows, codes.BLOCK)
 
     def _lanes(self, first: int, width: int) -> np.ndarray:
         """Rows ``[first, first + width)`` of every vehicle, ``(n_vehicles, width)`` (a copy)."""
@@ -236,13 +319,29 @@ class Stepper:
                 f"Stepper.step: commands must have shape ({self.n_vehicles}, 4), got {u.shape}"
             )
         self._commands[: self.n_vehicles] = u
-        control = (_count("substeps", substeps, 0), *self._control[1:])
+        count = _count("substeps", substeps, 0)
+        if self._max_steps is not None:
+            self._check_horizon(count)
+        control = (count, *self._control[1:])
         buffers = (self._work, self._status, self._seen, self._steps, self._event_t,
                    self._event_x, *self._scratch, self._published)  # fmt: skip
-        self._run(self._step_entry, self._vehicles, self._commands, control, buffers)
+        self._run(self._step_entry, self._vehicles, self._commands, control, self._forces, buffers)
 
-    def reset(self, mask: object = None, states: object = None) -> None:
-        """Start vehicles again: state, time, status and events.
+    def _check_horizon(self, substeps: int) -> None:
+        """Refuse a step that would carry a running vehicle past what is tabulated for it."""
+        running = np.flatnonzero(self._status[: self.n_vehicles] == codes.RUNNING)
+        if running.size == 0:
+            return
+        latest = running[np.argmax(self._steps[running])]
+        if self._steps[latest] + substeps > self._max_steps:  # type: ignore[operator]
+            raise ParameterError(
+                f"Stepper.step: vehicle {latest} would fly past horizon={self.horizon:g} s "
+                f"after its reset (it is at {self._steps[latest] * self.dt:g} s); reset it, or "
+                "build the stepper with a longer horizon"
+            )
+
+    def reset(self, mask: object = None, states: object = None, runs: object = None) -> None:
+        """Start vehicles again: state, time, status, events and turbulence.
 
         Parameters
         ----------
@@ -250,6 +349,9 @@ class Stepper:
             Which vehicles (default: all). The others are left exactly as they are.
         states : array_like, shape (12,) or (n_selected, 12) or (n_vehicles, 12), optional
             Eq. (5) states to start from (default: at rest at the origin).
+        runs : array_like of int, shape (n_selected,), optional
+            The turbulence stream of each selected vehicle, ``(seed, run)`` (default: the
+            module docstring's); the same stream replays the same turbulence.
         """
         n = self.n_vehicles
         chosen = np.ones(n, bool) if mask is None else np.asarray(mask)
@@ -270,19 +372,53 @@ class Stepper:
         if x0.ndim == 2 and x0.shape[0] == n and n != index.size:
             x0 = x0[index]
         x0 = np.broadcast_to(x0, (index.size, rows.NX))
+        if self._turbulent:
+            self._draw_turbulence(index, runs)
+        elif runs is not None:
+            self._streams(index, runs)  # checked all the same
+        self._steps[index] = 0
         # The entry reads the lanes reset only: the rows of the others are left as they were.
         start, padded = self._reset_states, self._reset_mask
         start[index] = plants.initial_state(self.plant, x0, [self.vehicles[k] for k in index])
         padded[index] = True
         if index.size:  # one thread, over the blocks that hold the vehicles reset
             blocks = index[[0, -1]] // codes.BLOCK
-            self._reset_entry(self._work, padded, start, self._published, blocks[0], blocks[1] + 1)
+            clock = (self._steps, self.dt, self._forces)
+            self._reset_entry(
+                self._work, padded, start, clock, self._published, blocks[0], blocks[1] + 1
+            )
         padded[index] = False
         self._status[index] = codes.RUNNING
         self._seen[index] = 0
-        self._steps[index] = 0
         self._event_t[index] = np.nan
         self._event_x[index] = np.nan
+        self._episodes[index] += 1
+
+    def _streams(self, index: np.ndarray, runs: object) -> list[int]:
+        """The turbulence stream of each vehicle ``index`` starts: ``runs``, or the default."""
+        if runs is None:
+            default = self.first_run + index + self.n_vehicles * self._episodes[index]
+            return [int(r) for r in default]
+        chosen = np.asarray(runs)
+        if (
+            chosen.shape != index.shape
+            or chosen.dtype.kind not in "iu"
+            or (chosen.size and chosen.min() < 0)
+        ):
+            raise ConfigurationError(
+                f"Stepper.reset: runs must be {index.size} integers >= 0 (one per vehicle "
+                f"reset), got {chosen.dtype} of shape {chosen.shape}"
+            )
+        return [int(r) for r in chosen]
+
+    def _draw_turbulence(self, index: np.ndarray, runs: object) -> None:
+        """Each vehicle ``index``'s turbulence for its next ``horizon`` seconds."""
+        streams = self._streams(index, runs)
+        winds = [self.winds[k] for k in index]
+        duration = self._max_steps * self.dt  # type: ignore[operator]
+        table, _ = turbulence_table(winds, duration, self.seed, runs=streams)
+        if table.shape[1]:
+            self._turbulence[:, :, index] = table.transpose(1, 2, 0)
 
     def set_vehicles(
         self, mask: object, params: QuadrotorParams | Sequence[QuadrotorParams]
@@ -363,6 +499,12 @@ class Stepper:
         :attr:`rotor_speeds` are copies)."""
         view: np.ndarray = self._published[1][: self.n_vehicles]
         return view
+
+    @property
+    def wind(self) -> np.ndarray:
+        """The wind at each vehicle's time, ``(n_vehicles, 3)`` [m/s], earth frame: the air its
+        next step starts in (zeros in still air)."""
+        return self._published[2][: self.n_vehicles].copy()
 
     @property
     def rotor_speeds(self) -> np.ndarray:

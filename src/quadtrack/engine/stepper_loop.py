@@ -6,7 +6,11 @@ the passes of :func:`quadtrack.engine.kernel.loop`'s sampled mode on it: the com
 (:func:`~quadtrack.engine.steps.sampled_command`) and the held step
 (:func:`~quadtrack.engine.steps.held_step`) with the plant and integrator the loop uses, then
 the loop's own ends and advance. The physics is therefore the code ``simulate`` runs, not a
-copy of it.
+copy of it. In wind or a disturbance, each step's stage rows hold the wind and the
+disturbance at each vehicle's own stage times (:func:`~quadtrack.engine.steps.lane_air_rows`,
+:func:`~quadtrack.engine.steps.lane_disturbance_rows`: the vehicles of a block are reset apart,
+where ``simulate``'s runs of a block share one clock), which the step reads as ``simulate``'s
+does.
 
 What the command pass runs in place of a control law is a *command level*
 (:data:`LEVELS`): the command of each vehicle is written to the law-memory rows (which a
@@ -33,7 +37,13 @@ import numpy as np
 from quadtrack.codes import N_EVENTS, RUNNING
 from quadtrack.engine.kernel import _advance, _end_failed_lanes, off, on
 from quadtrack.engine.rows import C_ROW, EV_ROW, HA_ROW, NA, NP, NX, X_ROW, YM_ROW
-from quadtrack.engine.steps import held_step, sampled_command
+from quadtrack.engine.steps import (
+    held_step,
+    lane_air,
+    lane_air_rows,
+    lane_disturbance_rows,
+    sampled_command,
+)
 from quadtrack.kernels import entry, internal, passing
 from quadtrack.kernels.lanes import at, lane27
 from quadtrack.kernels.model import vehicle_tuple
@@ -145,10 +155,11 @@ def _command(law, plant, own_vehicles, w, B, base, gains, shared, sensors, dt, b
 
 
 @passing
-def _publish(plant, w, B, base, published):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+def _publish(plant, windy, w, B, base, steps, dt, air, published):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
     """Copy each vehicle's measured state and what its rotors realise out of the block, so that
-    Python reads them without gathering lanes."""
-    measured, actuated = published
+    Python reads them without gathering lanes, and the wind at each vehicle's time (that its
+    next step starts in: what ``simulate`` records at that time)."""
+    measured, actuated, airs = published
     for j in range(B):
         g = base + j
         ym = plant.recall(w, X_ROW, YM_ROW, j, B)
@@ -156,15 +167,31 @@ def _publish(plant, w, B, base, published):  # type: ignore[no-untyped-def]  # p
             measured[g, i] = ym[i]
         for i in range(NA):
             actuated[g, i] = w[at(HA_ROW + i, j, B)]
+    if windy():
+        wind, gusts, turbulence, inv_step = air
+        lanes = np.uint64(wind.shape[1])
+        steady, table, samples = wind.ravel(), turbulence.ravel(), turbulence.shape[0]
+        for j in range(B):
+            g = base + j
+            a = lane_air(steps[g] * dt, g, lanes, steady, gusts, table, samples, inv_step)
+            for i in range(3):
+                airs[g, i] = a[i]
 
 
 @passing
 def _step_blocks(  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
-    law, convert, every_step, plant, integrator, own_vehicles, vehicles, commands, control,
-    buffers, first_block, last_block, B,
+    law, convert, every_step, plant, integrator, own_vehicles, disturbed, windy, vehicles,
+    commands, control, forces, buffers, first_block, last_block, B,
 ):  # fmt: skip
-    """Advance blocks ``[first_block, last_block)`` by ``substeps`` steps, commands held."""
+    """Advance blocks ``[first_block, last_block)`` by ``substeps`` steps, commands held.
+
+    ``forces`` is ``(wind, gusts, turbulence, inv_step, nodes, trig, terms)``: the wind tables
+    of :func:`~quadtrack.engine.steps.air_rows` over every vehicle, the integrator's stage
+    nodes, padded to ``MAX_STAGES`` as ``simulate`` pads them, and the disturbance's sines at
+    every stage of every step and its terms (:func:`~quadtrack.engine.steps.disturbance_rows`).
+    """
     substeps, dt, bound, runaway, ground, width, gains = control
+    tables, nodes, trig, terms = forces[:4], forces[4], forces[5], forces[6]
     work, status, seen, steps, event_t, event_x, t_end, x_end, published = buffers
     shared = vehicle_tuple(vehicles[:, 0])
     sensors = (np.zeros(NX * B), 0, np.zeros(B, dtype=np.int64), 0)  # no delay: one slot
@@ -179,21 +206,27 @@ def _step_blocks(  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
         for s in range(substeps):
             if s == 0 or every_step():
                 _command(law, plant, own_vehicles, w, B, base, gains, shared, sensors, dt, books)
+            if disturbed():
+                lane_disturbance_rows(w, B, base, steps, trig, terms)
+            if windy():
+                lane_air_rows(w, B, base, steps, nodes, dt, tables)
             held_step(
-                law, plant, integrator, off, off, own_vehicles, off, off, w, B, ZERO_TIMES,
+                law, plant, integrator, off, off, own_vehicles, disturbed, windy, w, B, ZERO_TIMES,
                 ZERO_REFS, gains, shared, dt, bound, runaway, ground,
             )  # fmt: skip
             _end_failed_lanes(plant, w, B, base, 0.0, stat, t_end, x_end, runaway)
             _advance(plant, off, w, B, stat, width)
             for j in range(B):
                 steps[base + j] += 1 if stat[j] == RUNNING else 0
-        _publish(plant, w, B, base, published)
+        _publish(plant, windy, w, B, base, steps, dt, tables, published)
 
 
 @passing
-def _reset_blocks(plant, work, mask, states, published, first_block, last_block, B):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+def _reset_blocks(plant, windy, work, mask, states, clock, published, first_block, last_block, B):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
     """Load ``states[g]`` (plant states) into every vehicle ``g`` with ``mask[g]``, and what
-    it measures, as the loop loads a block."""
+    it measures, as the loop loads a block. ``clock`` is ``(steps, dt, forces)``, the
+    vehicles' times and what acts on them (:func:`_step_blocks`)."""
+    steps, dt, forces = clock
     for blk in range(first_block, last_block):
         base = blk * B
         if not mask[base : base + B].any():
@@ -207,54 +240,70 @@ def _reset_blocks(plant, work, mask, states, published, first_block, last_block,
             ym = plant.measure(plant.state(w, X_ROW, j, B))
             if mask[base + j]:
                 plant.keep(w, YM_ROW, j, B, ym)
-        _publish(plant, w, B, base, published)
+        _publish(plant, windy, w, B, base, steps, dt, forces[:4], published)
 
 
 # ---- entry points -------------------------------------------------------------------------
-LAW = CONVERT = EVERY_STEP = PLANT = INTEGRATOR = OWN_VEHICLES = LANES = None  # by entry_point
+# Set by entry_point:
+LAW = CONVERT = EVERY_STEP = PLANT = INTEGRATOR = OWN_VEHICLES = DISTURBED = WINDY = None
+LANES = None
 
 
-def _step(vehicles, commands, control, buffers, first_block, last_block):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+def _step(vehicles, commands, control, forces, buffers, first_block, last_block):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
     _step_blocks(
-        LAW, CONVERT, EVERY_STEP, PLANT, INTEGRATOR, OWN_VEHICLES, vehicles, commands, control,
-        buffers, first_block, last_block, LANES,
+        LAW, CONVERT, EVERY_STEP, PLANT, INTEGRATOR, OWN_VEHICLES, DISTURBED, WINDY, vehicles,
+        commands, control, forces, buffers, first_block, last_block, LANES,
     )  # fmt: skip
 
 
-def _reset(work, mask, states, published, first_block, last_block):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
-    _reset_blocks(PLANT, work, mask, states, published, first_block, last_block, LANES)
+def _reset(work, mask, states, clock, published, first_block, last_block):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+    _reset_blocks(
+        PLANT, WINDY, work, mask, states, clock, published, first_block, last_block, LANES
+    )
 
 
 _ENTRIES: dict[tuple[Any, ...], Any] = {}
 
 
 def entry_point(
-    what: str, level: str, plant: Any, integrator: Any, *, own_vehicles: bool, lanes: int
+    what: str,
+    level: str,
+    plant: Any,
+    integrator: Any,
+    *,
+    lanes: int,
+    own_vehicles: bool,
+    disturbed: bool = False,
+    windy: bool = False,
 ) -> Any:
-    """The compiled ``"step"`` entry ``(vehicles, commands, control, buffers, first_block,
-    last_block)`` or ``"reset"`` entry ``(work, mask, states, published, first_block,
-    last_block)`` for these choices, under a name made of them all (its own cache entry)."""
+    """The compiled ``"step"`` entry ``(vehicles, commands, control, forces, buffers,
+    first_block, last_block)`` or ``"reset"`` entry ``(work, mask, states, clock, published,
+    first_block, last_block)`` for these choices, under a name made of them all (its own
+    cache entry)."""
     # A reset is the same for every level, integrator and vehicle.
     key: tuple[Any, ...] = (
-        (what, level, plant, integrator, own_vehicles, lanes) if what == "step"
-        else (what, plant, lanes)
+        (what, level, plant, integrator, own_vehicles, disturbed, windy, lanes)
+        if what == "step"
+        else (what, plant, windy, lanes)
     )  # fmt: skip
     if key not in _ENTRIES:
         law, convert, every_step = LEVELS[level]
         chosen = {
             "LAW": law, "CONVERT": convert, "EVERY_STEP": every_step, "PLANT": plant,
             "INTEGRATOR": integrator, "OWN_VEHICLES": on if own_vehicles else off,
+            "DISTURBED": on if disturbed else off, "WINDY": on if windy else off,
             "LANES": lanes,
         }  # fmt: skip
         source: Any = _step
+        air = "w" if windy else "_"
         if what == "step":
             name = (
                 f"stepper__{level.replace('-', '_')}__{NAMES[plant]}__{integrator.__name__}__"
-                f"{'v' if own_vehicles else '_'}__{lanes}"
+                f"{'v' if own_vehicles else '_'}{'d' if disturbed else '_'}{air}__{lanes}"
             )
         else:
             source = _reset
-            name = f"stepper_reset__{NAMES[plant]}__{lanes}"
+            name = f"stepper_reset__{NAMES[plant]}__{air}__{lanes}"
         function = types.FunctionType(source.__code__, {**source.__globals__, **chosen}, name)
         function.__qualname__ = name
         _ENTRIES[key] = entry(function)

@@ -101,6 +101,94 @@ def disturbance_rows(w, trig, terms, d_row, B):  # type: ignore[no-untyped-def] 
 
 
 @internal
+def lane_disturbance_rows(w, B, base, steps, trig, terms):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+    """:func:`disturbance_rows` for lanes that keep time apart (the stepper's): rows
+    ``[D_ROW + 6 k, D_ROW + 6 k + 6)`` = lane ``j``'s disturbance accelerations at its stage
+    ``k``, ``trig[n, k, i]`` holding ``(sin(w_i t), cos(w_i t))`` at stage ``k`` of step ``n``
+    (``n = steps[base + j]``), computed as ``simulate`` computes its own."""
+    for k in range(trig.shape[1]):
+        d_row = D_ROW + 6 * k
+        for i in range(6 * B):
+            w[at(d_row, i, B)] = w[at(DL_ROW, i, B)]
+        for i in range(terms.shape[0]):
+            dst = at(d_row + np.int64(terms[i, 0]), 0, B)
+            p = at(DL_ROW + 6 + 2 * i, 0, B)
+            q = at(DL_ROW + 7 + 2 * i, 0, B)
+            for j in range(B):
+                n = steps[base + j]
+                w[dst + j] += w[p + j] * trig[n, k, i, 0] + w[q + j] * trig[n, k, i, 1]
+
+
+@internal
+def gust_shape(r, curved):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+    """A gust's share of its peak at the fraction ``r`` of its rise: ``(1 − cos(π r))/2`` with
+    ``r`` clipped to ``[0, 1]`` (MIL-F-8785C), the cosine taken only if ``curved``.
+
+    Outside the rise the shape is the clipped fraction, 0 or 1, which the cosine gives there
+    too, exactly (``sincos(0)`` and ``sincos(π)`` are exact): ``curved`` may be any flag that
+    holds wherever ``0 < r < 1``, one lane's or a whole block's.
+    """
+    rise = min(max(r, 0.0), 1.0)
+    if curved:
+        _, c_rise = sincos(_PI * rise)
+        return 0.5 * (1.0 - c_rise)
+    return rise
+
+
+@internal
+def lane_air(t, g, lanes, steady, gusts, table, samples, inv_step):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+    """The wind ``(x, y, z)`` [m/s] of lane ``g`` (of ``lanes``) at its own time ``t`` [s]:
+    what :func:`air_rows` writes for a block at one time, from the same flat tables."""
+    gl = np.uint64(g)
+    wx, wy, wz = steady[gl], steady[gl + lanes], steady[gl + np.uint64(2) * lanes]
+    for q in range(gusts):
+        o = np.uint64(3 + 5 * q) * lanes + gl
+        r = (t - steady[o]) * steady[o + lanes]
+        if r > 0.0:  # begun: before, it adds nothing
+            shape = gust_shape(r, r < 1.0)
+            wx += shape * steady[o + np.uint64(2) * lanes]
+            wy += shape * steady[o + np.uint64(3) * lanes]
+            wz += shape * steady[o + np.uint64(4) * lanes]
+    if samples > 0:
+        where = t * inv_step
+        i = min(int(where), samples - 2)
+        f = where - i
+        now = np.uint64(3 * i) * lanes + gl
+        then = now + np.uint64(3) * lanes
+        wx += (1.0 - f) * table[now] + f * table[then]
+        wy += (1.0 - f) * table[now + lanes] + f * table[then + lanes]
+        wz += (1.0 - f) * table[now + np.uint64(2) * lanes] + f * table[then + np.uint64(2) * lanes]
+    return wx, wy, wz
+
+
+@internal
+def lane_air_rows(w, B, base, steps, nodes, dt, air):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+    """:func:`air_rows` for lanes that keep time apart (the stepper's, reset at different
+    times): rows ``[AIR_ROW + 3 k, AIR_ROW + 3 k + 3)`` = the wind of lane ``j`` at its stage
+    time ``(steps[base + j] + nodes[k]) dt``, as ``simulate``'s loop times its stages.
+
+    ``air`` is ``(wind, gusts, turbulence, inv_step)`` as :func:`air_rows` reads them.
+    """
+    wind, gusts, turbulence, inv_step = air
+    lanes = np.uint64(wind.shape[1])
+    steady = wind.ravel()
+    table = turbulence.ravel()
+    samples = turbulence.shape[0]
+    for k in range(nodes.shape[0]):
+        row = AIR_ROW + 3 * k
+        if k > 0 and nodes[k] == nodes[k - 1]:  # RK4's two midpoints, a padded stage
+            for c in range(3):
+                for j in range(B):
+                    w[at(row + c, j, B)] = w[at(row - 3 + c, j, B)]
+            continue
+        for j in range(B):
+            t = (steps[base + j] + nodes[k]) * dt
+            a = lane_air(t, base + j, lanes, steady, gusts, table, samples, inv_step)
+            for c in range(3):
+                w[at(row + c, j, B)] = a[c]
+
+
+@internal
 def air_rows(w, ts, stages, wind, gusts, turbulence, inv_step, base, B, previous):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
     """Rows ``[AIR_ROW + 3 k, AIR_ROW + 3 k + 3)`` = each lane's wind at stage time ``ts[k]``.
 
@@ -156,11 +244,7 @@ def air_rows(w, ts, stages, wind, gusts, turbulence, inv_step, base, B, previous
                 continue
             for j in range(B):
                 g = o + np.uint64(j)
-                rise = min(max((t - steady[g]) * steady[g + lanes], 0.0), 1.0)
-                shape = rise
-                if rising:
-                    _, c_rise = sincos(_PI * rise)
-                    shape = 0.5 * (1.0 - c_rise)
+                shape = gust_shape((t - steady[g]) * steady[g + lanes], rising)
                 w[at(row, j, B)] += shape * steady[g + np.uint64(2) * lanes]
                 w[at(row + 1, j, B)] += shape * steady[g + np.uint64(3) * lanes]
                 w[at(row + 2, j, B)] += shape * steady[g + np.uint64(4) * lanes]

@@ -5,8 +5,9 @@ every run at once, and advances the batch to the next sample, or the next record
 compiled call (:class:`~quadtrack.engine.stepper.Stepper`, the passes of ``simulate``'s sampled
 mode). It records what ``simulate``'s loop records, so the result is a :class:`SimResult` like
 any other. The controller measures what a compiled law would (the run's noise and measurement
-delay); what needs the compiled loop's forces (disturbances, wind) and the paper-literal
-variant's thrust-direction commands is refused.
+delay), and the runs fly in their wind and disturbances as a compiled law's do; the
+paper-literal variant's thrust-direction commands, which a vectorised controller does not
+return, are refused.
 """
 
 from __future__ import annotations
@@ -42,12 +43,9 @@ def _period(controller: VectorizedController, control_period: object) -> float:
 
 
 def _refuse_unsupported(kw: dict[str, Any]) -> None:
-    """What a vectorised controller cannot have: forces the stepper does not integrate."""
-    for name, unset in (("disturbance", None), ("wind", None), ("gains", None)):
-        if kw[name] is not unset:
-            raise ConfigurationError(
-                f"{name}= is not available with a vectorised Python controller"
-            )
+    """What a vectorised controller cannot have: gains to bind, thrust-direction commands."""
+    if kw["gains"] is not None:
+        raise ConfigurationError("gains= is not available with a vectorised Python controller")
     if kw["variant"] != "coupled":
         raise ConfigurationError(
             f"variant {kw['variant']!r} needs a compiled law (its thrust direction commands); "
@@ -89,7 +87,9 @@ def run(
     stepper = Stepper(
         job.n_runs, params=job.vehicles, plant=job.plant, integrator=job.tableau.name,
         dt=job.dt, initial_state=job.initial_state, envelope_deg=kw["envelope_deg"],
-        runaway=job.runaway, ground=job.ground, threads=threads,
+        runaway=job.runaway, ground=job.ground, wind=job.winds,
+        disturbance=job.disturbances, seed=job.seed,
+        first_run=job.first_run, horizon=job.duration, threads=threads,
     )  # fmt: skip
     seconds: list[float] = []
     try:
@@ -114,6 +114,7 @@ def _fly(
     rec_u = np.zeros((n_rec, n, 6))
     rec_w = np.empty((n_rec, n, 4))
     rec_p = np.empty((n_rec, n, plants.own_state_width(job.plant)))
+    rec_a = np.empty((n_rec, n, 3 if stepper.windy else 0))  # the wind, where there is one
     sensor = _Sensor(job, samples)
     controller.start(job.design, n)
     # One compiled call from each sample or recorded step to the next.
@@ -131,6 +132,8 @@ def _fly(
             rec_x[rec] = x
             if rec_p.shape[2]:
                 rec_p[rec] = stepper.plant_state
+            if rec_a.shape[2]:
+                rec_a[rec] = stepper.wind
         stepper.step(u, following - step)  # 0 at the last step: the command applied only
         if rec >= 0:  # what the rotors realised of the command over this step
             realised = stepper._inputs_view()  # a view: copied here, before the next step
@@ -140,10 +143,10 @@ def _fly(
     ended = status != codes.RUNNING
     status[~ended] = codes.COMPLETED
     t_end = np.where(ended, stepper.time, job.n_steps * job.dt)
-    run_first = (a.transpose(1, 0, 2) for a in (rec_x, rec_u, rec_w, rec_p))
-    rec_x, rec_u, rec_w, rec_p = run_first
+    run_first = (a.transpose(1, 0, 2) for a in (rec_x, rec_u, rec_w, rec_p, rec_a))
+    rec_x, rec_u, rec_w, rec_p, rec_a = run_first
     return (
-        rec_x, rec_u, rec_w, np.zeros((n, n_rec, 12)), rec_p, np.zeros((n, n_rec, 0)), status,
+        rec_x, rec_u, rec_w, np.zeros((n, n_rec, 12)), rec_p, rec_a, status,
         t_end, stepper.state, stepper.events, stepper.event_time, stepper.event_state,
     )  # fmt: skip
 

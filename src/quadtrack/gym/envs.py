@@ -43,6 +43,7 @@ from quadtrack.gym.tasks import TASKS, ActionScale, Task, tracking
 from quadtrack.kernels.observations import ctbr_commands, hover_observations
 from quadtrack.params import QuadrotorParams
 from quadtrack.randomize import DEFAULT_SPREAD, Spread, check_reach, perturb
+from quadtrack.wind import Wind
 
 RUNAWAY = 100.0  # any state beyond this [SI] ends the episode: the observation stays bounded
 OBSERVATION_BOUND = 10.0 * RUNAWAY
@@ -108,6 +109,10 @@ class QuadrotorVectorEnv(VectorEnv):  # type: ignore[misc]
     action : {"ctbr", "rotor-speeds"}
         What an action commands: collective thrust and body rates through the rate loop, or
         each rotor's speed (:data:`ACTIONS`; ``docs/gym.md``).
+    wind : Wind, optional
+        The air every environment flies in (:mod:`quadtrack.wind`), each episode's time from
+        its start; its turbulence is drawn per episode from the environment's own stream, so
+        that it does not depend on ``num_envs``. Default: still air.
     """
 
     # Gymnasium declares metadata an instance attribute with a class-level default.
@@ -132,6 +137,7 @@ class QuadrotorVectorEnv(VectorEnv):  # type: ignore[misc]
         threads: int | None = None,
         randomize: Spread | str | Path | None = None,
         action: str = "ctbr",
+        wind: Wind | None = None,
     ) -> None:
         if action not in ACTIONS:
             raise ConfigurationError(f"unknown action {action!r}; allowed: {', '.join(ACTIONS)}")
@@ -151,10 +157,16 @@ class QuadrotorVectorEnv(VectorEnv):  # type: ignore[misc]
             )
         self.substeps = substeps
         self.spread = vehicle_spread(randomize)
+        self.max_steps = max(1, round(self.task.duration * control_rate))
+        if wind is not None and not isinstance(wind, Wind):
+            raise ConfigurationError(f"wind must be a quadtrack.wind.Wind, got {wind!r}")
+        self.wind = wind
         self.stepper = Stepper(
             num_envs, params=self.params, plant=plant, integrator=integrator, dt=dt,
             command=action, rate_loop=rate_loop, envelope_deg=self.task.envelope_deg,
-            runaway=RUNAWAY, ground=self.task.ground, threads=threads,
+            runaway=RUNAWAY, ground=self.task.ground, wind=wind,
+            # An episode, and the step that ends it before the autoreset.
+            horizon=(self.max_steps + 1) * period, threads=threads,
             own_vehicles=self.spread is not None,
         )  # fmt: skip
         self.num_envs = self.stepper.n_vehicles
@@ -163,7 +175,6 @@ class QuadrotorVectorEnv(VectorEnv):  # type: ignore[misc]
                         integrator=self.stepper.integrator, initial_state=np.zeros(12),
                         measurement_delay=0, control_samples=0)  # fmt: skip
         self.scale = ActionScale() if action_scale is None else action_scale
-        self.max_steps = max(1, round(self.task.duration * control_rate))
         tracks = self.task.reference is not None
         self._width = N_OBS + (3 if tracks else 0)
         self.single_observation_space = _observation_space(self._width)
@@ -206,7 +217,11 @@ class QuadrotorVectorEnv(VectorEnv):  # type: ignore[misc]
             self.stepper.set_vehicles(mask, drawn)
             self._mass[index] = [p.m for p in drawn]
         self._episodes[index] += 1
-        self.stepper.reset(mask, starts)
+        runs = None
+        if self.wind is not None:  # each episode's turbulence from its environment's stream
+            campaigns = np.array([self._campaigns[k] for k in index], dtype=np.uint64)
+            runs = campaigns + self._episodes[index].astype(np.uint64)  # modulo 2**64
+        self.stepper.reset(mask, starts, runs)
         self._episode_steps[index] = 0
         self._ended[index] = False
 
