@@ -348,14 +348,26 @@ def lane_rows(winds: Sequence[Wind]) -> tuple[np.ndarray, int]:
         fewer gusts than the most get gusts of zero peak.
     n_gusts : int
     """
-    n_gusts = max(len(w.gusts) for w in winds)
-    rows = np.zeros((3 + 5 * n_gusts, len(winds)))
-    rows[3 + 1 :: 5] = 1.0
+    # A batch often repeats one Wind: each object's column is built once and copied to its runs.
+    runs: dict[int, list[int]] = {}
     for k, wind in enumerate(winds):
-        rows[:3, k] = wind.steady
+        runs.setdefault(id(wind), []).append(k)
+    n_gusts = max(len(winds[members[0]].gusts) for members in runs.values())
+    rows = np.zeros((3 + 5 * n_gusts, len(winds)))
+    for members in runs.values():
+        wind = winds[members[0]]
+        column = np.zeros(rows.shape[0])
+        column[3 + 1 :: 5] = 1.0
+        column[:3] = wind.steady
         for q, gust in enumerate(wind.gusts):
-            rows[3 + 5 * q : 8 + 5 * q, k] = (gust.start, 1.0 / gust.rise, *gust.peak)
+            column[3 + 5 * q : 8 + 5 * q] = (gust.start, 1.0 / gust.rise, *gust.peak)
+        rows[:, members] = column[:, None]
     return rows, n_gusts
+
+
+def any_wind(winds: Sequence[Wind]) -> bool:
+    """Whether any run of a batch flies in moving air (each distinct object looked at once)."""
+    return any(not w.still for w in {id(w): w for w in winds}.values())
 
 
 def turbulence_period(turbulence: Sequence[Dryden]) -> float:

@@ -24,7 +24,7 @@ from quadtrack.ground import Ground
 from quadtrack.layout import MEMORY_SIZE
 from quadtrack.params import QuadrotorParams
 from quadtrack.references import Reference, Trajectory
-from quadtrack.wind import Wind
+from quadtrack.wind import Wind, any_wind
 
 
 @dataclass(frozen=True)
@@ -113,7 +113,7 @@ def check_job(controller: Controller | Callable[..., Any], **kw: Any) -> Job:
     bound_ctrl, design = _bind(controller, kw["gains"], kw["nominal"], vehicles, variant, plant)
     _check_output_size(
         n_runs, n_steps, record_every, plant, noisy=kw["noise"] is not None,
-        windy=any(not w.still for w in winds),
+        windy=any_wind(winds),
     )  # fmt: skip
     block, threads = _block(kw["block"], n_runs, threads, compiled=bound_ctrl.compiled)
     return Job(

@@ -62,7 +62,7 @@ from quadtrack.ground import Ground, limits
 from quadtrack.layout import MEMORY_SIZE
 from quadtrack.params import QuadrotorParams
 from quadtrack.references import Reference, Trajectory
-from quadtrack.wind import Wind, lane_rows, turbulence_table
+from quadtrack.wind import Wind, any_wind, lane_rows, turbulence_table
 
 
 def simulate(
@@ -237,7 +237,7 @@ def _prepare(job: Job) -> _Layout:
         draws = [job.noise.samples(job.n_steps, job.dt, job.seed, job.first_run + k)
                  for k in range(n_runs)]  # fmt: skip
         noise = _padded(np.stack(draws), 0, pad)
-    windy = any(not w.still for w in job.winds)
+    windy = any_wind(job.winds)
     wind_rows, n_gusts = lane_rows(job.winds)
     turbulence, period = turbulence_table(job.winds, job.duration, job.seed, job.first_run)
     data = (

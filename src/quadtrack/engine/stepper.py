@@ -56,7 +56,7 @@ from quadtrack.engine.tableau import scheme
 from quadtrack.errors import ConfigurationError, ParameterError
 from quadtrack.ground import Ground, limits
 from quadtrack.params import QuadrotorParams
-from quadtrack.wind import Wind, lane_rows, turbulence_period, turbulence_table
+from quadtrack.wind import Wind, any_wind, lane_rows, turbulence_period, turbulence_table
 
 COMMAND_LEVELS = ("inputs", "rotor-speeds", "ctbr")
 
@@ -177,11 +177,14 @@ class Stepper:
         self.horizon = None if horizon is None else positive("Stepper", "horizon", horizon)
         self.winds = _winds(wind, self.n_vehicles, self.horizon or math.inf)
         self.disturbances = _disturbances(disturbance, self.n_vehicles)
-        turbulence = [w.dryden for w in self.winds if w.dryden is not None and any(w.dryden.sigma)]
+        distinct = {id(w): w for w in self.winds}.values()  # a batch often repeats one Wind
+        turbulence = [w.dryden for w in distinct if w.dryden is not None and any(w.dryden.sigma)]
         self._turbulent = bool(turbulence)
         self._period = turbulence_period(turbulence) if turbulence else 1.0  # [s]
         self._dist_terms, dist_lanes = lane_table(self.disturbances)
-        self.disturbed = any(d.sinusoids or d.bias for d in self.disturbances)
+        self.disturbed = any(
+            d.sinusoids or d.bias for d in {id(d): d for d in self.disturbances}.values()
+        )
         self._max_steps = None  # how far a vehicle may fly after a reset, where it is bounded
         if self._turbulent or self._dist_terms.shape[0]:
             if self.horizon is None:
@@ -261,7 +264,7 @@ class Stepper:
     def _lay_out_forces(self, n_pad: int) -> None:
         """The wind tables of every vehicle and the disturbance's sines at every stage time
         of the horizon, as ``simulate`` lays them out for its runs."""
-        self.windy = any(not w.still for w in self.winds)
+        self.windy = any_wind(self.winds)
         wind, gusts = lane_rows(self.winds)
         wind = np.concatenate([wind, np.repeat(wind[:, -1:], n_pad - self.n_vehicles, 1)], 1)
         tableau = scheme(self.integrator)
