@@ -94,6 +94,7 @@ from quadtrack.engine.steps import (
     CONTROL_MODES,
     air_rows,
     disturbance_rows,
+    gust_windows,
     replay_stages,
     tuple18,
 )
@@ -285,6 +286,7 @@ def _simulate(  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
         w = np.zeros(rows * B)
         ring = np.zeros(depth * NX * B)
         _load_block(plant, own_vehicles, w, x0, m0, coef, dist_lanes, base, B)
+        windows = gust_windows(wind, gusts, base, B)
         stat = np.zeros(B, dtype=np.int64)
         seen = np.zeros(B, dtype=np.int64)  # event bits met so far
         next_rec = 0  # the next step to record: a compare, not n % every (a division)
@@ -311,8 +313,9 @@ def _simulate(  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
             if windy():
                 previous = stage_times[n - 1, stages - 1] if n > 0 else -1.0
                 air_rows(
-                    w, ts, stages, wind, gusts, turbulence, inv_turbulence_step, base, B, previous
-                )
+                    w, ts, stages, wind, gusts, windows, turbulence, inv_turbulence_step, base, B,
+                    previous,
+                )  # fmt: skip
             # Also at the last step: in continuous mode its stage 0 is the command recorded at
             # the end; the state it integrates to is never used.
             step_pass(

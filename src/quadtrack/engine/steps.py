@@ -189,7 +189,25 @@ def lane_air_rows(w, B, base, steps, nodes, dt, air):  # type: ignore[no-untyped
 
 
 @internal
-def air_rows(w, ts, stages, wind, gusts, turbulence, inv_step, base, B, previous):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+def gust_windows(wind, gusts, base, B):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+    """Per gust of :func:`air_rows`'s ``wind``, ``(first start, last end)`` [s] over lanes
+    ``[base, base + B)``: it has begun in a lane of the block exactly when ``t`` is past the
+    first start (``r > 0`` is ``t > start``), and a lane may be inside its rise only before
+    the last end, padded by 1 ns for the rounding of ``(t - start) / rise < 1``."""
+    windows = np.empty((gusts, 2))
+    for q in range(gusts):
+        first, last = np.inf, -np.inf
+        for j in range(base, base + B):
+            start = wind[3 + 5 * q, j]
+            first = min(first, start)
+            last = max(last, start + 1.0 / wind[4 + 5 * q, j])
+        windows[q, 0] = first
+        windows[q, 1] = last + 1e-9
+    return windows
+
+
+@internal
+def air_rows(w, ts, stages, wind, gusts, windows, turbulence, inv_step, base, B, previous):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
     """Rows ``[AIR_ROW + 3 k, AIR_ROW + 3 k + 3)`` = each lane's wind at stage time ``ts[k]``.
 
     ``wind`` holds the lanes' steady wind ``(3, lanes)`` and then per gust ``i`` the rows of
@@ -229,19 +247,12 @@ def air_rows(w, ts, stages, wind, gusts, turbulence, inv_step, base, B, previous
                 w[at(row + c, j, B)] = steady[o + np.uint64(j)]
         for q in range(gusts):
             o = np.uint64(3 + 5 * q) * lanes + first
-            # Outside its rise a gust's shape is its clipped rise, 0 or 1: what (1 - cos)/2
-            # gives there, exactly (sincos(0) and sincos(pi) are exact). The cosine is taken
-            # only where a lane of the block is inside its rise, and a gust that has not
-            # begun in any lane of the block adds nothing (0 × its peak).
-            rising = False
-            begun = False
-            for j in range(B):
-                g = o + np.uint64(j)
-                r = (t - steady[g]) * steady[g + lanes]
-                rising = rising or (0.0 < r < 1.0)
-                begun = begun or r > 0.0
-            if not begun:
+            # The cosine is taken only while a lane of the block may be inside its rise
+            # (gust_shape), and a gust that has begun in no lane of the block adds nothing
+            # (0 × its peak): the block's window of the gust (gust_windows) tells both.
+            if t <= windows[q, 0]:  # begun in no lane of the block: it adds nothing
                 continue
+            rising = t < windows[q, 1]
             for j in range(B):
                 g = o + np.uint64(j)
                 shape = gust_shape((t - steady[g]) * steady[g + lanes], rising)
