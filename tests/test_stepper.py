@@ -299,9 +299,9 @@ def test_bad_stepper_arguments_are_refused_in_one_line(call: object, message: st
 
 
 def test_a_helper_threads_error_reaches_the_caller_and_the_helpers_keep_working() -> None:
-    from quadtrack.engine.stepper import _Helpers
+    from quadtrack.engine.helpers import Helpers
 
-    helpers = _Helpers(2)
+    helpers = Helpers(2)
     seen: list[int] = []
 
     def work(k: int) -> None:

@@ -33,7 +33,6 @@ from __future__ import annotations
 
 import itertools
 import math
-import threading
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -42,8 +41,9 @@ import numpy as np
 
 from quadtrack import codes, layout, plants
 from quadtrack._validate import positive
-from quadtrack.disturbances import Disturbance, lane_table
+from quadtrack.disturbances import Disturbance
 from quadtrack.engine import rows
+from quadtrack.engine.helpers import Helpers
 from quadtrack.engine.job import (  # the checks simulate makes
     _disturbances,
     _ground,
@@ -52,11 +52,12 @@ from quadtrack.engine.job import (  # the checks simulate makes
     _vehicles,
     _winds,
 )
+from quadtrack.engine.stepper_forces import StepperForces
 from quadtrack.engine.tableau import scheme
 from quadtrack.errors import ConfigurationError, ParameterError
 from quadtrack.ground import Ground, limits
 from quadtrack.params import QuadrotorParams
-from quadtrack.wind import Wind, any_wind, lane_rows, turbulence_period, turbulence_table
+from quadtrack.wind import Wind
 
 COMMAND_LEVELS = ("inputs", "rotor-speeds", "ctbr")
 
@@ -177,31 +178,12 @@ class Stepper:
         self.horizon = None if horizon is None else positive("Stepper", "horizon", horizon)
         self.winds = _winds(wind, self.n_vehicles, self.horizon or math.inf)
         self.disturbances = _disturbances(disturbance, self.n_vehicles)
-        distinct = {id(w): w for w in self.winds}.values()  # a batch often repeats one Wind
-        turbulence = [w.dryden for w in distinct if w.dryden is not None and any(w.dryden.sigma)]
-        self._turbulent = bool(turbulence)
-        self._period = turbulence_period(turbulence) if turbulence else 1.0  # [s]
-        self._dist_terms, dist_lanes = lane_table(self.disturbances)
-        self.disturbed = any(
-            d.sinusoids or d.bias for d in {id(d): d for d in self.disturbances}.values()
-        )
-        self._max_steps = None  # how far a vehicle may fly after a reset, where it is bounded
-        if self._turbulent or self._dist_terms.shape[0]:
-            if self.horizon is None:
-                raise ConfigurationError(
-                    "Stepper: the wind's turbulence and a disturbance's sines are tabulated "
-                    "ahead: give horizon= [s], how long a vehicle flies after a reset"
-                )
-            # The horizon's steps and one more (the step after an episode's last, say).
-            self._max_steps = math.floor(self.horizon / self.dt + 1e-9) + 1
-        self._lay_out(vehicles, own_vehicles, dist_lanes if self.disturbed else dist_lanes[:0])
+        self._lay_out(vehicles, own_vehicles)
         self.reset(states=initial_state)
 
     # ---- layout ---------------------------------------------------------------------------
 
-    def _lay_out(
-        self, vehicles: list[QuadrotorParams], own_vehicles: bool, dist_lanes: np.ndarray
-    ) -> None:
+    def _lay_out(self, vehicles: list[QuadrotorParams], own_vehicles: bool) -> None:
         from quadtrack.engine import kernel, stepper_loop
         from quadtrack.kernels.plants import PLANTS
 
@@ -214,7 +196,12 @@ class Stepper:
             coef = np.concatenate([coef, np.repeat(coef[:, -1:], n_pad - self.n_vehicles, 1)], 1)
         else:
             coef = np.repeat(layout.coefficients(vehicles[0])[:, None], n_pad, axis=1)
-        self._n_rows = rows.DL_ROW + dist_lanes.shape[0]
+        forces = StepperForces(
+            self.winds, self.disturbances, n_pad, integrator=self.integrator, dt=self.dt,
+            horizon=self.horizon, seed=self.seed, first_run=self.first_run,
+        )  # fmt: skip
+        self._forces, self.windy, self.disturbed = forces, forces.windy, forces.disturbed
+        self._n_rows = rows.DL_ROW + forces.lanes.shape[0]
         self._work = np.zeros((self._n_blocks, self._n_rows * B))
         # Every vehicle's coefficients sit in its buffer (the command pass mixes with them),
         # whether or not the loop reads them there (own) or as loop constants (shared).
@@ -222,10 +209,9 @@ class Stepper:
         view[:, rows.C_ROW : rows.C_ROW + rows.NC, :] = coef.reshape(
             rows.NC, self._n_blocks, B
         ).transpose(1, 0, 2)
-        if dist_lanes.shape[0]:  # each vehicle's disturbance coefficients, as simulate's
-            pad = np.repeat(dist_lanes[:, -1:], n_pad - self.n_vehicles, 1)
-            lanes = np.concatenate([dist_lanes, pad], 1)
-            view[:, rows.DL_ROW :, :] = lanes.reshape(-1, self._n_blocks, B).transpose(1, 0, 2)
+        # Each vehicle's disturbance coefficients, as simulate's (none where undisturbed).
+        lanes = forces.lanes.reshape(-1, self._n_blocks, B).transpose(1, 0, 2)
+        view[:, rows.DL_ROW :, :] = lanes
         self._vehicles = np.ascontiguousarray(coef if own else coef[:, :1])
         self._width = 12 if self.plant == "euler" else len(plants.RIGID_BODY_STATE_NAMES)
         self._status = np.zeros(n_pad, dtype=np.int64)
@@ -240,7 +226,6 @@ class Stepper:
         self._published = (
             np.zeros((n_pad, rows.NX)), np.zeros((n_pad, rows.NA)), np.zeros((n_pad, 3)),
         )  # fmt: skip
-        self._lay_out_forces(n_pad)
         plant = PLANTS[self.plant, "coupled"]
         integrator = kernel.INTEGRATORS[self.integrator]
         choices = {"own_vehicles": own, "disturbed": self.disturbed, "windy": self.windy}
@@ -256,36 +241,10 @@ class Stepper:
         # first.
         edges = np.linspace(0, self._n_blocks, min(self._n_blocks, self.threads) + 1)
         self._chunks = list(itertools.pairwise(edges.astype(int).tolist()))
-        self._helpers = _Helpers(len(self._chunks) - 1) if len(self._chunks) > 1 else None
+        self._helpers = Helpers(len(self._chunks) - 1) if len(self._chunks) > 1 else None
         # What a reset hands its entry: the lanes' start states and which lanes start.
         self._reset_states = np.zeros((self._n_blocks * codes.BLOCK, self._width))
         self._reset_mask = np.zeros(self._n_blocks * codes.BLOCK, bool)
-
-    def _lay_out_forces(self, n_pad: int) -> None:
-        """The wind tables of every vehicle and the disturbance's sines at every stage time
-        of the horizon, as ``simulate`` lays them out for its runs."""
-        self.windy = any_wind(self.winds)
-        wind, gusts = lane_rows(self.winds)
-        wind = np.concatenate([wind, np.repeat(wind[:, -1:], n_pad - self.n_vehicles, 1)], 1)
-        tableau = scheme(self.integrator)
-        nodes = np.full(codes.MAX_STAGES, tableau.c[-1])
-        nodes[: tableau.stages] = tableau.c
-        # Drawn past the last step's end: the same samples as simulate's, and more of them.
-        samples = 0
-        if self._turbulent:
-            samples = math.ceil((self._max_steps * self.dt) / self._period) + 2  # type: ignore[operator]
-        self._turbulence = np.zeros((samples, 3, n_pad))
-        terms = self._dist_terms
-        trig = np.zeros((0, codes.MAX_STAGES, 0, 2))
-        if terms.shape[0]:  # the stage times of every step of the horizon, as simulate's
-            times = (np.arange(self._max_steps)[:, None] + nodes[None, :]) * self.dt  # type: ignore[arg-type]
-            angle = times[:, :, None] * terms[None, None, :, 2]
-            trig = np.ascontiguousarray(np.stack([np.sin(angle), np.cos(angle)], axis=-1))
-        self._forces = (
-            np.ascontiguousarray(wind), gusts, self._turbulence, 1.0 / self._period, nodes, trig,
-            np.ascontiguousarray(terms),
-        )  # fmt: skip
-        self._episodes = np.zeros(self.n_vehicles, dtype=np.int64)
 
     def _rows(self) -> np.ndarray:
         """The work buffers as ``(block, row, lane)`` (a view)."""
@@ -323,25 +282,13 @@ class Stepper:
             )
         self._commands[: self.n_vehicles] = u
         count = _count("substeps", substeps, 0)
-        if self._max_steps is not None:
-            self._check_horizon(count)
+        n = self.n_vehicles
+        self._forces.check_step(self._steps[:n], self._status[:n], count)
         control = (count, *self._control[1:])
         buffers = (self._work, self._status, self._seen, self._steps, self._event_t,
                    self._event_x, *self._scratch, self._published)  # fmt: skip
-        self._run(self._step_entry, self._vehicles, self._commands, control, self._forces, buffers)
-
-    def _check_horizon(self, substeps: int) -> None:
-        """Refuse a step that would carry a running vehicle past what is tabulated for it."""
-        running = np.flatnonzero(self._status[: self.n_vehicles] == codes.RUNNING)
-        if running.size == 0:
-            return
-        latest = running[np.argmax(self._steps[running])]
-        if self._steps[latest] + substeps > self._max_steps:  # type: ignore[operator]
-            raise ParameterError(
-                f"Stepper.step: vehicle {latest} would fly past horizon={self.horizon:g} s "
-                f"after its reset (it is at {self._steps[latest] * self.dt:g} s); reset it, or "
-                "build the stepper with a longer horizon"
-            )
+        forces = self._forces.tables
+        self._run(self._step_entry, self._vehicles, self._commands, control, forces, buffers)
 
     def reset(self, mask: object = None, states: object = None, runs: object = None) -> None:
         """Start vehicles again: state, time, status, events and turbulence.
@@ -375,10 +322,7 @@ class Stepper:
         if x0.ndim == 2 and x0.shape[0] == n and n != index.size:
             x0 = x0[index]
         x0 = np.broadcast_to(x0, (index.size, rows.NX))
-        if self._turbulent:
-            self._draw_turbulence(index, runs)
-        elif runs is not None:
-            self._streams(index, runs)  # checked all the same
+        self._forces.start(index, runs)
         self._steps[index] = 0
         # The entry reads the lanes reset only: the rows of the others are left as they were.
         start, padded = self._reset_states, self._reset_mask
@@ -386,7 +330,7 @@ class Stepper:
         padded[index] = True
         if index.size:  # one thread, over the blocks that hold the vehicles reset
             blocks = index[[0, -1]] // codes.BLOCK
-            clock = (self._steps, self.dt, self._forces)
+            clock = (self._steps, self.dt, self._forces.tables)
             self._reset_entry(
                 self._work, padded, start, clock, self._published, blocks[0], blocks[1] + 1
             )
@@ -395,33 +339,6 @@ class Stepper:
         self._seen[index] = 0
         self._event_t[index] = np.nan
         self._event_x[index] = np.nan
-        self._episodes[index] += 1
-
-    def _streams(self, index: np.ndarray, runs: object) -> list[int]:
-        """The turbulence stream of each vehicle ``index`` starts: ``runs``, or the default."""
-        if runs is None:
-            default = self.first_run + index + self.n_vehicles * self._episodes[index]
-            return [int(r) for r in default]
-        chosen = np.asarray(runs)
-        if (
-            chosen.shape != index.shape
-            or chosen.dtype.kind not in "iu"
-            or (chosen.size and chosen.min() < 0)
-        ):
-            raise ConfigurationError(
-                f"Stepper.reset: runs must be {index.size} integers >= 0 (one per vehicle "
-                f"reset), got {chosen.dtype} of shape {chosen.shape}"
-            )
-        return [int(r) for r in chosen]
-
-    def _draw_turbulence(self, index: np.ndarray, runs: object) -> None:
-        """Each vehicle ``index``'s turbulence for its next ``horizon`` seconds."""
-        streams = self._streams(index, runs)
-        winds = [self.winds[k] for k in index]
-        duration = self._max_steps * self.dt  # type: ignore[operator]
-        table, _ = turbulence_table(winds, duration, self.seed, runs=streams)
-        if table.shape[1]:
-            self._turbulence[:, :, index] = table.transpose(1, 2, 0)
 
     def set_vehicles(
         self, mask: object, params: QuadrotorParams | Sequence[QuadrotorParams]
@@ -564,65 +481,3 @@ class Stepper:
         helpers = getattr(self, "_helpers", None)
         if helpers is not None:
             helpers.close(wait=False)
-
-
-class _Helpers:
-    """Threads that each run a chunk of a call beside the calling thread.
-
-    Each is handed its chunk and hands it back through a pair of locks of its own: a
-    ``ThreadPoolExecutor``'s future, queue and condition per call cost a NumPy controller's
-    batch at 100 Hz a tenth of its time (``benchmarks/python_controller.py``). The compiled
-    entries release the GIL, so the chunks run side by side.
-    """
-
-    def __init__(self, count: int) -> None:
-        self._work: list[tuple[Callable[..., Any], tuple[Any, ...]] | None] = [None] * count
-        self._errors: list[BaseException | None] = [None] * count
-        self._go = [threading.Lock() for _ in range(count)]
-        self._done = [threading.Lock() for _ in range(count)]
-        for lock in (*self._go, *self._done):
-            lock.acquire()
-        self._threads = [
-            threading.Thread(target=self._serve, args=(k,), daemon=True, name=f"stepper-{k}")
-            for k in range(count)
-        ]
-        for thread in self._threads:
-            thread.start()
-
-    def _serve(self, k: int) -> None:
-        while True:
-            self._go[k].acquire()
-            work = self._work[k]
-            if work is None:  # closed
-                return
-            function, args = work
-            try:
-                function(*args)
-            except BaseException as error:  # re-raised in the calling thread
-                self._errors[k] = error
-            self._done[k].release()
-
-    def run(self, function: Callable[..., Any], chunks: list[tuple[Any, ...]]) -> None:
-        """``function(*chunk)`` for every chunk: the first here, the others one per helper."""
-        others = chunks[1:]
-        for k, args in enumerate(others):
-            self._work[k] = (function, args)
-            self._go[k].release()
-        try:
-            function(*chunks[0])
-        finally:  # the helpers' chunks end before anything is raised, and leave no error behind
-            for k in range(len(others)):
-                self._done[k].acquire()
-            errors = [error for error in self._errors if error is not None]
-            self._errors = [None] * len(self._errors)
-        if errors:
-            raise errors[0]
-
-    def close(self, wait: bool = True) -> None:
-        """End the helpers' threads (waiting for them with ``wait``)."""
-        for k in range(len(self._threads)):
-            self._work[k] = None
-            self._go[k].release()
-        if wait:
-            for thread in self._threads:
-                thread.join()

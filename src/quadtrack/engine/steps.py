@@ -207,13 +207,15 @@ def gust_windows(wind, gusts, base, B):  # type: ignore[no-untyped-def]  # pragm
 
 
 @internal
-def air_rows(w, ts, stages, wind, gusts, windows, turbulence, inv_step, base, B, previous):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+def air_rows(w, ts, stages, air, base, B, previous):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
     """Rows ``[AIR_ROW + 3 k, AIR_ROW + 3 k + 3)`` = each lane's wind at stage time ``ts[k]``.
 
-    ``wind`` holds the lanes' steady wind ``(3, lanes)`` and then per gust ``i`` the rows of
-    its start time, reciprocal rise time and peak vector (:func:`quadtrack.wind.lane_rows`);
-    a gust rises as ``(1 − cos(π r))/2`` with ``r`` the clipped fraction of its rise, then
-    holds its peak (MIL-F-8785C). ``turbulence`` is the lanes' turbulence sampled every
+    ``air`` is ``(wind, gusts, windows, turbulence, inv_step)``. ``wind`` holds the lanes'
+    steady wind ``(3, lanes)`` and then per gust ``i`` the rows of its start time, reciprocal
+    rise time and peak vector (:func:`quadtrack.wind.lane_rows`); a gust rises as
+    ``(1 − cos(π r))/2`` with ``r`` the clipped fraction of its rise, then holds its peak
+    (MIL-F-8785C); ``windows`` is the block's window of each gust (:func:`gust_windows`).
+    ``turbulence`` is the lanes' turbulence sampled every
     ``1/inv_step`` seconds ``(samples, 3, lanes)``, interpolated linearly (none when it has
     no samples). Both are read flat, by unsigned offsets, as the work buffer is
     (:mod:`quadtrack.kernels.lanes`): signed indices would add a wrap-around select per
@@ -222,6 +224,7 @@ def air_rows(w, ts, stages, wind, gusts, windows, turbulence, inv_step, base, B,
     last stage of the step before (RK2's and RK4's), takes that stage's rows, which nothing
     else writes.
     """
+    wind, gusts, windows, turbulence, inv_step = air
     lanes = np.uint64(wind.shape[1])
     steady = wind.ravel()
     table = turbulence.ravel()

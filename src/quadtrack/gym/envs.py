@@ -82,6 +82,13 @@ def vehicle_spread(randomize: object) -> Spread | None:
     return Spread(vehicle=spread.vehicle)
 
 
+def checked_wind(wind: object) -> Wind | None:
+    """The air every environment flies in: a :class:`~quadtrack.wind.Wind`, or None (still)."""
+    if wind is not None and not isinstance(wind, Wind):
+        raise ConfigurationError(f"wind must be a quadtrack.wind.Wind, got {wind!r}")
+    return wind
+
+
 class QuadrotorVectorEnv(VectorEnv):  # type: ignore[misc]
     """``num_envs`` quadrotors flying a :class:`~quadtrack.gym.tasks.Task` (module docstring).
 
@@ -158,9 +165,7 @@ class QuadrotorVectorEnv(VectorEnv):  # type: ignore[misc]
         self.substeps = substeps
         self.spread = vehicle_spread(randomize)
         self.max_steps = max(1, round(self.task.duration * control_rate))
-        if wind is not None and not isinstance(wind, Wind):
-            raise ConfigurationError(f"wind must be a quadtrack.wind.Wind, got {wind!r}")
-        self.wind = wind
+        self.wind = checked_wind(wind)
         self.stepper = Stepper(
             num_envs, params=self.params, plant=plant, integrator=integrator, dt=dt,
             command=action, rate_loop=rate_loop, envelope_deg=self.task.envelope_deg,
