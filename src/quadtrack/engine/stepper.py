@@ -413,6 +413,12 @@ class Stepper:
         """``U1 .. U4`` the rotors realised at the last step, ``(n_vehicles, 4)``."""
         return self._published[1][: self.n_vehicles, :4].copy()
 
+    def _state_view(self) -> np.ndarray:
+        """:attr:`state` as a view of what the stepper keeps, valid until its next step or
+        reset (a copy costs a gym environment's step a few percent at 4096 vehicles)."""
+        view: np.ndarray = self._published[0][: self.n_vehicles]
+        return view
+
     def _inputs_view(self) -> np.ndarray:
         """``U1 .. U4`` and the rotor speeds at the last step, ``(n_vehicles, 8)``: a view of
         what the stepper keeps, valid until its next step (:attr:`applied` and

@@ -307,7 +307,7 @@ class QuadrotorVectorEnv(VectorEnv):  # type: ignore[misc]
             self._rotor_commands(a, commands, nan)
         nan &= ~self._ended
         self.stepper.step(commands, self.substeps)
-        x = self.stepper.state
+        x = self.stepper._state_view()  # read before any reset below rewrites it
         obs, reward, distance = self._observe(x, a)
         self._episode_steps += 1
         status = self.stepper.status
@@ -323,7 +323,7 @@ class QuadrotorVectorEnv(VectorEnv):  # type: ignore[misc]
         again = np.flatnonzero(self._ended)
         if again.size:  # NEXT_STEP autoreset: these start over, this step is their first obs
             self._start(again)
-            start = self.stepper.state[again]
+            start = self.stepper._state_view()[again]  # a copy of theirs only
             obs[again] = self._observe(start, np.zeros((again.size, 4)), again)[0]
             reward[again] = 0.0
             terminated[again] = truncated[again] = False
