@@ -25,6 +25,20 @@ def test_the_draws_are_numpys_seed_sequence_streams(seed: int) -> None:
             np.testing.assert_array_equal(got, rng.standard_normal((9, 5)))
 
 
+def test_two_million_draws_are_numpys_through_every_path_of_its_ziggurat() -> None:
+    # The compiled draws take NumPy's paths: the fast one, a wedge's rejection test (about 1 %
+    # of draws) and the tail beyond the base layer's edge r = 3.654 (about 2.6e-4): here some
+    # 500 of them.
+    runs = list(range(2000))
+    got = standard_normals(3, runs, TURBULENCE_STREAM, (1000,))
+    for run in runs:
+        spawned = np.random.SeedSequence(3, spawn_key=(run, TURBULENCE_STREAM))
+        np.testing.assert_array_equal(
+            got[run], np.random.default_rng(spawned).standard_normal(1000)
+        )
+    assert np.count_nonzero(np.abs(got) > 3.6541528853610088) > 100
+
+
 def _first_order(sigma: float, tau: float, h: float, normals: np.ndarray) -> np.ndarray:
     # x' = a x + sigma sqrt(1 - a^2) n, a = exp(-h / tau), from x = sigma n: over all runs
     # (columns) at once.

@@ -29,11 +29,9 @@ import functools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 import numpy.typing as npt
-from numpy.random.bit_generator import ISeedSequence
 
 from quadtrack._validate import finite, non_negative, positive
 from quadtrack.errors import ParameterError
@@ -227,32 +225,19 @@ def _pcg64_words(seed: int, keys: np.ndarray) -> np.ndarray:
     return state.astype("<u4").view("<u8").astype(np.uint64)
 
 
-class _Stated(ISeedSequence):
-    """A seed sequence whose PCG64 state was computed beforehand (:func:`_pcg64_words`).
-
-    A bit generator takes any :class:`~numpy.random.bit_generator.ISeedSequence` as its seed
-    and asks it for its state words only; NumPy's stubs name SeedSequence alone.
-    """
-
-    def __init__(self, words: np.ndarray) -> None:
-        self._words = words
-
-    def generate_state(self, n_words: int, dtype: Any = np.uint32) -> np.ndarray:
-        """The words PCG64 asks for, ``(4, uint64)``: the only request it makes."""
-        return self._words
-
-
 def standard_normals(
     seed: int, runs: Sequence[int], suffix: int, shape: tuple[int, ...]
 ) -> np.ndarray:
     """``np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(run, suffix)))
     .standard_normal(shape)`` for each run, stacked: ``(len(runs), *shape)``.
 
-    The same numbers, for less: a SeedSequence and a PCG64 seeded from it cost some 30 µs
-    per run in the interpreter (0.13 s for 4096 runs), where the seeds' hash over a column of
-    runs is some 200 array operations. Each run's generator is dropped once it has drawn, so
-    that a batch leaves no objects for the garbage collector to walk.
+    The same numbers, for less: a SeedSequence, a PCG64 and a Generator cost some 5 µs per run
+    in the interpreter (20 ms for 4096 runs), where the seeds' hash over a column of runs is
+    some 200 array operations and the draws are compiled
+    (:func:`quadtrack.kernels.normals.standard_normal_rows`: 3 ms for 4096 runs of 210).
     """
+    from quadtrack.kernels.normals import standard_normal_rows
+
     by_length: dict[int, list[int]] = {}  # runs of as many 32-bit words hash together
     for k, run in enumerate(runs):
         by_length.setdefault(len(_words(run)), []).append(k)
@@ -264,9 +249,7 @@ def standard_normals(
         words += [np.full(len(members), w) for w in tail]
         states[members] = _pcg64_words(seed, np.stack(words, axis=1).astype(np.uint32))
     out = np.empty((len(runs), *shape))
-    for k, state in enumerate(states):
-        bits = np.random.PCG64(_Stated(state))  # type: ignore[arg-type]
-        np.random.Generator(bits).standard_normal(out=out[k])  # as standard_normal(shape)
+    standard_normal_rows(states, out)
     return out
 
 

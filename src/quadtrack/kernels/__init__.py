@@ -57,6 +57,12 @@ def entry(func: Callable[..., Any]) -> Any:
     return njit(cache=True, error_model="numpy", fastmath=set(FASTMATH), nogil=True)(func)
 
 
+def exact(func: Callable[..., Any]) -> Any:
+    """Like :func:`entry`, without contraction: for arithmetic that must round as another
+    library's C code rounds it, operation by operation (NumPy's normal draws)."""
+    return njit(cache=True, error_model="numpy", nogil=True)(func)
+
+
 def default_threads() -> int:
     """numba's thread count (``NUMBA_NUM_THREADS``, default: the machine's cores)."""
     return int(get_num_threads())
