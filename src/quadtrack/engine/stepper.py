@@ -22,11 +22,13 @@ away, or was driven to a non-finite state by a command that was not finite
 (``CONTROLLER_NAN``); it then keeps its last good state and time until :meth:`~Stepper.reset`.
 A vehicle that touches the ground slowly rests on it (:mod:`quadtrack.ground`).
 
-Wind (``wind=``, :mod:`quadtrack.wind`) acts as in ``simulate``, at each vehicle's own time
-since its reset: steady wind and gusts as given, and Dryden turbulence drawn for ``horizon``
-seconds at every reset, vehicle ``g``'s ``e``-th start from the stream
-``(seed, first_run + g + e n_vehicles)`` unless :meth:`~Stepper.reset` names the streams
-(``runs=``). A first start is therefore run ``first_run + g`` of ``simulate``.
+Wind (``wind=``, :mod:`quadtrack.wind`) and disturbances (``disturbance=``,
+:mod:`quadtrack.disturbances`) act as in ``simulate``, at each vehicle's own time since its
+reset (:mod:`quadtrack.engine.stepper_forces`): steady wind, gusts and a disturbance as given,
+and Dryden turbulence drawn for ``horizon`` seconds at every reset, vehicle ``g``'s ``e``-th
+start from the stream ``(seed, first_run + g + e n_vehicles)`` unless :meth:`~Stepper.reset`
+names the streams (``runs=``). A first start is therefore run ``first_run + g`` of
+``simulate``.
 """
 
 from __future__ import annotations
