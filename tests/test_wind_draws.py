@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 from scipy.linalg import cholesky, expm, solve_continuous_lyapunov
 
-from quadtrack.wind import TURBULENCE_STREAM, Dryden, Wind, standard_normals, turbulence_table
+from quadtrack.streams import standard_normals
+from quadtrack.wind import TURBULENCE_STREAM, Dryden, Wind, turbulence_table
 
 # Seeds and runs on each side of the 32-bit words' boundaries: a value's word count changes
 # what is hashed.

@@ -21,6 +21,7 @@ from quadtrack._validate import finite, non_negative, positive, whole_multiple
 from quadtrack.dynamics import N_STATES, STATE_NAMES
 from quadtrack.errors import ConfigurationError, ParameterError
 from quadtrack.references import CHANNELS
+from quadtrack.streams import standard_normals
 
 
 @dataclass(frozen=True)
@@ -151,16 +152,29 @@ class MeasurementNoise:
         -------
         ndarray, shape (n_steps, 12)
         """
+        samples: np.ndarray = self.batch(n_steps, dt, seed, [run])[0]
+        return samples
+
+    def batch(self, n_steps: int, dt: float, seed: int, runs: Sequence[int]) -> np.ndarray:
+        """:meth:`samples` of each run in ``runs``, stacked: ``(len(runs), n_steps, 12)``.
+
+        Run ``k``'s draws are ``np.random.default_rng(np.random.SeedSequence(seed,
+        spawn_key=(k,))).standard_normal((n_samples, 12))``, one sample per ``sample_period``,
+        scaled by each state's standard deviation; a batch draws them at once
+        (:func:`quadtrack.streams.standard_normals`).
+        """
         hold = whole_multiple(self.sample_period, dt)
         if hold is None:
             raise ParameterError(
                 f"MeasurementNoise.sample_period must be a whole multiple of dt={dt}, got "
                 f"{self.sample_period}"
             )
-        rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(run,)))
         std = np.zeros(N_STATES)
         for name, value in self.variance.items():
             std[STATE_NAMES.index(name)] = math.sqrt(value)
         n_samples = -(-n_steps // hold)
-        draws = rng.standard_normal((n_samples, N_STATES)) * std
-        return np.repeat(draws, hold, axis=0)[:n_steps]
+        draws = standard_normals(seed, runs, None, (n_samples, N_STATES))
+        draws *= std
+        if hold == 1:
+            return draws[:, :n_steps]
+        return np.repeat(draws, hold, axis=1)[:, :n_steps]

@@ -234,9 +234,8 @@ def _prepare(job: Job) -> _Layout:
     if job.noise is None:
         noise = np.zeros((0, 1, dynamics.N_STATES))
     else:
-        draws = [job.noise.samples(job.n_steps, job.dt, job.seed, job.first_run + k)
-                 for k in range(n_runs)]  # fmt: skip
-        noise = _padded(np.stack(draws), 0, pad)
+        runs = range(job.first_run, job.first_run + n_runs)
+        noise = _padded(job.noise.batch(job.n_steps, job.dt, job.seed, runs), 0, pad)
     windy = any_wind(job.winds)
     wind_rows, n_gusts = lane_rows(job.winds)
     turbulence, period = turbulence_table(job.winds, job.duration, job.seed, job.first_run)

@@ -166,10 +166,9 @@ class _Sensor:
         self.noise = None
         if job.noise is not None:  # each run's stream, (seed, first_run + k), at its samples
             at = np.minimum(samples, job.n_steps - 1)
-            self.noise = np.stack([
-                job.noise.samples(job.n_steps, job.dt, job.seed, job.first_run + k)[at]
-                for k in range(job.n_runs)
-            ], axis=1)  # fmt: skip
+            runs = range(job.first_run, job.first_run + job.n_runs)
+            drawn = job.noise.batch(job.n_steps, job.dt, job.seed, runs)
+            self.noise = np.ascontiguousarray(drawn[:, at].transpose(1, 0, 2))
         self.ring = np.empty((int(job.delays.max()) + 1, job.n_runs, 12))
         self.runs = np.arange(job.n_runs)
 

@@ -1,0 +1,102 @@
+"""Per-run random streams for a batch at once: NumPy's ``SeedSequence`` generators.
+
+Run ``k`` of a campaign draws from ``np.random.default_rng(np.random.SeedSequence(seed,
+spawn_key=key))``, its key made of ``k`` (and a suffix per use: the noise has none, the
+turbulence :data:`quadtrack.wind.TURBULENCE_STREAM`), so that it replays bit for bit whatever
+its batch. Building a SeedSequence, a bit generator and a generator per run costs some 5 µs in
+the interpreter; :func:`standard_normals` gives the same numbers for a whole batch, the seeds
+hashed over a column of runs and the draws compiled.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+import numpy.typing as npt
+
+# O'Neill's seed_seq hash as numpy.random.SeedSequence applies it to 32-bit words (its pool of 4
+# words, then the state it gives a bit generator): multipliers and starting constants.
+_INIT_A, _MULT_A, _INIT_B, _MULT_B = 0x43B0D7E5, 0x931E8875, 0x8B51F9DD, 0x58F38DED
+_MIX_L, _MIX_R = 0xCA01F9DD, 0x4973F715
+_POOL = 4
+_WORD = 0xFFFFFFFF
+
+
+def _words(value: int) -> list[int]:
+    """A non-negative integer's 32-bit words, least significant first (0 is one word)."""
+    words = [value & _WORD]
+    while value > _WORD:
+        value >>= 32
+        words.append(value & _WORD)
+    return words
+
+
+class _Hash:
+    """The seed_seq hash over a column of pools, one per key; its constant advances with
+    every word hashed, whatever the words, so one scalar serves all columns."""
+
+    def __init__(self, start: int, multiplier: int) -> None:
+        self.const, self.multiplier = start, multiplier
+
+    def __call__(self, value: npt.NDArray[np.uint32]) -> npt.NDArray[np.uint32]:
+        value = value ^ np.uint32(self.const)
+        self.const = self.const * self.multiplier & _WORD
+        value = value * np.uint32(self.const)
+        return value ^ (value >> np.uint32(16))
+
+
+def _mix(x: npt.NDArray[np.uint32], y: npt.NDArray[np.uint32]) -> npt.NDArray[np.uint32]:
+    """seed_seq's mix of a pool word ``x`` with a hashed word ``y``."""
+    out: npt.NDArray[np.uint32] = x * np.uint32(_MIX_L) - y * np.uint32(_MIX_R)
+    return out ^ (out >> np.uint32(16))
+
+
+def _pcg64_words(seed: int, keys: np.ndarray) -> np.ndarray:
+    """``SeedSequence(seed, spawn_key=key).generate_state(4, uint64)`` for each row of
+    ``keys`` (32-bit words of one length), ``(n_keys, 4)``."""
+    entropy = _words(seed)
+    entropy += [0] * (_POOL - len(entropy))  # a spawn key's words start past the pool
+    columns = [np.full(keys.shape[0], w, dtype=np.uint32) for w in entropy]
+    columns += list(keys.T.astype(np.uint32))
+    hashed = _Hash(_INIT_A, _MULT_A)
+    pool = [hashed(columns[i]) for i in range(_POOL)]
+    for src in range(_POOL):
+        for dst in range(_POOL):
+            if src != dst:
+                pool[dst] = _mix(pool[dst], hashed(pool[src]))
+    for word in columns[_POOL:]:
+        for dst in range(_POOL):
+            pool[dst] = _mix(pool[dst], hashed(word))
+    out = _Hash(_INIT_B, _MULT_B)
+    state = np.stack([out(pool[i % _POOL]) for i in range(8)], axis=1)
+    return state.astype("<u4").view("<u8").astype(np.uint64)
+
+
+def standard_normals(
+    seed: int, runs: Sequence[int], suffix: int | None, shape: tuple[int, ...]
+) -> np.ndarray:
+    """``np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(run, suffix)))
+    .standard_normal(shape)`` for each run, stacked: ``(len(runs), *shape)``; with
+    ``suffix=None`` the spawn key is ``(run,)``.
+
+    The same numbers, for less: a SeedSequence, a PCG64 and a Generator cost some 5 µs per run
+    in the interpreter (20 ms for 4096 runs), where the seeds' hash over a column of runs is
+    some 200 array operations and the draws are compiled
+    (:func:`quadtrack.kernels.normals.standard_normal_rows`: 3 ms for 4096 runs of 210).
+    """
+    from quadtrack.kernels.normals import standard_normal_rows
+
+    by_length: dict[int, list[int]] = {}  # runs of as many 32-bit words hash together
+    for k, run in enumerate(runs):
+        by_length.setdefault(len(_words(run)), []).append(k)
+    tail = [] if suffix is None else _words(suffix)
+    states = np.empty((len(runs), 4), dtype=np.uint64)
+    for length, members in by_length.items():
+        values = np.array([runs[k] for k in members], dtype=object)
+        words = [values >> 32 * i & _WORD for i in range(length)]
+        words += [np.full(len(members), w) for w in tail]
+        states[members] = _pcg64_words(seed, np.stack(words, axis=1).astype(np.uint32))
+    out = np.empty((len(runs), *shape))
+    standard_normal_rows(states, out)
+    return out
