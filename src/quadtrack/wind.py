@@ -306,7 +306,7 @@ def turbulence_table(
         return np.zeros((len(winds), 0, 3)), 1.0
     period = turbulence_period([dryden for dryden, _ in groups])
     n = math.ceil(duration / period) + 2
-    if len(groups) == 1 and len(next(iter(groups.values()))) == len(winds):
+    if len(groups) == 1:
         (dryden, steady), members = next(iter(groups.items()))
         if members == list(range(len(winds))):  # one turbulence for all: no copy into a table
             return dryden.samples(duration, steady, seed, list(streams)), period

@@ -135,12 +135,12 @@ class StepperForces:
         from the streams ``runs`` (one per vehicle) or each start's own."""
         if runs is not None or self.turbulent:  # checked where nothing is drawn, too
             streams = self._streams(index, runs)
-        if self.turbulent:
-            winds = [self.winds[k] for k in index]
-            duration = self.max_steps * self.dt  # type: ignore[operator]
-            table, _ = turbulence_table(winds, duration, self.seed, runs=streams)
-            if table.shape[1]:
-                self._turbulence[:, :, index] = table.transpose(1, 2, 0)
+            if self.turbulent:
+                winds = [self.winds[k] for k in index]
+                duration = self.max_steps * self.dt  # type: ignore[operator]
+                table, _ = turbulence_table(winds, duration, self.seed, runs=streams)
+                if table.shape[1]:
+                    self._turbulence[:, :, index] = table.transpose(1, 2, 0)
         self._episodes[index] += 1
 
     def _streams(self, index: np.ndarray, runs: object) -> list[int]:

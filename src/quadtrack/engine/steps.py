@@ -167,7 +167,8 @@ def lane_air_rows(w, B, base, steps, nodes, dt, air):  # type: ignore[no-untyped
     times): rows ``[AIR_ROW + 3 k, AIR_ROW + 3 k + 3)`` = the wind of lane ``j`` at its stage
     time ``(steps[base + j] + nodes[k]) dt``, as ``simulate``'s loop times its stages.
 
-    ``air`` is ``(wind, gusts, turbulence, inv_step)`` as :func:`air_rows` reads them.
+    ``air`` is ``(wind, gusts, turbulence, inv_step)``: :func:`air_rows`'s tables, without
+    the gust windows of a block that keeps one time.
     """
     wind, gusts, turbulence, inv_step = air
     lanes = np.uint64(wind.shape[1])
