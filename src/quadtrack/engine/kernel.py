@@ -94,6 +94,7 @@ from quadtrack.engine.steps import (
     CONTROL_MODES,
     air_rows,
     disturbance_rows,
+    flat_air,
     gust_windows,
     replay_stages,
     tuple18,
@@ -281,12 +282,13 @@ def _simulate(  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
     stages = stage_times.shape[1]
     shared = vehicle_tuple(coef[:, 0])  # the vehicle when runs share one
     rows = DL_ROW + dist_lanes.shape[0]
+    air = flat_air(wind, gusts, turbulence, inv_turbulence_step)
     for blk in range(first_block, last_block):
         base = blk * B
         w = np.zeros(rows * B)
         ring = np.zeros(depth * NX * B)
         _load_block(plant, own_vehicles, w, x0, m0, coef, dist_lanes, base, B)
-        air = (wind, gusts, gust_windows(wind, gusts, base, B), turbulence, inv_turbulence_step)
+        windows = gust_windows(wind, gusts, base, B)
         stat = np.zeros(B, dtype=np.int64)
         seen = np.zeros(B, dtype=np.int64)  # event bits met so far
         next_rec = 0  # the next step to record: a compare, not n % every (a division)
@@ -312,7 +314,7 @@ def _simulate(  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
                     disturbance_rows(w, dist_trig[n, k], dist_terms, D_ROW + 6 * k, B)
             if windy():
                 previous = stage_times[n - 1, stages - 1] if n > 0 else -1.0
-                air_rows(w, ts, stages, air, base, B, previous)
+                air_rows(w, ts, stages, air, windows, base, B, previous)
             # Also at the last step: in continuous mode its stage 0 is the command recorded at
             # the end; the state it integrates to is never used.
             step_pass(

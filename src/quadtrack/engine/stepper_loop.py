@@ -38,6 +38,7 @@ from quadtrack.codes import N_EVENTS, RUNNING
 from quadtrack.engine.kernel import _advance, _end_failed_lanes, off, on
 from quadtrack.engine.rows import C_ROW, EV_ROW, HA_ROW, NA, NP, NX, X_ROW, YM_ROW
 from quadtrack.engine.steps import (
+    flat_air,
     held_step,
     lane_air,
     lane_air_rows,
@@ -158,7 +159,8 @@ def _command(law, plant, own_vehicles, w, B, base, gains, shared, sensors, dt, b
 def _publish(plant, windy, w, B, base, steps, dt, air, published):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
     """Copy each vehicle's measured state and what its rotors realise out of the block, so that
     Python reads them without gathering lanes, and the wind at each vehicle's time (that its
-    next step starts in: what ``simulate`` records at that time)."""
+    next step starts in: what ``simulate`` records at that time), from :func:`flat_air`'s
+    tables ``air``."""
     measured, actuated, airs = published
     for j in range(B):
         g = base + j
@@ -168,9 +170,7 @@ def _publish(plant, windy, w, B, base, steps, dt, air, published):  # type: igno
         for i in range(NA):
             actuated[g, i] = w[at(HA_ROW + i, j, B)]
     if windy():
-        wind, gusts, turbulence, inv_step = air
-        lanes = np.uint64(wind.shape[1])
-        steady, table, samples = wind.ravel(), turbulence.ravel(), turbulence.shape[0]
+        steady, lanes, gusts, table, samples, inv_step = air
         for j in range(B):
             g = base + j
             a = lane_air(steps[g] * dt, g, lanes, steady, gusts, table, samples, inv_step)
@@ -191,7 +191,7 @@ def _step_blocks(  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
     every stage of every step and its terms (:func:`~quadtrack.engine.steps.disturbance_rows`).
     """
     substeps, dt, bound, runaway, ground, width, gains = control
-    tables, nodes, trig, terms = forces[:4], forces[4], forces[5], forces[6]
+    tables, nodes, trig, terms = flat_air(*forces[:4]), forces[4], forces[5], forces[6]
     work, status, seen, steps, event_t, event_x, t_end, x_end, published = buffers
     shared = vehicle_tuple(vehicles[:, 0])
     sensors = (np.zeros(NX * B), 0, np.zeros(B, dtype=np.int64), 0)  # no delay: one slot
@@ -227,6 +227,7 @@ def _reset_blocks(plant, windy, work, mask, states, clock, published, first_bloc
     it measures, as the loop loads a block. ``clock`` is ``(steps, dt, forces)``, the
     vehicles' times and what acts on them (:func:`_step_blocks`)."""
     steps, dt, forces = clock
+    air = flat_air(*forces[:4])
     for blk in range(first_block, last_block):
         base = blk * B
         if not mask[base : base + B].any():
@@ -240,7 +241,7 @@ def _reset_blocks(plant, windy, work, mask, states, clock, published, first_bloc
             ym = plant.measure(plant.state(w, X_ROW, j, B))
             if mask[base + j]:
                 plant.keep(w, YM_ROW, j, B, ym)
-        _publish(plant, windy, w, B, base, steps, dt, forces[:4], published)
+        _publish(plant, windy, w, B, base, steps, dt, air, published)
 
 
 # ---- entry points -------------------------------------------------------------------------

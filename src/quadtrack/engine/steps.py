@@ -167,14 +167,9 @@ def lane_air_rows(w, B, base, steps, nodes, dt, air):  # type: ignore[no-untyped
     times): rows ``[AIR_ROW + 3 k, AIR_ROW + 3 k + 3)`` = the wind of lane ``j`` at its stage
     time ``(steps[base + j] + nodes[k]) dt``, as ``simulate``'s loop times its stages.
 
-    ``air`` is ``(wind, gusts, turbulence, inv_step)``: :func:`air_rows`'s tables, without
-    the gust windows of a block that keeps one time.
+    ``air`` is :func:`flat_air`'s tables.
     """
-    wind, gusts, turbulence, inv_step = air
-    lanes = np.uint64(wind.shape[1])
-    steady = wind.ravel()
-    table = turbulence.ravel()
-    samples = turbulence.shape[0]
+    steady, lanes, gusts, table, samples, inv_step = air
     for k in range(nodes.shape[0]):
         row = AIR_ROW + 3 * k
         if k > 0 and nodes[k] == nodes[k - 1]:  # RK4's two midpoints, a padded stage
@@ -187,6 +182,19 @@ def lane_air_rows(w, B, base, steps, nodes, dt, air):  # type: ignore[no-untyped
             a = lane_air(t, base + j, lanes, steady, gusts, table, samples, inv_step)
             for c in range(3):
                 w[at(row + c, j, B)] = a[c]
+
+
+@internal
+def flat_air(wind, gusts, turbulence, inv_step):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+    """The wind tables as :func:`air_rows` and :func:`lane_air_rows` read them: ``(steady,
+    lanes, gusts, table, samples, inv_step)``, ``wind`` ``(3 + 5 gusts, lanes)`` and
+    ``turbulence`` ``(samples, 3, lanes)`` flattened.
+
+    Made once per loop, not per step: numba's ``ravel`` is a call into its reshape helper,
+    which per stage cost a tenth of a windy PD loop (measured).
+    """
+    lanes = np.uint64(wind.shape[1])
+    return wind.ravel(), lanes, gusts, turbulence.ravel(), turbulence.shape[0], inv_step
 
 
 @internal
@@ -208,28 +216,24 @@ def gust_windows(wind, gusts, base, B):  # type: ignore[no-untyped-def]  # pragm
 
 
 @internal
-def air_rows(w, ts, stages, air, base, B, previous):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+def air_rows(w, ts, stages, air, windows, base, B, previous):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
     """Rows ``[AIR_ROW + 3 k, AIR_ROW + 3 k + 3)`` = each lane's wind at stage time ``ts[k]``.
 
-    ``air`` is ``(wind, gusts, windows, turbulence, inv_step)``. ``wind`` holds the lanes'
-    steady wind ``(3, lanes)`` and then per gust ``i`` the rows of its start time, reciprocal
-    rise time and peak vector (:func:`quadtrack.wind.lane_rows`); a gust rises as
-    ``(1 − cos(π r))/2`` with ``r`` the clipped fraction of its rise, then holds its peak
-    (MIL-F-8785C); ``windows`` is the block's window of each gust (:func:`gust_windows`).
-    ``turbulence`` is the lanes' turbulence sampled every
-    ``1/inv_step`` seconds ``(samples, 3, lanes)``, interpolated linearly (none when it has
-    no samples). Both are read flat, by unsigned offsets, as the work buffer is
+    ``air`` is :func:`flat_air`'s tables. Its ``steady`` holds the lanes' steady wind
+    ``(3, lanes)`` and then per gust ``i`` the rows of its start time, reciprocal rise time
+    and peak vector (:func:`quadtrack.wind.lane_rows`); a gust rises as ``(1 − cos(π r))/2``
+    with ``r`` the clipped fraction of its rise, then holds its peak (MIL-F-8785C);
+    ``windows`` is the block's window of each gust (:func:`gust_windows`). ``table`` is the
+    lanes' turbulence sampled every ``1/inv_step`` seconds ``(samples, 3, lanes)``,
+    interpolated linearly (none when it has no samples). Both are read flat, by unsigned
+    offsets, as the work buffer is
     (:mod:`quadtrack.kernels.lanes`): signed indices would add a wrap-around select per
     address and keep the lane loops from being vectorised. A stage at the time of the one
     before (RK4's two midpoints) copies it, and a first stage at ``previous``, the time of the
     last stage of the step before (RK2's and RK4's), takes that stage's rows, which nothing
     else writes.
     """
-    wind, gusts, windows, turbulence, inv_step = air
-    lanes = np.uint64(wind.shape[1])
-    steady = wind.ravel()
-    table = turbulence.ravel()
-    samples = turbulence.shape[0]
+    steady, lanes, gusts, table, samples, inv_step = air
     first = np.uint64(base)
     for k in range(stages):
         row = AIR_ROW + 3 * k
