@@ -40,6 +40,18 @@ def test_two_million_draws_are_numpys_through_every_path_of_its_ziggurat() -> No
     assert np.count_nonzero(np.abs(got) > 3.6541528853610088) > 100
 
 
+def test_a_large_batch_of_one_word_runs_is_numpys_with_or_without_a_suffix() -> None:
+    # Runs that are each one 32-bit word are hashed as one column, and a batch this large is
+    # drawn on several threads: neither may change a number, with a suffix or without one.
+    runs = np.arange(2**32 - 1200, 2**32, dtype=np.int64)
+    for suffix in (None, 3):
+        got = standard_normals(5, runs, suffix, (4, 3))
+        for k in (0, 1, 599, 600, 1199):
+            key = (int(runs[k]),) if suffix is None else (int(runs[k]), suffix)
+            rng = np.random.default_rng(np.random.SeedSequence(5, spawn_key=key))
+            np.testing.assert_array_equal(got[k], rng.standard_normal((4, 3)))
+
+
 def _first_order(sigma: float, tau: float, h: float, normals: np.ndarray) -> np.ndarray:
     # x' = a x + sigma sqrt(1 - a^2) n, a = exp(-h / tau), from x = sigma n: over all runs
     # (columns) at once.
