@@ -206,7 +206,8 @@ def _prepare(job: Job) -> _Layout:
     n_runs, n_rec, ctrl = job.n_runs, job.n_samples, job.controller
     n_pad = -(-n_runs // job.block) * job.block
     pad = n_pad - n_runs
-    own_vehicles = any(p != job.vehicles[0] for p in job.vehicles[1:])
+    first = job.vehicles[0]  # a batch often repeats one object: `is` before a field compare
+    own_vehicles = any(p is not first and p != first for p in job.vehicles[1:])
     if own_vehicles:
         coef = np.stack([layout.coefficients(p) for p in job.vehicles], axis=1)
         coef = _padded(coef, 1, pad)
@@ -380,7 +381,7 @@ def _wrap(job: Job, layout: _Layout) -> SimResult:
         # The vehicle flown, where every run flew the same one (figures read its geometry).
         "params": (
             dataclasses.asdict(job.vehicles[0])
-            if all(v == job.vehicles[0] for v in job.vehicles)
+            if all(v is job.vehicles[0] or v == job.vehicles[0] for v in job.vehicles)
             else None
         ),
         **ctrl.description,
