@@ -112,3 +112,13 @@ def test_a_mixed_batch_draws_each_run_as_it_would_alone() -> None:
         alone, _ = turbulence_table([wind], 1.0, seed=5, first_run=10 + k)
         np.testing.assert_array_equal(table[k], alone[0] if alone.shape[1] else 0.0 * table[k])
     assert not np.array_equal(table[0], table[2])  # equal winds, different runs
+
+
+def test_a_batch_drawn_on_threads_is_its_runs_one_by_one() -> None:
+    # One Wind object over 1200 runs: drawn and filtered in slices of runs, one per thread,
+    # where a run alone takes neither path.
+    wind = Wind(steady=(2.0, 1.0, 0.0), dryden=Dryden.low_altitude(8.0, 7.0))
+    table, _ = turbulence_table([wind] * 1200, 1.0, seed=2, first_run=3)
+    for k in (0, 599, 600, 1199):
+        alone, _ = turbulence_table([wind], 1.0, seed=2, first_run=3 + k)
+        np.testing.assert_array_equal(table[k], alone[0])

@@ -11,7 +11,7 @@ hashed over a column of runs and the draws compiled.
 from __future__ import annotations
 
 import itertools
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
@@ -105,26 +105,30 @@ def standard_normals(
             columns = [values >> 32 * i & _WORD for i in range(length)]
             columns += [np.full(len(members), w) for w in tail]
             states[members] = _pcg64_words(seed, np.stack(columns, axis=1).astype(np.uint32))
+    from quadtrack.kernels.normals import standard_normal_rows
+
     out = np.empty((len(runs), *shape))
-    _draw(states, out)
+    by_rows(standard_normal_rows, (states, out), rows=(0, 1))
     return out
 
 
-def _draw(states: np.ndarray, out: np.ndarray) -> None:
-    """The compiled draws of every row of ``states`` into ``out``, a large batch split
-    between numba's threads (each row's draws are its own, so the split changes no number:
-    4096 runs of 210 draws 2.7 -> 1.5 ms on two)."""
+def by_rows(func: Callable[..., object], args: tuple[object, ...], rows: tuple[int, ...]) -> None:
+    """``func(*args)``, for a compiled ``func`` (one that releases the GIL) whose rows are
+    independent: a large batch is split between numba's threads, the arguments at the
+    positions ``rows`` cut into slices of rows, the others passed whole. The split changes no
+    number: each row's work is its own (4096 runs of 210 normal draws 2.7 -> 1.5 ms on two)."""
     from quadtrack.kernels import default_threads
-    from quadtrack.kernels.normals import standard_normal_rows
 
-    threads = min(default_threads(), len(states) // _ROWS_PER_THREAD)
+    n = len(args[rows[0]])  # type: ignore[arg-type]
+    threads = min(default_threads(), n // _ROWS_PER_THREAD)
     if threads <= 1:
-        standard_normal_rows(states, out)
+        func(*args)
         return
-    edges = np.linspace(0, len(states), threads + 1).astype(int)
+    edges = np.linspace(0, n, threads + 1).astype(int)
+
+    def part(a: int, b: int) -> tuple[object, ...]:
+        return tuple(x[a:b] if i in rows else x for i, x in enumerate(args))  # type: ignore[index]
+
     with ThreadPoolExecutor(max_workers=threads) as pool:
-        for done in [
-            pool.submit(standard_normal_rows, states[a:b], out[a:b])
-            for a, b in itertools.pairwise(edges)
-        ]:
+        for done in [pool.submit(func, *part(a, b)) for a, b in itertools.pairwise(edges)]:
             done.result()

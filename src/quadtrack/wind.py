@@ -34,7 +34,7 @@ import numpy as np
 
 from quadtrack._validate import finite, non_negative, positive
 from quadtrack.errors import ParameterError
-from quadtrack.streams import standard_normals
+from quadtrack.streams import by_rows, standard_normals
 
 FEET = 0.3048  # [m]
 KNOTS = 1852.0 / 3600.0  # [m/s]
@@ -156,14 +156,13 @@ class Dryden:
         h = self.sample_period
         e_u, e_v = _wind_axes(mean_wind)
         out = np.empty((len(runs), n, 3))
-        dryden_rows(
-            draws,
+        filters = (
             np.array(_first_order(self.sigma[0], self.scale[0] / speed, h)),
             np.array(_second_order(self.sigma[1], self.scale[1] / speed, h)),
             np.array(_second_order(self.sigma[2], self.scale[2] / speed, h)),
             np.array([e_u[0], e_u[1], e_v[0], e_v[1]]),
-            out,
         )
+        by_rows(dryden_rows, (draws, *filters, out), rows=(0, 5))
         return out
 
 
@@ -295,8 +294,11 @@ def turbulence_table(
     # coefficients; each run's samples are its own either way). A batch often repeats one Wind:
     # runs are sorted by object first, so that each is hashed once.
     by_object: dict[int, list[int]] = {}
-    for k, wind in enumerate(winds):
-        by_object.setdefault(id(wind), []).append(k)
+    if winds and all(wind is winds[0] for wind in winds):
+        by_object[id(winds[0])] = list(range(len(winds)))
+    else:
+        for k, wind in enumerate(winds):
+            by_object.setdefault(id(wind), []).append(k)
     groups: dict[tuple[Dryden, tuple[float, float, float]], list[int]] = {}
     for members in by_object.values():
         wind = winds[members[0]]
