@@ -329,7 +329,7 @@ def _simulate(  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
             if last:
                 break
             if hold == 0:  # continuous control: did the law break a step that failed?
-                replay_stages(law, plant, noisy, w, B, stat, stage_times[n], r, gains)
+                replay_stages(law, plant, noisy, w, B, stat, stage_times, ref_stages, n, gains)
             _end_failed_lanes(plant, w, B, base, t, stat, t_end, x_end, runaway)
             _advance(plant, memory, w, B, stat, x0.shape[0])
         _finish_block(plant, w, B, base, n_steps * dt, stat, seen, (status, t_end, x_end, events))

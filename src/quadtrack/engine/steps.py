@@ -449,18 +449,19 @@ def tuple18(a):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
 
 
 @passing
-def replay_stages(law, plant, noisy, w, B, stat, times, refs, gains):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+def replay_stages(law, plant, noisy, w, B, stat, stage_times, ref_stages, n, gains):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
     """For each running lane whose next state is not finite, NaN in ``CF_ROW`` where the
-    law's command was not finite at the step's start (stored) or at the step's later stage
-    times ``times`` (references ``refs``, rows of the loop's tables) on the step's start state
-    (the law called again): whether the law, not the plant, broke a step of continuous
-    control.
+    law's command was not finite at the step's start (stored) or at step ``n``'s later stage
+    times (``stage_times[n]``, references ``ref_stages[n]``: the loop's tables) on the step's
+    start state (the law called again): whether the law, not the plant, broke a step of
+    continuous control.
 
     Only such a lane's step is looked at again, so the step pass checks nothing; its stage
     states are not kept, so a command that is not finite only at one of them (not at the
     step's start state) is missed, and that lane ends as diverged. The stage times and
     references are read from the tables, not from the step's tuples, which an index known
-    only at run time would keep in memory.
+    only at run time would keep in memory; and by index, not as a row taken at every step
+    (a view costs a reference count up and down: 5 % of a single PD run).
     """
     for j in range(B):
         flag = w[at(FLAG_ROW, j, B)]
@@ -469,8 +470,8 @@ def replay_stages(law, plant, noisy, w, B, stat, times, refs, gains):  # type: i
             ym = axpy(ym, 1.0, lane12(w, NZ_ROW, j, B)) if noisy() else ym
             m = lane12(w, X_ROW + NP, j, B)
             unfit = probe(lane6(w, HU_ROW, j, B))
-            for k in range(1, times.shape[0]):
-                u, _ = law(times[k], ym, tuple18(refs[k]), gains, m)
+            for k in range(1, stage_times.shape[1]):
+                u, _ = law(stage_times[n, k], ym, tuple18(ref_stages[n, k]), gains, m)
                 unfit += probe(u)
             w[at(CF_ROW, j, B)] = unfit
 
