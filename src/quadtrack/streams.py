@@ -13,6 +13,7 @@ from __future__ import annotations
 import itertools
 from collections.abc import Callable, Sequence
 from concurrent.futures import ThreadPoolExecutor
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
@@ -23,7 +24,9 @@ _INIT_A, _MULT_A, _INIT_B, _MULT_B = 0x43B0D7E5, 0x931E8875, 0x8B51F9DD, 0x58F38
 _MIX_L, _MIX_R = 0xCA01F9DD, 0x4973F715
 _POOL = 4
 _WORD = 0xFFFFFFFF
-_ROWS_PER_THREAD = 512  # below this a thread costs more than its share of the draws
+# Rows a thread of by_rows takes at the least: 512 runs' draws take some 0.3 ms, against some
+# 0.1 ms to start a pool of threads.
+_ROWS_PER_THREAD = 512
 
 
 def _words(value: int) -> list[int]:
@@ -88,6 +91,8 @@ def standard_normals(
     some 200 array operations and the draws are compiled
     (:func:`quadtrack.kernels.normals.standard_normal_rows`: 3 ms for 4096 runs of 210).
     """
+    from quadtrack.kernels.normals import standard_normal_rows
+
     tail = [] if suffix is None else _words(suffix)
     states = np.empty((len(runs), 4), dtype=np.uint64)
     keys = np.asarray(runs, dtype=object if len(runs) == 0 else None)
@@ -105,29 +110,27 @@ def standard_normals(
             columns = [values >> 32 * i & _WORD for i in range(length)]
             columns += [np.full(len(members), w) for w in tail]
             states[members] = _pcg64_words(seed, np.stack(columns, axis=1).astype(np.uint32))
-    from quadtrack.kernels.normals import standard_normal_rows
-
     out = np.empty((len(runs), *shape))
     by_rows(standard_normal_rows, (states, out), rows=(0, 1))
     return out
 
 
-def by_rows(func: Callable[..., object], args: tuple[object, ...], rows: tuple[int, ...]) -> None:
+def by_rows(func: Callable[..., object], args: tuple[Any, ...], rows: tuple[int, ...]) -> None:
     """``func(*args)``, for a compiled ``func`` (one that releases the GIL) whose rows are
     independent: a large batch is split between numba's threads, the arguments at the
     positions ``rows`` cut into slices of rows, the others passed whole. The split changes no
     number: each row's work is its own (4096 runs of 210 normal draws 2.7 -> 1.5 ms on two)."""
     from quadtrack.kernels import default_threads
 
-    n = len(args[rows[0]])  # type: ignore[arg-type]
+    n = len(args[rows[0]])
     threads = min(default_threads(), n // _ROWS_PER_THREAD)
     if threads <= 1:
         func(*args)
         return
     edges = np.linspace(0, n, threads + 1).astype(int)
 
-    def part(a: int, b: int) -> tuple[object, ...]:
-        return tuple(x[a:b] if i in rows else x for i, x in enumerate(args))  # type: ignore[index]
+    def part(a: int, b: int) -> tuple[Any, ...]:
+        return tuple(x[a:b] if i in rows else x for i, x in enumerate(args))
 
     with ThreadPoolExecutor(max_workers=threads) as pool:
         for done in [pool.submit(func, *part(a, b)) for a, b in itertools.pairwise(edges)]:

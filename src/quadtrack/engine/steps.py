@@ -190,8 +190,8 @@ def flat_air(wind, gusts, turbulence, inv_step):  # type: ignore[no-untyped-def]
     lanes, gusts, table, samples, inv_step)``, ``wind`` ``(3 + 5 gusts, lanes)`` and
     ``turbulence`` ``(samples, 3, lanes)`` flattened.
 
-    Made once per loop, not per step: numba's ``ravel`` is a call into its reshape helper,
-    which per stage cost a tenth of a windy PD loop (measured).
+    Made once per loop, not at every step: numba's ``ravel`` is a call into its reshape
+    helper, and the two of them at every step cost a windy PD loop a tenth of its time.
     """
     lanes = np.uint64(wind.shape[1])
     return wind.ravel(), lanes, gusts, turbulence.ravel(), turbulence.shape[0], inv_step
@@ -226,12 +226,11 @@ def air_rows(w, ts, stages, air, windows, base, B, previous):  # type: ignore[no
     ``windows`` is the block's window of each gust (:func:`gust_windows`). ``table`` is the
     lanes' turbulence sampled every ``1/inv_step`` seconds ``(samples, 3, lanes)``,
     interpolated linearly (none when it has no samples). Both are read flat, by unsigned
-    offsets, as the work buffer is
-    (:mod:`quadtrack.kernels.lanes`): signed indices would add a wrap-around select per
-    address and keep the lane loops from being vectorised. A stage at the time of the one
-    before (RK4's two midpoints) copies it, and a first stage at ``previous``, the time of the
-    last stage of the step before (RK2's and RK4's), takes that stage's rows, which nothing
-    else writes.
+    offsets, as the work buffer is (:mod:`quadtrack.kernels.lanes`): signed indices would add
+    a wrap-around select per address and keep the lane loops from being vectorised. A stage
+    at the time of the one before (RK4's two midpoints) copies it, and a first stage at
+    ``previous``, the time of the last stage of the step before (RK2's and RK4's), takes that
+    stage's rows, which nothing else writes.
     """
     steady, lanes, gusts, table, samples, inv_step = air
     first = np.uint64(base)
