@@ -105,6 +105,13 @@ def test_a_copy_of_the_same_sources_elsewhere_loads_what_the_first_compiled(
     loop.write_text(loop.read_text() + "\n# changed\n")
     third, _ = _run(cache, tmp_path / "c.npy", "pd", source=copies[1])
     assert third == {"hits": 0, "misses": 1}
+    # So is a file the loop only inlines from (numba checks an entry against its own file):
+    # with NUMBA_CACHE_DIR set, the folder is not named after the sources, and a stale loop
+    # would run the old step.
+    step = copies[1] / "quadtrack" / "engine" / "steps.py"
+    step.write_text(step.read_text() + "\n# changed\n")
+    fourth, _ = _run(cache, tmp_path / "d.npy", "pd", source=copies[1])
+    assert fourth == {"hits": 0, "misses": 1}
 
 
 @pytest.mark.slow

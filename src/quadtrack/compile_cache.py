@@ -12,7 +12,9 @@ numba files each function's cache under a folder named after the absolute path o
 file, so an editable install, a non-editable one and a second clone of the same sources would
 each compile everything again. :func:`configure` files quadtrack's functions by their
 path inside the package instead, and checks them against a hash of the file's bytes (not its
-time stamp, which a reinstall changes): every copy of the same sources shares one cache.
+time stamp, which a reinstall changes) and of all the compiled sources (so that a folder the
+user named, which is not named after them, never serves a stale loop either): every copy of
+the same sources shares one cache.
 """
 
 from __future__ import annotations
@@ -63,13 +65,19 @@ def source_fingerprint() -> str:
     return digest.hexdigest()[:16]
 
 
+@functools.cache
+def _fingerprint() -> str:
+    """:func:`source_fingerprint`, once per process."""
+    return source_fingerprint()
+
+
 def cache_dir() -> Path:
     """Where this quadtrack's compiled loops live (``NUMBA_CACHE_DIR`` if the user set it)."""
     if os.environ.get("NUMBA_CACHE_DIR"):
         return Path(os.environ["NUMBA_CACHE_DIR"])
     from quadtrack._version import __version__
 
-    return _user_cache_root() / "quadtrack" / f"{__version__}-{source_fingerprint()}"
+    return _user_cache_root() / "quadtrack" / f"{__version__}-{_fingerprint()}"
 
 
 def configure() -> None:
@@ -115,8 +123,12 @@ def _install_locator() -> None:
             return self._cache_path
 
         def get_source_stamp(self) -> str:
+            # The file's own bytes, and every compiled source's: an entry point inlines code of
+            # other files, and a folder named by the user (NUMBA_CACHE_DIR) is not named
+            # after them, so an edited step or law would otherwise load the old loop.
             stat = os.stat(self._py_file)
-            return _file_hash(self._py_file, stat.st_mtime_ns, stat.st_size)
+            own = _file_hash(self._py_file, stat.st_mtime_ns, stat.st_size)
+            return f"{own}-{_fingerprint()}"
 
         def get_disambiguator(self) -> str:
             return str(self._lineno)
