@@ -245,9 +245,7 @@ def lane_rows(winds: Sequence[Wind]) -> tuple[np.ndarray, int]:
     n_gusts : int
     """
     # A batch often repeats one Wind: each object's column is built once and copied to its runs.
-    runs: dict[int, list[int]] = {}
-    for k, wind in enumerate(winds):
-        runs.setdefault(id(wind), []).append(k)
+    runs = _by_object(winds)
     n_gusts = max(len(winds[members[0]].gusts) for members in runs.values())
     rows = np.zeros((3 + 5 * n_gusts, len(winds)))
     for members in runs.values():
@@ -259,6 +257,17 @@ def lane_rows(winds: Sequence[Wind]) -> tuple[np.ndarray, int]:
             column[3 + 5 * q : 8 + 5 * q] = (gust.start, 1.0 / gust.rise, *gust.peak)
         rows[:, members] = column[:, None]
     return rows, n_gusts
+
+
+def _by_object(winds: Sequence[Wind]) -> dict[int, list[int]]:
+    """The runs of each distinct Wind object of a batch, by ``id``, in run order; a batch of
+    one object (the usual case) is told without a pass over its runs' dictionary."""
+    if winds and all(wind is winds[0] for wind in winds):
+        return {id(winds[0]): list(range(len(winds)))}
+    runs: dict[int, list[int]] = {}
+    for k, wind in enumerate(winds):
+        runs.setdefault(id(wind), []).append(k)
+    return runs
 
 
 def any_wind(winds: Sequence[Wind]) -> bool:
@@ -293,14 +302,8 @@ def turbulence_table(
     # Runs with the same turbulence and mean wind are drawn together (one set of filter
     # coefficients; each run's samples are its own either way). A batch often repeats one Wind:
     # runs are sorted by object first, so that each is hashed once.
-    by_object: dict[int, list[int]] = {}
-    if winds and all(wind is winds[0] for wind in winds):
-        by_object[id(winds[0])] = list(range(len(winds)))
-    else:
-        for k, wind in enumerate(winds):
-            by_object.setdefault(id(wind), []).append(k)
     groups: dict[tuple[Dryden, tuple[float, float, float]], list[int]] = {}
-    for members in by_object.values():
+    for members in _by_object(winds).values():
         wind = winds[members[0]]
         if wind.dryden is not None and any(wind.dryden.sigma):
             groups.setdefault((wind.dryden, wind.steady), []).extend(members)
