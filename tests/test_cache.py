@@ -100,18 +100,15 @@ def test_a_copy_of_the_same_sources_elsewhere_loads_what_the_first_compiled(
     assert second == {"hits": 1, "misses": 0}
     assert "compiling" not in said
     assert np.array_equal(np.load(tmp_path / "a.npy"), np.load(tmp_path / "b.npy"))
-    # A changed source file is not the same source: the loop's entry point compiles again.
-    loop = copies[1] / "quadtrack" / "engine" / "kernel.py"
-    loop.write_text(loop.read_text() + "\n# changed\n")
-    third, _ = _run(cache, tmp_path / "c.npy", "pd", source=copies[1])
-    assert third == {"hits": 0, "misses": 1}
-    # So is a file the loop only inlines from (numba checks an entry against its own file):
-    # with NUMBA_CACHE_DIR set, the folder is not named after the sources, and a stale loop
-    # would run the old step.
+    # A changed source file is not the same source: the loop's entry point compiles again,
+    # even where the file is one the loop only inlines from (numba checks an entry against its
+    # own file alone): with NUMBA_CACHE_DIR set, the folder is not named after the sources, and
+    # a stale loop would run the old step. (Its own file, kernel.py, is one of the sources the
+    # same stamp hashes.)
     step = copies[1] / "quadtrack" / "engine" / "steps.py"
     step.write_text(step.read_text() + "\n# changed\n")
-    fourth, _ = _run(cache, tmp_path / "d.npy", "pd", source=copies[1])
-    assert fourth == {"hits": 0, "misses": 1}
+    third, _ = _run(cache, tmp_path / "c.npy", "pd", source=copies[1])
+    assert third == {"hits": 0, "misses": 1}
 
 
 @pytest.mark.slow

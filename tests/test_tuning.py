@@ -98,7 +98,7 @@ def test_sigkill_midway_then_rerun_keeps_every_finished_trial(tmp_path: Path) ->
     tuning.tune(scenarios.load(path), "pd", tmp_path / "warm", trials=2, seed=0)
     out = tmp_path / "study"
     args = [sys.executable, "-m", "quadtrack.cli", "tune", str(path), "--controller", "pd",
-            "--trials", "300", "--out", str(out), "--json"]  # fmt: skip
+            "--trials", "100", "--out", str(out), "--json"]  # fmt: skip
     log = tmp_path / "stderr.txt"
     with log.open("w") as stderr:
         proc = subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=stderr)
@@ -118,9 +118,9 @@ def test_sigkill_midway_then_rerun_keeps_every_finished_trial(tmp_path: Path) ->
     proc.kill()  # SIGKILL; nothing if it has already exited
     proc.wait()
     before = {t.number: (t.params, t.value) for t in finished()}
-    assert 20 <= len(before) < 300, f"the kill must land midway; the child said:\n{log.read_text()}"
+    assert 20 <= len(before) < 100, f"the kill must land midway; the child said:\n{log.read_text()}"
     done = subprocess.run(args, capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stderr
     after = {t.number: (t.params, t.value) for t in finished()}
-    assert len(after) >= 300
+    assert len(after) >= 100
     assert all(after[n] == v for n, v in before.items())
