@@ -252,25 +252,33 @@ def _finish_block(plant, w, B, base, t, stat, seen, ends):  # type: ignore[no-un
         events[g] = seen[j]
 
 
-@passing
-def _simulate(  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
-    law,
-    plant,
-    integrator,
-    command_pass,
-    step_pass,
-    memory,
-    noisy,
-    own_vehicles,
-    disturbed,
-    windy,
-    data,
-    out,
-    first_block,
-    last_block,
-    B,
-):
-    """Simulate blocks ``[first_block, last_block)`` of ``B`` lanes (module docstring)."""
+# The functions a loop runs are globals of its entry point, not arguments: numba can reuse a
+# cached function across processes only when its signature holds no function (it keys such an
+# argument by the object, which is new in every process). :func:`loop` makes one entry point
+# per combination from :func:`_simulate`, each compiled under a name of its own, hence its own
+# cache index. The entry point is the loop itself, not a wrapper that calls it: numba optimises
+# and compiles to machine code every function it compiles, callees included, so a loop called
+# from a wrapper was optimised twice (a sixth of compiling a loop, measured).
+_UNSET: Any = None  # each is filled in by `loop`
+LAW = PLANT = INTEGRATOR = COMMAND_PASS = STEP_PASS = _UNSET
+MEMORY = NOISY = OWN_VEHICLES = DISTURBED = WINDY = LANES = _UNSET
+
+
+def _simulate(data, out, first_block, last_block):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+    """Simulate blocks ``[first_block, last_block)`` of ``LANES`` lanes (module docstring) with
+    the functions :func:`loop` put in this function's globals."""
+    # One name per statement: a tuple of them would type the functions as first-class values.
+    law = LAW
+    plant = PLANT
+    integrator = INTEGRATOR
+    command_pass = COMMAND_PASS
+    step_pass = STEP_PASS
+    memory = MEMORY
+    noisy = NOISY
+    own_vehicles = OWN_VEHICLES
+    disturbed = DISTURBED
+    windy = WINDY
+    B = LANES
     (
         x0, m0, coef, gains, ref_stages, dist_terms, dist_trig, dist_lanes, noise,
         n_steps, dt, hold, stage_times, bound, runaway, ground, every, delays, depth,
@@ -336,21 +344,6 @@ def _simulate(  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
 
 
 # ---- entry points -------------------------------------------------------------------------
-# The functions a loop runs are globals of its entry point, not arguments: numba can reuse a
-# cached function across processes only when its signature holds no function (it keys such an
-# argument by the object, which is new in every process). :func:`loop` makes one entry point
-# per combination, each compiled under a name of its own, hence its own cache index.
-LAW = PLANT = INTEGRATOR = COMMAND_PASS = STEP_PASS = None  # filled in by `loop`
-MEMORY = NOISY = OWN_VEHICLES = DISTURBED = WINDY = LANES = None
-
-
-def _loop(data, out, first_block, last_block):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
-    """Simulate blocks ``[first_block, last_block)`` (:func:`_simulate`) with the functions
-    :func:`loop` put in this function's globals."""
-    _simulate(
-        LAW, PLANT, INTEGRATOR, COMMAND_PASS, STEP_PASS, MEMORY, NOISY, OWN_VEHICLES, DISTURBED,
-        WINDY, data, out, first_block, last_block, LANES,
-    )  # fmt: skip
 
 
 def _digest(code: types.CodeType, into: Any) -> None:
@@ -410,7 +403,7 @@ def loop(
         f"loop__{_identifier(law) if compiled else 'python'}__{NAMES[plant]}__"
         f"{integrator.__name__}__{mode}__{flags}__{lanes}"
     )
-    source = _loop
+    source = _simulate
     if compiled:
         scope = {**source.__globals__, **chosen}
         function = types.FunctionType(source.__code__, scope, name)

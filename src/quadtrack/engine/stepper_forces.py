@@ -93,7 +93,7 @@ class StepperForces:
 
     def _lay_out(self, n_pad: int, period: float, terms: np.ndarray, integrator: str) -> Any:
         """``(wind, gusts, turbulence, inv_step, nodes, trig, terms)``, what the stepper's
-        compiled passes read (:func:`quadtrack.engine.stepper_loop._step_blocks`)."""
+        compiled passes read (:func:`quadtrack.engine.stepper_loop._step`)."""
         wind, gusts = lane_rows(self.winds)
         wind = np.concatenate([wind, np.repeat(wind[:, -1:], n_pad - self.n_vehicles, 1)], 1)
         tableau = scheme(integrator)

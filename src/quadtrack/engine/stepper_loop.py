@@ -178,11 +178,16 @@ def _publish(plant, windy, w, B, base, steps, dt, air, published):  # type: igno
                 airs[g, i] = a[i]
 
 
-@passing
-def _step_blocks(  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
-    law, convert, every_step, plant, integrator, own_vehicles, disturbed, windy, vehicles,
-    commands, control, forces, buffers, first_block, last_block, B,
-):  # fmt: skip
+# ---- entry points -------------------------------------------------------------------------
+# The functions a pass runs are globals of its entry point, set by entry_point; the entry points
+# are these two functions themselves, not wrappers of a layer (numba optimises every function
+# it compiles, so a wrapped one was optimised twice).
+_UNSET: Any = None  # each is set by entry_point
+LAW = CONVERT = EVERY_STEP = PLANT = INTEGRATOR = OWN_VEHICLES = DISTURBED = WINDY = _UNSET
+LANES = _UNSET
+
+
+def _step(vehicles, commands, control, forces, buffers, first_block, last_block):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
     """Advance blocks ``[first_block, last_block)`` by ``substeps`` steps, commands held.
 
     ``forces`` is ``(wind, gusts, turbulence, inv_step, nodes, trig, terms)``: the wind tables
@@ -190,6 +195,16 @@ def _step_blocks(  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
     nodes, padded to ``MAX_STAGES`` as ``simulate`` pads them, and the disturbance's sines at
     every stage of every step and its terms (:func:`~quadtrack.engine.steps.disturbance_rows`).
     """
+    # One name per statement: a tuple of them would type the functions as first-class values.
+    law = LAW
+    convert = CONVERT
+    every_step = EVERY_STEP
+    plant = PLANT
+    integrator = INTEGRATOR
+    own_vehicles = OWN_VEHICLES
+    disturbed = DISTURBED
+    windy = WINDY
+    B = LANES
     substeps, dt, bound, runaway, ground, width, gains = control
     tables, nodes, trig, terms = flat_air(*forces[:4]), forces[4], forces[5], forces[6]
     work, status, seen, steps, event_t, event_x, t_end, x_end, published = buffers
@@ -221,11 +236,13 @@ def _step_blocks(  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
         _publish(plant, windy, w, B, base, steps, dt, tables, published)
 
 
-@passing
-def _reset_blocks(plant, windy, work, mask, states, clock, published, first_block, last_block, B):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+def _reset(work, mask, states, clock, published, first_block, last_block):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
     """Load ``states[g]`` (plant states) into every vehicle ``g`` with ``mask[g]``, and what
     it measures, as the loop loads a block. ``clock`` is ``(steps, dt, forces)``, the
-    vehicles' times and what acts on them (:func:`_step_blocks`)."""
+    vehicles' times and what acts on them (:func:`_step`)."""
+    plant = PLANT
+    windy = WINDY
+    B = LANES
     steps, dt, forces = clock
     air = flat_air(*forces[:4])
     for blk in range(first_block, last_block):
@@ -242,25 +259,6 @@ def _reset_blocks(plant, windy, work, mask, states, clock, published, first_bloc
             if mask[base + j]:
                 plant.keep(w, YM_ROW, j, B, ym)
         _publish(plant, windy, w, B, base, steps, dt, air, published)
-
-
-# ---- entry points -------------------------------------------------------------------------
-# Set by entry_point:
-LAW = CONVERT = EVERY_STEP = PLANT = INTEGRATOR = OWN_VEHICLES = DISTURBED = WINDY = None
-LANES = None
-
-
-def _step(vehicles, commands, control, forces, buffers, first_block, last_block):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
-    _step_blocks(
-        LAW, CONVERT, EVERY_STEP, PLANT, INTEGRATOR, OWN_VEHICLES, DISTURBED, WINDY, vehicles,
-        commands, control, forces, buffers, first_block, last_block, LANES,
-    )  # fmt: skip
-
-
-def _reset(work, mask, states, clock, published, first_block, last_block):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
-    _reset_blocks(
-        PLANT, WINDY, work, mask, states, clock, published, first_block, last_block, LANES
-    )
 
 
 _ENTRIES: dict[tuple[Any, ...], Any] = {}
