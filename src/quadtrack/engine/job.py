@@ -228,6 +228,13 @@ def _vehicles(params: object, n_runs: int) -> list[QuadrotorParams]:
     return vehicles
 
 
+def one_vehicle(vehicles: list[QuadrotorParams]) -> bool:
+    """Whether every run flies the same vehicle (equal fields). A batch often repeats one
+    object: ``is`` is tried before the field compare."""
+    first = vehicles[0]
+    return all(p is first or p == first for p in vehicles[1:])
+
+
 def _delays(delay: object, n_runs: int, n_steps: int, hold: int) -> np.ndarray:
     """The measurement delay of every run [control periods], at most the run's control
     periods, and none under continuous control (``hold == 0``)."""

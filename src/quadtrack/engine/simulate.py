@@ -56,7 +56,7 @@ from quadtrack.controllers.base import Controller
 from quadtrack.controllers.vectorized import VectorizedController, is_vectorized
 from quadtrack.disturbances import Disturbance, MeasurementNoise, lane_table
 from quadtrack.engine import contract, vectorized
-from quadtrack.engine.job import Job, check_job
+from quadtrack.engine.job import Job, check_job, one_vehicle
 from quadtrack.engine.result import SimResult
 from quadtrack.ground import Ground, limits
 from quadtrack.layout import MEMORY_SIZE
@@ -206,8 +206,7 @@ def _prepare(job: Job) -> _Layout:
     n_runs, n_rec, ctrl = job.n_runs, job.n_samples, job.controller
     n_pad = -(-n_runs // job.block) * job.block
     pad = n_pad - n_runs
-    first = job.vehicles[0]  # a batch often repeats one object: `is` before a field compare
-    own_vehicles = any(p is not first and p != first for p in job.vehicles[1:])
+    own_vehicles = not one_vehicle(job.vehicles)
     if own_vehicles:
         coef = np.stack([layout.coefficients(p) for p in job.vehicles], axis=1)
         coef = _padded(coef, 1, pad)
@@ -379,11 +378,7 @@ def _wrap(job: Job, layout: _Layout) -> SimResult:
         "compiled": ctrl.compiled,
         "gains": ctrl.gains.tolist(),
         # The vehicle flown, where every run flew the same one (figures read its geometry).
-        "params": (
-            dataclasses.asdict(job.vehicles[0])
-            if all(v is job.vehicles[0] or v == job.vehicles[0] for v in job.vehicles)
-            else None
-        ),
+        "params": (dataclasses.asdict(job.vehicles[0]) if one_vehicle(job.vehicles) else None),
         **ctrl.description,
     }
     return SimResult(

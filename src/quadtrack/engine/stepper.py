@@ -53,6 +53,7 @@ from quadtrack.engine.job import (  # the checks simulate makes
     _threads_and_streams,
     _vehicles,
     _winds,
+    one_vehicle,
 )
 from quadtrack.engine.stepper_forces import StepperForces
 from quadtrack.engine.tableau import scheme
@@ -192,7 +193,7 @@ class Stepper:
         B = codes.BLOCK
         self._n_blocks = -(-self.n_vehicles // B)
         n_pad = self._n_blocks * B
-        own = own_vehicles or any(p is not vehicles[0] and p != vehicles[0] for p in vehicles[1:])
+        own = own_vehicles or not one_vehicle(vehicles)
         if own:
             coef = np.stack([layout.coefficients(p) for p in vehicles], axis=1)
             coef = np.concatenate([coef, np.repeat(coef[:, -1:], n_pad - self.n_vehicles, 1)], 1)
